@@ -1,0 +1,1 @@
+"""redundancy: dynamic redundancy resolution of robot manipulators."""

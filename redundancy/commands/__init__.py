@@ -1,0 +1,1 @@
+"""Subcommands of the ``redundancy`` command line, one module each."""

@@ -1,0 +1,1 @@
+"""URDF files shipped with the toolkit (installed as ``redundancy.robots``)."""
