@@ -37,6 +37,7 @@ class DynamicsTerms:
             signed for planar chains (eq. 11), norms of ``r_i x r_j`` for
             spatial ones (the toolkit's generalization).
         rotation: The frame's world rotation (3, 3).
+        planar: True if ``d`` holds the paper's signed planar determinants.
     """
 
     q: np.ndarray
@@ -51,6 +52,7 @@ class DynamicsTerms:
     xd: np.ndarray
     d: dict[tuple[int, int], float]
     rotation: np.ndarray
+    planar: bool
 
     @property
     def drift(self) -> np.ndarray:
@@ -99,6 +101,7 @@ def compute_terms(robot: Robot, q, qd=None) -> DynamicsTerms:
         xd=J @ qd,
         d=virtual_determinants(robot, q),
         rotation=placement.rotation.copy(),
+        planar=robot.is_planar,
     )
 
 

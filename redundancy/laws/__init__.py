@@ -1,0 +1,63 @@
+"""The redundancy-resolution laws, one per module, and their registry.
+
+Adding a law: one module with a :class:`~redundancy.laws.base.Law` subclass
+and one line in ``LAWS``.
+"""
+
+from __future__ import annotations
+
+from ..exceptions import InvalidInput
+from .accel_min import AccelMin
+from .algebra import SingularityPolicy, TaskAlgebra
+from .balanced_accel import BalancedAccel
+from .balanced_velocity import BalancedVelocity
+from .base import Law, LawOutput
+from .torque_min import TorqueMin
+from .torque_min_damped import TorqueMinDamped
+from .velocity_min import VelocityMin
+from .weighted_torque_min import WeightedTorqueMin
+
+#: Registry: name -> law class, in the order tables show them.
+LAWS: dict[str, type[Law]] = {
+    law.name: law
+    for law in (
+        TorqueMin,
+        AccelMin,
+        VelocityMin,
+        BalancedVelocity,
+        BalancedAccel,
+        WeightedTorqueMin,
+        TorqueMinDamped,
+    )
+}
+
+
+def make_law(name: str, **params) -> Law:
+    """A law by registry name, with its parameters (e.g. ``alpha``, ``k``, ``kN``).
+
+    Raises:
+        InvalidInput: On an unknown name or a parameter the law does not take.
+    """
+    if name not in LAWS:
+        raise InvalidInput(f"unknown law {name!r}; available: {', '.join(LAWS)}")
+    try:
+        return LAWS[name](**params)
+    except TypeError as err:
+        raise InvalidInput(f"law {name!r}: {err}") from err
+
+
+__all__ = [
+    "LAWS",
+    "AccelMin",
+    "BalancedAccel",
+    "BalancedVelocity",
+    "Law",
+    "LawOutput",
+    "SingularityPolicy",
+    "TaskAlgebra",
+    "TorqueMin",
+    "TorqueMinDamped",
+    "VelocityMin",
+    "WeightedTorqueMin",
+    "make_law",
+]

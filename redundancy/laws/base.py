@@ -1,0 +1,75 @@
+"""The interface of a redundancy-resolution law.
+
+A law maps the dynamics terms at (q, qd) and a commanded task acceleration
+``xdd`` to a joint torque ``tau``. Every law here satisfies the torque-based
+task equation (4), ``Jt tau = x0dd + Jt b``, so the commanded task
+acceleration is realized exactly (to rounding) away from singularities.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+from ..dynamics import DynamicsTerms
+from ..exceptions import RedundancyError
+from .algebra import SingularityPolicy, TaskAlgebra
+
+
+@dataclass
+class LawOutput:
+    """What a law returns.
+
+    Attributes:
+        tau: Joint torques [N m], shape (n,).
+        qdd: The joint acceleration they imply, ``H^-1 (tau - b)`` [rad/s^2].
+        alpha: The weighting factor used (balanced laws), else None.
+    """
+
+    tau: np.ndarray
+    qdd: np.ndarray
+    alpha: float | None = None
+
+
+class Law:
+    """Base class of the laws: subclasses implement :meth:`torque`.
+
+    Args:
+        singularity: ``"raise"`` or ``"damped"``; see :mod:`redundancy.laws.algebra`.
+        threshold: Inverse condition number of J below which it counts as singular.
+        damping: Damped-least-squares factor at the singularity.
+    """
+
+    #: Registry name.
+    name: ClassVar[str] = ""
+    #: One line for tables and help.
+    summary: ClassVar[str] = ""
+
+    def __init__(self, singularity: str = "raise", threshold: float = 1e-3, damping: float = 0.05):
+        self.policy = SingularityPolicy(singularity, threshold, damping)
+
+    def __call__(self, terms: DynamicsTerms, xdd) -> LawOutput:
+        """Joint torque realizing the task acceleration ``xdd`` [m/s^2] at the state of ``terms``.
+
+        Raises:
+            InvalidInput: On an xdd of the wrong shape or not finite.
+            SingularJacobian: At a singular J with ``singularity="raise"``.
+            RedundancyError: If the result is not finite (never returned).
+        """
+        algebra = TaskAlgebra(terms, xdd, self.policy)
+        tau, alpha = self.torque(algebra)
+        qdd = algebra.forward_dynamics(tau)
+        if not (np.all(np.isfinite(tau)) and np.all(np.isfinite(qdd))):
+            raise RedundancyError(
+                f"law {self.name!r} produced a non-finite torque at q={terms.q}, qd={terms.qd}"
+            )
+        return LawOutput(tau=tau, qdd=qdd, alpha=alpha)
+
+    def torque(self, algebra: TaskAlgebra) -> tuple[np.ndarray, float | None]:
+        """The torque and the alpha used (None if the law has none)."""
+        raise NotImplementedError
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}()"

@@ -1,0 +1,40 @@
+"""Law 7: torque minimization with null-space damping (after Hsu, Hauser & Sastry 1989)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..exceptions import InvalidInput
+from .algebra import TaskAlgebra
+from .base import Law
+
+#: Default null-space damping gain [1/s].
+DEFAULT_KN = 5.0
+
+
+class TorqueMinDamped(Law):
+    """Eq. (5) with ``psi = -kN H qd``: ``tau = tau_T - kN (I - Jt+ Jt) H qd``.
+
+    The added torque lies in the null space of Jt, so eq. (4) still holds;
+    it damps the self-motion velocity that makes law 1 whip.
+
+    Args:
+        kN: Damping gain [1/s], default 5.
+        **kwargs: Singularity options of :class:`~redundancy.laws.base.Law`.
+    """
+
+    name = "torque_min_damped"
+    summary = "least ||tau|| + null-space damping -kN H qd"
+
+    def __init__(self, kN: float = DEFAULT_KN, **kwargs):
+        super().__init__(**kwargs)
+        if not (np.isfinite(kN) and kN >= 0):
+            raise InvalidInput(f"the damping gain kN must be finite and >= 0 [1/s]; got {kN}")
+        self.kN = float(kN)
+
+    def torque(self, algebra: TaskAlgebra):
+        t = algebra.terms
+        return algebra.tau_torque_min - self.kN * (algebra.Nt @ (t.H @ t.qd)), None
+
+    def __repr__(self) -> str:
+        return f"TorqueMinDamped(kN={self.kN})"

@@ -1,0 +1,54 @@
+"""Law 6: weighted torque minimization, least ``tau^T H^-k tau`` subject to eq. (4)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..exceptions import InvalidInput
+from .algebra import TaskAlgebra
+from .base import Law
+
+
+def _matrix_power(H: np.ndarray, p: float) -> np.ndarray:
+    w, V = np.linalg.eigh(H)
+    return (V * w**p) @ V.T
+
+
+class WeightedTorqueMin(Law):
+    """``tau = H^(k-1) J^T (J H^(k-2) J^T)^-1 (x0dd + Jt b)`` (MATH.md, law 6).
+
+    ``k = 0`` is law 1; ``k = 1`` (the default) the inverse-inertia weighted
+    law ``tau = J^T (J H^-1 J^T)^-1 (x0dd + J H^-1 b)``, which Hollerbach &
+    Suh also found unstable on long paths; ``k = 2`` minimizes ``||qdd + H^-1 b||``.
+
+    Args:
+        k: Exponent of the weight ``W = H^-k`` (any real).
+        **kwargs: Singularity options of :class:`~redundancy.laws.base.Law`.
+    """
+
+    name = "weighted_torque_min"
+    summary = "least tau^T H^-k tau (k = 1: inverse-inertia weighted)"
+
+    def __init__(self, k: float = 1.0, **kwargs):
+        super().__init__(**kwargs)
+        if not np.isfinite(k):
+            raise InvalidInput(f"the exponent k must be finite; got {k}")
+        self.k = float(k)
+
+    def torque(self, algebra: TaskAlgebra):
+        H, J = algebra.terms.H, algebra.terms.J
+        if self.k == 1.0:
+            left, middle = J.T, algebra.Jt @ J.T
+        else:
+            left = _matrix_power(H, self.k - 1.0) @ J.T
+            middle = J @ _matrix_power(H, self.k - 2.0) @ J.T
+        # (J H^(k-2) J^T) = A A^T with A = J H^(k/2 - 1): damp it as the Gram matrix of A.
+        if algebra.singular:
+            A = J @ _matrix_power(H, self.k / 2.0 - 1.0)
+            inverse = algebra._gram_inverse(A)
+        else:
+            inverse = np.linalg.inv(middle)
+        return left @ (inverse @ algebra.torque_rhs), None
+
+    def __repr__(self) -> str:
+        return f"WeightedTorqueMin(k={self.k})"
