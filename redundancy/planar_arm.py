@@ -39,7 +39,9 @@ def _translation(x: float, y: float = 0.0, z: float = 0.0) -> np.ndarray:
 
 def _cylinder_along_x(centre_x: float) -> np.ndarray:
     """Pose of a URDF cylinder (axis along its local z) lying along the link's x axis."""
-    pose = np.array([[0.0, 0.0, 1.0, 0.0], [0.0, 1.0, 0.0, 0.0], [-1.0, 0.0, 0.0, 0.0], [0, 0, 0, 1]])
+    pose = np.array(
+        [[0.0, 0.0, 1.0, 0.0], [0.0, 1.0, 0.0, 0.0], [-1.0, 0.0, 0.0, 0.0], [0, 0, 0, 1]]
+    )
     pose[0, 3] = centre_x
     return pose
 

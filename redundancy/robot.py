@@ -308,7 +308,14 @@ def _example_robot(name: str):
     }
     path = Path(loader.df_path)
     package_dir = str((Path(loader.model_path) / ".." / "..").resolve())
-    return path.read_text(), str(path), name, [package_dir], reference, EXAMPLE_ROBOT_FRAMES.get(name)
+    return (
+        path.read_text(),
+        str(path),
+        name,
+        [package_dir],
+        reference,
+        EXAMPLE_ROBOT_FRAMES.get(name),
+    )
 
 
 def _joint_angle(model: pin.Model, joint_id: int, q: np.ndarray) -> float:
@@ -330,7 +337,9 @@ def _build_geometry(model, xml, package_dirs, source, notes):
     geometries = []
     for kind in (pin.GeometryType.VISUAL, pin.GeometryType.COLLISION):
         try:
-            geometries.append(pin.buildGeomFromUrdfString(model, xml, kind, package_dirs=package_dirs))
+            geometries.append(
+                pin.buildGeomFromUrdfString(model, xml, kind, package_dirs=package_dirs)
+            )
         except (ValueError, RuntimeError) as err:
             notes.append(f"{kind.name.lower()} geometry not loaded ({err}); showing simple shapes")
             geometries.append(pin.GeometryModel())
@@ -371,7 +380,9 @@ def _reduce_to_chain(model, visual, collision, frame, reference):
     if not locked:
         return model, visual, collision, []
     names = [model.names[j] for j in locked]
-    reduced, (visual, collision) = pin.buildReducedModel(model, [visual, collision], locked, reference)
+    reduced, (visual, collision) = pin.buildReducedModel(
+        model, [visual, collision], locked, reference
+    )
     return reduced, visual, collision, names
 
 

@@ -1,0 +1,166 @@
+"""Fixed-step simulation of a law under resolved acceleration control (the paper's section 3).
+
+Each step of ``dt`` (5 ms by default): the dynamics terms at the current
+state, the commanded task acceleration (:mod:`redundancy.control`), the law's
+torque, held over the step (zero-order hold) while the forward dynamics is
+integrated (:mod:`redundancy.integrators`, RK4 by default). The run starts
+at rest and lasts the path's duration (the end of motion), then optionally
+``hold`` seconds more at the goal.
+
+A run diverges when its state stops being finite, when a joint speed exceeds
+``max_speed`` (default 100 rad/s), or when the law meets a singular Jacobian:
+it then stops cleanly and reports ``diverged`` with the time, never a NaN.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .control import ResolvedAcceleration
+from .exceptions import InvalidInput, SingularJacobian
+from .integrators import INTEGRATORS, step
+from .laws.base import Law
+from .metrics import Metrics, compute_metrics
+from .robot import Robot
+from .trajectories import StraightLine
+
+#: Joint speed [rad/s] beyond which a run counts as diverged.
+MAX_SPEED = 100.0
+
+
+@dataclass
+class SimulationResult:
+    """Time series and metrics of one run.
+
+    Attributes:
+        law: The law's registry name.
+        t: Sample times [s], shape (K,).
+        q, qd, qdd: Joint positions [rad], velocities [rad/s], accelerations [rad/s^2], (K, n).
+        tau: Joint torques [N m] commanded at each sample (held until the next), (K, n).
+        x: Task position of the end-effector [m], (K, p).
+        x_d: Desired task position [m], (K, p).
+        alpha: The law's alpha at each sample (NaN-free; None if the law has none), (K,) or None.
+        duration: The end of motion T [s].
+        dt: The step [s].
+        diverged: True if the run stopped early.
+        diverged_at: The time [s] it stopped, else None.
+        reason: Why it stopped, else "".
+        metrics: The run's metrics.
+    """
+
+    law: str
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    tau: np.ndarray
+    x: np.ndarray
+    x_d: np.ndarray
+    alpha: np.ndarray | None
+    duration: float
+    dt: float
+    diverged: bool = False
+    diverged_at: float | None = None
+    reason: str = ""
+    metrics: Metrics = field(default=None)
+
+
+def simulate(
+    robot: Robot,
+    law: Law,
+    path: StraightLine,
+    q0,
+    *,
+    dt: float = 0.005,
+    controller: ResolvedAcceleration | None = None,
+    integrator: str = "rk4",
+    hold: float = 0.0,
+    max_speed: float = MAX_SPEED,
+) -> SimulationResult:
+    """Simulate ``law`` tracking ``path`` from rest at ``q0``.
+
+    Args:
+        robot: The robot.
+        law: A law instance (:func:`redundancy.laws.make_law`).
+        path: The desired line; it should start at the frame position of q0.
+        q0: Start configuration [rad].
+        dt: Step [s], default 0.005.
+        controller: The resolved acceleration controller (Kp = 200, Kv = 30 by default).
+        integrator: ``"rk4"`` or ``"semi_implicit_euler"``.
+        hold: Time [s] simulated at the goal after the end of motion.
+        max_speed: Joint speed [rad/s] beyond which the run counts as diverged.
+
+    Returns:
+        The result, with its metrics.
+    """
+    if not (np.isfinite(dt) and dt > 0):
+        raise InvalidInput(f"dt must be positive [s]; got {dt}")
+    if not (np.isfinite(hold) and hold >= 0):
+        raise InvalidInput(f"hold must be >= 0 [s]; got {hold}")
+    if integrator not in INTEGRATORS:
+        raise InvalidInput(f"unknown integrator {integrator!r}; expected one of {INTEGRATORS}")
+    controller = controller or ResolvedAcceleration()
+    q, qd = robot.check_state(q0)
+    p = len(path.start)
+    rotation_d = None
+    if robot.task_dim > p:
+        rotation_d = robot.terms(q).rotation
+    steps = int(round((path.duration + hold) / dt))
+    end_step = int(round(path.duration / dt))
+    model, data = robot.model, robot.model.createData()
+    n = robot.nv
+    log = {key: np.zeros((steps + 1, n)) for key in ("q", "qd", "qdd", "tau")}
+    x = np.zeros((steps + 1, p))
+    x_d = np.zeros((steps + 1, p))
+    alpha = np.zeros(steps + 1)
+    has_alpha = False
+    diverged_at, reason = None, ""
+    k = 0
+    for k in range(steps + 1):
+        t = k * dt
+        try:
+            terms = robot.terms(q, qd)
+            x_ref, xd_ref, xdd_ref = path.sample(t)
+            out = law(terms, controller.command(terms, x_ref, xd_ref, xdd_ref, rotation_d))
+        except SingularJacobian as err:
+            diverged_at, reason = t, f"singular Jacobian ({err.measure:.2g} < {err.threshold:.2g})"
+            break
+        log["q"][k], log["qd"][k], log["qdd"][k], log["tau"][k] = q, qd, out.qdd, out.tau
+        x[k], x_d[k] = terms.x[:p], x_ref
+        if out.alpha is not None:
+            alpha[k], has_alpha = out.alpha, True
+        if k == steps:
+            break
+        q_next, qd_next = step(model, data, q, qd, out.tau, dt, integrator)
+        if not (np.all(np.isfinite(q_next)) and np.all(np.isfinite(qd_next))):
+            diverged_at, reason = t + dt, "non-finite state"
+            k += 1
+            break
+        if np.max(np.abs(qd_next)) > max_speed:
+            diverged_at, reason = t + dt, f"joint speed above {max_speed:g} rad/s"
+            k += 1
+            break
+        q, qd = q_next, qd_next
+    else:  # pragma: no cover - the loop always breaks at k == steps
+        pass
+    kept = k + 1 if diverged_at is None else k
+    result = SimulationResult(
+        law=law.name,
+        t=np.arange(kept) * dt,
+        q=log["q"][:kept],
+        qd=log["qd"][:kept],
+        qdd=log["qdd"][:kept],
+        tau=log["tau"][:kept],
+        x=x[:kept],
+        x_d=x_d[:kept],
+        alpha=alpha[:kept] if has_alpha else None,
+        duration=path.duration,
+        dt=dt,
+        diverged=diverged_at is not None,
+        diverged_at=diverged_at,
+        reason=reason,
+    )
+    result.metrics = compute_metrics(result, end_step)
+    return result
