@@ -1,1 +1,71 @@
-"""redundancy: dynamic redundancy resolution of robot manipulators."""
+"""redundancy: dynamic redundancy resolution of robot manipulators.
+
+Load a robot (:func:`load_robot`), evaluate its dynamics terms with Pinocchio
+(:func:`compute_terms`), resolve redundancy with a law (:func:`make_law`,
+``LAWS``), simulate it under resolved acceleration control
+(:func:`simulate`) and compare laws over a suite of paths
+(:func:`run_study`). The reference is S. Ma (1996), "A Balancing Technique
+to Stabilize Local Torque Optimization Solution of Redundant Manipulators".
+"""
+
+from .alpha import ConstantAlpha, DeterminantAlpha, SpatialDeterminantAlpha
+from .control import ResolvedAcceleration
+from .dynamics import DynamicsTerms, compute_terms, virtual_determinants
+from .exceptions import (
+    FrameNotFound,
+    InvalidInput,
+    MissingDependency,
+    RedundancyError,
+    RobotLoadError,
+    SimulationDiverged,
+    SingularJacobian,
+    UnknownRobot,
+    Unreachable,
+)
+from .laws import LAWS, Law, LawOutput, make_law
+from .metrics import Metrics
+from .planar_arm import planar_arm_urdf
+from .robot import Robot, available_robots, load_robot
+from .simulate import SimulationResult, simulate
+from .study import PathSpec, Run, run_study
+from .suites import SUITES, get_suite
+from .trajectories import StraightLine, line_from
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "ConstantAlpha",
+    "DeterminantAlpha",
+    "DynamicsTerms",
+    "FrameNotFound",
+    "InvalidInput",
+    "LAWS",
+    "Law",
+    "LawOutput",
+    "Metrics",
+    "MissingDependency",
+    "PathSpec",
+    "RedundancyError",
+    "ResolvedAcceleration",
+    "Robot",
+    "RobotLoadError",
+    "Run",
+    "SUITES",
+    "SimulationDiverged",
+    "SimulationResult",
+    "SingularJacobian",
+    "SpatialDeterminantAlpha",
+    "StraightLine",
+    "UnknownRobot",
+    "Unreachable",
+    "available_robots",
+    "compute_terms",
+    "get_suite",
+    "line_from",
+    "load_robot",
+    "make_law",
+    "planar_arm_urdf",
+    "run_study",
+    "simulate",
+    "virtual_determinants",
+]
