@@ -52,7 +52,9 @@ class SingularJacobian(RedundancyError):
         self.measure = float(measure)
         self.threshold = float(threshold)
         super().__init__(
-            f"task Jacobian is singular at q={np.array2string(self.q, precision=6)} rad: "
+            "task Jacobian is singular at q=["
+            + ", ".join(f"{v:.6g}" for v in self.q)
+            + f"] rad: "
             f"sigma_min/sigma_max = {self.measure:.3g} < {self.threshold:.3g}; "
             "move away from the singularity or use singularity='damped'"
         )

@@ -100,9 +100,11 @@ class TaskAlgebra:
         """``(M M^T + lambda^2 I)^-1``, lambda = 0 unless damped near a singularity."""
         gram = M @ M.T
         if self.singular:
-            ratio, sigma_max = inverse_condition(M)
-            ratio = min(ratio, self.ratio)
-            lam2 = (1.0 - (ratio / self.policy.threshold) ** 2) * (
+            # The schedule follows J's measure, the one that switched damping on, so that
+            # lambda vanishes at the threshold for every M (J, Jt = J H^-1, ...): M's own
+            # measure can be smaller than J's there, and lambda would jump.
+            _, sigma_max = inverse_condition(M)
+            lam2 = (1.0 - (self.ratio / self.policy.threshold) ** 2) * (
                 self.policy.damping * sigma_max
             ) ** 2
             gram = gram + lam2 * np.eye(len(gram))
