@@ -65,6 +65,7 @@ class Robot:
         urdf_xml: The URDF text the model was built from.
         package_dirs: Folders that resolve ``package://`` mesh paths.
         continuous_joints: Joints that were continuous in the URDF (unbounded revolute here).
+        locked_configuration: Joints off the chain and the values they are locked at [rad or m].
         notes: What the loader inferred, for the user to read.
     """
 
@@ -82,6 +83,7 @@ class Robot:
     urdf_xml: str
     package_dirs: list[str] = field(default_factory=list)
     continuous_joints: list[str] = field(default_factory=list)
+    locked_configuration: dict[str, float] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
 
     def __post_init__(self) -> None:
@@ -259,6 +261,10 @@ def load_robot(
         urdf_xml=checked.xml,
         package_dirs=package_dirs,
         continuous_joints=[j for j in checked.continuous_joints if j in joint_names],
+        locked_configuration={
+            jname: float(reference[full_model.joints[full_model.getJointId(jname)].idx_q])
+            for jname in locked
+        },
         notes=notes,
     )
 
@@ -433,7 +439,7 @@ def _planar_axis(model: pin.Model, frame: str) -> np.ndarray | None:
     pin.updateFramePlacements(model, data)
     axes = []
     for j in range(1, model.njoints):
-        jac = pin.getJointJacobian(model, data, j, pin.LOCAL_WORLD_ALIGNED)
+        jac = pin.getJointJacobian(model, data, j, pin.LOCAL_WORLD_ALIGNED).reshape(6, -1)
         axes.append(jac[3:, model.joints[j].idx_v])
     axis = axes[0] / np.linalg.norm(axes[0])
     if any(np.linalg.norm(np.cross(axis, a)) > PLANAR_TOLERANCE for a in axes):
@@ -449,6 +455,12 @@ def _planar_axis(model: pin.Model, frame: str) -> np.ndarray | None:
 def _task_rows(task: str, axis: np.ndarray | None, nv: int, source: str) -> np.ndarray:
     if task not in TASKS:
         raise InvalidInput(f"unknown task {task!r}; expected one of {', '.join(TASKS)}")
+    size = {"planar": 2, "position": 3, "pose": 6}[task]
+    if size > nv:
+        raise InvalidInput(
+            f"{source}: task {task!r} has dimension {size}, more than the {nv} joints; "
+            "a redundant arm needs fewer task rows than joints"
+        )
     if task == "planar":
         if axis is None:
             raise InvalidInput(
@@ -463,21 +475,38 @@ def _task_rows(task: str, axis: np.ndarray | None, nv: int, source: str) -> np.n
             )
         rows = np.array([i for i in range(3) if i != world[0]])
     else:
+        if axis is not None:
+            raise InvalidInput(
+                f"{source}: task {task!r} on a planar chain: its motion stays in the plane normal "
+                f"to {axis.tolist()}, so some task rows of J are always zero; use task 'planar'"
+            )
         rows = np.arange(3) if task == "position" else np.arange(6)
-    if len(rows) > nv:
-        raise InvalidInput(
-            f"{source}: task {task!r} has dimension {len(rows)}, more than the {nv} joints; "
-            "a redundant arm needs fewer task rows than joints"
-        )
     return rows
 
 
 def _home(model: pin.Model, full_model: pin.Model, reference: np.ndarray) -> np.ndarray:
+    """The reference posture on the chain, brought inside the joint limits.
+
+    A reference angle outside its limits is shifted by a multiple of 2 pi when
+    that lands inside (example-robot-data's kinova writes -pi/2 for a joint
+    limited to [0.33, 5.95] rad), else set to the middle of the limits (a
+    neutral 0 outside them, as Panda's joint 4 in a plain URDF).
+    """
     q = np.zeros(model.nv)
     for j in range(1, model.njoints):
         name = model.names[j]
         full = full_model.joints[full_model.getJointId(name)]
-        q[model.joints[j].idx_q] = reference[full.idx_q]
+        i = model.joints[j].idx_q
+        value, lower, upper = (
+            reference[full.idx_q],
+            model.lowerPositionLimit[i],
+            model.upperPositionLimit[i],
+        )
+        if not lower <= value <= upper:
+            wrapped = value + 2 * np.pi * np.ceil((lower - value) / (2 * np.pi))
+            revolute = "R" in model.joints[j].shortname()
+            value = wrapped if revolute and wrapped <= upper else 0.5 * (lower + upper)
+        q[i] = value
     return q
 
 
