@@ -192,3 +192,30 @@ def test_q_is_required(capsys):
         main(["inspect"])
     assert exit_info.value.code == 2
     assert "the following arguments are required: --q" in capsys.readouterr().err
+
+
+def test_xdd_adds_alpha_and_every_laws_torque(capsys):
+    from redundancy.laws import LAWS, make_law
+
+    q, qd, xdd = [-0.5, 1.5, 1.0], [0.3, -0.2, 0.1], [0.5, 0.2]
+    report = run_json(capsys, f"--q={','.join(map(str, q))}", "--qd=0.3,-0.2,0.1", "--xdd=0.5,0.2")
+    terms = compute_terms(load_robot(), q, qd)
+    assert set(report["tau"]) == set(LAWS)
+    for name, tau in report["tau"].items():
+        assert_close(tau, make_law(name)(terms, xdd).tau, tol=1e-12, what=name)
+    expected_alpha = 1 - 0.002 * min(abs(np.sin(1.5)), abs(np.sin(1.0)), abs(np.sin(2.5)))
+    assert report["alpha"] == pytest.approx(expected_alpha, abs=1e-14)
+    assert report["xdd"] == xdd
+
+
+def test_xdd_at_a_singularity_errors_or_damps(capsys):
+    status = main(["inspect", "--q=0.3,0,0", "--xdd=1,1", "--json"])
+    assert status == 2
+    assert "task Jacobian is singular at q=[0.3, 0, 0] rad" in capsys.readouterr().err
+    report = run_json(capsys, "--q=0.3,0,0", "--xdd=1,1", "--singularity", "damped")
+    assert all(np.all(np.isfinite(tau)) for tau in report["tau"].values())
+
+
+def test_xdd_of_the_wrong_size(capsys):
+    assert main(["inspect", "--q=0.1,0.2,0.3", "--xdd=1,1,1"]) == 2
+    assert "xdd must have 2 entries" in capsys.readouterr().err

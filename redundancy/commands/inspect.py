@@ -15,9 +15,14 @@ and ``"12"`` never collide) [m^2]; ``null`` for a non-planar chain, where
 the paper defines no determinants. Entries of prismatic joints are in m,
 m/s and N instead of rad, rad/s and N m.
 
-The report is a dict built by :func:`terms_report`; other options (law
-torques for a commanded ``xdd``) add keys to it before it is printed, and
-:func:`format_report` prints any key it is given.
+With ``--xdd=XDD`` (a commanded task acceleration [m/s^2]) the report also
+has ``alpha``, the weight of the balanced laws' default policy (the paper's
+eq. 11 on planar chains, the toolkit's generalization on spatial arms), and
+``tau``, an object mapping every registered law (default parameters) to its
+joint torques [N m] (:func:`law_torques`).
+
+The report is a dict built by :func:`terms_report`; :func:`format_report`
+prints any key it is given.
 """
 
 from __future__ import annotations
@@ -44,6 +49,9 @@ LABELS = {
     "x": ("task position", "[m]"),
     "xd": ("task velocity J qd", "[m/s]"),
     "d": ("virtual 2-DOF determinants (eq. 11)", "[m^2]"),
+    "xdd": ("commanded task acceleration", "[m/s^2]"),
+    "alpha": ("weight of the balanced laws (default policy)", ""),
+    "tau": ("joint torques of every law", "[N m]"),
 }
 
 #: Keys of the report that describe the robot rather than hold a term.
@@ -76,6 +84,18 @@ def add_parser(subparsers, name: str = "inspect") -> argparse.ArgumentParser:
         help="joint velocities, comma-separated [rad/s; deg/s with --deg] (default: zeros)",
     )
     parser.add_argument(
+        "--xdd",
+        metavar="XDD",
+        help="commanded task acceleration, comma-separated [m/s^2]: adds alpha and every "
+        "law's torque",
+    )
+    parser.add_argument(
+        "--singularity",
+        choices=("raise", "damped"),
+        default="raise",
+        help="at a singular J: stop with an error (default) or use damped least squares",
+    )
+    parser.add_argument(
         "--deg", action="store_true", help="read --q in deg and --qd in deg/s (output in rad)"
     )
     parser.add_argument(
@@ -97,6 +117,9 @@ def run(args: argparse.Namespace) -> int:
     robot = robot_from_args(args)
     terms = compute_terms(robot, q, qd)
     report = terms_report(robot, terms)
+    xdd = parse_vector(args.xdd, "xdd")
+    if xdd is not None:
+        report.update(law_torques(terms, xdd, args.singularity))
     if args.json:
         print(json.dumps(report))
     else:
@@ -115,6 +138,23 @@ def terms_report(robot: Robot, terms: DynamicsTerms) -> dict:
         else None
     )
     return report
+
+
+def law_torques(terms: DynamicsTerms, xdd: np.ndarray, singularity: str = "raise") -> dict:
+    """``xdd``, ``alpha`` and ``tau`` (law name -> torques [N m]) for every registered law.
+
+    Raises:
+        InvalidInput: On an xdd of the wrong size.
+        SingularJacobian: At a singular configuration (laws use ``singularity="raise"``).
+    """
+    from ..laws import LAWS, make_law
+
+    outputs = {name: make_law(name, singularity=singularity)(terms, xdd) for name in LAWS}
+    return {
+        "xdd": [float(v) for v in xdd],
+        "alpha": outputs["balanced_velocity"].alpha,
+        "tau": {name: out.tau.tolist() for name, out in outputs.items()},
+    }
 
 
 def pair_key(i: int, j: int) -> str:
@@ -137,6 +177,14 @@ def format_report(robot: Robot, report: dict) -> str:
         title = " ".join(part for part in (f"{key}:", description, unit) if part)
         if key == "d":
             lines.append(f"{title}\n  {_format_determinants(value)}")
+            continue
+        if isinstance(value, dict):
+            width = max(len(name) for name in value)
+            rows = [
+                f"  {name:<{width}}  {np.array2string(np.asarray(v), precision=6)}"
+                for name, v in value.items()
+            ]
+            lines.append(title + "\n" + "\n".join(rows))
             continue
         array = np.asarray(value, dtype=float) + 0.0  # + 0.0 prints -0.0 as 0.0
         text = np.array2string(array, precision=6, suppress_small=True, max_line_width=98)
