@@ -1,0 +1,128 @@
+"""Franka Panda (7 joints) from example-robot-data: every law compared on 3D lines.
+
+Panda is loaded by name, its URDF saved to ``--out``, and loaded back from
+that file as a user's URDF would be (the fingers are a second branch, so the
+end-effector frame is named and the fingers are locked). Both models agree:
+the same inertia matrix, and yourdfpy's forward kinematics matches
+Pinocchio's. The laws then run on lines of the Panda suite
+(``redundancy.suites_spatial.PANDA_SUITE``) with gravity, for the
+``position`` task (x, y, z) or the ``pose`` task (the orientation held by
+resolved acceleration on log3 of its error). alpha is the toolkit's spatial
+generalization of eq. (11) (``SpatialDeterminantAlpha``: Panda is not planar).
+
+Torque minimization whips on Panda as on the paper's arm; the table shows
+it, with the share of each run beyond the URDF's joint limits. Written to
+``--out``: ``panda.urdf``, ``results.json`` and ``qd2.png``::
+
+    python examples/panda.py --out results/panda --task pose
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+
+from redundancy.fk_check import check_forward_kinematics
+from redundancy.laws import LAWS, make_law
+from redundancy.limits import format_limit_violations, limit_violations
+from redundancy.robot import TASKS, load_robot
+from redundancy.study import run_study
+from redundancy.suites_spatial import PANDA_SUITE
+
+#: Lines of the suite run by default (all: --paths with every name).
+DEFAULT_PATHS = ("forward", "left", "down")
+
+
+def print_table(robot, runs) -> None:
+    """One line per run: tracking, the paper's metrics, the share beyond the URDF's limits."""
+    print(
+        f"{'path':9s} {'law':20s} {'max_err':>9s} {'end_qd2':>9s} {'max_qd2':>9s} "
+        f"{'int_tau2':>9s}  limits beyond (largest |tau|/effort)"
+    )
+    print(f"{'':9s} {'':20s} {'[mm]':>9s} {'[rad2/s2]':>9s} {'[rad2/s2]':>9s} {'[N2m2s]':>9s}")
+    for run in runs:
+        m = run.result.metrics
+        status = f"  diverged at {m.diverged_at:.2f} s" if m.diverged else ""
+        print(
+            f"{run.path.name:9s} {run.result.law:20s} {1e3 * m.max_err:9.3f} {m.end_qd2:9.2e} "
+            f"{m.max_qd2:9.2e} {m.int_tau2:9.2e}  "
+            f"{format_limit_violations(limit_violations(robot, run.result))}{status}"
+        )
+
+
+def plot_qd2(runs, path_name: str, out: Path) -> Path:
+    """sum qd_i^2 over time [rad^2/s^2] of every law on one path (log scale)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for run in runs:
+        if run.path.name == path_name:
+            ax.semilogy(run.result.t, np.sum(run.result.qd**2, axis=1), label=run.result.law)
+    ax.set_ylim(bottom=1e-4)  # the runs start at rest: qd = 0 is off the log scale
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("sum qd_i^2 [rad^2/s^2]")
+    ax.set_title(f"Panda, {path_name}: joint velocities")
+    ax.legend(fontsize=8)
+    path = out / "qd2.png"
+    fig.savefig(path, dpi=100, bbox_inches="tight")
+    plt.close(fig)
+    return path
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--out", type=Path, default=Path("panda_output"), help="output folder")
+    parser.add_argument(
+        "--task", choices=TASKS[1:], default="position", help="task (default: position)"
+    )
+    parser.add_argument(
+        "--paths",
+        nargs="+",
+        choices=[spec.name for spec in PANDA_SUITE],
+        default=list(DEFAULT_PATHS),
+        help=f"lines of the Panda suite (default: {' '.join(DEFAULT_PATHS)})",
+    )
+    args = parser.parse_args(argv)
+    args.out.mkdir(parents=True, exist_ok=True)
+
+    by_name = load_robot("panda", task=args.task)
+    urdf_path = args.out / "panda.urdf"
+    urdf_path.write_text(by_name.urdf_xml)
+    print(f"wrote {urdf_path}")
+    robot = load_robot(
+        urdf=urdf_path, frame=by_name.frame, task=args.task, package_dirs=by_name.package_dirs
+    )
+    print(robot.describe())
+    for note in robot.notes:
+        print(f"note: {note}")
+    q = by_name.q_home
+    gap = np.abs(robot.terms(q).H - by_name.terms(q).H).max()
+    # The fingers are locked where each loader puts them: example-robot-data's
+    # reference posture opens one by 1 mm, a plain file leaves them at 0.
+    print(
+        f"file and example-robot-data models: inertia matrices equal to {gap:.1e} kg m^2 "
+        f"(fingers locked at {robot.locked_configuration} and {by_name.locked_configuration} m)"
+    )
+    print(f"yourdfpy and Pinocchio agree to {check_forward_kinematics(robot):.1e}")
+
+    suite = [spec for spec in PANDA_SUITE if spec.name in args.paths]
+    runs = run_study(robot, suite, {name: make_law(name) for name in LAWS})
+    print_table(robot, runs)
+    rows = [
+        {**run.as_row(), "limit_violations": limit_violations(robot, run.result)} for run in runs
+    ]
+    results = args.out / "results.json"
+    results.write_text(json.dumps({"robot": robot.describe(), "runs": rows}, indent=1))
+    print(f"wrote {results}")
+    print(f"wrote {plot_qd2(runs, suite[0].name, args.out)}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
