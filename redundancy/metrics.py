@@ -8,6 +8,9 @@
 - ``max_tau2``: the maximum of ``sum_i tau_i^2`` [N^2 m^2].
 - ``max_err``: the largest task-position error ``|x - x_d|`` [m].
 - ``diverged``, ``diverged_at`` [s].
+
+A run *whips* when its ``max_qd2`` reaches :data:`WHIP_THRESHOLD`
+(``Metrics.whipped``).
 """
 
 from __future__ import annotations
@@ -15,6 +18,15 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 
 import numpy as np
+
+#: ``max_qd2`` [rad^2/s^2] from which a run counts as whipping: a joint-speed
+#: norm of about 4.5 rad/s. Chosen from the runs seen on the paper's arm
+#: (Kp = 200, Kv = 30, dt = 5 ms, RK4): on some 150 lines from five start
+#: postures ``balanced_velocity`` stayed below 9 (below 2.2 on the ``paper``
+#: suite), while torque minimization's whips reached 20 to 1e4. On the suite,
+#: every run of every law below the threshold tracks its line within 0.2 mm;
+#: whipping runs miss it by up to 11 mm (200 mm when they diverge).
+WHIP_THRESHOLD = 20.0
 
 
 @dataclass
@@ -28,6 +40,11 @@ class Metrics:
     max_err: float
     diverged: bool
     diverged_at: float | None
+
+    @property
+    def whipped(self) -> bool:
+        """True if ``max_qd2`` reached :data:`WHIP_THRESHOLD`."""
+        return self.max_qd2 >= WHIP_THRESHOLD
 
     def as_dict(self) -> dict:
         """Plain dict for JSON and tables."""

@@ -8,8 +8,10 @@ at rest and lasts the path's duration (the end of motion), then optionally
 ``hold`` seconds more at the goal.
 
 A run diverges when its state stops being finite, when a joint speed exceeds
-``max_speed`` (default 100 rad/s), or when the law meets a singular Jacobian:
+``max_speed`` (default 100 rad/s), when a torque exceeds :data:`MAX_TORQUE`,
+or when the law meets a singular Jacobian (or returns a non-finite torque):
 it then stops cleanly and reports ``diverged`` with the time, never a NaN.
+The samples kept are those before the failure, so every metric stays finite.
 """
 
 from __future__ import annotations
@@ -19,7 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .control import ResolvedAcceleration
-from .exceptions import InvalidInput, SingularJacobian
+from .exceptions import InvalidInput, RedundancyError, SingularJacobian
 from .integrators import INTEGRATORS, step
 from .laws.base import Law
 from .metrics import Metrics, compute_metrics
@@ -28,6 +30,11 @@ from .trajectories import StraightLine
 
 #: Joint speed [rad/s] beyond which a run counts as diverged.
 MAX_SPEED = 100.0
+
+#: Joint torque [N m] beyond which a run counts as diverged: far above any
+#: physical arm, low enough that squares and time integrals of torques stay
+#: finite (no overflow, so no inf or NaN reaches the metrics).
+MAX_TORQUE = 1e100
 
 
 @dataclass
@@ -78,6 +85,7 @@ def simulate(
     integrator: str = "rk4",
     hold: float = 0.0,
     max_speed: float = MAX_SPEED,
+    fast: bool = False,
 ) -> SimulationResult:
     """Simulate ``law`` tracking ``path`` from rest at ``q0``.
 
@@ -91,24 +99,35 @@ def simulate(
         integrator: ``"rk4"`` or ``"semi_implicit_euler"``.
         hold: Time [s] simulated at the goal after the end of motion.
         max_speed: Joint speed [rad/s] beyond which the run counts as diverged.
+        fast: Run the compiled loop of :mod:`redundancy.fast_step` (needs numba):
+            the same result to rounding; what it does not handle runs here.
 
     Returns:
         The result, with its metrics.
     """
+    if fast:
+        from .fast_step import simulate_fast
+
+        options = dict(controller=controller, integrator=integrator, hold=hold)
+        return simulate_fast(robot, law, path, q0, dt=dt, max_speed=max_speed, **options)
     if not (np.isfinite(dt) and dt > 0):
         raise InvalidInput(f"dt must be positive [s]; got {dt}")
     if not (np.isfinite(hold) and hold >= 0):
         raise InvalidInput(f"hold must be >= 0 [s]; got {hold}")
     if integrator not in INTEGRATORS:
         raise InvalidInput(f"unknown integrator {integrator!r}; expected one of {INTEGRATORS}")
+    if not (max_speed > 0):
+        raise InvalidInput(f"max_speed must be positive [rad/s]; got {max_speed}")
     controller = controller or ResolvedAcceleration()
     q, qd = robot.check_state(q0)
     p = len(path.start)
     rotation_d = None
     if robot.task_dim > p:
         rotation_d = robot.terms(q).rotation
-    steps = int(round((path.duration + hold) / dt))
-    end_step = int(round(path.duration / dt))
+    # The end of motion is the first sample at or after T (a sample before T
+    # would still see the reference moving); 1e-9 absorbs rounding of T / dt.
+    end_step = int(np.ceil(path.duration / dt - 1e-9))
+    steps = max(end_step, int(np.ceil((path.duration + hold) / dt - 1e-9)))
     model, data = robot.model, robot.model.createData()
     n = robot.nv
     log = {key: np.zeros((steps + 1, n)) for key in ("q", "qd", "qdd", "tau")}
@@ -127,6 +146,14 @@ def simulate(
         except SingularJacobian as err:
             diverged_at, reason = t, f"singular Jacobian ({err.measure:.2g} < {err.threshold:.2g})"
             break
+        except InvalidInput:
+            raise
+        except RedundancyError as err:  # a law's non-finite torque: stop, never crash
+            diverged_at, reason = t, str(err)
+            break
+        if np.max(np.abs(out.tau)) > MAX_TORQUE:
+            diverged_at, reason = t, f"joint torque above {MAX_TORQUE:g} N m"
+            break
         log["q"][k], log["qd"][k], log["qdd"][k], log["tau"][k] = q, qd, out.qdd, out.tau
         x[k], x_d[k] = terms.x[:p], x_ref
         if out.alpha is not None:
@@ -143,8 +170,6 @@ def simulate(
             k += 1
             break
         q, qd = q_next, qd_next
-    else:  # pragma: no cover - the loop always breaks at k == steps
-        pass
     kept = k + 1 if diverged_at is None else k
     result = SimulationResult(
         law=law.name,

@@ -81,7 +81,8 @@ def run_study(
         robot: The robot.
         paths: The paths.
         laws: Law instances by name.
-        dt, controller, integrator, hold: Simulation settings (:func:`redundancy.simulate.simulate`).
+        dt, controller, integrator, hold: Simulation settings
+            (:func:`redundancy.simulate.simulate`).
         progress: Show a progress bar on stderr.
 
     Returns:
@@ -99,6 +100,8 @@ def run_study(
         bar = tqdm(total=len(jobs), file=sys.stderr, unit="run", leave=False)
     runs = []
     for spec, line, law in jobs:
+        if bar is not None:
+            bar.set_postfix_str(f"{spec.name} / {law.name}")  # the run in progress
         result = simulate(
             robot,
             law,
@@ -111,7 +114,6 @@ def run_study(
         )
         runs.append(Run(spec, line, result))
         if bar is not None:
-            bar.set_postfix_str(f"{spec.name} / {law.name}")
             bar.update()
     if bar is not None:
         bar.close()

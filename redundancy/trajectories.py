@@ -44,7 +44,8 @@ class StraightLine:
         goal = np.asarray(self.goal, dtype=float)
         if start.shape != goal.shape or start.ndim != 1:
             raise InvalidInput(
-                f"start and goal must be vectors of the same size; got {start.shape} and {goal.shape}"
+                "start and goal must be vectors of the same size; "
+                f"got {start.shape} and {goal.shape}"
             )
         if not (np.all(np.isfinite(start)) and np.all(np.isfinite(goal))):
             raise InvalidInput(f"start and goal must be finite; got {start} and {goal}")
@@ -75,9 +76,16 @@ class StraightLine:
         return float(np.sqrt(10.0 * self.length / (np.sqrt(3.0) * self.accel)))
 
     def arc(self, t: float) -> tuple[float, float, float]:
-        """Distance along the line [m], its rate [m/s] and acceleration [m/s^2] at time t [s]."""
+        """Distance along the line [m], its rate [m/s] and acceleration [m/s^2] at time t [s].
+
+        The bang-bang acceleration jumps at 0, T/2 and T; at each jump the
+        value returned is the one that follows it (right-continuous), because
+        a controller sampling at t holds its command over [t, t + dt]. So
+        ``arc(0)`` gives the acceleration ``a`` of the first half, not the
+        rest before it (that would drop the feed-forward of the first step).
+        """
         T, L = self.duration, self.length
-        if t <= 0.0:
+        if t < 0.0:
             return 0.0, 0.0, 0.0
         if t >= T:
             return L, 0.0, 0.0
@@ -165,8 +173,9 @@ def check_reachable(robot: Robot, q0, path: StraightLine, margin: float = REACH_
         distance = np.linalg.norm(point - base)
         if distance > outer_bound or distance < inner_bound:
             raise Unreachable(
-                f"the line from {np.round(path.start, 4).tolist()} to {np.round(path.goal, 4).tolist()} m "
-                f"leaves the workspace at {np.round(point, 4).tolist()} m: its distance from joint 1 is "
+                f"the line from {np.round(path.start, 4).tolist()} to "
+                f"{np.round(path.goal, 4).tolist()} m leaves the workspace at "
+                f"{np.round(point, 4).tolist()} m: its distance from joint 1 is "
                 f"{distance:.4f} m, outside [{inner_bound:.4f}, {outer_bound:.4f}] m "
                 f"(reach {reach:.4f} m less a {margin:.0%} margin)"
             )
