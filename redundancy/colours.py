@@ -12,7 +12,7 @@ import colorsys
 import zlib
 from collections.abc import Iterable
 
-#: Palette, RGB in [0, 1], in order of preference: hues about 30 degrees or more apart.
+#: Palette, RGB in [0, 1], in order of preference: hues 25 degrees or more apart.
 PALETTE: tuple[tuple[float, float, float], ...] = (
     (0.90, 0.30, 0.10),  # vermilion, hue 13
     (0.10, 0.35, 0.90),  # blue, hue 224
@@ -21,18 +21,18 @@ PALETTE: tuple[tuple[float, float, float], ...] = (
     (0.95, 0.65, 0.05),  # amber, hue 40
     (0.05, 0.70, 0.80),  # cyan, hue 186
     (0.90, 0.15, 0.60),  # magenta, hue 324
-    (0.55, 0.55, 0.05),  # olive, hue 60
+    (0.50, 0.75, 0.05),  # lime, hue 81
 )
 
-#: Fixed colours of the toolkit's laws (registry names), indices into PALETTE.
+#: Fixed colours of the toolkit's laws (names of ``redundancy.laws.LAWS``), indices into PALETTE.
 LAW_COLOUR_INDEX: dict[str, int] = {
-    "torque": 0,
-    "velocity": 1,
-    "balanced": 2,
-    "acceleration_balanced": 3,
-    "acceleration": 4,
-    "damped_torque": 5,
-    "weighted_torque": 6,
+    "torque_min": 0,
+    "velocity_min": 1,
+    "balanced_velocity": 2,
+    "balanced_accel": 3,
+    "accel_min": 4,
+    "torque_min_damped": 5,
+    "weighted_torque_min": 6,
 }
 
 #: Colour [RGB in 0..1] of the desired path and other neutral elements.

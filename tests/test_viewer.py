@@ -1,0 +1,397 @@
+"""The browser viewer: pages checked by their pixels in headless Chromium, the live server.
+
+The screenshots need Chromium (``apt-get install chromium``); without it these
+tests fail, they do not skip.
+"""
+
+from __future__ import annotations
+
+import base64
+import re
+import sys
+import urllib.request
+
+import numpy as np
+import psutil
+import pytest
+import umsgpack
+from lxml import etree
+from matplotlib.colors import rgb_to_hsv
+from PIL import Image
+
+from redundancy import browser, colours
+from redundancy.browser import BrowserNotFound, screenshot
+from redundancy.exceptions import InvalidInput, MissingDependency, RedundancyError
+from redundancy.planar_arm import planar_arm_urdf
+from redundancy.robot import load_robot
+from redundancy.viewer import LiveViewer, export_html, watch
+
+DT = 0.04
+FRAMES = 50
+
+#: Rows at the top of a screenshot left out of colour counts: the page's legend
+#: shows the law colours too, and the 3D scene is what is under test.
+LEGEND_ROWS = 130
+
+#: Pixels of one law's colour that a drawn arm gives at least (thin planar
+#: links give about 4000, Panda's meshes over 25000, at 800 x 600).
+MIN_LAW_PIXELS = 1000
+
+
+def motion(q0, dq, frames: int = FRAMES) -> np.ndarray:
+    """q(t) = q0 + s(t) dq with a smooth 0 -> 1 ramp s, shape (frames, n)."""
+    t = np.linspace(0.0, 1.0, frames)
+    s = 3 * t**2 - 2 * t**3
+    return np.asarray(q0) + s[:, None] * np.asarray(dq)
+
+
+def straight_path(start, direction, length: float = 1.0, points: int = 40) -> np.ndarray:
+    return np.asarray(start) + np.linspace(0.0, length, points)[:, None] * np.asarray(direction)
+
+
+@pytest.fixture(scope="module")
+def arm():
+    return load_robot()
+
+
+@pytest.fixture(scope="module")
+def panda():
+    return load_robot("panda")
+
+
+@pytest.fixture(scope="module")
+def arm_motions(arm):
+    q0 = np.deg2rad([-30.0, 90.0, 60.0])
+    return {
+        "torque_min": motion(q0, [0.6, -0.8, 0.5]),
+        "balanced_velocity": motion(q0, [0.3, -0.4, -0.5]),
+    }
+
+
+@pytest.fixture(scope="module")
+def arm_path(arm):
+    start = arm.joint_positions(np.deg2rad([-30.0, 90.0, 60.0]))[-1]
+    return straight_path(start, [-1.0, 0.0, 0.0])
+
+
+def scene_hsv(png) -> np.ndarray:
+    """HSV of a screenshot's pixels below the legend, shape (H, W, 3), in [0, 1]."""
+    with Image.open(png) as image:
+        rgb = np.asarray(image.convert("RGB"), dtype=float) / 255.0
+    return rgb_to_hsv(rgb[LEGEND_ROWS:])
+
+
+def law_pixels(png, rgb, hue_tolerance: float = 12.0) -> np.ndarray:
+    """Mask of the scene's pixels (below the legend) of the hue of ``rgb``, whatever the shading."""
+    hsv = scene_hsv(png)
+    saturated = (hsv[..., 1] > 0.35) & (hsv[..., 2] > 0.2)
+    distance = np.abs((360.0 * hsv[..., 0] - colours.hue(rgb) + 180.0) % 360.0 - 180.0)
+    return saturated & (distance < hue_tolerance)
+
+
+def coloured_pixels(png) -> int:
+    """Saturated pixels of the scene: the background, floor, path and labels are grey or black."""
+    hsv = scene_hsv(png)
+    return int(((hsv[..., 1] > 0.35) & (hsv[..., 2] > 0.2)).sum())
+
+
+def mean_column(mask: np.ndarray) -> float:
+    return float(np.nonzero(mask)[1].mean())
+
+
+def scene_commands(page: str) -> list[dict]:
+    """The meshcat commands embedded (base64 msgpack) in a page, in order."""
+    commands = []
+    for blob in re.findall(r"[A-Za-z0-9+/]{64,}={0,2}", page):
+        try:
+            command = umsgpack.unpackb(base64.b64decode(blob))
+        except Exception:  # not a command: some other base64 text in the page
+            continue
+        if isinstance(command, dict) and "type" in command:
+            commands.append(command)
+    return commands
+
+
+def scene_paths(page: str) -> set[str]:
+    """Node paths of the meshcat commands embedded in a page."""
+    return {command["path"] for command in scene_commands(page) if "path" in command}
+
+
+def node_position(page: str, path: str) -> np.ndarray:
+    """Translation [m] of the last transform a page sets on a node."""
+    matrices = [
+        c["matrix"]
+        for c in scene_commands(page)
+        if c["type"] == "set_transform" and c["path"] == path
+    ]
+    return np.reshape(matrices[-1], (4, 4)).T[:3, 3]
+
+
+def our_meshcat_servers() -> list[psutil.Process]:
+    """meshcat servers started by this test process (others' servers are not ours to judge)."""
+    found = []
+    for child in psutil.Process().children(recursive=True):
+        try:
+            if any("meshcat" in part for part in child.cmdline()) and child.is_running():
+                if child.status() != psutil.STATUS_ZOMBIE:
+                    found.append(child)
+        except psutil.NoSuchProcess:
+            pass
+    return found
+
+
+# --------------------------------------------------------------------------- colours
+
+
+def test_law_colours_are_fixed_distinct_and_saturated():
+    known = list(colours.LAW_COLOUR_INDEX)
+    assigned = [colours.law_colour(name) for name in known]
+    assert len(set(assigned)) == len(known)
+    assert (
+        colours.law_colour("torque_min") == colours.PALETTE[colours.LAW_COLOUR_INDEX["torque_min"]]
+    )
+    hues = sorted(colours.hue(c) for c in colours.PALETTE)
+    gaps = np.diff(hues + [hues[0] + 360.0])
+    assert gaps.min() >= 25.0
+    for rgb in colours.PALETTE:
+        assert rgb_to_hsv(np.array(rgb))[1] > 0.75
+
+
+def test_every_law_of_the_registry_has_its_own_colour():
+    from redundancy.laws import LAWS
+
+    assert set(colours.LAW_COLOUR_INDEX) <= set(LAWS)
+    chosen = colours.law_colours(LAWS)
+    assert len(set(chosen.values())) == len(LAWS)
+
+
+def test_unknown_law_colours_are_stable_and_kept_apart():
+    assert colours.law_colour("my_law") == colours.law_colour("my_law")
+    names = ["torque_min", "velocity_min"] + [f"law{k}" for k in range(6)]
+    chosen = colours.law_colours(names)
+    assert list(chosen) == names
+    assert len(set(chosen.values())) == len(names) == len(colours.PALETTE)
+    assert chosen["torque_min"] == colours.law_colour("torque_min")
+    assert colours.hex_colour((1.0, 0.5, 0.0)) == "#ff8000"
+
+
+# --------------------------------------------------------------------------- static pages
+
+
+def test_page_of_the_planar_arm_shows_each_law_in_its_colour(tmp_path, arm, arm_motions, arm_path):
+    page_file = tmp_path / "arm.html"
+    page = export_html(arm, arm_motions, DT, arm_path, file=page_file)
+    assert page_file.read_text(encoding="utf-8") == page
+    # Self-contained: the viewer's script is inline, nothing is fetched from a server.
+    assert re.search(r"<script[^>]*\bsrc=", page) is None
+    assert "redundancy-legend" in page and "torque_min" in page and "balanced_velocity" in page
+    assert colours.hex_colour(colours.law_colour("torque_min")) in page
+    paths = scene_paths(page)
+    assert {"/meshcat/arm_torque_min", "/meshcat/arm_balanced_velocity"} <= paths
+    assert "/meshcat/arm_torque_min/path/line" in paths
+
+    png = screenshot(page_file, tmp_path / "arm.png")
+    with Image.open(png) as image:
+        assert image.size == (800, 600)
+    torque = law_pixels(png, colours.law_colour("torque_min"))
+    balanced = law_pixels(png, colours.law_colour("balanced_velocity"))
+    assert torque.sum() > MIN_LAW_PIXELS
+    assert balanced.sum() > MIN_LAW_PIXELS
+    # Side by side in the order given: torque on the left.
+    assert mean_column(torque) < 400 < mean_column(balanced)
+    # A law not in the page is not drawn: the hue test tells colours apart.
+    assert law_pixels(png, colours.law_colour("velocity_min")).sum() < 50
+
+
+def test_page_of_panda_shows_its_meshes_recoloured(tmp_path, panda):
+    dq = np.array([0.5, 0.3, 0.0, 0.4, 0.0, -0.3, 0.0])
+    motions = {"torque_min": motion(panda.q_home, dq), "velocity_min": motion(panda.q_home, -dq)}
+    path = np.array([panda.joint_positions(q)[-1] for q in motions["torque_min"]])
+    page_file = tmp_path / "panda.html"
+    page = export_html(panda, motions, DT, path, file=page_file)
+    paths = scene_paths(page)
+    # The meshes (package:// in the URDF) were resolved and sent, one per link and copy.
+    assert "/meshcat/arm_torque_min/visuals/panda_link4_0" in paths
+    assert "/meshcat/arm_velocity_min/visuals/panda_hand_0" in paths
+
+    png = screenshot(page_file, tmp_path / "panda.png")
+    torque = law_pixels(png, colours.law_colour("torque_min"))
+    velocity = law_pixels(png, colours.law_colour("velocity_min"))
+    # Meshes fill much more of the picture than the planar arm's thin links.
+    assert torque.sum() > 5 * MIN_LAW_PIXELS
+    assert velocity.sum() > 5 * MIN_LAW_PIXELS
+    assert mean_column(torque) < 400 < mean_column(velocity)
+    assert law_pixels(png, colours.law_colour("balanced_velocity")).sum() < 50
+
+
+def test_robot_without_visual_geometry_is_drawn_as_a_stick_figure(tmp_path):
+    root = etree.fromstring(planar_arm_urdf([1.0, 0.8, 0.6], [5.0, 4.0, 3.0]).encode())
+    for visual in list(root.iter("visual")):
+        visual.getparent().remove(visual)
+    robot = load_robot(urdf=etree.tostring(root, encoding="unicode"))
+    assert robot.visual_model.ngeoms == 0
+    page_file = tmp_path / "bare.html"
+    page = export_html(
+        robot, {"velocity_min": motion([0.3, 0.9, 0.6], [0.5, -0.5, 0.4])}, DT, file=page_file
+    )
+    assert "/meshcat/arm_velocity_min/visuals/link1" in scene_paths(page)
+
+    png = screenshot(page_file, tmp_path / "bare.png")
+    assert coloured_pixels(png) > MIN_LAW_PIXELS
+    assert law_pixels(png, colours.law_colour("velocity_min")).sum() > MIN_LAW_PIXELS
+
+
+def test_overlay_puts_the_arms_on_one_base(tmp_path, arm, arm_motions, arm_path):
+    page_file = tmp_path / "overlay.html"
+    page = export_html(arm, arm_motions, DT, arm_path, file=page_file, layout="overlay")
+    assert "overlaid" in page
+    png = screenshot(page_file, tmp_path / "overlay.png")
+    torque = law_pixels(png, colours.law_colour("torque_min"))
+    balanced = law_pixels(png, colours.law_colour("balanced_velocity"))
+    assert torque.sum() > MIN_LAW_PIXELS / 2
+    assert balanced.sum() > MIN_LAW_PIXELS / 2
+
+
+def test_export_checks_its_inputs(arm, arm_motions):
+    with pytest.raises(InvalidInput, match=r"motions must be a non-empty dict"):
+        export_html(arm, {}, DT)
+    with pytest.raises(
+        InvalidInput,
+        match=r"motion of law 'bad' must have shape \(T, 3\), one row per time step and one "
+        r"column per joint \(joint1, joint2, joint3\); got \(5, 2\)",
+    ):
+        export_html(arm, {"bad": np.zeros((5, 2))}, DT)
+    nan = np.zeros((5, 3))
+    nan[2, 1] = np.nan
+    with pytest.raises(
+        InvalidInput, match=r"motion of law 'bad' is not finite at step 2, joint joint2"
+    ):
+        export_html(arm, {"bad": nan}, DT)
+    with pytest.raises(InvalidInput, match=r"dt must be a positive time step \[s\]; got 0.0"):
+        export_html(arm, arm_motions, 0.0)
+    with pytest.raises(InvalidInput, match=r"path_points must have shape \(K, 3\)"):
+        export_html(arm, arm_motions, DT, np.zeros((4, 4)))
+    with pytest.raises(InvalidInput, match=r"unknown layout 'grid'; expected one of"):
+        export_html(arm, arm_motions, DT, layout="grid")
+
+
+def test_a_planar_path_may_be_given_in_task_coordinates(arm, arm_motions):
+    path_xy = np.array([[1.0, 0.5], [0.2, 0.5], [-0.5, 0.4]])
+    page = export_html(arm, arm_motions, DT, path_xy)
+    offset = node_position(page, "/meshcat/arm_torque_min")
+    start = node_position(page, "/meshcat/arm_torque_min/path/start")
+    goal = node_position(page, "/meshcat/arm_torque_min/path/goal")
+    np.testing.assert_allclose(start, [1.0, 0.5, 0.0], atol=1e-12)
+    np.testing.assert_allclose(goal, [-0.5, 0.4, 0.0], atol=1e-12)
+    # Copies side by side along x, symmetric about the base.
+    balanced = node_position(page, "/meshcat/arm_balanced_velocity")
+    assert offset[0] < 0 < balanced[0]
+    np.testing.assert_allclose(offset, -balanced, atol=1e-12)
+    with pytest.raises(InvalidInput, match=r"need a planar task; the robot's task is 'position'"):
+        export_html(load_robot("panda"), {"a": np.zeros((2, 7))}, DT, path_xy)
+
+
+def test_missing_meshcat_names_the_package(monkeypatch, arm, arm_motions):
+    monkeypatch.setitem(sys.modules, "meshcat", None)
+    with pytest.raises(MissingDependency, match=r"the browser viewer needs the package 'meshcat'"):
+        export_html(arm, arm_motions, DT)
+
+
+# --------------------------------------------------------------------------- chromium helper
+
+
+def test_missing_chromium_says_how_to_install_it(monkeypatch, tmp_path):
+    monkeypatch.setenv("REDUNDANCY_CHROMIUM", str(tmp_path / "no-such-chromium"))
+    monkeypatch.setattr(browser, "CHROMIUM_CANDIDATES", ("/nonexistent/chromium",))
+    page = tmp_path / "page.html"
+    page.write_text("<html></html>")
+    with pytest.raises(BrowserNotFound, match=r"install it with: apt-get install chromium"):
+        screenshot(page, tmp_path / "page.png")
+
+
+def test_screenshot_of_a_missing_page_fails_clearly(tmp_path):
+    with pytest.raises(FileNotFoundError, match=r"no HTML page to screenshot"):
+        screenshot(tmp_path / "nothing.html", tmp_path / "nothing.png")
+
+
+# --------------------------------------------------------------------------- live server
+
+
+def test_live_viewer_serves_the_scene_and_stops_its_server(tmp_path, arm, arm_motions, arm_path):
+    with LiveViewer(arm, arm_motions, DT, arm_path) as viewer:
+        process = viewer.server_process
+        assert process.poll() is None
+        assert viewer.url.startswith("http://127.0.0.1:")
+        with urllib.request.urlopen(viewer.url, timeout=10) as answer:
+            assert answer.status == 200
+            assert "meshcat" in answer.read().decode("utf-8").lower()
+        paths = scene_paths(viewer.static_html())
+        assert {"/meshcat/arm_torque_min", "/meshcat/arm_balanced_velocity"} <= paths
+        assert "/meshcat/arm_torque_min/visuals/link1_0" in paths
+        viewer.replay()
+        assert viewer.scene.frames == FRAMES
+        assert viewer.scene.duration == pytest.approx((FRAMES - 1) * DT)
+        # A browser that connects now gets the scene over the websocket.
+        png = screenshot(viewer.url, tmp_path / "live.png")
+        assert law_pixels(png, colours.law_colour("torque_min")).sum() > MIN_LAW_PIXELS
+        assert law_pixels(png, colours.law_colour("balanced_velocity")).sum() > MIN_LAW_PIXELS
+    assert viewer.closed
+    assert process.poll() is not None
+    assert not psutil.pid_exists(process.pid) or psutil.Process(process.pid).status() == (
+        psutil.STATUS_ZOMBIE
+    )
+    assert our_meshcat_servers() == []
+    with pytest.raises(RedundancyError, match=r"the viewer is closed"):
+        viewer.replay()
+    viewer.close()  # closing twice is harmless
+
+
+def test_live_viewer_stops_its_server_on_ctrl_c(arm, arm_motions):
+    with pytest.raises(KeyboardInterrupt), LiveViewer(arm, arm_motions, DT) as viewer:
+        process = viewer.server_process
+        raise KeyboardInterrupt
+    assert process.poll() is not None
+    assert our_meshcat_servers() == []
+
+
+def test_live_viewer_stops_its_server_when_the_scene_fails(monkeypatch, arm, arm_motions):
+    import redundancy.viewer as viewer_module
+
+    started = []
+    real_build = viewer_module._build_scene
+
+    def failing_build(vis, *args, **kwargs):
+        started.append(vis.window.server_proc)
+        real_build(vis, *args, **kwargs)
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(viewer_module, "_build_scene", failing_build)
+    with pytest.raises(KeyboardInterrupt):
+        LiveViewer(arm, arm_motions, DT)
+    assert started and started[0].poll() is not None
+    assert our_meshcat_servers() == []
+
+
+def test_watch_replays_on_enter_and_quits_on_q(monkeypatch, tmp_path, capsys, arm, arm_motions):
+    replays = []
+    monkeypatch.setattr(LiveViewer, "replay", lambda self: replays.append(self.url))
+    answers = iter(["", "", "q"])
+    page = tmp_path / "watched.html"
+    watch(arm, arm_motions, DT, None, html=page, prompt=lambda _: next(answers))
+    out = capsys.readouterr().out
+    assert re.search(r"viewer: http://127\.0\.0\.1:\d+/static/", out)
+    assert f"page written to {page}" in out
+    assert page.is_file() and "/meshcat/arm_torque_min" in scene_paths(page.read_text())
+    # One replay when the viewer starts, then one per Enter.
+    assert len(replays) == 3
+    assert our_meshcat_servers() == []
+
+
+def test_watch_quits_on_ctrl_c_and_end_of_input(arm, arm_motions):
+    for error in (KeyboardInterrupt, EOFError):
+
+        def prompt(_, error=error):
+            raise error
+
+        watch(arm, arm_motions, DT, prompt=prompt)
+        assert our_meshcat_servers() == []
