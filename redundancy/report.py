@@ -330,7 +330,7 @@ def _page(
         if spec.description:
             parts.append(f"<p>{e(spec.description)}.</p>")
         links = []
-        animation = out_dir / f"{name}_3d.html"
+        animation = out_dir / f"{file_stem(name)}_3d.html"
         if animation.is_file():
             links.append(f'<a href="{_rel(animation, out_dir)}">3D animation</a>')
         for run in group:

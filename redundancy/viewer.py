@@ -910,7 +910,7 @@ def watch(
     layout: str = "side-by-side",
     spacing: float | None = None,
     open_browser: bool = False,
-    prompt: Callable[[str], str] = input,
+    prompt: Callable[[str], str] | None = None,
     out=None,
 ) -> None:
     """Serve the motions on localhost until the user quits (``redundancy view``).
@@ -927,10 +927,11 @@ def watch(
         layout: ``"side-by-side"`` or ``"overlay"``.
         spacing: Distance [m] between copies side by side; None chooses one.
         open_browser: Open the page in the default web browser.
-        prompt: Reads a line (``input``; replaced in tests).
+        prompt: Reads a line (None: the built-in ``input``; replaced in tests).
         out: Where to print (default ``sys.stdout``).
     """
     out = sys.stdout if out is None else out
+    prompt = input if prompt is None else prompt
     with LiveViewer(
         robot, motions, dt, path_points, layout=layout, spacing=spacing, open_browser=open_browser
     ) as viewer:

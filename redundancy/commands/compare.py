@@ -123,6 +123,32 @@ def add_parser(subparsers, name: str = "compare") -> argparse.ArgumentParser:
             "negative vectors with '=' (--q0=-30,90,60)."
         ),
     )
+    add_study_options(parser)
+    output = parser.add_argument_group("output")
+    output.add_argument(
+        "--out",
+        default=DEFAULT_OUT,
+        metavar="DIR",
+        help=f"folder for the figures and index.html (default ./{DEFAULT_OUT})",
+    )
+    output.add_argument(
+        "--no-figures", action="store_true", help="print the table only; write no report"
+    )
+    output.add_argument(
+        "--no-3d", action="store_true", help="write no 3D page (<path>_3d.html) per path"
+    )
+    output.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    output.add_argument(
+        "--json",
+        action="store_true",
+        help="print only one JSON object on stdout: {robot, runs: [rows]}",
+    )
+    parser.set_defaults(run=run)
+    return parser
+
+
+def add_study_options(parser: argparse.ArgumentParser) -> None:
+    """The robot, path, law and simulation options shared by ``compare`` and ``view``."""
     add_robot_options(parser)
     paths = parser.add_argument_group("paths (a suite, or one line by --q0 and --goal)")
     paths.add_argument(
@@ -175,24 +201,6 @@ def add_parser(subparsers, name: str = "compare") -> argparse.ArgumentParser:
     sim.add_argument(
         "--integrator", choices=INTEGRATORS, default="rk4", help="integrator (default rk4)"
     )
-    output = parser.add_argument_group("output")
-    output.add_argument(
-        "--out",
-        default=DEFAULT_OUT,
-        metavar="DIR",
-        help=f"folder for the figures and index.html (default ./{DEFAULT_OUT})",
-    )
-    output.add_argument(
-        "--no-figures", action="store_true", help="print the table only; write no report"
-    )
-    output.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
-    output.add_argument(
-        "--json",
-        action="store_true",
-        help="print only one JSON object on stdout: {robot, runs: [rows]}",
-    )
-    parser.set_defaults(run=run)
-    return parser
 
 
 def run(args: argparse.Namespace) -> int:
@@ -202,20 +210,10 @@ def run(args: argparse.Namespace) -> int:
         RedundancyError: On a bad option, robot, law, suite or path (the CLI prints it, exit 2).
     """
     laws = laws_from_args(args)
-    controller = ResolvedAcceleration(kp=args.kp, kv=args.kv)
     robot = robot_from_args(args)
     paths = paths_from_args(args, robot)
     start = time.perf_counter()
-    runs = run_study(
-        robot,
-        paths,
-        laws,
-        dt=args.dt,
-        controller=controller,
-        integrator=args.integrator,
-        hold=args.hold,
-        progress=not args.no_progress,
-    )
+    runs = study_from_args(args, robot, paths, laws)
     elapsed = time.perf_counter() - start
     report = None
     if not args.no_figures:
@@ -223,6 +221,8 @@ def run(args: argparse.Namespace) -> int:
 
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
+        if not args.no_3d:
+            write_path_pages(out, robot, runs)
         report = write_report(out, robot, runs)
     if args.json:
         print(json.dumps(json_report(robot, runs), allow_nan=False))
@@ -239,6 +239,46 @@ def run(args: argparse.Namespace) -> int:
     if report is not None:
         print(f"\nreport written to {report}")
     return 0
+
+
+def study_from_args(
+    args: argparse.Namespace, robot: Robot, paths: list[PathSpec], laws: dict[str, Law]
+) -> list[Run]:
+    """Simulate ``laws`` on ``paths`` with the simulation options (``--dt``, ``--kp``, ...)."""
+    return run_study(
+        robot,
+        paths,
+        laws,
+        dt=args.dt,
+        controller=ResolvedAcceleration(kp=args.kp, kv=args.kv),
+        integrator=args.integrator,
+        hold=args.hold,
+        progress=not args.no_progress,
+    )
+
+
+def write_path_pages(out: Path, robot: Robot, runs: list[Run]) -> list[Path]:
+    """One self-contained 3D page per path, ``<path>_3d.html``, every law's arm side by side.
+
+    The report links each page from its path's section.
+    """
+    from ..report import file_stem
+    from ..viewer import export_html
+
+    pages = []
+    for name in dict.fromkeys(run.path.name for run in runs):
+        group = [run for run in runs if run.path.name == name]
+        page = out / f"{file_stem(name)}_3d.html"
+        export_html(
+            robot,
+            {run.result.law: run.result.q for run in group},
+            group[0].result.dt,
+            path_points=group[0].line.points(),
+            file=page,
+            title=f"{robot.name}: {name}",
+        )
+        pages.append(page)
+    return pages
 
 
 def laws_from_args(args: argparse.Namespace) -> dict[str, Law]:
