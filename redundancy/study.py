@@ -14,6 +14,7 @@ import numpy as np
 
 from .control import ResolvedAcceleration
 from .laws.base import Law
+from .limits import limit_violations
 from .robot import Robot
 from .simulate import SimulationResult, simulate
 from .trajectories import StraightLine, line_from
@@ -46,11 +47,20 @@ class PathSpec:
 
 @dataclass
 class Run:
-    """One law on one path."""
+    """One law on one path.
+
+    Attributes:
+        path: The path's specification.
+        line: Its checked straight line.
+        result: The simulation.
+        limits: The run's joint-limit report (:func:`redundancy.limits.limit_violations`),
+            or None if not computed.
+    """
 
     path: PathSpec
     line: StraightLine
     result: SimulationResult
+    limits: dict | None = None
 
     def as_row(self) -> dict:
         """The JSON row of ``redundancy compare --json``."""
@@ -61,6 +71,7 @@ class Run:
             "duration": float(self.line.duration),
             "law": self.result.law,
             **self.result.metrics.as_dict(),
+            **({} if self.limits is None else {"limit_violations": self.limits}),
         }
 
 
@@ -112,7 +123,7 @@ def run_study(
             integrator=integrator,
             hold=hold,
         )
-        runs.append(Run(spec, line, result))
+        runs.append(Run(spec, line, result, limit_violations(robot, result)))
         if bar is not None:
             bar.update()
     if bar is not None:

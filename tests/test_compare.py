@@ -210,13 +210,16 @@ def test_the_text_table(capsys):
         "max_tau2",
         "max_err",
         "diverged",
+        "beyond",
+        "limits",
     ]
     assert "[mm]" in lines[header + 1] and "[rad^2/s^2]" in lines[header + 1]
     rows = [line.split() for line in lines[header + 2 :]]
     assert [row[:2] for row in rows] == [["custom", "torque_min"], ["custom", "balanced_velocity"]]
     for row in rows:
-        assert row[-1] == "no"
-        for cell in row[2:-1]:
+        assert row[7] == "no"
+        assert row[8:11] == ["q", "0%", "qd"]
+        for cell in row[2:7]:
             float(cell)
             assert significant_digits(cell) <= 4, cell
     assert "report" not in out  # --no-figures writes nothing
@@ -231,7 +234,7 @@ def test_a_diverging_run_is_reported_with_finite_numbers(capsys):
         assert np.isfinite(row[key])
     status, out, _ = run_cli(capsys, *ONE_LINE, "--laws", "balanced_velocity", "--kp", "1e6")
     assert status == 0
-    assert re.search(r"custom\s+balanced_velocity\s.*\sat 0\.\d{3} s$", out, re.M)
+    assert re.search(r"custom\s+balanced_velocity\s.*\sat 0\.\d{3} s\s+q \d+%", out, re.M)
 
 
 def test_alpha_and_k_reach_the_balanced_laws_only(capsys):
@@ -321,10 +324,10 @@ def test_the_table_shows_a_new_row_key_without_more_code():
         "max_err": 0.000123,
         "diverged": True,
         "diverged_at": 0.25,
-        "limit_violations": 0.125,
+        "energy_J": 0.125,
     }
     header, units, line = format_table([row]).splitlines()
-    assert header.split()[-1] == "limit_violations"
+    assert header.split()[-1] == "energy_J"
     assert line.split() == [
         "p",
         "torque_min",
@@ -351,3 +354,27 @@ def test_figures_go_to_redundancy_out_by_default(capsys, tmp_path, monkeypatch):
     assert index.is_file()
     assert out.rstrip().endswith(f"report written to {index.relative_to(tmp_path)}")
     assert (tmp_path / "redundancy-out" / "suite.png").stat().st_size > 1000
+
+
+def test_rows_report_limit_violations(capsys):
+    status = main(
+        [
+            "compare",
+            "--json",
+            "--no-figures",
+            "--no-progress",
+            "--suite",
+            "paper",
+            "--laws",
+            "torque_min,balanced_velocity",
+        ]
+    )
+    assert status == 0
+    rows = json.loads(capsys.readouterr().out)["runs"]
+    by = {(row["path"], row["law"]): row["limit_violations"] for row in rows}
+    # The built-in arm's nominal effort limit is 500 N m (planar_arm_urdf): the whip on
+    # 'climb' goes far beyond it, the balanced law stays well within it.
+    assert by[("climb", "torque_min")]["max_effort_ratio"] > 1.0
+    assert by[("climb", "torque_min")]["effort"] > 0.0
+    assert by[("climb", "balanced_velocity")]["max_effort_ratio"] < 0.5
+    assert by[("climb", "balanced_velocity")]["effort"] == 0.0

@@ -42,6 +42,7 @@ from ..exceptions import InvalidInput
 from ..integrators import INTEGRATORS
 from ..laws import LAWS, Law, make_law
 from ..laws.balanced import BalancedLaw
+from ..limits import format_limit_violations
 from ..robot import Robot
 from ..study import PathSpec, Run, run_study
 from ..suites import DEFAULT_SUITE, SUITES, get_suite
@@ -104,6 +105,12 @@ COLUMNS: dict[str, Column] = {
     "max_tau2": Column("max_tau2", "[N^2 m^2]"),
     "max_err": Column("max_err", "[mm]", lambda row: f"{row['max_err'] * 1e3:.3g}"),
     "diverged": Column("diverged", "(time)", _diverged, left=True),
+    "limit_violations": Column(
+        "beyond limits",
+        "q qd tau (max |tau|/effort)",
+        lambda row: format_limit_violations(row["limit_violations"]),
+        left=True,
+    ),
 }
 
 #: Row keys the table leaves out: they describe the path (listed above the
