@@ -11,6 +11,7 @@ ends), with ``T`` chosen so that its peak acceleration is ``a`` too:
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -58,17 +59,17 @@ class StraightLine:
         object.__setattr__(self, "start", start)
         object.__setattr__(self, "goal", goal)
 
-    @property
+    @cached_property
     def length(self) -> float:
         """Length L [m]."""
         return float(np.linalg.norm(self.goal - self.start))
 
-    @property
+    @cached_property
     def direction(self) -> np.ndarray:
         """Unit vector from start to goal."""
         return (self.goal - self.start) / self.length
 
-    @property
+    @cached_property
     def duration(self) -> float:
         """Duration T [s] of the motion."""
         if self.timing == "bang_bang":

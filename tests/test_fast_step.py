@@ -1,0 +1,357 @@
+"""The fast control step and simulation loop against the plain ones (redundancy.fast_step).
+
+Tolerances, and why:
+
+- One step, away from singularities (inverse condition number of J at least
+  0.05): 1e-12 relative to the norm of the plain torque (and of the plain
+  qdd). Both paths round the same formulas in different orders; each is
+  within about 1e-13 of the same algebra carried out in 80-bit extended
+  precision on such states (checked while writing the fast path), so 1e-12
+  leaves a margin of about 4 on the worst of thousands of random states.
+- Closer to a singularity the rounding of either path grows like
+  ``cond(J J^T) = ratio^-2``: the bound there is ``1e-14 / ratio^2``.
+- States the fast path defers (J within twice the singularity threshold,
+  invalid inputs) give the plain path's result itself, or its error.
+- A simulated path: 1e-9 relative to each series' largest entry. The
+  per-step differences are about 1e-15 and the integrator arithmetic is the
+  plain one operation for operation, but hundreds of steps of a stable
+  closed loop carry them along (about 1e-13 was seen on the suite's paths).
+  A run that whips amplifies them exponentially (weighted torque
+  minimization on Panda reached 1e-10 after 250 steps), which no tolerance
+  covers; such runs are not compared here.
+
+No test times anything: speed is the business of ``benchmarks/step.py``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import assert_close, random_state
+
+from redundancy.alpha import DeterminantAlpha
+from redundancy.control import ResolvedAcceleration
+from redundancy.exceptions import InvalidInput, SingularJacobian
+from redundancy.fast_step import FAST_LAWS, FastStep, chain_geometry, simulate_fast
+from redundancy.laws import make_law
+from redundancy.laws.algebra import inverse_condition
+from redundancy.robot import load_robot
+from redundancy.simulate import simulate
+from redundancy.suites import get_suite
+from redundancy.trajectories import StraightLine, line_from
+
+#: Random states per robot and law.
+STATES = 60
+
+#: Inverse condition number of J from which the 1e-12 bound applies.
+WELL_CONDITIONED = 0.05
+
+#: A spatial chain with a prismatic joint and a revolute joint about an
+#: unaligned axis: every branch of the kernel's forward kinematics.
+RPRR_URDF = """<robot name="rprr">
+  <link name="base"/>
+  <link name="l1"><inertial><origin xyz="0 0 0.2"/><mass value="2.0"/>
+    <inertia ixx="0.03" iyy="0.03" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <link name="l2"><inertial><origin xyz="0.15 0 0"/><mass value="1.5"/>
+    <inertia ixx="0.01" iyy="0.02" izz="0.02" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <link name="l3"><inertial><origin xyz="0.15 0 0"/><mass value="1.0"/>
+    <inertia ixx="0.005" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <link name="l4"><inertial><origin xyz="0.1 0 0"/><mass value="0.5"/>
+    <inertia ixx="0.002" iyy="0.004" izz="0.004" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <link name="tip"/>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>
+    <origin xyz="0 0 0.1"/><axis xyz="0 0 1"/>
+    <limit lower="-3" upper="3" effort="100" velocity="5"/></joint>
+  <joint name="j2" type="prismatic"><parent link="l1"/><child link="l2"/>
+    <origin xyz="0 0 0.4" rpy="0 0.3 0"/><axis xyz="1 0 0"/>
+    <limit lower="-0.3" upper="0.3" effort="100" velocity="1"/></joint>
+  <joint name="j3" type="revolute"><parent link="l2"/><child link="l3"/>
+    <origin xyz="0.3 0 0"/><axis xyz="0 1 0"/>
+    <limit lower="-3" upper="3" effort="100" velocity="5"/></joint>
+  <joint name="j4" type="revolute"><parent link="l3"/><child link="l4"/>
+    <origin xyz="0.3 0 0" rpy="0.2 0 0"/><axis xyz="0.6 0 0.8"/>
+    <limit lower="-3" upper="3" effort="100" velocity="5"/></joint>
+  <joint name="tip_joint" type="fixed"><parent link="l4"/><child link="tip"/>
+    <origin xyz="0.2 0 0"/></joint>
+</robot>
+"""
+
+_ROBOTS: dict[str, object] = {}
+
+
+def robot_named(name: str):
+    """The robots of these tests, loaded once per session (loading Panda takes a while)."""
+    if name not in _ROBOTS:
+        if name == "rprr":
+            _ROBOTS[name] = load_robot(urdf=RPRR_URDF, frame="tip")
+        elif name == "panda_pose":
+            _ROBOTS[name] = load_robot("panda", task="pose")
+        else:
+            _ROBOTS[name] = load_robot(name)
+    return _ROBOTS[name]
+
+
+def law_variants():
+    """Every fast law with its defaults, and the balanced ones with a constant alpha too."""
+    variants = [(name, {}) for name in FAST_LAWS]
+    variants += [("balanced_velocity", {"alpha": 0.3}), ("balanced_accel", {"alpha": 0.7})]
+    return variants
+
+
+def variant_id(variant) -> str:
+    name, params = variant
+    return name + "".join(f"-{k}={v}" for k, v in params.items())
+
+
+def assert_relative(actual, expected, tol: float, what: str) -> None:
+    """``max |actual - expected| <= tol |expected|`` (about: the one helper on scaled values)."""
+    scale = max(float(np.linalg.norm(expected)), 1e-300)
+    assert_close(np.asarray(actual) / scale, np.asarray(expected) / scale, tol, what)
+
+
+def conditioning(robot, q) -> tuple[float, float]:
+    """Inverse condition numbers of J and ``Jt = J H^-1`` (the laws invert their Gram matrices)."""
+    terms = robot.terms(q)
+    return (
+        inverse_condition(terms.J)[0],
+        inverse_condition(terms.J @ np.linalg.inv(terms.H))[0],
+    )
+
+
+def states(robot, rng, count, keep):
+    """``count`` random (q, qd, xdd, kappa) whose two inverse condition numbers satisfy ``keep``.
+
+    ``kappa`` is the larger condition number of the two Gram matrices ``J J^T``
+    and ``Jt Jt^T``: the factor by which either path's rounding grows.
+    """
+    found = []
+    while len(found) < count:
+        q, qd = random_state(rng, robot.nv)
+        ratios = conditioning(robot, q)
+        if keep(*ratios):
+            kappa = max(r**-2 for r in ratios)
+            found.append((q, qd, rng.uniform(-2.0, 2.0, robot.task_dim), kappa))
+    return found
+
+
+def assert_same_step(out, plain, tol: float, what: str) -> None:
+    assert_relative(out.tau, plain.tau, tol, f"tau, {what}")
+    assert_relative(out.qdd, plain.qdd, tol, f"qdd, {what}")
+    if plain.alpha is None:
+        assert out.alpha is None, what
+    else:
+        assert abs(out.alpha - plain.alpha) <= 1e-15, what
+
+
+@pytest.mark.parametrize("robot_name", ["planar_rrr", "panda"])
+@pytest.mark.parametrize("variant", law_variants(), ids=variant_id)
+def test_fast_step_equals_the_plain_step_to_1e_12(robot_name, variant, rng):
+    robot = robot_named(robot_name)
+    name, params = variant
+    law = make_law(name, **params)
+    fast = FastStep(robot, law)
+
+    def keep(ratio_j, ratio_jt):
+        return min(ratio_j, ratio_jt) >= WELL_CONDITIONED
+
+    for q, qd, xdd, _ in states(robot, rng, STATES, keep):
+        what = f"{robot_name} {variant_id(variant)} at q={q}, qd={qd}"
+        assert_same_step(fast(q, qd, xdd), law(robot.terms(q, qd), xdd), 1e-12, what)
+
+
+@pytest.mark.parametrize("robot_name", ["planar_rrr", "panda", "rprr", "panda_pose"])
+@pytest.mark.parametrize("variant", law_variants(), ids=variant_id)
+def test_fast_step_equals_the_plain_step_to_their_rounding(robot_name, variant, rng):
+    robot = robot_named(robot_name)
+    name, params = variant
+    law = make_law(name, **params)
+    fast = FastStep(robot, law)
+    threshold = law.policy.threshold
+
+    def keep(ratio_j, ratio_jt):
+        return ratio_j >= 2.5 * threshold  # not deferred: the kernel computes these
+
+    for q, qd, xdd, kappa in states(robot, rng, STATES, keep):
+        what = f"{robot_name} {variant_id(variant)} at q={q}, qd={qd} (kappa {kappa:.3g})"
+        tol = max(1e-12, 1e-14 * kappa)
+        assert_same_step(fast(q, qd, xdd), law(robot.terms(q, qd), xdd), tol, what)
+
+
+def paper_arm_at_ratio(robot, low: float, high: float) -> np.ndarray:
+    """A posture of the paper's arm whose J has an inverse condition number in [low, high)."""
+    for angle in np.linspace(1e-4, 0.05, 2000):
+        q = np.array([0.3, angle, angle])
+        if low <= inverse_condition(robot.terms(q).J)[0] < high:
+            return q
+    raise AssertionError(f"no posture with an inverse condition number in [{low}, {high})")
+
+
+@pytest.mark.parametrize("singularity", ["raise", "damped"])
+def test_states_near_the_threshold_defer_to_the_plain_path(paper_arm, singularity):
+    law = make_law("balanced_velocity", singularity=singularity)
+    fast = FastStep(paper_arm, law)
+    threshold = law.policy.threshold
+    qd, xdd = np.array([0.1, -0.2, 0.3]), np.array([0.5, -0.5])
+    # Between the threshold and twice it: regular for the plain path, deferred here.
+    q = paper_arm_at_ratio(paper_arm, 1.2 * threshold, 1.8 * threshold)
+    plain = law(paper_arm.terms(q, qd), xdd)
+    out = fast(q, qd, xdd)
+    np.testing.assert_array_equal(out.tau, plain.tau)
+    np.testing.assert_array_equal(out.qdd, plain.qdd)
+    # Below the threshold: the plain path's SingularJacobian, or its damped torque.
+    q = paper_arm_at_ratio(paper_arm, 0.0, 0.5 * threshold)
+    if singularity == "raise":
+        with pytest.raises(SingularJacobian) as plain_error:
+            law(paper_arm.terms(q, qd), xdd)
+        with pytest.raises(SingularJacobian) as fast_error:
+            fast(q, qd, xdd)
+        assert str(fast_error.value) == str(plain_error.value)
+    else:
+        plain = law(paper_arm.terms(q, qd), xdd)
+        np.testing.assert_array_equal(fast(q, qd, xdd).tau, plain.tau)
+
+
+def test_invalid_inputs_raise_the_plain_errors(paper_arm):
+    law = make_law("balanced_velocity")
+    fast = FastStep(paper_arm, law)
+    q, qd = np.array([0.1, 1.2, -0.4]), np.zeros(3)
+    cases = [
+        (q, qd, np.zeros(3)),  # xdd of the wrong size
+        (q, qd, np.array([np.nan, 0.0])),
+        (np.array([0.1, np.inf, 0.0]), qd, np.zeros(2)),
+        (q[:2], qd, np.zeros(2)),
+    ]
+    for q_, qd_, xdd in cases:
+        with pytest.raises(InvalidInput) as plain_error:
+            law(paper_arm.terms(q_, qd_), xdd)
+        with pytest.raises(InvalidInput) as fast_error:
+            fast(q_, qd_, xdd)
+        assert str(fast_error.value) == str(plain_error.value)
+
+
+def test_lists_and_integers_are_accepted_as_the_plain_step_accepts_them(paper_arm):
+    law = make_law("torque_min")
+    plain = law(paper_arm.terms([0, 1, 1], [0, 0, 1]), [1, 0])
+    out = FastStep(paper_arm, law)([0, 1, 1], [0, 0, 1], [1, 0])
+    assert_relative(out.tau, plain.tau, 1e-12, "tau from lists")
+
+
+@pytest.mark.parametrize("robot_name", ["planar_rrr", "panda", "rprr"])
+def test_the_kernel_kinematics_is_pinocchio_s(robot_name, rng):
+    from redundancy.fast_step import _forward_kinematics
+
+    robot = robot_named(robot_name)
+    geometry = chain_geometry(robot)
+    points, rotation, work = np.empty((robot.nv + 1, 3)), np.empty((3, 3)), np.empty((10, 3))
+    for _ in range(20):
+        q, _ = random_state(rng, robot.nv)
+        _forward_kinematics(geometry, q, points, rotation, work)
+        assert_close(points, robot.joint_positions(q), 1e-13, f"joint positions at {q}")
+        assert_close(rotation, robot.data.oMf[robot.frame_id].rotation, 1e-13, "frame rotation")
+
+
+def test_unsupported_laws_are_refused_by_the_step_and_run_plain_in_simulate(paper_arm):
+    law = make_law("weighted_torque_min", k=2.0)
+    with pytest.raises(InvalidInput, match="weighted_torque_min with k = 2"):
+        FastStep(paper_arm, law)
+    with pytest.raises(InvalidInput, match="no fast path for the alpha policy"):
+        FastStep(paper_arm, make_law("balanced_velocity", alpha=lambda terms: 0.5))
+    spec = get_suite("paper")[0]
+    line, q0 = spec.line(paper_arm), np.array(spec.q0)
+    plain = simulate(paper_arm, law, line, q0)
+    fast = simulate(paper_arm, law, line, q0, fast=True)
+    np.testing.assert_array_equal(fast.tau, plain.tau)
+
+
+def test_a_wrong_alpha_rule_raises_the_plain_error():
+    panda = robot_named("panda")
+    law = make_law("balanced_velocity", alpha=DeterminantAlpha())
+    with pytest.raises(InvalidInput, match="defined for planar chains only"):
+        FastStep(panda, law)
+
+
+def assert_same_run(fast, plain, tol: float = 1e-9) -> None:
+    assert fast.diverged == plain.diverged
+    assert fast.reason == plain.reason
+    assert fast.diverged_at == plain.diverged_at
+    assert len(fast.t) == len(plain.t)
+    for field in ("t", "q", "qd", "qdd", "tau", "x", "x_d"):
+        expected = getattr(plain, field)
+        scale = max(float(np.abs(expected).max()), 1.0) if expected.size else 1.0
+        assert_close(getattr(fast, field) / scale, expected / scale, tol, field)
+    assert (fast.alpha is None) == (plain.alpha is None)
+    if plain.alpha is not None:
+        assert_close(fast.alpha, plain.alpha, tol, "alpha")
+    for name, value in plain.metrics.as_dict().items():
+        other = fast.metrics.as_dict()[name]
+        if isinstance(value, float):
+            assert_close(other, value, tol, name)
+        else:
+            assert other == value, name
+
+
+@pytest.mark.parametrize("name", FAST_LAWS)
+def test_a_fast_simulation_of_a_suite_path_equals_the_plain_one(paper_arm, name):
+    spec = get_suite("paper")[0]
+    line, q0 = spec.line(paper_arm), np.array(spec.q0)
+    law = make_law(name)
+    plain = simulate(paper_arm, law, line, q0)
+    fast = simulate(paper_arm, law, line, q0, fast=True)
+    assert not plain.diverged
+    assert_same_run(fast, plain)
+
+
+@pytest.mark.parametrize("robot_name", ["panda", "panda_pose"])
+def test_a_fast_simulation_on_panda_equals_the_plain_one(robot_name):
+    robot = robot_named(robot_name)
+    start = robot.joint_positions(robot.q_home)[-1]
+    line = line_from(robot, robot.q_home, start + np.array([0.0, 0.3, 0.0]))
+    law = make_law("balanced_velocity")
+    plain = simulate(robot, law, line, robot.q_home, hold=0.2)
+    fast = simulate_fast(robot, law, line, robot.q_home, hold=0.2)
+    assert not plain.diverged
+    assert_same_run(fast, plain)
+
+
+def test_settings_and_divergences_are_those_of_the_plain_loop(paper_arm):
+    spec = get_suite("paper")[0]
+    line, q0 = spec.line(paper_arm), np.array(spec.q0)
+    law = make_law("velocity_min")
+    options = [
+        dict(integrator="semi_implicit_euler", dt=0.002),
+        dict(controller=ResolvedAcceleration(kp=50.0, kv=10.0), hold=0.3),
+        dict(max_speed=0.2),  # diverges: a joint faster than 0.2 rad/s
+    ]
+    for option in options:
+        plain = simulate(paper_arm, law, line, q0, **option)
+        fast = simulate(paper_arm, law, line, q0, fast=True, **option)
+        assert_same_run(fast, plain)
+    assert fast.diverged and "joint speed above 0.2 rad/s" in fast.reason
+    with pytest.raises(InvalidInput, match="dt must be positive"):
+        simulate(paper_arm, law, line, q0, dt=0.0, fast=True)
+
+
+@pytest.mark.parametrize("singularity", ["raise", "damped"])
+def test_a_run_into_a_singularity_ends_as_the_plain_one(paper_arm, singularity):
+    q0 = np.array([0.0, 0.6, -0.6])
+    start = paper_arm.joint_positions(q0)[-1][:2]
+    line = StraightLine(start, np.array([3.0, 0.0]))  # to full stretch: J turns singular
+    law = make_law("balanced_velocity", singularity=singularity)
+    plain = simulate(paper_arm, law, line, q0)
+    fast = simulate(paper_arm, law, line, q0, fast=True)
+    if singularity == "raise":
+        assert plain.reason.startswith("singular Jacobian")
+    assert_same_run(fast, plain)
+
+
+def test_a_subclassed_controller_runs_the_plain_loop(paper_arm):
+    class Scaled(ResolvedAcceleration):
+        def command(self, terms, x_d, xd_d, xdd_d, rotation_d=None):
+            return 0.5 * super().command(terms, x_d, xd_d, xdd_d, rotation_d)
+
+    spec = get_suite("paper")[0]
+    line, q0 = spec.line(paper_arm), np.array(spec.q0)
+    law = make_law("balanced_velocity")
+    plain = simulate(paper_arm, law, line, q0, controller=Scaled())
+    fast = simulate(paper_arm, law, line, q0, controller=Scaled(), fast=True)
+    np.testing.assert_array_equal(fast.tau, plain.tau)
