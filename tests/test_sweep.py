@@ -1,0 +1,585 @@
+"""Sweeps: the grid and its keys, the table and its repair, local and Dask runs, kill and resume."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import operator
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import assert_close
+
+from redundancy.cli import main
+from redundancy.exceptions import InvalidInput, MissingDependency
+from redundancy.executors import DaskExecutor, LocalExecutor, make_executor
+from redundancy.metrics import WHIP_THRESHOLD
+from redundancy.suites import PAPER_SUITE
+from redundancy.sweep import (
+    METRIC_COLUMNS,
+    Job,
+    RobotSpec,
+    SweepGrid,
+    SweepSettings,
+    SweepTable,
+    law_parameters,
+    posture_grid,
+    random_postures,
+    read_table,
+    run_job,
+    run_sweep,
+    summarize,
+    table_columns,
+    task_directions,
+)
+
+ROOT = Path(__file__).resolve().parents[1]
+
+#: A small grid: 2 postures x 2 directions x 1 short length x 2 laws = 8 runs of ~0.1 s.
+SMALL_GRID = [
+    "--grid",
+    "2=60,100",
+    "--grid",
+    "3=70",
+    "--deg",
+    "--directions",
+    "2",
+    "--lengths",
+    "0.25",
+    "--laws",
+    "torque_min,balanced_velocity",
+]
+
+
+def small_grid() -> SweepGrid:
+    postures, axes = posture_grid([0.0, 0.0, 0.0], {1: np.deg2rad([60.0, 100.0]), 2: [1.2]})
+    return SweepGrid(
+        postures=tuple(postures),
+        directions=tuple(task_directions(2, 2)),
+        lengths=(0.25,),
+        laws=("torque_min", "balanced_velocity"),
+        axes=axes,
+    )
+
+
+def rows_by_key(rows: list[dict]) -> dict[str, dict]:
+    by_key = {row["key"]: row for row in rows}
+    assert len(by_key) == len(rows), "duplicate keys in the table"
+    return by_key
+
+
+def assert_same_rows(actual: list[dict], expected: list[dict], tol: float = 1e-12) -> None:
+    """Same keys, each row once; float cells within ``tol``, the others equal."""
+    actual, expected = rows_by_key(actual), rows_by_key(expected)
+    assert sorted(actual) == sorted(expected)
+    for key, row in expected.items():
+        for name, value in row.items():
+            other = actual[key][name]
+            if isinstance(value, float) and not isinstance(value, bool):
+                assert other is not None, f"{key} {name}: missing"
+                assert_close(other, value, tol, what=f"{key} {name}")
+            else:
+                assert other == value, f"{key} {name}: {other!r} != {value!r}"
+
+
+# --- the grid ----------------------------------------------------------------------------
+
+
+def test_planar_directions_are_evenly_spaced_angles_from_the_first_axis():
+    assert_close(np.array(task_directions(2, 4)), [[1, 0], [0, 1], [-1, 0], [0, -1]], 1e-15)
+    angles = [np.arctan2(v, u) for u, v in task_directions(2, 8)]
+    assert_close(np.diff(np.unwrap(angles)), np.full(7, np.pi / 4), 1e-12)
+
+
+def test_spatial_directions_are_the_axes_for_six_else_a_fibonacci_sphere():
+    axes = np.array(task_directions(3, 6))
+    assert_close(axes, [[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], 0)
+    sphere = np.array(task_directions(3, 50))
+    assert_close(np.linalg.norm(sphere, axis=1), np.ones(50), 1e-12)
+    assert np.linalg.norm(sphere.mean(axis=0)) < 0.05  # spread over the sphere, not clustered
+    assert min(np.linalg.norm(a - b) for i, a in enumerate(sphere) for b in sphere[i + 1 :]) > 0.3
+    with pytest.raises(InvalidInput, match="directions are 2D or 3D; got dimension 4"):
+        task_directions(4, 3)
+
+
+def test_posture_grid_varies_the_named_joints_first_slowest_and_keeps_the_others():
+    postures, axes = posture_grid([0.5, 0.0, 0.0], {1: [1.0, 2.0], 2: [-1.0, -2.0, -3.0]})
+    assert axes == (1, 2)
+    assert postures == [
+        (0.5, 1.0, -1.0),
+        (0.5, 1.0, -2.0),
+        (0.5, 1.0, -3.0),
+        (0.5, 2.0, -1.0),
+        (0.5, 2.0, -2.0),
+        (0.5, 2.0, -3.0),
+    ]
+    with pytest.raises(InvalidInput, match="joint 4 is not among the robot's 3 joints"):
+        posture_grid([0.0, 0.0, 0.0], {3: [1.0]})
+
+
+def test_random_postures_are_seeded_within_the_spread_and_the_limits(paper_arm):
+    first = random_postures(paper_arm, 5, 0.3, seed=7)
+    assert first == random_postures(paper_arm, 5, 0.3, seed=7)
+    assert first != random_postures(paper_arm, 5, 0.3, seed=8)
+    offsets = np.array(first) - paper_arm.q_home
+    assert np.all(np.abs(offsets) <= 0.3) and np.abs(offsets).max() > 0.1
+
+
+def test_jobs_cover_the_grid_and_a_parameter_only_for_the_laws_taking_it():
+    grid = SweepGrid(
+        postures=((0.0, 1.0, 1.0), (0.0, 1.5, 1.0)),
+        directions=tuple(task_directions(2, 3)),
+        lengths=(0.5, 1.0),
+        laws=("torque_min", "balanced_velocity"),
+        param="k",
+        values=(0.002, 0.1),
+    )
+    jobs = grid.jobs()
+    assert len(jobs) == 2 * 3 * 2 * (1 + 2)
+    variants = {(j.law, j.param, j.value) for j in jobs}
+    assert variants == {
+        ("torque_min", "", None),
+        ("balanced_velocity", "k", 0.002),
+        ("balanced_velocity", "k", 0.1),
+    }
+    assert len({j.key for j in jobs}) == len(jobs)
+    assert jobs[0].make_law().name == "torque_min"
+    assert jobs[1].make_law().k == 0.002
+
+
+def test_law_parameters_are_read_from_the_constructors():
+    assert {"alpha", "k"} <= law_parameters("balanced_velocity")
+    assert "kN" in law_parameters("torque_min_damped")
+    assert "k" not in law_parameters("torque_min")
+    with pytest.raises(InvalidInput, match="unknown law 'nope'; available: torque_min"):
+        law_parameters("nope")
+
+
+def test_job_key_is_a_hash_of_the_exact_parameters_not_of_the_indices():
+    job = Job("balanced_velocity", "k", 0.01, 3, (0.0, 0.5, -1.25), 1, (0.6, 0.8), 0.5)
+    text = "balanced_velocity|k=0.01|q0=0.0,0.5,-1.25|u=0.6,0.8|L=0.5"
+    assert job.key == hashlib.sha1(text.encode()).hexdigest()[:16] == "2b7c12ad03bae8ad"
+    same_point_other_indices = Job(
+        "balanced_velocity", "k", 0.01, 0, (0.0, 0.5, -1.25), 7, (0.6, 0.8), 0.5
+    )
+    assert same_point_other_indices.key == job.key
+    for changed in (
+        Job("balanced_accel", "k", 0.01, 3, (0.0, 0.5, -1.25), 1, (0.6, 0.8), 0.5),
+        Job("balanced_velocity", "k", 0.02, 3, (0.0, 0.5, -1.25), 1, (0.6, 0.8), 0.5),
+        Job("balanced_velocity", "k", 0.01, 3, (0.0, 0.5, -1.25 + 1e-15), 1, (0.6, 0.8), 0.5),
+        Job("balanced_velocity", "k", 0.01, 3, (0.0, 0.5, -1.25), 1, (0.8, 0.6), 0.5),
+        Job("balanced_velocity", "k", 0.01, 3, (0.0, 0.5, -1.25), 1, (0.6, 0.8), 0.75),
+    ):
+        assert changed.key != job.key
+
+
+def test_grid_keys_are_the_same_in_another_interpreter():
+    code = (
+        "from tests.test_sweep import small_grid; "
+        "print(','.join(j.key for j in small_grid().jobs()))"
+    )
+    env = dict(os.environ, PYTHONHASHSEED="12345", PYTHONPATH=f"{ROOT}:{ROOT / 'tests'}")
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True, cwd=ROOT
+    )
+    assert out.stdout.strip().split(",") == [j.key for j in small_grid().jobs()]
+
+
+def test_grid_rejects_duplicates_and_a_parameter_no_law_takes(paper_arm):
+    with pytest.raises(InvalidInput, match="the sweep's lengths hold duplicates: \\[0.5, 0.5\\]"):
+        SweepGrid(((0.0, 1.0, 1.0),), ((1.0, 0.0),), (0.5, 0.5))
+    with pytest.raises(
+        InvalidInput,
+        match="none of the laws torque_min takes the parameter 'alpha'; laws that do: "
+        "balanced_accel, balanced_velocity",
+    ):
+        SweepGrid(((0.0, 1.0, 1.0),), ((1.0, 0.0),), (0.5,), ("torque_min",), "alpha", (0.5,))
+    with pytest.raises(InvalidInput, match="line lengths must be positive"):
+        SweepGrid(((0.0, 1.0, 1.0),), ((1.0, 0.0),), (-0.5,))
+    grid = SweepGrid(((0.0, 1.0),), ((1.0, 0.0),), (0.5,))
+    with pytest.raises(InvalidInput, match="start postures have 2 entries; the robot has 3 joints"):
+        grid.check(paper_arm)
+    grid = SweepGrid(
+        ((0.0, 1.0, 1.0),), ((1.0, 0.0),), (0.5,), ("balanced_velocity",), "alpha", (2.0,)
+    )
+    with pytest.raises(InvalidInput, match="a constant alpha must lie in \\[0, 1\\]; got 2.0"):
+        grid.check(paper_arm)
+
+
+# --- rows --------------------------------------------------------------------------------
+
+
+def paper_job(law: str) -> Job:
+    """The paper's long path (1.88 m to the upper left) as a sweep job."""
+    spec = PAPER_SUITE[0]
+    line = spec.line(RobotSpec().load())
+    return Job(law, "", None, 0, spec.q0, 0, tuple(line.direction), line.length)
+
+
+def test_the_paper_path_whips_under_torque_min_and_not_under_the_balanced_law():
+    settings, spec = SweepSettings(), RobotSpec()
+    torque_min = run_job(spec, settings, paper_job("torque_min"))
+    balanced = run_job(spec, settings, paper_job("balanced_velocity"))
+    assert torque_min["status"] == balanced["status"] == "ok"
+    assert torque_min["whip"] and torque_min["ends_moving"]
+    assert torque_min["max_qd2"] >= settings.whip_threshold == WHIP_THRESHOLD
+    assert torque_min["qd2_ratio"] > 9  # its joints 3 times faster than the task needs
+    assert not balanced["whip"] and not balanced["ends_moving"]
+    assert 0.99 < balanced["qd2_ratio"] < 1.1  # moves its joints no faster than the task needs
+    assert balanced["end_qd2"] < 1e-3 < torque_min["end_qd2"]
+    assert_close(torque_min["length"], 1.8803984643852074, 1e-12)
+
+
+def test_an_unreachable_line_is_a_row_with_its_reason_and_no_metrics():
+    job = Job("torque_min", "", None, 0, (0.0, 0.3, 0.3), 0, (1.0, 0.0), 0.5)
+    row = run_job(RobotSpec(), SweepSettings(), job)
+    assert row["status"] == "unreachable"
+    assert "leaves the workspace" in row["reason"]
+    assert all(row[name] is None for name in (*METRIC_COLUMNS, "whip", "ends_moving", "qd2_ratio"))
+    assert_close(
+        [row["start_x"], row["start_y"]], RobotSpec().load().joint_positions(job.q0)[-1][:2]
+    )
+
+
+# --- the table ---------------------------------------------------------------------------
+
+
+def some_rows(count: int = 3) -> list[dict]:
+    jobs = small_grid().jobs()[:count]
+    return [run_job(RobotSpec(), SweepSettings(), job) for job in jobs]
+
+
+def test_table_rows_read_back_bit_for_bit(tmp_path):
+    rows = some_rows()
+    table = SweepTable(tmp_path / "t.csv", table_columns(3, "xy"))
+    for row in rows:
+        table.append(row)
+    table.close()
+    loaded, dropped = SweepTable(tmp_path / "t.csv", table_columns(3, "xy")).load()
+    assert dropped == 0
+    assert list(loaded.values()) == rows  # exact float equality (repr round trip)
+    assert read_table(tmp_path / "t.csv") == rows
+
+
+def test_a_cut_last_line_is_dropped_and_the_file_repaired(tmp_path):
+    rows = some_rows()
+    path = tmp_path / "t.csv"
+    table = SweepTable(path, table_columns(3, "xy"))
+    for row in rows:
+        table.append(row)
+    table.close()
+    whole = path.read_text()
+    last_line = whole.splitlines()[-1]
+    path.write_text(whole + last_line[: len(last_line) // 2].replace(rows[-1]["key"], "0" * 16))
+    loaded, dropped = SweepTable(path, table_columns(3, "xy")).load()
+    assert dropped == 1
+    assert list(loaded.values()) == rows
+    assert path.read_text() == whole  # rewritten without the fragment
+    path.write_text(whole + last_line + "\n")  # a repeated row
+    loaded, dropped = SweepTable(path, table_columns(3, "xy")).load()
+    assert (dropped, len(loaded)) == (1, 3)
+    path.write_text(whole[:10])  # killed while writing the header
+    assert SweepTable(path, table_columns(3, "xy")).load() == ({}, 1)
+    assert not path.exists()
+
+
+def test_a_table_of_other_columns_is_refused(tmp_path):
+    path = tmp_path / "t.csv"
+    path.write_text("key,law\nabc,torque_min\n")
+    with pytest.raises(InvalidInput, match="has other columns than this sweep's; use --no-resume"):
+        SweepTable(path, table_columns(3, "xy")).load()
+
+
+def test_summary_fractions_are_over_reachable_runs():
+    base = {"law": "torque_min", "param": "", "value": None}
+    rows = [
+        {**base, "status": "ok", "whip": True, "ends_moving": True},
+        {**base, "status": "ok", "whip": False, "ends_moving": True},
+        {**base, "status": "diverged", "whip": True, "ends_moving": True},
+        {**base, "status": "unreachable", "whip": None, "ends_moving": None},
+    ]
+    (entry,) = summarize(rows)
+    assert entry == {
+        **base,
+        "rows": 4,
+        "ok": 2,
+        "diverged": 1,
+        "unreachable": 1,
+        "whip_fraction": 2 / 3,
+        "ends_moving_fraction": 1.0,
+    }
+
+
+# --- executors ---------------------------------------------------------------------------
+
+
+def test_local_executor_maps_in_this_process_and_in_a_pool():
+    assert sorted(LocalExecutor(1).imap_unordered(operator.neg, range(6))) == list(range(-5, 1))
+    with LocalExecutor(2) as executor:
+        # more items than the window of jobs in flight (4 per worker)
+        assert sorted(executor.imap_unordered(operator.neg, range(20))) == list(range(-19, 1))
+    with pytest.raises(InvalidInput, match="the number of workers must be a positive integer"):
+        LocalExecutor(0)
+    assert make_executor().workers == len(os.sched_getaffinity(0))
+
+
+def test_dask_executor_without_dask_says_how_to_install_it(monkeypatch):
+    monkeypatch.setitem(sys.modules, "distributed", None)
+    with pytest.raises(MissingDependency) as info:
+        DaskExecutor("tcp://127.0.0.1:8786")
+    assert str(info.value) == (
+        "the Dask executor needs the package 'dask[distributed]'; "
+        "install it with: pip install 'redundancy[sweep]'"
+    )
+
+
+def test_dask_executor_reports_an_unreachable_scheduler():
+    with pytest.raises(
+        InvalidInput, match="could not reach a Dask scheduler at 'tcp://127.0.0.1:9'"
+    ):
+        DaskExecutor("tcp://127.0.0.1:9", timeout=1.0)
+
+
+# --- whole sweeps ------------------------------------------------------------------------
+
+
+def test_a_dask_cluster_gives_the_same_rows_as_the_local_pool(tmp_path, capsys):
+    from distributed import LocalCluster
+
+    local, dask = tmp_path / "local", tmp_path / "dask"
+    args = ["sweep", *SMALL_GRID, "--no-figure", "--json"]
+    assert main([*args, "--out", str(local), "--workers", "2"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert (report["rows"], report["new"], report["resumed"]) == (8, 8, 0)
+    assert report["executor"] == "local executor, 2 worker(s)"
+    with LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as cluster:
+        assert main([*args, "--out", str(dask), "--scheduler", cluster.scheduler_address]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["rows"] == 8 and report["executor"].startswith("dask executor at tcp://")
+    local_rows, dask_rows = read_table(local / "sweep.csv"), read_table(dask / "sweep.csv")
+    assert {row["status"] for row in local_rows} == {"ok"}
+    assert_same_rows(dask_rows, local_rows)
+    assert [r["key"] for r in dask_rows] == [r["key"] for r in local_rows]  # grid order
+    moving = [r["ends_moving"] for r in local_rows]
+    assert any(moving) and not all(moving)
+
+
+def test_run_sweep_resumes_a_finished_study_and_refuses_another_one(tmp_path):
+    grid, spec = small_grid(), RobotSpec()
+    first = run_sweep(spec, grid, tmp_path, executor=LocalExecutor(1), figure=False)
+    assert (first.new, first.resumed, len(first.rows)) == (8, 0, 8)
+    again = run_sweep(spec, grid, tmp_path, executor=LocalExecutor(1), figure=False)
+    assert (again.new, again.resumed) == (0, 8)
+    assert again.rows == first.rows
+    with pytest.raises(
+        InvalidInput,
+        match=f"{tmp_path} holds a different sweep \\(its settings differ\\); use --no-resume",
+    ):
+        run_sweep(spec, grid, tmp_path, SweepSettings(dt=0.004), figure=False)
+    manifest = json.loads((tmp_path / "sweep.json").read_text())
+    assert manifest["settings"]["dt"] == 0.005 and manifest["grid"]["lengths"] == [0.25]
+    fresh = run_sweep(spec, grid, tmp_path, executor=LocalExecutor(1), resume=False, figure=False)
+    assert (fresh.new, fresh.resumed) == (8, 0)
+
+
+def count_rows(path: Path) -> int:
+    try:
+        return max(0, path.read_bytes().count(b"\n") - 1)
+    except FileNotFoundError:
+        return 0
+
+
+def test_a_killed_sweep_resumes_to_the_full_table_without_duplicates(tmp_path, capsys):
+    # 3 postures x 8 directions x 2 lengths x 2 laws = 96 runs: several seconds on 2 workers.
+    grid_args = [
+        "--grid",
+        "2=50,90,130",
+        "--grid",
+        "3=60",
+        "--deg",
+        "--directions",
+        "8",
+        "--lengths",
+        "0.2,0.3",
+        "--laws",
+        "torque_min,balanced_velocity",
+        "--no-figure",
+    ]
+    out, reference = tmp_path / "killed", tmp_path / "reference"
+    table = out / "sweep.csv"
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    process = subprocess.Popen(
+        [sys.executable, "-m", "redundancy", "sweep", *grid_args, "--out", str(out)]
+        + ["--workers", "2"],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
+        env=env,
+    )
+    deadline = time.monotonic() + 120
+    while count_rows(table) < 5 and process.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.05)
+    os.killpg(process.pid, signal.SIGKILL)
+    process.wait()
+    assert process.returncode == -signal.SIGKILL, "the sweep ended before it could be killed"
+    kept = count_rows(table)
+    assert 5 <= kept < 96
+    before = {line.split(",")[0]: line for line in table.read_text().splitlines()[1:]}
+    # SIGKILL of the group took the pool's workers too: nothing appends to the table any more.
+    time.sleep(0.5)
+    assert count_rows(table) == kept
+    # A kill in the middle of a write leaves a cut line: add one, the resume must drop it.
+    with open(table, "a") as f:
+        f.write("ffffffffffffffff,torque_min,,,0,0.0,0.87")
+
+    argv = ["sweep", *grid_args, "--out", str(out), "--workers", "1", "--json"]
+    capsys.readouterr()
+    assert main(argv) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert (report["resumed"], report["new"], report["dropped"]) == (kept, 96 - kept, 1)
+    rows = read_table(table)
+    assert len(rows) == 96
+    assert set(before) <= set(rows_by_key(rows))  # every row finished before the kill is kept
+    assert main(["sweep", *grid_args, "--out", str(reference), "--workers", "1"]) == 0
+    assert_same_rows(rows, read_table(reference / "sweep.csv"))
+
+
+# --- the command line and the figure ----------------------------------------------------
+
+
+def test_sweep_command_prints_the_files_and_a_line_per_law_variant(tmp_path, capsys):
+    argv = ["sweep", *SMALL_GRID, "--k", "0.002,0.5", "--out", str(tmp_path), "--workers", "1"]
+    assert main(argv) == 0
+    captured = capsys.readouterr()
+    lines = captured.out.splitlines()
+    assert lines[0] == f"table: {tmp_path / 'sweep.csv'} (12 rows: 12 run now, 0 resumed)"
+    assert f"figure: {tmp_path / 'stability_map.png'}" in lines
+    variants = [line.split()[:2] for line in lines[-3:]]
+    assert variants == [
+        ["torque_min", "4"],
+        ["balanced_velocity", "k=0.002"],
+        ["balanced_velocity", "k=0.5"],
+    ]
+    assert lines[-2].split()[2:] == ["4", "4", "0", "0.0%", "0.0%"]
+    assert "12/12" in captured.err  # the progress bar
+    assert (tmp_path / "stability_map.png").stat().st_size > 10_000
+    assert main(argv + ["--no-progress", "--no-figure"]) == 0
+    assert "(12 rows: 0 run now, 12 resumed)" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--laws", "nope"], "unknown law 'nope'; available: torque_min"),
+        (
+            ["--q0=0,1,1", "--grid", "2=1,2"],
+            "give one source of start postures, not --q0 and --grid",
+        ),
+        (
+            ["--grid", "7=1:2:3"],
+            "unknown joint '7' in --grid; give 1 to 3, q1 to q3, or a joint "
+            "name (joint1, joint2, joint3)",
+        ),
+        (
+            ["--grid", "q2=1:2"],
+            "--grid range must be START:STOP:COUNT (COUNT an integer >= 1); got '1:2'",
+        ),
+        (["--grid", "joint2=0.5", "--grid", "2=1"], "--grid names joint 2 twice"),
+        (["--q0=0,1"], "q must have 3 entries, one per joint"),
+        (
+            ["--laws", "torque_min", "--alpha", "0.5"],
+            "none of the laws torque_min takes the parameter 'alpha'",
+        ),
+        (
+            ["--workers", "2", "--scheduler", "tcp://127.0.0.1:9"],
+            "give --workers or --scheduler, not both",
+        ),
+        (["--spread", "0.2"], "--spread sets the width of --random; give it with --random"),
+        (["--lengths", "0.5,x"], "--lengths must be comma-separated numbers"),
+    ],
+)
+def test_sweep_command_rejects_bad_options_with_a_clear_message(tmp_path, capsys, extra, message):
+    assert main(["sweep", "--out", str(tmp_path), *extra]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("redundancy sweep: error: ") and message in err, err
+    assert not (tmp_path / "sweep.csv").exists()
+
+
+def test_parquet_without_pyarrow_says_how_to_install_it(tmp_path, capsys, monkeypatch):
+    monkeypatch.setitem(sys.modules, "pyarrow", None)
+    assert main(["sweep", *SMALL_GRID, "--out", str(tmp_path), "--parquet"]) == 2
+    assert (
+        "Parquet output needs the package 'pyarrow'; install it with: pip install pyarrow"
+        in capsys.readouterr().err
+    )
+
+
+def test_grid_option_reads_ranges_lists_and_joint_names_in_degrees(paper_arm):
+    from redundancy.commands.sweep import parse_joint_values
+
+    joint, values = parse_joint_values("q3=-90:90:3", paper_arm, degrees=True)
+    assert joint == 2
+    assert_close(values, np.deg2rad([-90.0, 0.0, 90.0]), 1e-15)
+    joint, values = parse_joint_values("joint2=0.1,0.2", paper_arm)
+    assert joint == 1
+    assert_close(values, [0.1, 0.2], 0)
+
+
+def map_rows() -> list[dict]:
+    """Rows over a 2 x 2 posture grid: posture 0 always whips under torque_min, 3 is unreachable."""
+    rows = []
+    for law in ("torque_min", "balanced_velocity"):
+        for posture, (q2, q3) in enumerate([(0.5, 0.5), (0.5, 1.0), (1.0, 0.5), (1.0, 1.0)]):
+            for direction in range(2):
+                unreachable = posture == 3
+                whips = law == "torque_min" and posture == 0
+                rows.append(
+                    {
+                        "law": law,
+                        "param": "",
+                        "value": None,
+                        "posture": posture,
+                        "q0_1": 0.0,
+                        "q0_2": q2,
+                        "q0_3": q3,
+                        "start_x": 1.0 + q2,
+                        "start_y": q3,
+                        "status": "unreachable" if unreachable else "ok",
+                        "whip": None if unreachable else whips,
+                        "ends_moving": None if unreachable else whips or direction == 0,
+                    }
+                )
+    return rows
+
+
+def colour_present(image: np.ndarray, rgb, tol: float = 0.02) -> bool:
+    return bool(np.any(np.all(np.abs(image[..., :3] - np.asarray(rgb)) < tol, axis=-1)))
+
+
+@pytest.mark.parametrize("axes", [(1, 2), ()], ids=["posture-grid", "start-positions"])
+def test_stability_map_colours_whips_fine_runs_and_unreachable_postures(tmp_path, axes):
+    import matplotlib
+    from matplotlib.image import imread
+
+    from redundancy.stability_map import UNREACHABLE_COLOUR, plot_stability_map, posture_fractions
+
+    rows = map_rows()
+    fractions = posture_fractions([r for r in rows if r["law"] == "torque_min"], "ends_moving")
+    assert fractions[0] == (1.0, 2) and fractions[1] == (0.5, 2) and fractions[3][1] == 0
+    assert np.isnan(fractions[3][0])
+    path = plot_stability_map(rows, tmp_path / "map.png", axes=axes, title="test")
+    image = imread(path)
+    assert image.shape[0] > 400 and image.shape[1] > 600
+    cmap = matplotlib.colormaps["YlOrRd"]
+    assert colour_present(image, cmap(1.0)[:3])  # posture 0 whips under torque_min
+    assert colour_present(image, cmap(0.0)[:3])  # fine postures
+    assert colour_present(image, cmap(0.5)[:3])  # ends moving on half the directions
+    assert colour_present(image, matplotlib.colors.to_rgb(UNREACHABLE_COLOUR))
