@@ -29,6 +29,7 @@ from .robot import Robot, available_robots, load_robot
 from .simulate import SimulationResult, simulate
 from .study import PathSpec, Run, run_study
 from .suites import SUITES, get_suite
+from .sweep import RobotSpec, SweepGrid, SweepSettings, run_sweep
 from .trajectories import StraightLine, line_from
 
 __version__ = "0.1.0"
@@ -49,6 +50,7 @@ __all__ = [
     "ResolvedAcceleration",
     "Robot",
     "RobotLoadError",
+    "RobotSpec",
     "Run",
     "SUITES",
     "SimulationDiverged",
@@ -56,6 +58,8 @@ __all__ = [
     "SingularJacobian",
     "SpatialDeterminantAlpha",
     "StraightLine",
+    "SweepGrid",
+    "SweepSettings",
     "UnknownRobot",
     "Unreachable",
     "available_robots",
@@ -66,6 +70,7 @@ __all__ = [
     "make_law",
     "planar_arm_urdf",
     "run_study",
+    "run_sweep",
     "simulate",
     "virtual_determinants",
 ]

@@ -10,8 +10,6 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
-import yourdfpy
-from lxml import etree
 
 from .exceptions import RedundancyError
 
@@ -97,6 +95,8 @@ def planar_arm_urdf(
     if plane not in _PLANES:
         raise RedundancyError(f"unknown plane {plane!r}; expected one of {sorted(_PLANES)}")
     axis = _PLANES[plane]
+    import yourdfpy  # imported here: it loads trimesh, slow for every `import redundancy`
+    from lxml import etree
 
     links = [yourdfpy.Link(name="base")]
     joints = []
