@@ -52,9 +52,7 @@ class SingularJacobian(RedundancyError):
         self.measure = float(measure)
         self.threshold = float(threshold)
         super().__init__(
-            "task Jacobian is singular at q=["
-            + ", ".join(f"{v:.6g}" for v in self.q)
-            + f"] rad: "
+            "task Jacobian is singular at q=[" + ", ".join(f"{v:.6g}" for v in self.q) + f"] rad: "
             f"sigma_min/sigma_max = {self.measure:.3g} < {self.threshold:.3g}; "
             "move away from the singularity or use singularity='damped'"
         )

@@ -100,7 +100,7 @@ def planar_arm_urdf(
 
     links = [yourdfpy.Link(name="base")]
     joints = []
-    for i, (length, mass) in enumerate(zip(lengths, masses), start=1):
+    for i, (length, mass) in enumerate(zip(lengths, masses, strict=True), start=1):
         beam = mass * length**2 / 12.0
         colour = yourdfpy.Material(
             name=f"colour{i}", color=yourdfpy.Color(rgba=np.array(_COLOURS[(i - 1) % 6]))

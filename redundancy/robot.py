@@ -134,7 +134,7 @@ class Robot:
         return np.array(points)
 
     def link_vectors(self, q) -> np.ndarray:
-        """Link vectors ``r_i`` [m], joint i to joint i + 1 (the last to the frame), shape (n, 3)."""
+        """Link vectors ``r_i`` [m] from joint i to joint i + 1 (the last to the frame), (n, 3)."""
         return np.diff(self.joint_positions(q), axis=0)
 
     def describe(self) -> str:

@@ -96,7 +96,8 @@ def check_urdf(xml: str, source: str) -> CheckedUrdf:
             )
         if kind not in SUPPORTED_JOINTS:
             raise RobotLoadError(
-                f"{source}: joint {name!r} has type {kind!r}; supported: {', '.join(SUPPORTED_JOINTS)}"
+                f"{source}: joint {name!r} has type {kind!r}; "
+                f"supported: {', '.join(SUPPORTED_JOINTS)}"
             )
         if child in parent_of:
             raise RobotLoadError(

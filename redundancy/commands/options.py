@@ -17,7 +17,8 @@ def add_robot_options(parser: argparse.ArgumentParser) -> None:
     source.add_argument(
         "--robot",
         metavar="NAME",
-        help="built-in robot (planar_rrr, the default) or an example-robot-data name (panda, ur5, ...)",
+        help="built-in robot (planar_rrr, the default) or an example-robot-data name "
+        "(panda, ur5, xarm7, ...)",
     )
     source.add_argument("--urdf", metavar="PATH", help="a URDF file of your own")
     group.add_argument("--frame", metavar="F", help="end-effector frame (default: inferred)")

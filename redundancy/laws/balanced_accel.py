@@ -1,4 +1,6 @@
-"""Law 5: torque minimization balanced against acceleration minimization (Ma, Nenchev & Hirose 1991).
+"""Law 5: torque minimization balanced against acceleration minimization (Ma et al. 1991).
+
+The paper's ref. 7: S. Ma, D. Nenchev and S. Hirose, J. Robotic Systems 8(1), 1991.
 
 The 1991 formula is not in the paper's text; by its description and by
 analogy with eq. (9) this toolkit reads it as
