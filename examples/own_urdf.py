@@ -26,7 +26,7 @@ import numpy as np
 
 from redundancy.fk_check import check_forward_kinematics
 from redundancy.laws import LAWS, make_law
-from redundancy.limits import format_limit_violations, limit_violations
+from redundancy.limits import format_limit_violations
 from redundancy.planar_arm import planar_arm_urdf
 from redundancy.robot import load_robot
 from redundancy.study import PathSpec, run_study
@@ -53,15 +53,13 @@ def print_table(robot, runs) -> None:
         print(
             f"{run.path.name:10s} {run.result.law:20s} {1e3 * m.max_err:9.3f} {m.end_qd2:9.2e} "
             f"{m.max_qd2:9.2e} {m.int_tau2:9.2e}  "
-            f"{format_limit_violations(limit_violations(robot, run.result))}{status}"
+            f"{format_limit_violations(run.limits)}{status}"
         )
 
 
 def write_results(robot, runs, out: Path) -> Path:
     """``results.json``: the robot, then one row per run with its limit violations."""
-    rows = [
-        {**run.as_row(), "limit_violations": limit_violations(robot, run.result)} for run in runs
-    ]
+    rows = [run.as_row() for run in runs]
     path = out / "results.json"
     path.write_text(json.dumps({"robot": robot.describe(), "runs": rows}, indent=1))
     return path

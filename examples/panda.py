@@ -27,7 +27,7 @@ import numpy as np
 
 from redundancy.fk_check import check_forward_kinematics
 from redundancy.laws import LAWS, make_law
-from redundancy.limits import format_limit_violations, limit_violations
+from redundancy.limits import format_limit_violations
 from redundancy.robot import TASKS, load_robot
 from redundancy.study import run_study
 from redundancy.suites_spatial import PANDA_SUITE
@@ -49,7 +49,7 @@ def print_table(robot, runs) -> None:
         print(
             f"{run.path.name:9s} {run.result.law:20s} {1e3 * m.max_err:9.3f} {m.end_qd2:9.2e} "
             f"{m.max_qd2:9.2e} {m.int_tau2:9.2e}  "
-            f"{format_limit_violations(limit_violations(robot, run.result))}{status}"
+            f"{format_limit_violations(run.limits)}{status}"
         )
 
 
@@ -114,9 +114,7 @@ def main(argv: list[str] | None = None) -> int:
     suite = [spec for spec in PANDA_SUITE if spec.name in args.paths]
     runs = run_study(robot, suite, {name: make_law(name) for name in LAWS})
     print_table(robot, runs)
-    rows = [
-        {**run.as_row(), "limit_violations": limit_violations(robot, run.result)} for run in runs
-    ]
+    rows = [run.as_row() for run in runs]
     results = args.out / "results.json"
     results.write_text(json.dumps({"robot": robot.describe(), "runs": rows}, indent=1))
     print(f"wrote {results}")
