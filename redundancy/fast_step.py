@@ -95,7 +95,6 @@ import pinocchio as pin
 from .alpha import ConstantAlpha, DeterminantAlpha, SpatialDeterminantAlpha
 from .control import ResolvedAcceleration
 from .exceptions import InvalidInput, MissingDependency, RedundancyError, SingularJacobian
-from .integrators import INTEGRATORS
 from .laws.accel_min import AccelMin
 from .laws.balanced import BalancedLaw
 from .laws.balanced_accel import BalancedAccel
@@ -107,7 +106,7 @@ from .laws.velocity_min import VelocityMin
 from .laws.weighted_torque_min import WeightedTorqueMin
 from .metrics import compute_metrics
 from .robot import MIN_LINK_LENGTH, Robot
-from .simulate import MAX_SPEED, MAX_TORQUE, SimulationResult
+from .simulate import MAX_SPEED, MAX_TORQUE, SimulationResult, check_settings
 from .trajectories import StraightLine
 
 try:
@@ -866,14 +865,7 @@ def simulate_fast(
     Raises:
         InvalidInput: On invalid settings, as the plain loop.
     """
-    if not (np.isfinite(dt) and dt > 0):
-        raise InvalidInput(f"dt must be positive [s]; got {dt}")
-    if not (np.isfinite(hold) and hold >= 0):
-        raise InvalidInput(f"hold must be >= 0 [s]; got {hold}")
-    if integrator not in INTEGRATORS:
-        raise InvalidInput(f"unknown integrator {integrator!r}; expected one of {INTEGRATORS}")
-    if not (max_speed > 0):
-        raise InvalidInput(f"max_speed must be positive [rad/s]; got {max_speed}")
+    check_settings(dt, hold, integrator, max_speed)
     controller = controller or ResolvedAcceleration()
     try:
         if type(controller) is not ResolvedAcceleration:

@@ -74,6 +74,22 @@ class SimulationResult:
     metrics: Metrics = field(default=None)
 
 
+def check_settings(dt: float, hold: float, integrator: str, max_speed: float) -> None:
+    """Validate the simulation settings shared by the plain and the fast loop.
+
+    Raises:
+        InvalidInput: Naming the setting and what it must be.
+    """
+    if not (np.isfinite(dt) and dt > 0):
+        raise InvalidInput(f"dt must be positive [s]; got {dt}")
+    if not (np.isfinite(hold) and hold >= 0):
+        raise InvalidInput(f"hold must be >= 0 [s]; got {hold}")
+    if integrator not in INTEGRATORS:
+        raise InvalidInput(f"unknown integrator {integrator!r}; expected one of {INTEGRATORS}")
+    if not (max_speed > 0):
+        raise InvalidInput(f"max_speed must be positive [rad/s]; got {max_speed}")
+
+
 def simulate(
     robot: Robot,
     law: Law,
@@ -110,14 +126,7 @@ def simulate(
 
         options = dict(controller=controller, integrator=integrator, hold=hold)
         return simulate_fast(robot, law, path, q0, dt=dt, max_speed=max_speed, **options)
-    if not (np.isfinite(dt) and dt > 0):
-        raise InvalidInput(f"dt must be positive [s]; got {dt}")
-    if not (np.isfinite(hold) and hold >= 0):
-        raise InvalidInput(f"hold must be >= 0 [s]; got {hold}")
-    if integrator not in INTEGRATORS:
-        raise InvalidInput(f"unknown integrator {integrator!r}; expected one of {INTEGRATORS}")
-    if not (max_speed > 0):
-        raise InvalidInput(f"max_speed must be positive [rad/s]; got {max_speed}")
+    check_settings(dt, hold, integrator, max_speed)
     controller = controller or ResolvedAcceleration()
     q, qd = robot.check_state(q0)
     p = len(path.start)
