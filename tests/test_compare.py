@@ -378,3 +378,14 @@ def test_rows_report_limit_violations(capsys):
     assert by[("climb", "torque_min")]["effort"] > 0.0
     assert by[("climb", "balanced_velocity")]["max_effort_ratio"] < 0.5
     assert by[("climb", "balanced_velocity")]["effort"] == 0.0
+
+
+def test_per_run_figures_on_request(tmp_path, capsys):
+    out = tmp_path / "out"
+    args = ["compare", "--no-progress", "--no-3d", "--out", str(out), "--suite", "paper"]
+    args += ["--laws", "balanced_velocity", "--per-run-figures"]
+    assert main(args) == 0
+    figures = sorted(p.name for p in (out / "runs").glob("*.png"))
+    assert len(figures) == len(get_suite("paper"))
+    assert all("balanced_velocity" in name for name in figures)
+    assert (out / "index.html").read_text().count("runs/") >= len(figures)

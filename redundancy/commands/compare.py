@@ -142,6 +142,11 @@ def add_parser(subparsers, name: str = "compare") -> argparse.ArgumentParser:
         "--no-figures", action="store_true", help="print the table only; write no report"
     )
     output.add_argument(
+        "--per-run-figures",
+        action="store_true",
+        help="also one figure per run (the paper's three panels; the per-path grids hold them all)",
+    )
+    output.add_argument(
         "--no-3d", action="store_true", help="write no 3D page (<path>_3d.html) per path"
     )
     output.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
@@ -230,7 +235,7 @@ def run(args: argparse.Namespace) -> int:
         out.mkdir(parents=True, exist_ok=True)
         if not args.no_3d:
             write_path_pages(out, robot, runs)
-        report = write_report(out, robot, runs)
+        report = write_report(out, robot, runs, per_run=args.per_run_figures)
     if args.json:
         print(json.dumps(json_report(robot, runs), allow_nan=False))
         if report is not None:
