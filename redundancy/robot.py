@@ -209,7 +209,10 @@ def load_robot(
         xml, source, name = _read_urdf(urdf)
         default_frame, default_task = None, None
         if isinstance(urdf, Path) or not str(urdf).lstrip().startswith("<"):
-            package_dirs.append(str(Path(urdf).resolve().parent))
+            # package://PKG/... resolves against a folder holding PKG: for the usual
+            # PKG/urdf/robot.urdf layout two levels up, deeper for example-robot-data.
+            folder = Path(urdf).resolve().parent
+            package_dirs += [str(folder), *(str(up) for up in list(folder.parents)[:5])]
     else:
         robot = DEFAULT_ROBOT if robot is None else robot
         if robot in BUILTIN_ROBOTS:

@@ -375,3 +375,11 @@ def test_path_in_error_for_missing_file_mentions_the_working_directory(tmp_path,
 def test_spatial_task_on_a_planar_chain_is_refused():
     with pytest.raises(InvalidInput, match="task 'position' on a planar chain.*use task 'planar'"):
         load_robot(task="position")
+
+
+def test_meshes_of_a_urdf_file_resolve_from_the_folders_above_it():
+    from example_robot_data.robots_loader import PandaLoader
+
+    robot = load_robot(urdf=PandaLoader().df_path, frame="panda_hand_tcp")
+    assert robot.visual_model.ngeoms > 0
+    assert not any("geometry not loaded" in note for note in robot.notes)
