@@ -77,7 +77,7 @@ def plot_stability_map(
     Args:
         rows: The sweep's rows (:func:`redundancy.sweep.run_job`).
         path: The PNG to write.
-        axes: Joints (0-based) of the posture grid (:attr:`SweepGrid.axes`);
+        axes: Joints (0-based) of the posture grid (:attr:`redundancy.sweep_grid.SweepGrid.axes`);
             with one or two, a heat map over them, else a map of start positions.
         joint_names: Joint names for the axis labels (default ``q1, q2, ...``).
         position_axes: Names of the task's position coordinates.

@@ -29,16 +29,13 @@ from ..executors import make_executor
 from ..laws import LAWS
 from ..metrics import WHIP_THRESHOLD
 from ..robot import Robot, warn
-from ..sweep import (
+from ..sweep import ENDS_MOVING_QD2, RobotSpec, SweepSettings, run_sweep
+from ..sweep_grid import (
     DEFAULT_LAWS,
-    ENDS_MOVING_QD2,
-    RobotSpec,
     SweepGrid,
-    SweepSettings,
     default_postures,
     posture_grid,
     random_postures,
-    run_sweep,
     task_directions,
 )
 from ..trajectories import TIMINGS, position_rows
