@@ -62,6 +62,13 @@ class Run:
     result: SimulationResult
     limits: dict | None = None
 
+    def motion(self) -> np.ndarray:
+        """The joint trajectory to show (T, n); the start posture alone for a run that
+        stopped before its first sample (a singular start)."""
+        if len(self.result.q):
+            return self.result.q
+        return np.array([self.path.q0], dtype=float)
+
     def as_row(self) -> dict:
         """The JSON row of ``redundancy compare --json``."""
         return {

@@ -389,3 +389,14 @@ def test_per_run_figures_on_request(tmp_path, capsys):
     assert len(figures) == len(get_suite("paper"))
     assert all("balanced_velocity" in name for name in figures)
     assert (out / "index.html").read_text().count("runs/") >= len(figures)
+
+
+def test_a_singular_start_is_reported_and_still_drawn(tmp_path, capsys):
+    """A run that stops before its first sample still gets its figures and 3D page."""
+    out = tmp_path / "out"
+    args = ["compare", "--no-progress", "--out", str(out), "--q0=0,180,0", "--deg"]
+    args += ["--goal=0.5,0.5", "--laws", "torque_min,balanced_velocity"]
+    assert main(args) == 0
+    text = capsys.readouterr().out
+    assert text.count("at 0.000 s") == 2
+    assert (out / "custom_3d.html").is_file() and (out / "grid_custom.png").is_file()

@@ -283,7 +283,7 @@ def write_path_pages(out: Path, robot: Robot, runs: list[Run]) -> list[Path]:
         page = out / f"{file_stem(name)}_3d.html"
         export_html(
             robot,
-            {run.result.law: run.result.q for run in group},
+            {run.result.law: run.motion() for run in group},
             group[0].result.dt,
             path_points=group[0].line.points(),
             file=page,

@@ -75,7 +75,7 @@ def run(args: argparse.Namespace) -> int:
             )
         paths = chosen
     runs = study_from_args(args, robot, paths[:1], laws)
-    motions = {run.result.law: run.result.q for run in runs}
+    motions = {run.result.law: run.motion() for run in runs}
     for run in runs:
         if run.result.diverged:
             print(
