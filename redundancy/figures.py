@@ -74,6 +74,19 @@ _LOG_FLOOR = 1e-12
 # --------------------------------------------------------------------------- matplotlib
 
 
+def _frame_workspace(ax, limits, a: int, b: int) -> None:
+    """Equal-aspect workspace axes over ``limits``, labelled with world axes a and b [m]."""
+    # The region as data limits (not fixed limits), so that "datalim" can widen it
+    # to fill the panel at equal aspect rather than shrink the panel.
+    ax.update_datalim([(limits[0][0], limits[1][0]), (limits[0][1], limits[1][1])])
+    ax.margins(0.0)
+    ax.autoscale_view()
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel(f"{_AXIS_NAMES[a]} [m]")
+    ax.set_ylabel(f"{_AXIS_NAMES[b]} [m]")
+    ax.grid(True, lw=0.3, alpha=0.5)
+
+
 def _new_figure(width: float, height: float, layout: str | None = "constrained"):
     """A matplotlib Figure on an Agg canvas, by default with constrained layout (no overlaps)."""
     try:
@@ -221,15 +234,7 @@ def _draw_arm(ax, robot, run, postures, axes, colour, limits) -> None:
         zorder=5,
         label="base (joint 1)",
     )
-    # The common region as data limits (not fixed limits), so that "datalim" can widen
-    # it to fill the panel at equal aspect rather than shrink the panel.
-    ax.update_datalim([(limits[0][0], limits[1][0]), (limits[0][1], limits[1][1])])
-    ax.margins(0.0)
-    ax.autoscale_view()
-    ax.set_aspect("equal", adjustable="datalim")
-    ax.set_xlabel(f"{_AXIS_NAMES[a]} [m]")
-    ax.set_ylabel(f"{_AXIS_NAMES[b]} [m]")
-    ax.grid(True, lw=0.3, alpha=0.5)
+    _frame_workspace(ax, limits, a, b)
 
 
 def _draw_series(ax, run, values, colour, t_max, ylabel, note: str) -> None:
@@ -820,13 +825,7 @@ def suite_figure(
         limits = shared or _limits(
             np.concatenate([flat, [line.start[[c0, c1]], line.goal[[c0, c1]]]]), pad=0.1
         )
-        ax.update_datalim([(limits[0][0], limits[1][0]), (limits[0][1], limits[1][1])])
-        ax.margins(0.0)
-        ax.autoscale_view()
-        ax.set_aspect("equal", adjustable="datalim")
-        ax.set_xlabel(f"{_AXIS_NAMES[a]} [m]")
-        ax.set_ylabel(f"{_AXIS_NAMES[b]} [m]")
-        ax.grid(True, lw=0.3, alpha=0.5)
+        _frame_workspace(ax, limits, a, b)
         header = f"{spec.name}: {line.length:.2f} m, T = {line.duration:.2f} s"
         if spec.description:
             header += "\n" + _wrap(spec.description, 48)
