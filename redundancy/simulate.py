@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .control import ResolvedAcceleration
-from .exceptions import InvalidInput, RedundancyError, SingularJacobian
+from .exceptions import InvalidInput, RedundancyError, SimulationDiverged, SingularJacobian
 from .integrators import INTEGRATORS, step
 from .laws.base import Law
 from .metrics import Metrics, compute_metrics
@@ -72,6 +72,19 @@ class SimulationResult:
     diverged_at: float | None = None
     reason: str = ""
     metrics: Metrics = field(default=None)
+
+    def raise_if_diverged(self) -> SimulationResult:
+        """Return the result, or raise if the run diverged (for code that wants an exception).
+
+        Raises:
+            SimulationDiverged: Carrying the step, the time and the last state.
+        """
+        if not self.diverged:
+            return self
+        # The last finite state; empty for a run that stopped before its first sample.
+        q = self.q[-1] if len(self.q) else np.empty(0)
+        qd = self.qd[-1] if len(self.qd) else np.empty(0)
+        raise SimulationDiverged(len(self.t), self.diverged_at, q, qd, self.reason)
 
 
 def check_settings(dt: float, hold: float, integrator: str, max_speed: float) -> None:

@@ -18,7 +18,7 @@ from redundancy.metrics import WHIP_THRESHOLD, Metrics
 from redundancy.robot import load_robot
 from redundancy.simulate import MAX_TORQUE, simulate
 from redundancy.suites import get_suite
-from redundancy.trajectories import StraightLine
+from redundancy.trajectories import StraightLine, line_from
 
 #: A state with motion on every joint, away from singularities.
 Q0 = np.array([0.3, 0.8, -0.5])
@@ -290,3 +290,18 @@ def test_whipped_compares_max_qd2_with_the_threshold():
     whip = Metrics(WHIP_THRESHOLD, 0.0, 1.0, 1.0, 1e-2, False, None)
     assert not calm.whipped and whip.whipped
     assert "whipped" not in whip.as_dict()  # not a metric of the JSON rows
+
+
+def test_raise_if_diverged_turns_a_divergence_into_the_toolkits_exception():
+    from redundancy.exceptions import SimulationDiverged
+
+    robot = load_robot()
+    q0 = np.deg2rad([60.0, -90.0, -60.0])
+    path = line_from(robot, q0, robot.joint_positions(q0)[-1][:2] + [0.0, 1.5])  # 'climb'
+    calm = simulate(robot, make_law("balanced_velocity"), path, q0)
+    assert calm.raise_if_diverged() is calm
+    whip = simulate(robot, make_law("torque_min"), path, q0)
+    with pytest.raises(
+        SimulationDiverged, match=r"simulation diverged at step \d+ \(t = 2\.3\d\d s\)"
+    ):
+        whip.raise_if_diverged()
