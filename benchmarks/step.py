@@ -8,7 +8,7 @@ For the paper's arm (``planar_rrr``) and Panda, it measures:
   ``computeGeneralizedGravity`` is not counted), ``computeJointJacobians``,
   ``computeJointJacobiansTimeVariation``, ``updateFramePlacements``,
   ``getFrameJacobian`` and ``getFrameJacobianTimeVariation`` (both
-  LOCAL_WORLD_ALIGNED): the calls of :func:`redundancy.dynamics.compute_terms`
+  LOCAL_WORLD_ALIGNED): the calls of :func:`redundancy.model.dynamics.compute_terms`
   less its g. A call's time is the best, over ``--repeat`` rounds, of the
   mean over a loop of many calls (``timeit``; a loop lasts about
   ``--loop-ms``), measured in this process (``floor_calls_us``). The fast
@@ -17,7 +17,7 @@ For the paper's arm (``planar_rrr``) and Panda, it measures:
   ``computeJointJacobians`` would, and the frame Jacobians place the frame
   themselves.
 - For each law, ``step_us``: one control step, dynamics terms plus law, on
-  the fast path (:class:`redundancy.fast_step.FastStep`); ``ratio`` =
+  the fast path (:class:`redundancy.simulation.fast_step.FastStep`); ``ratio`` =
   ``step_us / floor_us``; ``plain_step_us`` and ``plain_ratio``: the plain
   step, ``law(robot.terms(q, qd), xdd)``. Timed as the floor, in the same
   rounds (each round times every item once, so that a load on the machine
@@ -25,7 +25,7 @@ For the paper's arm (``planar_rrr``) and Panda, it measures:
 - ``sim_path_s``: the wall time of one simulation of a suite path with the
   paper's law (``balanced_velocity``) on the fast path (best of
   ``--sim-repeat``), and ``sim_path_plain_s`` on the plain one. The path is
-  the first of the robot's default suite (:data:`redundancy.suites.DEFAULT_SUITE`);
+  the first of the robot's default suite (:data:`redundancy.studies.suites.DEFAULT_SUITE`);
   a robot without one runs a 0.4 m line along +y from its home posture.
 - ``sweep``: simulations per second in one process, and the speed-up from
   one to two worker processes, on a sweep of ``--sweep-paths`` short runs
@@ -33,8 +33,8 @@ For the paper's arm (``planar_rrr``) and Panda, it measures:
   ``balanced_velocity``). ``simulate_fast`` and ``simulate_plain``: the
   reachable lines simulated one after the other in this process (the plain
   path on the first 50 only). ``workers_1`` and ``workers_2``: the whole
-  sweep run by :func:`redundancy.sweep.run_sweep` with
-  :class:`redundancy.executors.LocalExecutor` (its rows, a CSV table, each
+  sweep run by :func:`redundancy.studies.sweep.run_sweep` with
+  :class:`redundancy.studies.executors.LocalExecutor` (its rows, a CSV table, each
   run's least joint speed; ``workers=1`` runs in this process, ``workers=2``
   spawns two processes, whose start-up is counted), and
   ``speedup_1_to_2``, the ratio of their wall times.
@@ -67,12 +67,12 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from redundancy.fast_step import FAST_LAWS, FastStep
 from redundancy.laws import make_law
-from redundancy.robot import Robot, load_robot
-from redundancy.simulate import simulate
-from redundancy.suites import DEFAULT_SUITE, get_suite
-from redundancy.trajectories import line_from
+from redundancy.model.robot import Robot, load_robot
+from redundancy.simulation.fast_step import FAST_LAWS, FastStep
+from redundancy.simulation.simulate import simulate
+from redundancy.simulation.trajectories import line_from
+from redundancy.studies.suites import DEFAULT_SUITE, get_suite
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -239,7 +239,7 @@ def bench_robot(name: str, laws, loop_s: float, repeat: int, sim_repeat: int) ->
 
 def sweep_grid(paths: int):
     """A grid of about ``paths`` 0.2 m lines of the paper's arm (postures x directions)."""
-    from redundancy.sweep import SweepGrid, posture_grid, task_directions
+    from redundancy.studies.sweep import SweepGrid, posture_grid, task_directions
 
     robot = load_robot()
     directions = 10
@@ -259,7 +259,7 @@ def sweep_grid(paths: int):
 def sweep_lines(grid, count: int):
     """(line, q0) of the first ``count`` reachable jobs of the grid, as the sweep builds them."""
     from redundancy.exceptions import Unreachable
-    from redundancy.trajectories import StraightLine, check_reachable
+    from redundancy.simulation.trajectories import StraightLine, check_reachable
 
     robot = load_robot()
     lines = []
@@ -279,11 +279,14 @@ def sweep_lines(grid, count: int):
 
 def bench_sweep(paths: int) -> dict:
     """Simulations per second in this process, and with one and two local worker processes."""
-    from redundancy.executors import LocalExecutor
-    from redundancy.sweep import RobotSpec, run_sweep
+    from redundancy.studies.executors import LocalExecutor
+    from redundancy.studies.sweep import RobotSpec, run_sweep
 
     grid = sweep_grid(paths)
-    result = {"paths": len(grid.jobs()), "runner": "redundancy.sweep.run_sweep + LocalExecutor"}
+    result = {
+        "paths": len(grid.jobs()),
+        "runner": "redundancy.studies.sweep.run_sweep + LocalExecutor",
+    }
     robot, lines = sweep_lines(grid, paths)
     law = make_law(SIM_LAW)
     for fast, count in ((True, len(lines)), (False, min(len(lines), 50))):

@@ -1,6 +1,6 @@
 """Your own robot: a 4-link planar arm from a URDF file, every law compared on it.
 
-The arm is generated (``redundancy.planar_arm.planar_arm_urdf``), saved as a
+The arm is generated (``redundancy.model.planar_arm.planar_arm_urdf``), saved as a
 URDF file, and loaded back from that file as any user's URDF would be: the
 loader finds the chain and its end-effector frame, detects that the chain is
 planar (so the task is the in-plane position and alpha is the paper's
@@ -24,13 +24,13 @@ from pathlib import Path
 
 import numpy as np
 
-from redundancy.fk_check import check_forward_kinematics
 from redundancy.laws import LAWS, make_law
-from redundancy.limits import format_limit_violations
-from redundancy.planar_arm import planar_arm_urdf
-from redundancy.robot import load_robot
-from redundancy.study import PathSpec, run_study
-from redundancy.suites_spatial import default_suite_for
+from redundancy.model.fk_check import check_forward_kinematics
+from redundancy.model.limits import format_limit_violations
+from redundancy.model.planar_arm import planar_arm_urdf
+from redundancy.model.robot import load_robot
+from redundancy.studies.study import PathSpec, run_study
+from redundancy.studies.suites_spatial import default_suite_for
 
 #: Link lengths [m] and masses [kg] of the arm (2 m of reach, like the paper's 3 m arm scaled).
 LENGTHS = [0.5, 0.5, 0.5, 0.5]

@@ -5,7 +5,7 @@ that file as a user's URDF would be (the fingers are a second branch, so the
 end-effector frame is named and the fingers are locked). Both models agree:
 the same inertia matrix, and yourdfpy's forward kinematics matches
 Pinocchio's. The laws then run on lines of the Panda suite
-(``redundancy.suites_spatial.PANDA_SUITE``) with gravity, for the
+(``redundancy.studies.suites_spatial.PANDA_SUITE``) with gravity, for the
 ``position`` task (x, y, z) or the ``pose`` task (the orientation held by
 resolved acceleration on log3 of its error). alpha is the toolkit's spatial
 generalization of eq. (11) (``SpatialDeterminantAlpha``: Panda is not planar).
@@ -25,12 +25,12 @@ from pathlib import Path
 
 import numpy as np
 
-from redundancy.fk_check import check_forward_kinematics
 from redundancy.laws import LAWS, make_law
-from redundancy.limits import format_limit_violations
-from redundancy.robot import TASKS, load_robot
-from redundancy.study import run_study
-from redundancy.suites_spatial import PANDA_SUITE
+from redundancy.model.fk_check import check_forward_kinematics
+from redundancy.model.limits import format_limit_violations
+from redundancy.model.robot import TASKS, load_robot
+from redundancy.studies.study import run_study
+from redundancy.studies.suites_spatial import PANDA_SUITE
 
 #: Lines of the suite run by default (all: --paths with every name).
 DEFAULT_PATHS = ("forward", "left", "down")

@@ -19,12 +19,12 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from redundancy.figures import law_grid_figure, tradeoff_data, tradeoff_figure
 from redundancy.laws import make_law
-from redundancy.report import file_stem, tradeoff_path
-from redundancy.robot import load_robot
-from redundancy.study import run_study
-from redundancy.suites import SUITES
+from redundancy.model.robot import load_robot
+from redundancy.output.figures import law_grid_figure, tradeoff_data, tradeoff_figure
+from redundancy.output.report import file_stem, tradeoff_path
+from redundancy.studies.study import run_study
+from redundancy.studies.suites import SUITES
 
 #: The laws the paper's figures 2-4 compare.
 PAPER_LAWS = ("torque_min", "balanced_velocity", "balanced_accel")

@@ -8,9 +8,6 @@ Load a robot (:func:`load_robot`), evaluate its dynamics terms with Pinocchio
 to Stabilize Local Torque Optimization Solution of Redundant Manipulators".
 """
 
-from .alpha import ConstantAlpha, DeterminantAlpha, SpatialDeterminantAlpha
-from .control import ResolvedAcceleration
-from .dynamics import DynamicsTerms, compute_terms, virtual_determinants
 from .exceptions import (
     FrameNotFound,
     InvalidInput,
@@ -23,14 +20,17 @@ from .exceptions import (
     Unreachable,
 )
 from .laws import LAWS, Law, LawOutput, make_law
-from .metrics import Metrics
-from .planar_arm import planar_arm_urdf
-from .robot import Robot, available_robots, load_robot
-from .simulate import SimulationResult, simulate
-from .study import PathSpec, Run, run_study
-from .suites import SUITES, get_suite
-from .sweep import RobotSpec, SweepGrid, SweepSettings, run_sweep
-from .trajectories import StraightLine, line_from
+from .laws.alpha import ConstantAlpha, DeterminantAlpha, SpatialDeterminantAlpha
+from .model.dynamics import DynamicsTerms, compute_terms, virtual_determinants
+from .model.planar_arm import planar_arm_urdf
+from .model.robot import Robot, available_robots, load_robot
+from .simulation.control import ResolvedAcceleration
+from .simulation.metrics import Metrics
+from .simulation.simulate import SimulationResult, simulate
+from .simulation.trajectories import StraightLine, line_from
+from .studies.study import PathSpec, Run, run_study
+from .studies.suites import SUITES, get_suite
+from .studies.sweep import RobotSpec, SweepGrid, SweepSettings, run_sweep
 
 __version__ = "0.1.0"
 

@@ -11,8 +11,8 @@ from collections.abc import Callable, Sequence
 import numpy as np
 import pytest
 
-from redundancy.planar_arm import planar_arm_urdf
-from redundancy.robot import Robot, load_robot
+from redundancy.model.planar_arm import planar_arm_urdf
+from redundancy.model.robot import Robot, load_robot
 
 #: Seed of the ``rng`` fixture: every run draws the same states.
 SEED = 19960301

@@ -13,17 +13,17 @@ import numpy as np
 import pytest
 from conftest import assert_close
 
-from redundancy.alpha import (
+from redundancy.exceptions import InvalidInput
+from redundancy.laws import LAWS, BalancedAccel, BalancedVelocity, TorqueMin, VelocityMin, make_law
+from redundancy.laws.alpha import (
     PAPER_K,
     ConstantAlpha,
     DeterminantAlpha,
     SpatialDeterminantAlpha,
     make_alpha_policy,
 )
-from redundancy.exceptions import InvalidInput
-from redundancy.laws import LAWS, BalancedAccel, BalancedVelocity, TorqueMin, VelocityMin, make_law
-from redundancy.planar_arm import planar_arm_urdf
-from redundancy.robot import load_robot
+from redundancy.model.planar_arm import planar_arm_urdf
+from redundancy.model.robot import load_robot
 
 #: Link lengths of the paper's arm [m].
 PAPER_LENGTHS = (1.0, 1.0, 1.0)

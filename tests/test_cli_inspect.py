@@ -1,4 +1,4 @@
-"""``redundancy inspect`` through ``redundancy.cli.main``."""
+"""``redundancy inspect`` through ``redundancy.cli.main.main``."""
 
 from __future__ import annotations
 
@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 from conftest import assert_close
 
-from redundancy.cli import main
-from redundancy.commands.inspect import format_report, pair_key, terms_report
-from redundancy.dynamics import compute_terms
-from redundancy.planar_arm import planar_arm_urdf
-from redundancy.robot import load_robot
+from redundancy.cli.inspect import format_report, pair_key, terms_report
+from redundancy.cli.main import main
+from redundancy.model.dynamics import compute_terms
+from redundancy.model.planar_arm import planar_arm_urdf
+from redundancy.model.robot import load_robot
 
 TERMS = ("H", "c", "g", "b", "J", "Jd", "x", "xd")
 

@@ -6,7 +6,7 @@ import builtins
 
 import psutil
 
-from redundancy.cli import main
+from redundancy.cli.main import main
 
 
 def test_view_writes_a_self_contained_page(tmp_path, capsys):

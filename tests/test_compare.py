@@ -15,13 +15,13 @@ import re
 import numpy as np
 import pytest
 
-from redundancy.cli import build_parser, main
-from redundancy.commands.compare import DEFAULT_OUT, format_table
+from redundancy.cli.compare import DEFAULT_OUT, format_table
+from redundancy.cli.main import build_parser, main
 from redundancy.laws import LAWS
-from redundancy.metrics import WHIP_THRESHOLD
-from redundancy.planar_arm import planar_arm_urdf
-from redundancy.robot import load_robot
-from redundancy.suites import LONG_PATH, get_suite
+from redundancy.model.planar_arm import planar_arm_urdf
+from redundancy.model.robot import load_robot
+from redundancy.simulation.metrics import WHIP_THRESHOLD
+from redundancy.studies.suites import LONG_PATH, get_suite
 
 #: What every JSON row holds (more keys may join, e.g. limit violations).
 ROW_KEYS = {

@@ -31,9 +31,9 @@ import pinocchio as pin
 import pytest
 from conftest import assert_close, random_state
 
-from redundancy.dynamics import compute_terms, virtual_determinants
-from redundancy.planar_arm import planar_arm_urdf
-from redundancy.robot import load_robot
+from redundancy.model.dynamics import compute_terms, virtual_determinants
+from redundancy.model.planar_arm import planar_arm_urdf
+from redundancy.model.robot import load_robot
 
 #: Standard gravity [m/s^2], Pinocchio's default, along -z.
 G0 = 9.81

@@ -1,4 +1,5 @@
-"""The fast control step and simulation loop against the plain ones (redundancy.fast_step).
+"""The fast control step and simulation loop against the plain ones
+(redundancy.simulation.fast_step).
 
 Tolerances, and why:
 
@@ -29,16 +30,16 @@ import numpy as np
 import pytest
 from conftest import assert_close, random_state
 
-from redundancy.alpha import DeterminantAlpha
-from redundancy.control import ResolvedAcceleration
 from redundancy.exceptions import InvalidInput, SingularJacobian
-from redundancy.fast_step import FAST_LAWS, FastStep, chain_geometry, simulate_fast
 from redundancy.laws import make_law
 from redundancy.laws.algebra import inverse_condition
-from redundancy.robot import load_robot
-from redundancy.simulate import simulate
-from redundancy.suites import get_suite
-from redundancy.trajectories import StraightLine, line_from
+from redundancy.laws.alpha import DeterminantAlpha
+from redundancy.model.robot import load_robot
+from redundancy.simulation.control import ResolvedAcceleration
+from redundancy.simulation.fast_step import FAST_LAWS, FastStep, chain_geometry, simulate_fast
+from redundancy.simulation.simulate import simulate
+from redundancy.simulation.trajectories import StraightLine, line_from
+from redundancy.studies.suites import get_suite
 
 #: Random states per robot and law.
 STATES = 60
@@ -238,7 +239,7 @@ def test_lists_and_integers_are_accepted_as_the_plain_step_accepts_them(paper_ar
 
 @pytest.mark.parametrize("robot_name", ["planar_rrr", "panda", "rprr"])
 def test_the_kernel_kinematics_is_pinocchio_s(robot_name, rng):
-    from redundancy.fast_step import _forward_kinematics
+    from redundancy.simulation.fast_step import _forward_kinematics
 
     robot = robot_named(robot_name)
     geometry = chain_geometry(robot)

@@ -1,4 +1,4 @@
-"""Tests of redundancy.figures and redundancy.report: files written, pixels drawn, links work."""
+"""Tests of redundancy.output.figures and .report: files written, pixels drawn, links work."""
 
 from __future__ import annotations
 
@@ -10,9 +10,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from redundancy.colours import PALETTE, law_colours
 from redundancy.exceptions import InvalidInput, MissingDependency
-from redundancy.figures import (
+from redundancy.laws import make_law
+from redundancy.model.robot import load_robot
+from redundancy.output.colours import PALETTE, law_colours
+from redundancy.output.figures import (
     TradeoffPoint,
     drawing_axes,
     law_grid_figure,
@@ -21,11 +23,9 @@ from redundancy.figures import (
     tradeoff_data,
     tradeoff_figure,
 )
-from redundancy.laws import make_law
-from redundancy.report import file_stem, tradeoff_path, whips, write_report
-from redundancy.robot import load_robot
-from redundancy.simulate import simulate
-from redundancy.study import PathSpec, Run, run_study
+from redundancy.output.report import file_stem, tradeoff_path, whips, write_report
+from redundancy.simulation.simulate import simulate
+from redundancy.studies.study import PathSpec, Run, run_study
 
 #: Low resolution keeps the tests fast; sizes are checked against it.
 DPI = 50

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from redundancy.exceptions import RobotLoadError
-from redundancy.fk_check import check_forward_kinematics, sample_configurations
-from redundancy.planar_arm import planar_arm_urdf
-from redundancy.robot import load_robot
+from redundancy.model.fk_check import check_forward_kinematics, sample_configurations
+from redundancy.model.planar_arm import planar_arm_urdf
+from redundancy.model.robot import load_robot
 
 ARM = planar_arm_urdf([0.5, 0.4, 0.3, 0.2], [2, 2, 1, 1], plane="xz")
 

@@ -18,8 +18,8 @@ from pathlib import Path
 import pytest
 from conftest import assert_close
 
-from redundancy.dynamics import compute_terms
-from redundancy.robot import load_robot
+from redundancy.model.dynamics import compute_terms
+from redundancy.model.robot import load_robot
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -45,7 +45,7 @@ import json
 from importlib import resources
 
 import redundancy
-from redundancy.robot import load_robot
+from redundancy.model.robot import load_robot
 
 robot = load_robot()
 urdf = resources.files("redundancy.robots") / "planar_rrr.urdf"

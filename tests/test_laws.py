@@ -16,7 +16,6 @@ import numpy as np
 import pytest
 from conftest import SEED, assert_close
 
-from redundancy.dynamics import DynamicsTerms
 from redundancy.exceptions import InvalidInput
 from redundancy.laws import (
     LAWS,
@@ -31,8 +30,9 @@ from redundancy.laws import (
     make_law,
 )
 from redundancy.laws.balanced_velocity import torque_eq8
-from redundancy.planar_arm import planar_arm_urdf
-from redundancy.robot import Robot, load_robot
+from redundancy.model.dynamics import DynamicsTerms
+from redundancy.model.planar_arm import planar_arm_urdf
+from redundancy.model.robot import Robot, load_robot
 
 #: Random states per robot.
 N_STATES = 200

@@ -10,11 +10,16 @@ import pytest
 from conftest import assert_close
 
 from redundancy.laws import make_law
-from redundancy.limits import LIMIT_KINDS, format_limit_violations, joint_limits, limit_violations
-from redundancy.planar_arm import planar_arm_urdf
-from redundancy.robot import load_robot
-from redundancy.simulate import simulate
-from redundancy.suites_spatial import PANDA_SUITE
+from redundancy.model.limits import (
+    LIMIT_KINDS,
+    format_limit_violations,
+    joint_limits,
+    limit_violations,
+)
+from redundancy.model.planar_arm import planar_arm_urdf
+from redundancy.model.robot import load_robot
+from redundancy.simulation.simulate import simulate
+from redundancy.studies.suites_spatial import PANDA_SUITE
 
 #: The generated arm's limits: position +-2 pi [rad], speed 20 [rad/s], torque 500 [N m].
 EFFORT, VELOCITY, POSITION = 500.0, 20.0, 2 * np.pi

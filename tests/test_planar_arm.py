@@ -12,8 +12,8 @@ import yourdfpy
 from conftest import assert_close, random_state
 
 from redundancy.exceptions import RedundancyError
-from redundancy.planar_arm import planar_arm_urdf
-from redundancy.robot import load_robot
+from redundancy.model.planar_arm import planar_arm_urdf
+from redundancy.model.robot import load_robot
 
 LENGTHS = [0.8, 1.25, 0.5, 0.3]
 MASSES = [7.0, 4.5, 2.0, 0.75]

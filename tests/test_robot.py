@@ -10,8 +10,8 @@ import pytest
 from conftest import assert_close
 
 from redundancy.exceptions import FrameNotFound, InvalidInput, RobotLoadError, UnknownRobot
-from redundancy.planar_arm import planar_arm_urdf
-from redundancy.robot import available_robots, load_robot
+from redundancy.model.planar_arm import planar_arm_urdf
+from redundancy.model.robot import available_robots, load_robot
 
 # --- small URDFs built in the tests ------------------------------------------------------
 

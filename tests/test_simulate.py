@@ -9,16 +9,16 @@ import pinocchio as pin
 import pytest
 from conftest import assert_close
 
-from redundancy.control import ResolvedAcceleration
 from redundancy.exceptions import InvalidInput
-from redundancy.integrators import step
 from redundancy.laws import make_law
 from redundancy.laws.torque_min import TorqueMin
-from redundancy.metrics import WHIP_THRESHOLD, Metrics
-from redundancy.robot import load_robot
-from redundancy.simulate import MAX_TORQUE, simulate
-from redundancy.suites import get_suite
-from redundancy.trajectories import StraightLine, line_from
+from redundancy.model.robot import load_robot
+from redundancy.simulation.control import ResolvedAcceleration
+from redundancy.simulation.integrators import step
+from redundancy.simulation.metrics import WHIP_THRESHOLD, Metrics
+from redundancy.simulation.simulate import MAX_TORQUE, simulate
+from redundancy.simulation.trajectories import StraightLine, line_from
+from redundancy.studies.suites import get_suite
 
 #: A state with motion on every joint, away from singularities.
 Q0 = np.array([0.3, 0.8, -0.5])

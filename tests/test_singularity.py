@@ -18,7 +18,7 @@ import pytest
 
 from redundancy.exceptions import InvalidInput, RedundancyError, SingularJacobian
 from redundancy.laws import LAWS, TaskAlgebra, make_law
-from redundancy.robot import load_robot
+from redundancy.model.robot import load_robot
 
 #: Default threshold on sigma_min / sigma_max.
 THRESHOLD = 1e-3

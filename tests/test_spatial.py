@@ -12,24 +12,24 @@ import pinocchio as pin
 import pytest
 from conftest import assert_close
 
-from redundancy import study
-from redundancy.alpha import PAPER_K
-from redundancy.control import ResolvedAcceleration
 from redundancy.exceptions import InvalidInput, SingularJacobian, Unreachable
 from redundancy.laws import LAWS, make_law
-from redundancy.limits import limit_violations
-from redundancy.planar_arm import planar_arm_urdf
-from redundancy.robot import load_robot
-from redundancy.simulate import simulate
-from redundancy.study import PathSpec, run_study
-from redundancy.suites_spatial import (
+from redundancy.laws.alpha import PAPER_K
+from redundancy.model.limits import limit_violations
+from redundancy.model.planar_arm import planar_arm_urdf
+from redundancy.model.robot import load_robot
+from redundancy.simulation.control import ResolvedAcceleration
+from redundancy.simulation.simulate import simulate
+from redundancy.simulation.trajectories import check_reachable, line_from
+from redundancy.studies import study
+from redundancy.studies.study import PathSpec, run_study
+from redundancy.studies.suites_spatial import (
     PANDA_HOME,
     PANDA_SUITE,
     SPATIAL_STARTS,
     comfortable_start,
     default_suite_for,
 )
-from redundancy.trajectories import check_reachable, line_from
 
 #: Laws that stay stable on these paths (the paper's proposal and the acceleration-level ones).
 STABLE = ("accel_min", "velocity_min", "balanced_velocity", "balanced_accel")

@@ -16,12 +16,12 @@ import numpy as np
 import pytest
 from conftest import assert_close
 
-from redundancy.cli import main
+from redundancy.cli.main import main
 from redundancy.exceptions import InvalidInput, MissingDependency
-from redundancy.executors import DaskExecutor, LocalExecutor, make_executor
-from redundancy.metrics import WHIP_THRESHOLD
-from redundancy.suites import PAPER_SUITE
-from redundancy.sweep import (
+from redundancy.simulation.metrics import WHIP_THRESHOLD
+from redundancy.studies.executors import DaskExecutor, LocalExecutor, make_executor
+from redundancy.studies.suites import PAPER_SUITE
+from redundancy.studies.sweep import (
     METRIC_COLUMNS,
     Job,
     RobotSpec,
@@ -523,7 +523,7 @@ def test_parquet_without_pyarrow_says_how_to_install_it(tmp_path, capsys, monkey
 
 
 def test_grid_option_reads_ranges_lists_and_joint_names_in_degrees(paper_arm):
-    from redundancy.commands.sweep import parse_joint_values
+    from redundancy.cli.sweep import parse_joint_values
 
     joint, values = parse_joint_values("q3=-90:90:3", paper_arm, degrees=True)
     assert joint == 2
@@ -569,7 +569,11 @@ def test_stability_map_colours_whips_fine_runs_and_unreachable_postures(tmp_path
     import matplotlib
     from matplotlib.image import imread
 
-    from redundancy.stability_map import UNREACHABLE_COLOUR, plot_stability_map, posture_fractions
+    from redundancy.studies.stability_map import (
+        UNREACHABLE_COLOUR,
+        plot_stability_map,
+        posture_fractions,
+    )
 
     rows = map_rows()
     fractions = posture_fractions([r for r in rows if r["law"] == "torque_min"], "ends_moving")

@@ -19,12 +19,12 @@ from lxml import etree
 from matplotlib.colors import rgb_to_hsv
 from PIL import Image
 
-from redundancy import browser, colours
-from redundancy.browser import BrowserNotFound, screenshot
 from redundancy.exceptions import InvalidInput, MissingDependency, RedundancyError
-from redundancy.planar_arm import planar_arm_urdf
-from redundancy.robot import load_robot
-from redundancy.viewer import LiveViewer, export_html, watch
+from redundancy.model.planar_arm import planar_arm_urdf
+from redundancy.model.robot import load_robot
+from redundancy.output import browser, colours
+from redundancy.output.browser import BrowserNotFound, screenshot
+from redundancy.output.viewer import LiveViewer, export_html, watch
 
 DT = 0.04
 FRAMES = 50
@@ -355,7 +355,7 @@ def test_live_viewer_stops_its_server_on_ctrl_c(arm, arm_motions):
 
 
 def test_live_viewer_stops_its_server_when_the_scene_fails(monkeypatch, arm, arm_motions):
-    import redundancy.viewer as viewer_module
+    import redundancy.output.viewer as viewer_module
 
     started = []
     real_build = viewer_module._build_scene

@@ -24,8 +24,8 @@ from functools import cached_property
 
 import numpy as np
 
-from ..dynamics import DynamicsTerms
 from ..exceptions import InvalidInput, SingularJacobian
+from ..model.dynamics import DynamicsTerms
 
 SINGULARITY_MODES = ("raise", "damped")
 

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..alpha import PAPER_K, default_alpha_policy, make_alpha_policy
 from .algebra import TaskAlgebra
+from .alpha import PAPER_K, default_alpha_policy, make_alpha_policy
 from .base import Law
 
 

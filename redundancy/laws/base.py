@@ -13,8 +13,8 @@ from typing import ClassVar
 
 import numpy as np
 
-from ..dynamics import DynamicsTerms
 from ..exceptions import RedundancyError
+from ..model.dynamics import DynamicsTerms
 from .algebra import SingularityPolicy, TaskAlgebra
 
 

@@ -1,0 +1,463 @@
+"""``redundancy compare``: the paper's comparison, every law on every path of a suite.
+
+With no arguments: the built-in arm (the paper's planar 3R), the ``paper``
+suite (:mod:`redundancy.studies.suites`), every law of the registry, the paper's
+settings (resolved acceleration control Kp = 200, Kv = 30, dt = 5 ms, RK4,
+bang-bang lines at 1 m/s^2). It prints one table row per path and law, and
+writes the figures and a report page (``index.html``) into ``--out``
+(default ``redundancy-out`` in the working directory). Examples::
+
+    redundancy compare
+    redundancy compare --laws torque_min,balanced_velocity --no-figures
+    redundancy compare --q0=-30,90,60 --deg --goal=-1,1 --k 0.2
+    redundancy compare --robot panda --json --no-figures
+
+``--json`` prints only ``{"robot": NAME, "runs": [ROW, ...]}`` on stdout,
+one row per run (:meth:`redundancy.studies.study.Run.as_row`: ``path``, ``q0``
+[rad], ``goal`` [m], ``duration`` [s], ``law`` and the metrics of
+:mod:`redundancy.simulation.metrics`); never NaN.
+
+The text table shows every key of a row except those in :data:`NOT_IN_TABLE`,
+in the row's order, each with its :data:`COLUMNS` entry (header, unit,
+formatting) or a plain one. So a new metric (a field of
+:class:`~redundancy.simulation.metrics.Metrics`, or a key of ``Run.as_row``) reaches the
+JSON and the table at once; a :data:`COLUMNS` entry only tailors its look.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+from ..exceptions import InvalidInput
+from ..laws import LAWS, Law, make_law
+from ..laws.balanced import BalancedLaw
+from ..model.limits import format_limit_violations
+from ..model.robot import Robot
+from ..simulation.control import ResolvedAcceleration
+from ..simulation.integrators import INTEGRATORS
+from ..simulation.trajectories import TIMINGS, line_from, position_rows
+from ..studies.study import PathSpec, Run, run_study
+from ..studies.suites import DEFAULT_SUITE, SUITES, get_suite
+from .options import add_robot_options, parse_vector, robot_from_args
+
+#: Default output folder, relative to the working directory.
+DEFAULT_OUT = "redundancy-out"
+
+#: Name of the one path given by ``--q0`` and ``--goal``.
+CUSTOM_PATH = "custom"
+
+
+def number(value) -> str:
+    """A number with 4 significant digits (``"-"`` for None)."""
+    if value is None:
+        return "-"
+    return f"{value:.4g}"
+
+
+@dataclass(frozen=True)
+class Column:
+    """How the text table shows one key of a run's row.
+
+    Attributes:
+        header: Column title.
+        unit: Unit line under the title ("" for none).
+        text: The cell's text from the whole row (a cell may combine keys).
+        left: Left-aligned (names) rather than right-aligned (numbers).
+    """
+
+    header: str
+    unit: str = ""
+    text: Callable[[dict], str] | None = None
+    left: bool = False
+
+    def cell(self, key: str, row: dict) -> str:
+        """The cell of ``row`` for ``key``."""
+        if self.text is not None:
+            return self.text(row)
+        value = row[key]
+        if isinstance(value, bool) or value is None:
+            return "-" if value is None else ("yes" if value else "no")
+        if isinstance(value, (int, float)):
+            return number(value)
+        return str(value)
+
+
+def _diverged(row: dict) -> str:
+    return f"at {row['diverged_at']:.3f} s" if row["diverged"] else "no"
+
+
+#: Table columns by row key (keys not listed get a plain Column named after the key).
+COLUMNS: dict[str, Column] = {
+    "path": Column("path", left=True),
+    "law": Column("law", left=True),
+    "max_qd2": Column("max_qd2", "[rad^2/s^2]"),
+    "end_qd2": Column("end_qd2", "[rad^2/s^2]"),
+    "int_tau2": Column("int_tau2", "[N^2 m^2 s]"),
+    "max_tau2": Column("max_tau2", "[N^2 m^2]"),
+    "max_err": Column("max_err", "[mm]", lambda row: f"{row['max_err'] * 1e3:.3g}"),
+    "diverged": Column("diverged", "(time)", _diverged, left=True),
+    "limit_violations": Column(
+        "beyond limits",
+        "q qd tau (max |tau|/effort)",
+        lambda row: format_limit_violations(row["limit_violations"]),
+        left=True,
+    ),
+}
+
+#: Row keys the table leaves out: they describe the path (listed above the
+#: table) or are shown in another column.
+NOT_IN_TABLE = ("q0", "goal", "duration", "diverged_at")
+
+
+def add_parser(subparsers, name: str = "compare") -> argparse.ArgumentParser:
+    """Register ``compare`` on the CLI's subparsers."""
+    parser = subparsers.add_parser(
+        name,
+        help="simulate every law on every path of a suite; print the table, write the report",
+        description=(
+            "Simulate the laws under resolved acceleration control on the paths of a suite "
+            "(default: the paper's arm, the 'paper' suite, every law), print one table row "
+            "per path and law, and write figures and an HTML report into --out. Write "
+            "negative vectors with '=' (--q0=-30,90,60)."
+        ),
+    )
+    add_study_options(parser)
+    output = parser.add_argument_group("output")
+    output.add_argument(
+        "--out",
+        default=DEFAULT_OUT,
+        metavar="DIR",
+        help=f"folder for the figures and index.html (default ./{DEFAULT_OUT})",
+    )
+    output.add_argument(
+        "--no-figures", action="store_true", help="print the table only; write no report"
+    )
+    output.add_argument(
+        "--per-run-figures",
+        action="store_true",
+        help="also one figure per run (the paper's three panels; the per-path grids hold them all)",
+    )
+    output.add_argument(
+        "--no-3d", action="store_true", help="write no 3D page (<path>_3d.html) per path"
+    )
+    output.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    output.add_argument(
+        "--json",
+        action="store_true",
+        help="print only one JSON object on stdout: {robot, runs: [rows]}",
+    )
+    parser.set_defaults(run=run)
+    return parser
+
+
+def add_study_options(parser: argparse.ArgumentParser) -> None:
+    """The robot, path, law and simulation options shared by ``compare`` and ``view``."""
+    add_robot_options(parser)
+    paths = parser.add_argument_group("paths (a suite, or one line by --q0 and --goal)")
+    paths.add_argument(
+        "--suite",
+        metavar="NAME",
+        help=f"a named suite ({', '.join(SUITES)}; default: the robot's own, else lines of "
+        "0.3 m along the task axes from a comfortable start)",
+    )
+    paths.add_argument(
+        "--q0", metavar="Q", help="start configuration, comma-separated [rad; deg with --deg]"
+    )
+    paths.add_argument("--deg", action="store_true", help="read --q0 in degrees")
+    paths.add_argument(
+        "--goal",
+        metavar="X",
+        help="goal of the line, comma-separated task position coordinates [m] "
+        "(x,y for the planar task; x,y,z otherwise)",
+    )
+    paths.add_argument(
+        "--timing", choices=TIMINGS, help="path timing (default: each path's, bang_bang)"
+    )
+    paths.add_argument(
+        "--accel", type=float, help="peak path acceleration [m/s^2] (default: each path's, 1)"
+    )
+    laws = parser.add_argument_group("laws")
+    laws.add_argument(
+        "--laws",
+        metavar="LIST",
+        help=f"comma-separated laws (default: all: {','.join(LAWS)})",
+    )
+    balance = laws.add_mutually_exclusive_group()
+    balance.add_argument(
+        "--k",
+        type=float,
+        help="gain k of the alpha rule, eq. (11), of the balanced laws [1/m^2] (default 0.002)",
+    )
+    balance.add_argument(
+        "--alpha", type=float, help="a constant alpha in [0, 1] for the balanced laws"
+    )
+    sim = parser.add_argument_group("simulation")
+    sim.add_argument("--dt", type=float, default=0.005, help="integration step [s] (default 0.005)")
+    sim.add_argument("--kp", type=float, default=200.0, help="position gain [1/s^2] (default 200)")
+    sim.add_argument("--kv", type=float, default=30.0, help="velocity gain [1/s] (default 30)")
+    sim.add_argument(
+        "--hold",
+        type=float,
+        default=0.0,
+        help="time simulated at the goal after the motion [s] (default 0)",
+    )
+    sim.add_argument(
+        "--integrator", choices=INTEGRATORS, default="rk4", help="integrator (default rk4)"
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the study the options describe, print it, write the report; returns 0.
+
+    Raises:
+        RedundancyError: On a bad option, robot, law, suite or path (the CLI prints it, exit 2).
+    """
+    laws = laws_from_args(args)
+    robot = robot_from_args(args)
+    paths = paths_from_args(args, robot)
+    start = time.perf_counter()
+    runs = study_from_args(args, robot, paths, laws)
+    elapsed = time.perf_counter() - start
+    report = None
+    if not args.no_figures:
+        from ..output.report import write_report
+
+        out = Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        if not args.no_3d:
+            write_path_pages(out, robot, runs)
+        report = write_report(out, robot, runs, per_run=args.per_run_figures)
+    if args.json:
+        print(json.dumps(json_report(robot, runs), allow_nan=False))
+        if report is not None:
+            print(f"report: {report}", file=sys.stderr)
+        return 0
+    print(
+        f"robot {robot.name!r}: {len(paths)} path(s) x {len(laws)} law(s), "
+        f"{len(runs)} runs in {elapsed:.1f} s"
+    )
+    print(format_paths(runs))
+    print()
+    print(format_table([run.as_row() for run in runs]))
+    if report is not None:
+        print(f"\nreport written to {report}")
+    return 0
+
+
+def study_from_args(
+    args: argparse.Namespace, robot: Robot, paths: list[PathSpec], laws: dict[str, Law]
+) -> list[Run]:
+    """Simulate ``laws`` on ``paths`` with the simulation options (``--dt``, ``--kp``, ...)."""
+    return run_study(
+        robot,
+        paths,
+        laws,
+        dt=args.dt,
+        controller=ResolvedAcceleration(kp=args.kp, kv=args.kv),
+        integrator=args.integrator,
+        hold=args.hold,
+        progress=not args.no_progress,
+    )
+
+
+def write_path_pages(out: Path, robot: Robot, runs: list[Run]) -> list[Path]:
+    """One self-contained 3D page per path, ``<path>_3d.html``, every law's arm side by side.
+
+    The report links each page from its path's section.
+    """
+    from ..output.report import file_stem
+    from ..output.viewer import export_html
+
+    pages = []
+    for name in dict.fromkeys(run.path.name for run in runs):
+        group = [run for run in runs if run.path.name == name]
+        page = out / f"{file_stem(name)}_3d.html"
+        export_html(
+            robot,
+            {run.result.law: run.motion() for run in group},
+            group[0].result.dt,
+            path_points=group[0].line.points(),
+            file=page,
+            title=f"{robot.name}: {name}",
+        )
+        pages.append(page)
+    return pages
+
+
+def laws_from_args(args: argparse.Namespace) -> dict[str, Law]:
+    """The laws of ``--laws`` (default all), ``--k``/``--alpha`` given to the balanced ones.
+
+    Raises:
+        InvalidInput: On an unknown or empty law name, or a bad k or alpha.
+    """
+    if args.laws is None:
+        names = list(LAWS)
+    else:
+        names = [name.strip() for name in args.laws.split(",")]
+        if not args.laws.strip() or any(not name for name in names):
+            raise InvalidInput(
+                f"--laws must be comma-separated law names; got {args.laws!r}; "
+                f"available: {', '.join(LAWS)}"
+            )
+        names = list(dict.fromkeys(names))
+    unknown = [name for name in names if name not in LAWS]
+    if unknown:
+        raise InvalidInput(
+            f"unknown law{'s' if len(unknown) > 1 else ''} {', '.join(map(repr, unknown))}; "
+            f"available: {', '.join(LAWS)}"
+        )
+    balance = {}
+    if args.k is not None:
+        balance["k"] = args.k
+    if args.alpha is not None:
+        balance["alpha"] = args.alpha
+    return {
+        name: make_law(name, **(balance if issubclass(LAWS[name], BalancedLaw) else {}))
+        for name in names
+    }
+
+
+def paths_from_args(args: argparse.Namespace, robot: Robot) -> list[PathSpec]:
+    """The paths: one line from ``--q0``/``--goal``, a ``--suite``, or the robot's default suite.
+
+    ``--timing`` and ``--accel`` override every path's own.
+
+    Raises:
+        InvalidInput: On a half-given line, a suite and a line together, a
+            vector of the wrong size, or a suite made for another robot.
+        Unreachable: If a line leaves the workspace (checked before any simulation).
+    """
+    if args.accel is not None and not (math.isfinite(args.accel) and args.accel > 0):
+        raise InvalidInput(f"--accel must be positive [m/s^2]; got {args.accel}")
+    overrides = {}
+    if args.timing is not None:
+        overrides["timing"] = args.timing
+    if args.accel is not None:
+        overrides["accel"] = args.accel
+    one_line = args.q0 is not None or args.goal is not None
+    if one_line:
+        if args.suite is not None:
+            raise InvalidInput("give --suite or one line by --q0 and --goal, not both")
+        if args.q0 is None or args.goal is None:
+            missing = "--goal" if args.q0 is not None else "--q0"
+            raise InvalidInput(f"a line needs both --q0 and --goal; {missing} is missing")
+        paths = [custom_path(robot, args.q0, args.goal, args.deg)]
+    else:
+        if args.deg:
+            raise InvalidInput("--deg applies to --q0; give --q0 and --goal with it")
+        paths = suite_for(robot, args.suite)
+    paths = [replace(spec, **overrides) for spec in paths]
+    for spec in paths:
+        spec.line(robot)  # the reach check, with the timing and acceleration that will run
+    return paths
+
+
+def custom_path(robot: Robot, q0_text: str, goal_text: str, degrees: bool) -> PathSpec:
+    """The one path of ``--q0`` and ``--goal``, checked for size and reach.
+
+    Raises:
+        InvalidInput: On a vector of the wrong size.
+        Unreachable: If the line leaves the workspace.
+    """
+    q0 = parse_vector(q0_text, "q0", degrees=degrees)
+    if q0.shape != (robot.nv,):
+        raise InvalidInput(
+            f"--q0 must have {robot.nv} entries, one per joint of {robot.name!r} "
+            f"({', '.join(robot.joint_names)}); got {q0.size}"
+        )
+    goal = parse_vector(goal_text, "goal")
+    rows = position_rows(robot)
+    if goal.shape != (len(rows),):
+        raise InvalidInput(
+            f"--goal must have {len(rows)} coordinates ({', '.join('xyz'[r] for r in rows)}) "
+            f"[m] for task {robot.task!r}; got {goal.size}"
+        )
+    line = line_from(robot, q0, goal)
+    description = (
+        f"{line.length:.3g} m from {np.round(line.start, 3).tolist()} to "
+        f"{np.round(line.goal, 3).tolist()} m, q0 = {np.round(q0, 4).tolist()} rad"
+    )
+    return PathSpec(
+        CUSTOM_PATH, tuple(float(v) for v in q0), tuple(float(v) for v in goal), description
+    )
+
+
+def suite_for(robot: Robot, name: str | None) -> list[PathSpec]:
+    """The named suite, else the robot's default, else lines along the task axes.
+
+    Raises:
+        InvalidInput: On an unknown suite, or one whose start configurations
+            do not fit the robot's joints.
+    """
+    if name is None:
+        name = DEFAULT_SUITE.get(robot.name)
+        if name is None:
+            from ..studies.suites_spatial import default_suite_for
+
+            return default_suite_for(robot)
+    suite = get_suite(name)
+    wrong = [spec.name for spec in suite if len(spec.q0) != robot.nv]
+    if wrong:
+        raise InvalidInput(
+            f"suite {name!r} does not fit robot {robot.name!r} ({robot.nv} joints): the start "
+            f"configurations of {', '.join(wrong)} have {len(suite[0].q0)} entries"
+        )
+    return list(suite)
+
+
+def json_report(robot: Robot, runs: list[Run]) -> dict:
+    """The ``--json`` object: ``{"robot": NAME, "runs": [Run.as_row(), ...]}``."""
+    return {"robot": robot.name, "runs": [run.as_row() for run in runs]}
+
+
+def format_paths(runs: list[Run]) -> str:
+    """One line per path of the study: name, length [m], duration [s], description."""
+    seen: dict[str, Run] = {}
+    for run in runs:
+        seen.setdefault(run.path.name, run)
+    width = max(len(name) for name in seen)
+    return "\n".join(
+        f"  {name:<{width}}  {run.line.length:5.2f} m  {run.line.duration:5.2f} s  "
+        f"{run.path.description}"
+        for name, run in seen.items()
+    )
+
+
+def format_table(rows: list[dict]) -> str:
+    """The rows as an aligned text table: a title line, a unit line, one line per row.
+
+    Rows of one path are grouped, a blank line between paths.
+    """
+    if not rows:
+        return "(no runs)"
+    keys = [key for key in rows[0] if key not in NOT_IN_TABLE]
+    columns = [COLUMNS.get(key, Column(key)) for key in keys]
+    cells = [
+        [column.cell(key, row) for key, column in zip(keys, columns, strict=True)] for row in rows
+    ]
+    widths = [
+        max(len(column.header), len(column.unit), *(len(line[i]) for line in cells))
+        for i, column in enumerate(columns)
+    ]
+
+    def line(texts: list[str]) -> str:
+        return "  ".join(
+            text.ljust(width) if column.left else text.rjust(width)
+            for text, width, column in zip(texts, widths, columns, strict=True)
+        ).rstrip()
+
+    lines = [line([c.header for c in columns]), line([c.unit for c in columns])]
+    for index, (row, texts) in enumerate(zip(rows, cells, strict=True)):
+        if index and row.get("path") != rows[index - 1].get("path"):
+            lines.append("")  # a blank line between paths
+        lines.append(line(texts))
+    return "\n".join(lines)

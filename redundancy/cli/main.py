@@ -1,0 +1,58 @@
+"""The ``redundancy`` command line: ``inspect``, ``compare``, ``view``, ``sweep``.
+
+Each subcommand lives in its own module of :mod:`redundancy.cli` with
+``add_parser(subparsers)`` and ``run(args) -> int``; adding one is one module
+and one line in ``COMMANDS``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from ..exceptions import RedundancyError
+
+#: Subcommand name -> module in redundancy.cli.
+COMMANDS = {
+    "inspect": "inspect",
+    "compare": "compare",
+    "view": "view",
+    "sweep": "sweep",
+}
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser with every subcommand whose module is present."""
+    parser = argparse.ArgumentParser(
+        prog="redundancy",
+        description="Dynamic redundancy resolution of robot manipulators (Ma 1996 and peers).",
+    )
+    subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for name, module_name in COMMANDS.items():
+        try:
+            module = importlib.import_module(f"redundancy.cli.{module_name}")
+        except ModuleNotFoundError as err:
+            if err.name != f"redundancy.cli.{module_name}":
+                raise
+            continue
+        module.add_parser(subparsers, name)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the command line; returns the exit status (0 success, 2 usage or input error)."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.command is None:
+        parser.print_help(sys.stderr)
+        return 2
+    try:
+        return int(args.run(args) or 0)
+    except RedundancyError as err:
+        print(f"redundancy {args.command}: error: {err}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

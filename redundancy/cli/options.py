@@ -1,0 +1,75 @@
+"""Options shared by the subcommands: which robot, vectors on the command line."""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+from ..exceptions import InvalidInput
+from ..model.robot import TASKS, Robot, load_robot, warn
+
+
+def add_robot_options(parser: argparse.ArgumentParser) -> None:
+    """``--robot NAME | --urdf PATH``, ``--frame``, ``--task``, ``--no-gravity``."""
+    group = parser.add_argument_group("robot")
+    source = group.add_mutually_exclusive_group()
+    source.add_argument(
+        "--robot",
+        metavar="NAME",
+        help="built-in robot (planar_rrr, the default) or an example-robot-data name "
+        "(panda, ur5, xarm7, ...)",
+    )
+    source.add_argument("--urdf", metavar="PATH", help="a URDF file of your own")
+    group.add_argument("--frame", metavar="F", help="end-effector frame (default: inferred)")
+    group.add_argument(
+        "--task", choices=TASKS, help="task: planar (x, y), position (x, y, z) or pose (6D)"
+    )
+    group.add_argument(
+        "--no-gravity", action="store_true", help="switch gravity off (default: the model's)"
+    )
+    group.add_argument(
+        "--package-dir",
+        action="append",
+        default=[],
+        metavar="DIR",
+        help="folder resolving package:// mesh paths (repeatable)",
+    )
+
+
+def robot_from_args(args: argparse.Namespace) -> Robot:
+    """Load the robot the options name; print the loader's notes on stderr."""
+    robot = load_robot(
+        args.robot,
+        urdf=args.urdf,
+        frame=args.frame,
+        task=args.task,
+        gravity=not args.no_gravity,
+        package_dirs=args.package_dir,
+    )
+    warn(robot.notes)
+    return robot
+
+
+def parse_vector(text: str | None, name: str, degrees: bool = False) -> np.ndarray | None:
+    """A comma-separated vector from the command line (``--q=0.1,0.2,0.3``).
+
+    Args:
+        text: The option's value, or None.
+        name: The option's name, for messages.
+        degrees: Convert from degrees to radians.
+
+    Raises:
+        InvalidInput: If an entry is not a number.
+    """
+    if text is None:
+        return None
+    try:
+        values = np.array([float(v) for v in text.replace(" ", "").split(",") if v != ""])
+    except ValueError as err:
+        raise InvalidInput(
+            f"--{name} must be comma-separated numbers, like --{name}=0.1,-0.2,0.3; got {text!r}"
+        ) from err
+    if values.size == 0:
+        raise InvalidInput(f"--{name} is empty; give comma-separated numbers")
+    return np.deg2rad(values) if degrees else values

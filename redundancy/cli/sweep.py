@@ -1,0 +1,402 @@
+"""``redundancy sweep``: a grid study of the laws, resumable, local or on a Dask cluster.
+
+Runs every chosen law from every start posture along every direction and
+length (optionally for several values of one law parameter), writing
+``sweep.csv`` (one row per run), ``sweep.json`` (the study's manifest) and
+``stability_map.png`` into ``--out``; see :mod:`redundancy.studies.sweep` for the
+rows and the classification. Examples::
+
+    redundancy sweep --out runs/paper --grid 2=-150:150:7 --grid 3=-150:150:7 --deg
+    redundancy sweep --out runs/k --laws balanced_velocity --k 0.002,0.05,0.2
+    redundancy sweep --robot panda --out runs/panda --random 20 --spread 0.4
+    redundancy sweep --out runs/big --scheduler tcp://10.0.0.5:8786
+
+Runs in parallel on all local cores unless ``--workers`` or ``--scheduler``
+says otherwise. Killed and started again with the same options, it keeps
+the finished rows and runs only the others (``--no-resume`` starts over).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+import numpy as np
+
+from ..exceptions import InvalidInput
+from ..laws import LAWS
+from ..model.robot import Robot, warn
+from ..simulation.metrics import WHIP_THRESHOLD
+from ..simulation.trajectories import TIMINGS, position_rows
+from ..studies.executors import make_executor
+from ..studies.sweep import ENDS_MOVING_QD2, RobotSpec, SweepSettings, run_sweep
+from ..studies.sweep_grid import (
+    DEFAULT_LAWS,
+    SweepGrid,
+    default_postures,
+    posture_grid,
+    random_postures,
+    task_directions,
+)
+from .options import add_robot_options, parse_vector
+
+#: Law parameters that can be swept from the command line: option -> help.
+SWEPT_PARAMETERS = {
+    "k": "values of k: the alpha gain of the balanced laws [1/m^2] (the exponent of "
+    "weighted_torque_min)",
+    "alpha": "constant alpha values in [0, 1] of the balanced laws",
+    "kN": "null-space damping gains of torque_min_damped [1/s]",
+}
+
+
+def add_parser(subparsers, name: str = "sweep") -> argparse.ArgumentParser:
+    """Register ``sweep`` on the CLI's subparsers."""
+    parser = subparsers.add_parser(
+        name,
+        help="grid study: start postures x directions x lengths (x k or alpha), resumable",
+        description=(
+            "Simulate the chosen laws on a grid of straight lines (start postures x directions "
+            "x lengths, optionally x values of k or alpha), in parallel on all local cores or "
+            "on a Dask cluster; write a CSV table and a stability map. A sweep stopped midway "
+            "resumes without redoing finished rows. Write negative vectors with '=' "
+            "(--q0=-0.5,1.2,0.8)."
+        ),
+    )
+    add_robot_options(parser)
+    study = parser.add_argument_group("study")
+    study.add_argument(
+        "--laws",
+        default=",".join(DEFAULT_LAWS),
+        metavar="LIST",
+        help=f"comma-separated laws (default: {','.join(DEFAULT_LAWS)}; available: "
+        f"{', '.join(LAWS)})",
+    )
+    postures = parser.add_argument_group(
+        "start postures (one source; default: a q2 x q3 grid if planar, else random)"
+    )
+    postures.add_argument(
+        "--q0",
+        action="append",
+        default=[],
+        metavar="Q",
+        help="a start posture, comma-separated [rad; deg with --deg] (repeatable)",
+    )
+    postures.add_argument(
+        "--grid",
+        action="append",
+        default=[],
+        metavar="JOINT=START:STOP:COUNT",
+        help="a grid over one joint (1-based index, qN or joint name), START to STOP in COUNT "
+        "steps, or JOINT=V1,V2,... [rad; deg with --deg] (repeatable; the others at --base). "
+        "Default for a planar arm: --grid 2=-150:150:7 --grid 3=-150:150:7 --deg",
+    )
+    postures.add_argument(
+        "--base",
+        metavar="Q",
+        help="posture of the joints not on --grid [rad; deg with --deg] (default: robot's home)",
+    )
+    postures.add_argument(
+        "--random",
+        type=int,
+        metavar="N",
+        help="N random perturbations of the home posture (default for spatial arms: 16)",
+    )
+    postures.add_argument(
+        "--spread",
+        type=float,
+        default=None,
+        metavar="S",
+        help="half-width of the random perturbations [rad; deg with --deg] (default 0.5 rad)",
+    )
+    postures.add_argument("--seed", type=int, default=0, help="seed of --random (default 0)")
+    postures.add_argument(
+        "--deg", action="store_true", help="read --q0, --grid, --base and --spread in degrees"
+    )
+    study.add_argument(
+        "--directions",
+        type=int,
+        metavar="N",
+        help="number of line directions: evenly spaced angles in the task plane (default 8), "
+        "or in 3D +-x, +-y, +-z for 6 (the default) and a Fibonacci sphere otherwise",
+    )
+    study.add_argument(
+        "--lengths",
+        default="0.5,1.0",
+        metavar="LIST",
+        help="comma-separated line lengths [m] (default 0.5,1.0)",
+    )
+    swept = study.add_mutually_exclusive_group()
+    for option, text in SWEPT_PARAMETERS.items():
+        swept.add_argument(f"--{option}", metavar="LIST", help=f"comma-separated {text}")
+
+    sim = parser.add_argument_group("simulation")
+    sim.add_argument("--dt", type=float, default=0.005, help="integration step [s] (default 0.005)")
+    sim.add_argument(
+        "--accel", type=float, default=1.0, help="peak path acceleration [m/s^2] (default 1)"
+    )
+    sim.add_argument("--timing", choices=TIMINGS, default="bang_bang", help="path timing")
+    sim.add_argument(
+        "--integrator", choices=("rk4", "semi_implicit_euler"), default="rk4", help="integrator"
+    )
+    sim.add_argument(
+        "--hold", type=float, default=0.0, help="time simulated at the goal after the motion [s]"
+    )
+    sim.add_argument("--kp", type=float, default=200.0, help="position gain [1/s^2] (default 200)")
+    sim.add_argument("--kv", type=float, default=30.0, help="velocity gain [1/s] (default 30)")
+    sim.add_argument(
+        "--whip-threshold",
+        type=float,
+        metavar="QD2",
+        default=WHIP_THRESHOLD,
+        help=f"max_qd2 from which a run whips [rad^2/s^2] (default {WHIP_THRESHOLD:g}, "
+        "the toolkit's)",
+    )
+    sim.add_argument(
+        "--ends-moving",
+        type=float,
+        metavar="QD2",
+        default=ENDS_MOVING_QD2,
+        help=f"end_qd2 above which a run ends moving [rad^2/s^2] (default {ENDS_MOVING_QD2:g})",
+    )
+
+    output = parser.add_argument_group("execution and output")
+    output.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    output.add_argument(
+        "--workers", type=int, metavar="N", help="local worker processes (default: all cores)"
+    )
+    output.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="run on the Dask distributed cluster of this scheduler (tcp://host:8786)",
+    )
+    output.add_argument(
+        "--resume",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="keep the finished rows of the same sweep in --out (default); --no-resume starts over",
+    )
+    output.add_argument(
+        "--parquet", action="store_true", help="also write sweep.parquet (needs pyarrow)"
+    )
+    output.add_argument("--no-figure", action="store_true", help="do not draw the stability map")
+    output.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    output.add_argument(
+        "--json", action="store_true", help="print one JSON object on stdout instead of text"
+    )
+    parser.set_defaults(run=run)
+    return parser
+
+
+def run(args: argparse.Namespace) -> int:
+    """Build the grid from the options, run the sweep, print where it went; returns 0.
+
+    Raises:
+        RedundancyError: On bad options, robot or grid (the CLI prints it, exit 2).
+    """
+    if args.workers is not None and args.scheduler is not None:
+        raise InvalidInput("give --workers or --scheduler, not both")
+    spec = RobotSpec.from_options(
+        args.robot,
+        urdf=args.urdf,
+        frame=args.frame,
+        task=args.task,
+        gravity=not args.no_gravity,
+        package_dirs=args.package_dir,
+    )
+    robot = spec.load()
+    warn(robot.notes)
+    grid = grid_from_args(args, robot)
+    settings = SweepSettings(
+        dt=args.dt,
+        accel=args.accel,
+        timing=args.timing,
+        integrator=args.integrator,
+        hold=args.hold,
+        kp=args.kp,
+        kv=args.kv,
+        whip_threshold=args.whip_threshold,
+        ends_moving=args.ends_moving,
+    )
+    grid.check(robot)
+    with make_executor(args.workers, args.scheduler) as executor:
+        print(
+            f"sweep: {len(grid.jobs())} runs into {args.out} on the {executor.describe()}",
+            file=sys.stderr,
+        )
+        result = run_sweep(
+            spec,
+            grid,
+            args.out,
+            settings,
+            executor=executor,
+            resume=args.resume,
+            progress=not args.no_progress,
+            figure=not args.no_figure,
+            parquet=args.parquet,
+        )
+        where = executor.describe()
+    if args.json:
+        print(
+            json.dumps(
+                {
+                    "table": str(result.table),
+                    "manifest": str(result.manifest),
+                    "figure": None if result.figure is None else str(result.figure),
+                    "parquet": None if result.parquet is None else str(result.parquet),
+                    "executor": where,
+                    "rows": len(result.rows),
+                    "new": result.new,
+                    "resumed": result.resumed,
+                    "dropped": result.dropped,
+                    "summary": result.summary,
+                }
+            )
+        )
+    else:
+        print(format_summary(result))
+    return 0
+
+
+def format_summary(result) -> str:
+    """Where the files went and a line per law variant."""
+    lines = [
+        f"table: {result.table} ({len(result.rows)} rows: {result.new} run now, "
+        f"{result.resumed} resumed"
+        + (f", {result.dropped} cut line(s) dropped" if result.dropped else "")
+        + ")",
+        f"manifest: {result.manifest}",
+    ]
+    if result.parquet is not None:
+        lines.append(f"parquet: {result.parquet}")
+    if result.figure is not None:
+        lines.append(f"figure: {result.figure}")
+    lines.append(
+        f"{'law':34s} {'rows':>6s} {'reachable':>9s} {'diverged':>8s} "
+        f"{'whips':>7s} {'ends moving':>11s}"
+    )
+    for entry in result.summary:
+        name = (
+            entry["law"]
+            if not entry["param"]
+            else f"{entry['law']} {entry['param']}={entry['value']:g}"
+        )
+        reachable = entry["rows"] - entry["unreachable"]
+        lines.append(
+            f"{name:34s} {entry['rows']:6d} {reachable:9d} {entry['diverged']:8d} "
+            f"{_percent(entry['whip_fraction']):>7s} {_percent(entry['ends_moving_fraction']):>11s}"
+        )
+    return "\n".join(lines)
+
+
+def _percent(fraction: float | None) -> str:
+    return "-" if fraction is None else f"{100 * fraction:.1f}%"
+
+
+def grid_from_args(args: argparse.Namespace, robot: Robot) -> SweepGrid:
+    """The sweep grid the options describe.
+
+    Raises:
+        InvalidInput: On an unknown law, a malformed list or range, or two posture sources.
+    """
+    laws = tuple(name for name in args.laws.replace(" ", "").split(",") if name)
+    for name in laws:
+        if name not in LAWS:
+            raise InvalidInput(f"unknown law {name!r}; available: {', '.join(LAWS)}")
+    postures, axes = _postures(args, robot)
+    p = len(position_rows(robot))
+    count = args.directions if args.directions is not None else (8 if p == 2 else 6)
+    lengths = tuple(parse_vector(args.lengths, "lengths"))
+    param, values = "", ()
+    for option in SWEPT_PARAMETERS:
+        text = getattr(args, option)
+        if text is not None:
+            param, values = option, tuple(parse_vector(text, option))
+    return SweepGrid(
+        postures=tuple(postures),
+        directions=tuple(task_directions(p, count)),
+        lengths=lengths,
+        laws=laws,
+        param=param,
+        values=values,
+        axes=axes,
+    )
+
+
+def _postures(args: argparse.Namespace, robot: Robot):
+    sources = [name for name in ("q0", "grid", "random") if getattr(args, name)]
+    if len(sources) > 1:
+        raise InvalidInput(
+            f"give one source of start postures, not {' and '.join('--' + s for s in sources)}"
+        )
+    if args.base is not None and not args.grid:
+        raise InvalidInput("--base sets the joints not on --grid; give it with --grid")
+    if args.spread is not None and args.random is None:
+        raise InvalidInput("--spread sets the width of --random; give it with --random")
+    if args.q0:
+        postures = [parse_vector(text, "q0", degrees=args.deg) for text in args.q0]
+        for q in postures:
+            robot.check_state(q)
+        return [tuple(q) for q in postures], ()
+    if args.grid:
+        base = robot.q_home
+        if args.base is not None:
+            base, _ = robot.check_state(parse_vector(args.base, "base", degrees=args.deg))
+        axes = {}
+        for text in args.grid:
+            joint, values = parse_joint_values(text, robot, degrees=args.deg)
+            if joint in axes:
+                raise InvalidInput(f"--grid names joint {joint + 1} twice")
+            axes[joint] = values
+        return posture_grid(base, axes)
+    if args.random is not None:
+        spread = 0.5 if args.spread is None else args.spread
+        spread = float(np.deg2rad(spread)) if args.deg and args.spread is not None else spread
+        return random_postures(robot, args.random, spread, args.seed), ()
+    return default_postures(robot)
+
+
+def parse_joint_values(text: str, robot: Robot, degrees: bool = False) -> tuple[int, np.ndarray]:
+    """Parse ``JOINT=START:STOP:COUNT`` or ``JOINT=V1,V2,...`` of ``--grid``.
+
+    ``JOINT`` is a 1-based index (``2``), ``qN`` (``q2``) or a joint name.
+
+    Returns:
+        The joint's 0-based index and its values [rad].
+
+    Raises:
+        InvalidInput: On a malformed text or an unknown joint.
+    """
+    joint, sep, spec = text.partition("=")
+    joint, spec = joint.strip(), spec.replace(" ", "")
+    if not sep or not joint or not spec:
+        raise InvalidInput(f"--grid takes JOINT=START:STOP:COUNT or JOINT=V1,V2,...; got {text!r}")
+    index = _joint_index(joint, robot)
+    if ":" in spec:
+        parts = spec.split(":")
+        try:
+            start, stop, count = float(parts[0]), float(parts[1]), int(parts[2])
+        except (ValueError, IndexError) as err:
+            raise InvalidInput(
+                f"--grid range must be START:STOP:COUNT (COUNT an integer >= 1); got {spec!r}"
+            ) from err
+        if len(parts) != 3 or count < 1:
+            raise InvalidInput(
+                f"--grid range must be START:STOP:COUNT (COUNT an integer >= 1); got {spec!r}"
+            )
+        values = np.linspace(start, stop, count)
+    else:
+        values = parse_vector(spec, "grid")
+    return index, np.deg2rad(values) if degrees else values
+
+
+def _joint_index(joint: str, robot: Robot) -> int:
+    if joint in robot.joint_names:
+        return robot.joint_names.index(joint)
+    digits = joint[1:] if joint[:1] in ("q", "Q") else joint
+    if digits.isdigit() and 1 <= int(digits) <= robot.nv:
+        return int(digits) - 1
+    raise InvalidInput(
+        f"unknown joint {joint!r} in --grid; give 1 to {robot.nv}, q1 to q{robot.nv}, or a "
+        f"joint name ({', '.join(robot.joint_names)})"
+    )

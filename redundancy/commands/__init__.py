@@ -1,1 +1,0 @@
-"""Subcommands of the ``redundancy`` command line, one module each."""

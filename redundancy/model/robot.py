@@ -1,0 +1,522 @@
+"""Loading a robot: the built-in arm, a URDF file or string, or an example-robot-data arm.
+
+A :class:`Robot` is a Pinocchio model reduced to the serial chain that carries
+the end-effector frame, the frame, the task (which rows of the frame's
+Jacobian are controlled), and what the loader learnt: the chain's joints,
+whether it is planar, a comfortable home configuration.
+"""
+
+from __future__ import annotations
+
+import sys
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from ..exceptions import FrameNotFound, InvalidInput, RobotLoadError, UnknownRobot
+from .urdf_checks import CONTINUOUS_LIMIT, CheckedUrdf, check_urdf
+
+#: Rows of a 6D LOCAL_WORLD_ALIGNED frame Jacobian (linear first) per task.
+TASKS = ("planar", "position", "pose")
+
+#: The built-in robot, loaded when no robot is given.
+DEFAULT_ROBOT = "planar_rrr"
+
+#: Built-in robots: file in ``redundancy.robots``, end-effector frame, task.
+BUILTIN_ROBOTS = {"planar_rrr": ("planar_rrr.urdf", "ee", "planar")}
+
+#: End-effector frames of example-robot-data arms (their fingers are locked).
+EXAMPLE_ROBOT_FRAMES = {
+    "panda": "panda_hand_tcp",
+    "ur3": "tool0",
+    "ur5": "tool0",
+    "ur10": "tool0",
+    "xarm7": "link_eef",
+    "kinova": "j2s6s200_end_effector",
+    "z1": "gripperStator",
+}
+
+#: Tolerance [m, rad] of the planarity test on axes and joint origins.
+PLANAR_TOLERANCE = 1e-9
+
+#: Minimal length [m] of a link vector taken into the virtual 2-DOF determinants.
+MIN_LINK_LENGTH = 1e-6
+
+
+@dataclass
+class Robot:
+    """A fixed-base serial chain, its end-effector frame and its task.
+
+    Attributes:
+        name: The robot's name.
+        model: The Pinocchio model of the chain (other branches locked).
+        visual_model: Its visual geometry (may be empty).
+        collision_model: Its collision geometry (may be empty).
+        frame: The end-effector frame's name.
+        frame_id: Its index in ``model.frames``.
+        task: ``"planar"``, ``"position"`` or ``"pose"``.
+        task_rows: Rows of the 6D LOCAL_WORLD_ALIGNED Jacobian in the task.
+        joint_names: The chain's joint names, one per degree of freedom.
+        planar_axis: Unit axis shared by all joints if the chain is planar, else None.
+        q_home: A home configuration [rad or m].
+        urdf_xml: The URDF text the model was built from.
+        package_dirs: Folders that resolve ``package://`` mesh paths.
+        continuous_joints: Joints that were continuous in the URDF (unbounded revolute here).
+        locked_configuration: Joints off the chain and the values they are locked at [rad or m].
+        notes: What the loader inferred, for the user to read.
+    """
+
+    name: str
+    model: pin.Model
+    visual_model: pin.GeometryModel
+    collision_model: pin.GeometryModel
+    frame: str
+    frame_id: int
+    task: str
+    task_rows: np.ndarray
+    joint_names: list[str]
+    planar_axis: np.ndarray | None
+    q_home: np.ndarray
+    urdf_xml: str
+    package_dirs: list[str] = field(default_factory=list)
+    continuous_joints: list[str] = field(default_factory=list)
+    locked_configuration: dict[str, float] = field(default_factory=dict)
+    notes: list[str] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        self.data = self.model.createData()
+
+    @property
+    def nv(self) -> int:
+        """Number of joints (degrees of freedom)."""
+        return self.model.nv
+
+    @property
+    def task_dim(self) -> int:
+        """Dimension m of the task."""
+        return len(self.task_rows)
+
+    @property
+    def is_planar(self) -> bool:
+        """True if all joints are revolute about parallel axes, the chain in one plane."""
+        return self.planar_axis is not None
+
+    def check_state(self, q, qd=None) -> tuple[np.ndarray, np.ndarray]:
+        """Validate a state, returning it as float arrays.
+
+        Args:
+            q: Joint positions [rad or m], one per joint.
+            qd: Joint velocities [rad/s or m/s]; zeros if None.
+
+        Raises:
+            InvalidInput: On a wrong length or a non-finite entry, naming the joints.
+        """
+        q = _as_vector(q, "q", self.joint_names)
+        qd = np.zeros(self.nv) if qd is None else _as_vector(qd, "qd", self.joint_names)
+        return q, qd
+
+    def terms(self, q, qd=None):
+        """The dynamics terms at (q, qd): see :func:`redundancy.model.dynamics.compute_terms`."""
+        from .dynamics import compute_terms
+
+        return compute_terms(self, q, qd)
+
+    def joint_positions(self, q) -> np.ndarray:
+        """World positions [m] of the joints and the end-effector frame, shape (n + 1, 3)."""
+        q, _ = self.check_state(q)
+        pin.forwardKinematics(self.model, self.data, q)
+        pin.updateFramePlacement(self.model, self.data, self.frame_id)
+        points = [self.data.oMi[j].translation for j in range(1, self.model.njoints)]
+        points.append(self.data.oMf[self.frame_id].translation)
+        return np.array(points)
+
+    def link_vectors(self, q) -> np.ndarray:
+        """Link vectors ``r_i`` [m] from joint i to joint i + 1 (the last to the frame), (n, 3)."""
+        return np.diff(self.joint_positions(q), axis=0)
+
+    def describe(self) -> str:
+        """A few lines saying what was loaded."""
+        kind = (
+            f"planar (joint axes along {np.round(self.planar_axis, 6).tolist()})"
+            if self.is_planar
+            else "spatial"
+        )
+        return (
+            f"robot {self.name!r}: {self.nv} joints ({', '.join(self.joint_names)}), {kind}; "
+            f"end-effector frame {self.frame!r}, task {self.task!r} (m = {self.task_dim})"
+        )
+
+
+def _as_vector(value, name: str, joint_names: list[str]) -> np.ndarray:
+    try:
+        array = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as err:
+        raise InvalidInput(f"{name} must be a vector of numbers; got {value!r}") from err
+    if array.shape != (len(joint_names),):
+        raise InvalidInput(
+            f"{name} must have {len(joint_names)} entries, one per joint "
+            f"({', '.join(joint_names)}); got shape {array.shape}"
+        )
+    bad = np.flatnonzero(~np.isfinite(array))
+    if bad.size:
+        raise InvalidInput(
+            f"{name} must be finite; entry {bad[0]} ({joint_names[bad[0]]}) is {array[bad[0]]}"
+        )
+    return array
+
+
+def load_robot(
+    robot: str | None = None,
+    *,
+    urdf: str | Path | None = None,
+    frame: str | None = None,
+    task: str | None = None,
+    gravity: bool = True,
+    package_dirs: list[str] | None = None,
+) -> Robot:
+    """Load a robot as a fixed-base serial chain with an end-effector task.
+
+    With no arguments, the built-in planar 3R arm of the paper.
+
+    Args:
+        robot: A built-in name (``planar_rrr``) or an example-robot-data name
+            (``panda``, ``ur5``, ``xarm7``, ...). Exclusive with ``urdf``.
+        urdf: A URDF file path, or URDF text (a string starting with ``<``).
+        frame: The end-effector frame. Default: the built-in's tip, a known
+            frame for example-robot-data arms, else the last frame of the
+            only chain (said in ``Robot.notes``).
+        task: ``planar`` (the two in-plane coordinates of a planar chain),
+            ``position`` (x, y, z) or ``pose`` (position and orientation).
+            Default: ``planar`` for planar chains, else ``position``.
+        gravity: Keep the model's gravity (9.81 m/s^2 along -z); False sets it to zero.
+        package_dirs: Folders resolving ``package://`` mesh paths.
+
+    Returns:
+        The loaded robot.
+
+    Raises:
+        UnknownRobot, RobotLoadError, FrameNotFound, InvalidInput.
+    """
+    if robot is not None and urdf is not None:
+        raise InvalidInput("give either a robot name or a URDF, not both")
+    package_dirs = list(package_dirs or [])
+    notes: list[str] = []
+    reference = None
+    if urdf is not None:
+        xml, source, name = _read_urdf(urdf)
+        default_frame, default_task = None, None
+        if isinstance(urdf, Path) or not str(urdf).lstrip().startswith("<"):
+            # package://PKG/... resolves against a folder holding PKG: for the usual
+            # PKG/urdf/robot.urdf layout two levels up, deeper for example-robot-data.
+            folder = Path(urdf).resolve().parent
+            package_dirs += [str(folder), *(str(up) for up in list(folder.parents)[:5])]
+    else:
+        robot = DEFAULT_ROBOT if robot is None else robot
+        if robot in BUILTIN_ROBOTS:
+            filename, default_frame, default_task = BUILTIN_ROBOTS[robot]
+            path = resources.files("redundancy.robots") / filename
+            xml, source, name = path.read_text(), f"built-in robot {robot!r}", robot
+        else:
+            xml, source, name, erd_dirs, reference, default_frame = _example_robot(robot)
+            default_task = None
+            package_dirs += erd_dirs
+    checked = check_urdf(xml, source)
+    full_model = _build_model(checked.xml, source)
+    if frame is None:
+        frame = default_frame or _infer_frame(full_model, checked, source, notes)
+    if not full_model.existFrame(frame):
+        raise FrameNotFound(frame, [f.name for f in full_model.frames])
+    visual, collision = _build_geometry(full_model, checked.xml, package_dirs, source, notes)
+    reference = _reference_configuration(full_model, reference)
+    model, visual, collision, locked = _reduce_to_chain(
+        full_model, visual, collision, frame, reference
+    )
+    if locked:
+        notes.append(f"locked joints not on the chain to {frame!r}: {', '.join(locked)}")
+    _check_chain(model, checked, source)
+    for jname in checked.continuous_joints:
+        if model.existJointName(jname):
+            idx = model.joints[model.getJointId(jname)].idx_q
+            model.lowerPositionLimit[idx] = -np.inf
+            model.upperPositionLimit[idx] = np.inf
+    if not gravity:
+        model.gravity.linear = np.zeros(3)
+    axis = _planar_axis(model, frame)
+    task = task or default_task or ("planar" if axis is not None else "position")
+    rows = _task_rows(task, axis, model.nv, source)
+    q_home = _home(model, full_model, reference)
+    joint_names = [model.names[j] for j in range(1, model.njoints)]
+    return Robot(
+        name=name,
+        model=model,
+        visual_model=visual,
+        collision_model=collision,
+        frame=frame,
+        frame_id=model.getFrameId(frame),
+        task=task,
+        task_rows=rows,
+        joint_names=joint_names,
+        planar_axis=axis,
+        q_home=q_home,
+        urdf_xml=checked.xml,
+        package_dirs=package_dirs,
+        continuous_joints=[j for j in checked.continuous_joints if j in joint_names],
+        locked_configuration={
+            jname: float(reference[full_model.joints[full_model.getJointId(jname)].idx_q])
+            for jname in locked
+        },
+        notes=notes,
+    )
+
+
+def available_robots() -> list[str]:
+    """Names ``load_robot`` accepts: built-in ones first, then example-robot-data's."""
+    from example_robot_data.robots_loader import ROBOTS
+
+    return list(BUILTIN_ROBOTS) + sorted(ROBOTS)
+
+
+def _read_urdf(urdf: str | Path) -> tuple[str, str, str]:
+    text = str(urdf)
+    if not isinstance(urdf, Path) and text.lstrip().startswith("<"):
+        return text, "URDF string", "urdf"
+    path = Path(urdf)
+    if not path.is_file():
+        raise RobotLoadError(f"URDF file not found: {path} (working directory {Path.cwd()})")
+    return path.read_text(), str(path), path.stem
+
+
+def _example_robot(name: str):
+    """URDF text, package folders, SRDF posture and frame of an example-robot-data robot."""
+    try:
+        from example_robot_data.robots_loader import ROBOTS
+    except ImportError as err:  # pragma: no cover - a core dependency
+        raise UnknownRobot(
+            f"unknown robot {name!r}: example-robot-data-loaders is not installed"
+        ) from err
+    if name not in ROBOTS:
+        raise UnknownRobot(
+            f"unknown robot {name!r}; built-in: {', '.join(BUILTIN_ROBOTS)}; "
+            f"example-robot-data: {', '.join(sorted(ROBOTS))}; or give --urdf PATH"
+        )
+    loader_class = ROBOTS[name]
+    if loader_class.free_flyer:
+        raise RobotLoadError(
+            f"robot {name!r} has a floating base; the toolkit handles fixed-base serial arms"
+        )
+    if not loader_class.urdf_filename:
+        raise RobotLoadError(f"robot {name!r} is described by SDF only; give a URDF instead")
+    loader = loader_class()
+    wrapper = loader.robot
+    reference = {
+        wrapper.model.names[j]: _joint_angle(wrapper.model, j, wrapper.q0)
+        for j in range(1, wrapper.model.njoints)
+    }
+    path = Path(loader.df_path)
+    package_dir = str((Path(loader.model_path) / ".." / "..").resolve())
+    return (
+        path.read_text(),
+        str(path),
+        name,
+        [package_dir],
+        reference,
+        EXAMPLE_ROBOT_FRAMES.get(name),
+    )
+
+
+def _joint_angle(model: pin.Model, joint_id: int, q: np.ndarray) -> float:
+    joint = model.joints[joint_id]
+    values = q[joint.idx_q : joint.idx_q + joint.nq]
+    if joint.nq == 2:  # continuous: (cos, sin)
+        return float(np.arctan2(values[1], values[0]))
+    return float(values[0])
+
+
+def _build_model(xml: str, source: str) -> pin.Model:
+    try:
+        return pin.buildModelFromXML(xml)
+    except (ValueError, RuntimeError) as err:
+        raise RobotLoadError(f"{source}: Pinocchio could not build a model: {err}") from err
+
+
+def _build_geometry(model, xml, package_dirs, source, notes):
+    geometries = []
+    for kind in (pin.GeometryType.VISUAL, pin.GeometryType.COLLISION):
+        try:
+            geometries.append(
+                pin.buildGeomFromUrdfString(model, xml, kind, package_dirs=package_dirs)
+            )
+        except (ValueError, RuntimeError) as err:
+            notes.append(f"{kind.name.lower()} geometry not loaded ({err}); showing simple shapes")
+            geometries.append(pin.GeometryModel())
+    return tuple(geometries)
+
+
+def _infer_frame(model: pin.Model, checked: CheckedUrdf, source: str, notes: list[str]) -> str:
+    """The last frame of the only movable chain, or an error listing the candidates."""
+    leaves = [link for link in checked.leaf_links() if model.existFrame(link)]
+    chains = {}
+    for link in leaves:
+        joint = model.frames[model.getFrameId(link)].parentJoint
+        chains.setdefault(joint, []).append(link)
+    tips = [j for j in chains if not any(j in model.supports[k] and k != j for k in chains)]
+    if len(tips) != 1:
+        raise RobotLoadError(
+            f"{source}: the robot is a tree with several end-effectors "
+            f"({', '.join(sorted(link for j in tips for link in chains[j]))}); "
+            "choose one with frame=... (--frame)"
+        )
+    candidates = [f.name for f in model.frames if f.parentJoint == tips[0]]
+    frame = next(f for f in reversed(candidates) if f in chains[tips[0]])
+    notes.append(f"end-effector frame inferred as {frame!r} (the last frame of the chain)")
+    return frame
+
+
+def _reference_configuration(model: pin.Model, reference: dict | None) -> np.ndarray:
+    q = pin.neutral(model)
+    for j in range(1, model.njoints):
+        if reference and model.names[j] in reference:
+            q[model.joints[j].idx_q] = reference[model.names[j]]
+    return q
+
+
+def _reduce_to_chain(model, visual, collision, frame, reference):
+    chain = set(model.supports[model.frames[model.getFrameId(frame)].parentJoint])
+    locked = [j for j in range(1, model.njoints) if j not in chain]
+    if not locked:
+        return model, visual, collision, []
+    names = [model.names[j] for j in locked]
+    reduced, (visual, collision) = pin.buildReducedModel(
+        model, [visual, collision], locked, reference
+    )
+    return reduced, visual, collision, names
+
+
+def _check_chain(model: pin.Model, checked: CheckedUrdf, source: str) -> None:
+    if model.nv == 0:
+        raise RobotLoadError(f"{source}: the chain to the end-effector has no moving joint")
+    for j in range(1, model.njoints):
+        joint = model.joints[j]
+        if joint.nq != 1 or joint.nv != 1:
+            raise RobotLoadError(
+                f"{source}: joint {model.names[j]!r} ({joint.shortname()}) is not a single "
+                "revolute or prismatic joint"
+            )
+    if not any("R" in model.joints[j].shortname() for j in range(1, model.njoints)):
+        raise RobotLoadError(
+            f"{source}: the chain has no revolute joint; redundancy resolution needs one"
+        )
+    for j in range(1, model.njoints):
+        inertia = model.inertias[j]
+        link = _link_of_joint(model, j)
+        if not inertia.mass > 0:
+            raise RobotLoadError(
+                f"{source}: link {link!r} (moved by joint {model.names[j]!r}) has mass "
+                f"{inertia.mass} kg; every moving link needs a positive mass"
+            )
+        eig = np.linalg.eigvalsh(inertia.inertia)
+        if eig.min() <= 0:
+            raise RobotLoadError(
+                f"{source}: link {link!r} has a rotational inertia that is not positive "
+                f"definite (eigenvalues {np.round(eig, 9).tolist()} kg m^2)"
+            )
+
+
+def _link_of_joint(model: pin.Model, joint_id: int) -> str:
+    for frame in model.frames:
+        if frame.parentJoint == joint_id and frame.type == pin.FrameType.BODY:
+            return frame.name
+    return model.names[joint_id]
+
+
+def _planar_axis(model: pin.Model, frame: str) -> np.ndarray | None:
+    """The common joint axis if all joints are revolute with parallel axes in one plane."""
+    if not all("R" in model.joints[j].shortname() for j in range(1, model.njoints)):
+        return None
+    data = model.createData()
+    q = pin.neutral(model)
+    pin.computeJointJacobians(model, data, q)
+    pin.updateFramePlacements(model, data)
+    axes = []
+    for j in range(1, model.njoints):
+        jac = pin.getJointJacobian(model, data, j, pin.LOCAL_WORLD_ALIGNED).reshape(6, -1)
+        axes.append(jac[3:, model.joints[j].idx_v])
+    axis = axes[0] / np.linalg.norm(axes[0])
+    if any(np.linalg.norm(np.cross(axis, a)) > PLANAR_TOLERANCE for a in axes):
+        return None
+    origins = [data.oMi[j].translation for j in range(1, model.njoints)]
+    origins.append(data.oMf[model.getFrameId(frame)].translation)
+    if any(abs(axis @ (p - origins[0])) > PLANAR_TOLERANCE for p in origins):
+        return None
+    axis = axis if axis[np.argmax(np.abs(axis))] > 0 else -axis
+    return axis
+
+
+def _task_rows(task: str, axis: np.ndarray | None, nv: int, source: str) -> np.ndarray:
+    if task not in TASKS:
+        raise InvalidInput(f"unknown task {task!r}; expected one of {', '.join(TASKS)}")
+    size = {"planar": 2, "position": 3, "pose": 6}[task]
+    if size > nv:
+        raise InvalidInput(
+            f"{source}: task {task!r} has dimension {size}, more than the {nv} joints; "
+            "a redundant arm needs fewer task rows than joints"
+        )
+    if task == "planar":
+        if axis is None:
+            raise InvalidInput(
+                f"{source}: task 'planar' needs a planar chain (all joints revolute about "
+                "parallel axes, all in one plane); use task 'position' or 'pose'"
+            )
+        world = np.flatnonzero(np.abs(axis) > 1 - PLANAR_TOLERANCE)
+        if world.size != 1:
+            raise InvalidInput(
+                f"{source}: task 'planar' needs the joint axes along a world axis; "
+                f"they are along {axis.tolist()}; use task 'position'"
+            )
+        rows = np.array([i for i in range(3) if i != world[0]])
+    else:
+        if axis is not None:
+            raise InvalidInput(
+                f"{source}: task {task!r} on a planar chain: its motion stays in the plane normal "
+                f"to {axis.tolist()}, so some task rows of J are always zero; use task 'planar'"
+            )
+        rows = np.arange(3) if task == "position" else np.arange(6)
+    return rows
+
+
+def _home(model: pin.Model, full_model: pin.Model, reference: np.ndarray) -> np.ndarray:
+    """The reference posture on the chain, brought inside the joint limits.
+
+    A reference angle outside its limits is shifted by a multiple of 2 pi when
+    that lands inside (example-robot-data's kinova writes -pi/2 for a joint
+    limited to [0.33, 5.95] rad), else set to the middle of the limits (a
+    neutral 0 outside them, as Panda's joint 4 in a plain URDF).
+    """
+    q = np.zeros(model.nv)
+    for j in range(1, model.njoints):
+        name = model.names[j]
+        full = full_model.joints[full_model.getJointId(name)]
+        i = model.joints[j].idx_q
+        value, lower, upper = (
+            reference[full.idx_q],
+            model.lowerPositionLimit[i],
+            model.upperPositionLimit[i],
+        )
+        if not lower <= value <= upper:
+            wrapped = value + 2 * np.pi * np.ceil((lower - value) / (2 * np.pi))
+            revolute = "R" in model.joints[j].shortname()
+            value = wrapped if revolute and wrapped <= upper else 0.5 * (lower + upper)
+        q[i] = value
+    return q
+
+
+def warn(notes: list[str]) -> None:
+    """Print the loader's notes on stderr (used by the CLI)."""
+    for note in notes:
+        print(f"note: {note}", file=sys.stderr)
+
+
+__all__ = ["Robot", "load_robot", "available_robots", "TASKS", "CONTINUOUS_LIMIT"]

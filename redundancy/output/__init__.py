@@ -1,0 +1,2 @@
+"""What a person reads: colours, figures, the HTML report, the meshcat viewer
+and the headless browser that checks it."""

@@ -1,0 +1,360 @@
+"""A study's report: its figures, its metrics table and one HTML page linking them.
+
+:func:`write_report` writes into one folder:
+
+- ``suite.png``: the study's paths in the workspace (:func:`~.figures.suite_figure`);
+- ``grid_<path>.png``: per path, every law's three panels, one row per law
+  (:func:`~redundancy.output.figures.law_grid_figure`), the paper's figures 2-4;
+- ``runs/<path>_<law>.png``: per run, its three panels
+  (:func:`~redundancy.output.figures.run_figure`), only with ``per_run=True``: the
+  grids already show every run's panels, and drawing 40-odd more figures
+  would triple the report's drawing time (about 0.4 s of CPU each against
+  about 1 s per seven-row grid, measured on the paper's arm);
+- ``tradeoff_<path>.png``: the trade-off of ``balanced_velocity`` on one path
+  (:func:`~redundancy.output.figures.tradeoff_data`, 17 simulations by default): the
+  first path on which ``torque_min`` whips (:func:`whips`), else the first path;
+- ``metrics.csv``: one row per run (the metrics of :mod:`redundancy.simulation.metrics`);
+- ``index.html``: all of it, with relative links, so the folder can be moved
+  or served as it is.
+
+Pages made by others join the report by link: a per-path 3D animation
+written as ``<path>_3d.html`` into the same folder *before* the report is
+written is linked from that path's section, and ``extra_links`` adds any
+other page to the top of the report.
+"""
+
+from __future__ import annotations
+
+import csv
+import html
+import re
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+from ..exceptions import InvalidInput, RedundancyError
+from ..model.robot import Robot
+from ..simulation.metrics import WHIP_THRESHOLD
+from ..studies.study import PathSpec, Run
+from .colours import hex_colour, law_colours
+from .figures import (
+    DEFAULT_ALPHAS,
+    DEFAULT_KS,
+    DPI,
+    TradeoffPoint,
+    law_grid_figure,
+    run_figure,
+    suite_figure,
+    tradeoff_data,
+    tradeoff_figure,
+)
+
+#: The law whose whipping picks the trade-off path, and the law swept on it.
+WHIPPING_LAW = "torque_min"
+TRADEOFF_LAW = "balanced_velocity"
+
+_COLUMNS = (
+    ("duration", "T [s]"),
+    ("max_qd2", "max Σ q̇² [rad²/s²]"),
+    ("end_qd2", "Σ q̇² at T [rad²/s²]"),
+    ("int_tau2", "∫ Σ τ² dt [N² m² s]"),
+    ("max_tau2", "max Σ τ² [N² m²]"),
+    ("max_err", "max |x − x_d| [m]"),
+    ("whipped", "whips"),
+    ("diverged_at", "diverged at [s]"),
+)
+
+_STYLE = """
+body { font-family: sans-serif; max-width: 1600px; margin: 1em auto; padding: 0 1em; color: #222; }
+img { max-width: 100%; border: 1px solid #ddd; }
+table { border-collapse: collapse; font-size: 0.9em; margin: 0.5em 0 1.5em; }
+th, td { border: 1px solid #ccc; padding: 0.2em 0.6em; text-align: right; }
+th { background: #f3f3f3; }
+td.name, th.name { text-align: left; }
+tr.diverged td { color: #b00; }
+.swatch { display: inline-block; width: 0.9em; height: 0.9em; margin-right: 0.3em;
+          vertical-align: -0.1em; border-radius: 2px; }
+.note { color: #555; font-size: 0.9em; }
+"""
+
+
+def whips(run: Run) -> bool:
+    """True if the run diverged or whipped (:attr:`~..simulation.metrics.Metrics.whipped`)."""
+    m = run.result.metrics
+    return bool(m.diverged or m.whipped)
+
+
+def tradeoff_path(runs: Sequence[Run]) -> PathSpec | None:
+    """The trade-off figure's path: the first on which ``torque_min`` whips, else the first."""
+    for run in runs:
+        if run.result.law == WHIPPING_LAW and whips(run):
+            return run.path
+    return runs[0].path if runs else None
+
+
+def file_stem(name: str) -> str:
+    """A name made safe for a file name (letters, digits, ``_``, ``-`` and ``.`` kept)."""
+    return re.sub(r"[^A-Za-z0-9_.-]+", "_", name).strip("_") or "path"
+
+
+def write_report(
+    out_dir: str | Path,
+    robot: Robot,
+    runs: list[Run],
+    *,
+    tradeoff: bool = True,
+    per_run: bool = False,
+    extra_links: Mapping[str, str] | None = None,
+    alphas: Sequence[float] = DEFAULT_ALPHAS,
+    ks: Sequence[float] = DEFAULT_KS,
+    title: str | None = None,
+    dpi: int = DPI,
+) -> Path:
+    """Write the figures, the metrics table and ``index.html`` of a study into ``out_dir``.
+
+    Args:
+        out_dir: The folder (created if needed; files of the same names are replaced).
+        robot: The robot the runs were simulated on.
+        runs: The runs (:func:`redundancy.studies.study.run_study`), path-major.
+        tradeoff: Also sweep alpha and k of ``balanced_velocity`` on one path
+            (``len(alphas) + len(ks)`` simulations) and draw the trade-off.
+        per_run: Also write one figure per run (the grids hold the same panels).
+        extra_links: More pages to link from the top of the report, label -> href
+            (relative to ``out_dir`` or absolute).
+        alphas, ks: The trade-off sweep (constant alphas; gains k [1/m^2] of eq. 11).
+        title: The page title; default names the robot.
+        dpi: Resolution of the figures.
+
+    Returns:
+        The path of ``index.html``.
+
+    Raises:
+        InvalidInput: If ``runs`` is empty.
+    """
+    if not runs:
+        raise InvalidInput("write_report needs at least one run")
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    by_path: dict[str, list[Run]] = {}
+    for run in runs:
+        by_path.setdefault(run.path.name, []).append(run)
+    specs = [group[0].path for group in by_path.values()]
+    laws = list(dict.fromkeys(run.result.law for run in runs))
+    colours = law_colours(laws)
+
+    suite_png = suite_figure(robot, specs, out_dir / "suite.png", dpi=dpi)
+    grids = {
+        name: law_grid_figure(
+            robot, group, out_dir / f"grid_{file_stem(name)}.png", colours=colours, dpi=dpi
+        )
+        for name, group in by_path.items()
+    }
+    run_pngs: dict[tuple[str, str], Path] = {}
+    if per_run:
+        for run in runs:
+            stem = f"{file_stem(run.path.name)}_{file_stem(run.result.law)}"
+            run_pngs[run.path.name, run.result.law] = run_figure(
+                robot,
+                run,
+                out_dir / "runs" / f"{stem}.png",
+                colour=colours[run.result.law],
+                dpi=dpi,
+            )
+    metrics_csv = _write_metrics(out_dir / "metrics.csv", runs)
+
+    tradeoff_png, points, tradeoff_note = None, [], ""
+    spec = tradeoff_path(runs) if tradeoff else None
+    if spec is not None:
+        try:
+            points = tradeoff_data(robot, spec, alphas, ks, law=TRADEOFF_LAW)
+        except RedundancyError as err:
+            tradeoff_note = (
+                f"No trade-off figure: {TRADEOFF_LAW} could not be swept on this robot: {err}"
+            )
+        else:
+            tradeoff_png = tradeoff_figure(
+                points, out_dir / f"tradeoff_{file_stem(spec.name)}.png", dpi=dpi
+            )
+            tradeoff_note = _tradeoff_reason(by_path[spec.name], spec)
+
+    page = _page(
+        title or f"Redundancy resolution study on {robot.name}",
+        robot,
+        by_path,
+        laws,
+        {law: hex_colour(colours[law]) for law in laws},
+        out_dir,
+        suite_png,
+        grids,
+        run_pngs,
+        metrics_csv,
+        tradeoff_png,
+        points,
+        tradeoff_note,
+        dict(extra_links or {}),
+    )
+    index = out_dir / "index.html"
+    index.write_text(page, encoding="utf-8")
+    return index
+
+
+def _tradeoff_reason(path_runs: list[Run], spec: PathSpec) -> str:
+    whipping = [r for r in path_runs if r.result.law == WHIPPING_LAW and whips(r)]
+    if whipping:
+        m = whipping[0].result.metrics
+        state = (
+            f"diverged at {m.diverged_at:.2f} s"
+            if m.diverged
+            else f"Σ q̇² peaks at {m.max_qd2:.3g} rad²/s² and is {m.end_qd2:.3g} at T"
+        )
+        return f"Path {spec.name!r}: the first on which {WHIPPING_LAW} whips ({state})."
+    return f"Path {spec.name!r}: {WHIPPING_LAW} whips on no path of the study, so the first path."
+
+
+def _write_metrics(file: Path, runs: Sequence[Run]) -> Path:
+    rows = [run.as_row() for run in runs]
+    fields = [
+        "path",
+        "law",
+        "duration",
+        *[k for k in rows[0] if k not in ("path", "law", "duration", "q0", "goal")],
+    ]
+    with file.open("w", newline="", encoding="utf-8") as handle:
+        writer = csv.DictWriter(handle, fieldnames=fields, extrasaction="ignore")
+        writer.writeheader()
+        writer.writerows(rows)
+    return file
+
+
+def _rel(path: Path, out_dir: Path) -> str:
+    return html.escape(path.relative_to(out_dir).as_posix(), quote=True)
+
+
+def _number(value) -> str:
+    if value is None:
+        return "–"
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    return f"{value:.3g}"
+
+
+def _metrics_table(by_path: Mapping[str, list[Run]], colours: Mapping[str, str]) -> str:
+    head = "".join(f"<th>{html.escape(label)}</th>" for _, label in _COLUMNS)
+    lines = [f"<table><tr><th class='name'>path</th><th class='name'>law</th>{head}</tr>"]
+    for name, group in by_path.items():
+        for run in group:
+            row = {**run.as_row(), "whipped": run.result.metrics.whipped}
+            law = run.result.law
+            cells = "".join(f"<td>{_number(row[key])}</td>" for key, _ in _COLUMNS)
+            css = ' class="diverged"' if run.result.diverged else ""
+            lines.append(
+                f"<tr{css}><td class='name'>{html.escape(name)}</td>"
+                f"<td class='name'><span class='swatch' style='background:{colours[law]}'></span>"
+                f"{html.escape(law)}</td>{cells}</tr>"
+            )
+    lines.append("</table>")
+    return "\n".join(lines)
+
+
+def _tradeoff_table(points: Sequence[TradeoffPoint]) -> str:
+    lines = [
+        "<table><tr><th class='name'>rule</th><th>alpha or k</th><th>alpha over the run</th>"
+        "<th>∫ Σ τ² dt [N² m² s]</th><th>Σ q̇² at T [rad²/s²]</th><th>max Σ q̇² [rad²/s²]</th>"
+        "<th>diverged</th></tr>"
+    ]
+    for p in points:
+        rule = "constant α" if p.rule == "constant" else "eq. (11), k [1/m²]"
+        css = ' class="diverged"' if p.diverged else ""
+        lines.append(
+            f"<tr{css}><td class='name'>{rule}</td><td>{p.value:g}</td>"
+            f"<td>{p.alpha_min:.3f} – {p.alpha_max:.3f}</td><td>{p.int_tau2:.4g}</td>"
+            f"<td>{p.end_qd2:.3g}</td><td>{p.max_qd2:.3g}</td><td>{_number(p.diverged)}</td></tr>"
+        )
+    lines.append("</table>")
+    return "\n".join(lines)
+
+
+def _page(
+    title,
+    robot,
+    by_path,
+    laws,
+    colours,
+    out_dir,
+    suite_png,
+    grids,
+    run_pngs,
+    metrics_csv,
+    tradeoff_png,
+    points,
+    tradeoff_note,
+    extra_links,
+) -> str:
+    e = html.escape
+    first = next(iter(by_path.values()))[0].result
+    parts = [
+        "<!DOCTYPE html>",
+        '<html lang="en"><head><meta charset="utf-8">',
+        f"<title>{e(title)}</title><style>{_STYLE}</style></head><body>",
+        f"<h1>{e(title)}</h1>",
+        f"<p>{e(robot.describe())}.</p>",
+        f"<p>{len(laws)} laws on {len(by_path)} paths, simulated with a step of "
+        f"{first.dt * 1000:g} ms from rest: "
+        + ", ".join(
+            f"<span class='swatch' style='background:{colours[law]}'></span>{e(law)}"
+            for law in laws
+        )
+        + ".</p>",
+    ]
+    if extra_links:
+        parts.append(
+            "<p>See also: "
+            + " · ".join(
+                f'<a href="{e(href, quote=True)}">{e(label)}</a>'
+                for label, href in extra_links.items()
+            )
+            + "</p>"
+        )
+    parts += [
+        "<h2>Paths</h2>",
+        f'<img src="{_rel(suite_png, out_dir)}" alt="the paths of the study">',
+        "<h2>Metrics</h2>",
+        "<p class='note'>Σ q̇² is the square sum of the joint velocities, Σ τ² of the joint "
+        "torques; T is the end of motion; a run whips when its max Σ q̇² reaches "
+        f"{WHIP_THRESHOLD:g} rad²/s²; a diverged run (red) is measured up to where it "
+        f'stopped. Also as <a href="{_rel(metrics_csv, out_dir)}">metrics.csv</a>.</p>',
+        _metrics_table(by_path, colours),
+    ]
+    for name, group in by_path.items():
+        spec = group[0].path
+        parts.append(f'<h2 id="{e(file_stem(name), quote=True)}">Path {e(name)}</h2>')
+        if spec.description:
+            parts.append(f"<p>{e(spec.description)}.</p>")
+        links = []
+        animation = out_dir / f"{file_stem(name)}_3d.html"
+        if animation.is_file():
+            links.append(f'<a href="{_rel(animation, out_dir)}">3D animation</a>')
+        for run in group:
+            png = run_pngs.get((name, run.result.law))
+            if png is not None:
+                links.append(f'<a href="{_rel(png, out_dir)}">{e(run.result.law)}</a>')
+        if links:
+            parts.append("<p>" + " · ".join(links) + "</p>")
+        parts.append(
+            f'<img src="{_rel(grids[name], out_dir)}" alt="the laws on path {e(name, quote=True)}">'
+        )
+    if tradeoff_png is not None or tradeoff_note:
+        parts.append("<h2>The trade-off</h2>")
+        parts.append(
+            "<p>Ma (1996): lower torque costs non-zero joint velocities at the end of motion. "
+            f"{e(TRADEOFF_LAW)} swept over constant alphas (0 is torque minimization, 1 velocity "
+            "minimization) and over the gain k of eq. (11). "
+            f"{e(tradeoff_note)}</p>"
+        )
+        if tradeoff_png is not None:
+            parts.append(f'<img src="{_rel(tradeoff_png, out_dir)}" alt="the trade-off">')
+            parts.append(_tradeoff_table(points))
+    parts.append("</body></html>")
+    return "\n".join(parts) + "\n"
+
+
+__all__ = ["file_stem", "tradeoff_path", "whips", "write_report"]

@@ -1,0 +1,227 @@
+"""Where a sweep's jobs run: a pluggable executor interface and its two implementations.
+
+An :class:`Executor` maps a picklable function over picklable items and
+yields the results as they finish, in any order. The sweep
+(:mod:`redundancy.studies.sweep`) needs nothing more, so any backend that can run a
+function remotely fits:
+
+- :class:`LocalExecutor`: a pool of local processes, one per core available
+  to this process by default; ``workers=1`` runs the jobs in this process,
+  one after the other (no pool, easiest to debug).
+- :class:`DaskExecutor`: a Dask distributed cluster, given the address of
+  its scheduler (``tcp://host:8786``). Dask is an optional dependency,
+  imported only here (``pip install 'redundancy[sweep]'``).
+
+Adding a backend (Ray, an HPC batch system, ...) is one :class:`Executor`
+subclass and one line in :data:`EXECUTORS`.
+
+Both executors keep a bounded number of jobs in flight (``window``), so a
+sweep of a million jobs never holds a million futures, and a sweep stopped
+midway has submitted little more than it finished.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+from abc import ABC, abstractmethod
+from collections.abc import Callable, Iterable, Iterator
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from itertools import islice
+from typing import Any, ClassVar
+
+from ..exceptions import InvalidInput, MissingDependency
+
+#: Jobs kept in flight per worker.
+JOBS_PER_WORKER = 4
+
+#: Seconds to wait for a Dask scheduler to answer.
+DASK_CONNECT_TIMEOUT = 10.0
+
+
+def local_cores() -> int:
+    """The number of cores this process may run on (its CPU affinity where the OS tells it)."""
+    if hasattr(os, "sched_getaffinity"):
+        return len(os.sched_getaffinity(0))
+    return os.cpu_count() or 1  # pragma: no cover - platforms without sched_getaffinity
+
+
+class Executor(ABC):
+    """Runs ``fn(item)`` for many items, yielding results as they finish.
+
+    Subclasses implement :meth:`imap_unordered` and may override :meth:`close`.
+    Use as a context manager so that workers are released on any exit.
+
+    Attributes:
+        name: Registry name of the backend.
+        workers: Number of jobs that run at once (for messages).
+    """
+
+    name: ClassVar[str] = ""
+    workers: int = 1
+
+    @abstractmethod
+    def imap_unordered(self, fn: Callable[[Any], Any], items: Iterable) -> Iterator[Any]:
+        """Yield ``fn(item)`` for every item, in completion order.
+
+        ``fn`` and the items must be picklable (``fn`` a module-level function
+        or a :func:`functools.partial` of one). An exception raised by ``fn``
+        is raised here, and the jobs not yet started are dropped.
+        """
+
+    def describe(self) -> str:
+        """One line for the user: where the jobs run."""
+        return f"{self.name} executor, {self.workers} worker(s)"
+
+    def close(self) -> None:  # noqa: B027 - optional hook: backends without workers keep it
+        """Release the workers (idempotent)."""
+
+    def __enter__(self) -> Executor:
+        return self
+
+    def __exit__(self, *exc_info) -> None:
+        self.close()
+
+
+class LocalExecutor(Executor):
+    """A pool of local worker processes (``spawn`` start method, portable and fork-safe).
+
+    Workers start fresh interpreters, so a script that runs a sweep on a pool
+    needs the usual ``if __name__ == "__main__":`` guard around its top-level
+    code (the ``redundancy`` command needs nothing).
+
+    Args:
+        workers: Number of processes; None for all cores available
+            (:func:`local_cores`). 1 runs every job in this process.
+    """
+
+    name = "local"
+
+    def __init__(self, workers: int | None = None):
+        if workers is None:
+            workers = local_cores()
+        if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+            raise InvalidInput(f"the number of workers must be a positive integer; got {workers!r}")
+        self.workers = workers
+        self._pool: ProcessPoolExecutor | None = None
+
+    def imap_unordered(self, fn, items):
+        if self.workers == 1:
+            for item in items:
+                yield fn(item)
+            return
+        if self._pool is None:
+            self._pool = ProcessPoolExecutor(
+                max_workers=self.workers, mp_context=multiprocessing.get_context("spawn")
+            )
+        pending = set()
+        iterator = iter(items)
+        window = JOBS_PER_WORKER * self.workers
+        try:
+            pending.update(self._pool.submit(fn, item) for item in islice(iterator, window))
+            while pending:
+                done, pending = wait(pending, return_when=FIRST_COMPLETED)
+                for future in done:
+                    result = future.result()
+                    for item in islice(iterator, 1):
+                        pending.add(self._pool.submit(fn, item))
+                    yield result
+        finally:
+            for future in pending:
+                future.cancel()
+
+    def close(self) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._pool = None
+
+
+class DaskExecutor(Executor):
+    """A Dask distributed cluster, reached through its scheduler.
+
+    Args:
+        scheduler: The scheduler's address (``tcp://127.0.0.1:8786``), or an
+            existing ``distributed.Client`` (not closed by :meth:`close`).
+        timeout: Seconds to wait for the scheduler to answer.
+
+    Raises:
+        MissingDependency: If ``dask[distributed]`` is not installed.
+        InvalidInput: If the scheduler cannot be reached.
+    """
+
+    name = "dask"
+
+    def __init__(self, scheduler, timeout: float = DASK_CONNECT_TIMEOUT):
+        try:
+            import distributed
+        except ImportError as err:
+            raise MissingDependency(
+                "dask[distributed]", "the Dask executor", extra="sweep"
+            ) from err
+        self._distributed = distributed
+        if isinstance(scheduler, distributed.Client):
+            self.client, self._owns_client = scheduler, False
+        else:
+            try:
+                self.client = distributed.Client(scheduler, timeout=timeout)
+            except (OSError, TimeoutError, ValueError, TypeError) as err:
+                raise InvalidInput(
+                    f"could not reach a Dask scheduler at {scheduler!r} within {timeout:g} s: "
+                    f"{err}; start one with `dask scheduler` and workers with "
+                    "`dask worker ADDRESS`, or leave out --scheduler to run locally"
+                ) from err
+            self._owns_client = True
+        self.address = self.client.scheduler.address
+        self.workers = max(1, sum(self.client.nthreads().values()))
+
+    def describe(self) -> str:
+        return f"dask executor at {self.address}, {self.workers} worker thread(s)"
+
+    def imap_unordered(self, fn, items):
+        iterator = iter(items)
+        window = JOBS_PER_WORKER * self.workers
+        completed = self._distributed.as_completed()
+        in_flight = []
+
+        def submit(item):
+            future = self.client.submit(fn, item, pure=False)
+            in_flight.append(future)
+            completed.add(future)
+
+        try:
+            for item in islice(iterator, window):
+                submit(item)
+            for future in completed:
+                result = future.result()
+                in_flight.remove(future)
+                future.release()
+                for item in islice(iterator, 1):
+                    submit(item)
+                yield result
+        finally:
+            if in_flight:
+                self.client.cancel(in_flight)
+
+    def close(self) -> None:
+        if self._owns_client and self.client is not None:
+            self.client.close()
+        self.client = None
+
+
+#: Registry: backend name -> executor class.
+EXECUTORS: dict[str, type[Executor]] = {
+    LocalExecutor.name: LocalExecutor,
+    DaskExecutor.name: DaskExecutor,
+}
+
+
+def make_executor(workers: int | None = None, scheduler: str | None = None) -> Executor:
+    """The executor a command line asks for.
+
+    Args:
+        workers: Local processes (None: all cores); ignored with a scheduler.
+        scheduler: A Dask scheduler address; None runs locally.
+    """
+    if scheduler is not None:
+        return DaskExecutor(scheduler)
+    return LocalExecutor(workers)

@@ -1,0 +1,138 @@
+"""A comparison study: every chosen law on every path of a suite.
+
+Each run starts at rest at the path's start configuration; the laws and the
+simulation settings are shared by all runs.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..laws.base import Law
+from ..model.limits import limit_violations
+from ..model.robot import Robot
+from ..simulation.control import ResolvedAcceleration
+from ..simulation.simulate import SimulationResult, simulate
+from ..simulation.trajectories import StraightLine, line_from
+
+
+@dataclass(frozen=True)
+class PathSpec:
+    """A named straight-line path: a start configuration and a goal.
+
+    Attributes:
+        name: Short name used in tables and file names.
+        q0: Start configuration [rad].
+        goal: Goal position [m] in the task's position coordinates.
+        description: One line for the README and reports.
+        timing: ``"bang_bang"`` or ``"quintic"``.
+        accel: Peak acceleration [m/s^2].
+    """
+
+    name: str
+    q0: tuple[float, ...]
+    goal: tuple[float, ...]
+    description: str = ""
+    timing: str = "bang_bang"
+    accel: float = 1.0
+
+    def line(self, robot: Robot) -> StraightLine:
+        """The checked straight line of this path on ``robot``."""
+        return line_from(robot, np.array(self.q0), np.array(self.goal), self.accel, self.timing)
+
+
+@dataclass
+class Run:
+    """One law on one path.
+
+    Attributes:
+        path: The path's specification.
+        line: Its checked straight line.
+        result: The simulation.
+        limits: The run's joint-limit report (:func:`redundancy.model.limits.limit_violations`),
+            or None if not computed.
+    """
+
+    path: PathSpec
+    line: StraightLine
+    result: SimulationResult
+    limits: dict | None = None
+
+    def motion(self) -> np.ndarray:
+        """The joint trajectory to show (T, n); the start posture alone for a run that
+        stopped before its first sample (a singular start)."""
+        if len(self.result.q):
+            return self.result.q
+        return np.array([self.path.q0], dtype=float)
+
+    def as_row(self) -> dict:
+        """The JSON row of ``redundancy compare --json``."""
+        return {
+            "path": self.path.name,
+            "q0": [float(v) for v in self.path.q0],
+            "goal": [float(v) for v in self.path.goal],
+            "duration": float(self.line.duration),
+            "law": self.result.law,
+            **self.result.metrics.as_dict(),
+            **({} if self.limits is None else {"limit_violations": self.limits}),
+        }
+
+
+def run_study(
+    robot: Robot,
+    paths: Iterable[PathSpec],
+    laws: Mapping[str, Law],
+    *,
+    dt: float = 0.005,
+    controller: ResolvedAcceleration | None = None,
+    integrator: str = "rk4",
+    hold: float = 0.0,
+    progress: bool = False,
+) -> list[Run]:
+    """Simulate every law on every path (paths checked for reach before any simulation).
+
+    Args:
+        robot: The robot.
+        paths: The paths.
+        laws: Law instances by name.
+        dt, controller, integrator, hold: Simulation settings
+            (:func:`redundancy.simulation.simulate.simulate`).
+        progress: Show a progress bar on stderr.
+
+    Returns:
+        The runs, path-major.
+    """
+    paths = list(paths)
+    lines = [spec.line(robot) for spec in paths]
+    jobs = [
+        (spec, line, law) for spec, line in zip(paths, lines, strict=True) for law in laws.values()
+    ]
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(jobs), file=sys.stderr, unit="run", leave=False)
+    runs = []
+    for spec, line, law in jobs:
+        if bar is not None:
+            bar.set_postfix_str(f"{spec.name} / {law.name}")  # the run in progress
+        result = simulate(
+            robot,
+            law,
+            line,
+            np.array(spec.q0),
+            dt=dt,
+            controller=controller,
+            integrator=integrator,
+            hold=hold,
+        )
+        runs.append(Run(spec, line, result, limit_violations(robot, result)))
+        if bar is not None:
+            bar.update()
+    if bar is not None:
+        bar.close()
+    return runs

@@ -1,0 +1,163 @@
+"""Suites of straight-line paths for spatial arms (the paper has planar ones only).
+
+- :data:`PANDA_SUITE`: Franka Panda (example-robot-data ``panda``, frame
+  ``panda_hand_tcp``), position or pose task: seven 3D lines of 0.28 to 0.46 m from
+  the SRDF's ready posture ``q_home`` and two postures near it. Each line is
+  inside the workspace check and is tracked by velocity minimization to a
+  fraction of a millimetre without leaving the URDF's joint limits (checked
+  in ``tests/test_spatial.py``), for the ``pose`` task too (the orientation
+  then held at its start value; a line up, forward and left was dropped
+  for that: it meets a wrist singularity with the orientation held).
+- :func:`default_suite_for`: for any arm, lines of a given length along
+  +-x, +-y, +-z (the task's position axes) from one start configuration,
+  for robots with no hand-made suite, from :func:`comfortable_start`.
+
+Start configurations are in radians, goals in metres (world frame).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..exceptions import InvalidInput, SingularJacobian, Unreachable
+from ..laws.algebra import SingularityPolicy, inverse_condition
+from ..model.robot import Robot
+from ..simulation.trajectories import position_rows
+from .study import PathSpec
+
+#: Panda's ready posture (example-robot-data's SRDF), end-effector at (0.307, 0, 0.487) m.
+PANDA_HOME = (0.0, -0.785398, 0.0, -2.35619, 0.0, 1.5707, 0.785398)
+
+#: The ready posture turned 0.6 rad right about joint 1; end-effector at (0.253, -0.173, 0.487) m.
+PANDA_RIGHT = (-0.6, -0.785398, 0.0, -2.35619, 0.0, 1.5707, 0.785398)
+
+#: The ready posture leaning forward (joints 2, 4, 6); end-effector at (0.457, 0, 0.500) m.
+PANDA_LEANING = (0.0, -0.385398, 0.0, -2.05619, 0.0, 1.7707, 0.785398)
+
+#: Franka Panda, position or pose task (frame panda_hand_tcp).
+PANDA_SUITE = [
+    PathSpec(
+        "forward", PANDA_HOME, (0.607, 0.0, 0.487), "0.30 m forward (+x) from the ready posture"
+    ),
+    PathSpec(
+        "left", PANDA_HOME, (0.307, 0.4, 0.487), "0.40 m to the left (+y) from the ready posture"
+    ),
+    PathSpec(
+        "right", PANDA_HOME, (0.307, -0.4, 0.487), "0.40 m to the right (-y) from the ready posture"
+    ),
+    PathSpec("down", PANDA_HOME, (0.307, 0.0, 0.187), "0.30 m down (-z) from the ready posture"),
+    PathSpec(
+        "diagonal",
+        PANDA_HOME,
+        (0.507, 0.2, 0.287),
+        "0.35 m down, forward and left from the ready posture",
+    ),
+    PathSpec(
+        "across",
+        PANDA_RIGHT,
+        (0.253, 0.277, 0.387),
+        "0.46 m from the right to the left, slightly down, from the ready posture turned right",
+    ),
+    PathSpec(
+        "back_up",
+        PANDA_LEANING,
+        (0.257, 0.0, 0.7),
+        "0.28 m back and up from a posture leaning forward",
+    ),
+]
+
+#: Length [m] of the lines of :func:`default_suite_for`.
+DEFAULT_LENGTH = 0.3
+
+#: Start postures [rad] for example-robot-data arms whose reference posture
+#: is a poor start: UR5's and xarm7's are all zeros, UR5 then stretched out
+#: horizontally (its +x and +y lines run into the workspace boundary and
+#: diverge), xarm7 leaving joint 4's limits on the -x line. From these, all
+#: six 0.3 m lines of default_suite_for are tracked by velocity minimization
+#: within 0.3 mm and the URDF's limits (tests/test_spatial.py).
+SPATIAL_STARTS = {
+    "ur5": (0.0, -1.570796, 1.570796, -1.570796, -1.570796, 0.0),
+    "xarm7": (0.0, -0.5, 0.0, 1.0, 0.0, 1.5, 0.0),
+}
+
+
+def comfortable_start(robot: Robot) -> np.ndarray:
+    """A start configuration [rad]: :data:`SPATIAL_STARTS` for its name, else ``robot.q_home``.
+
+    A start of :data:`SPATIAL_STARTS` is used only if it has one entry per joint
+    (a user's URDF may share a name with an example-robot-data arm).
+    """
+    start = SPATIAL_STARTS.get(robot.name)
+    if start is not None and len(start) == robot.nv:
+        return np.array(start)
+    return robot.q_home.copy()
+
+
+def default_suite_for(
+    robot: Robot,
+    length: float = DEFAULT_LENGTH,
+    q0=None,
+    *,
+    accel: float = 1.0,
+    timing: str = "bang_bang",
+) -> list[PathSpec]:
+    """Lines of ``length`` along each positive and negative task axis from ``q0``.
+
+    The lines are named ``x_plus``, ``x_minus``, ``y_plus``, ... (only the
+    task's position axes: x and y for a planar arm in the x-y plane). A line
+    that fails the workspace check
+    (:func:`redundancy.simulation.trajectories.check_reachable`) is left out; for a
+    spatial arm that check is necessary, not sufficient, so a kept line may
+    still meet a singularity or a joint limit in simulation (the run then
+    reports it).
+
+    Args:
+        robot: The robot.
+        length: Length of each line [m], positive.
+        q0: Start configuration [rad]; default :func:`comfortable_start`.
+        accel: Peak acceleration along the lines [m/s^2].
+        timing: ``"bang_bang"`` or ``"quintic"``.
+
+    Returns:
+        The reachable lines, at most two per task position axis.
+
+    Raises:
+        InvalidInput: On a non-positive length or a bad q0.
+        SingularJacobian: If the task Jacobian is singular at q0.
+        Unreachable: If no line passes the workspace check.
+    """
+    if not (np.isfinite(length) and length > 0):
+        raise InvalidInput(f"the line length must be positive [m]; got {length}")
+    q0, _ = robot.check_state(comfortable_start(robot) if q0 is None else q0)
+    terms = robot.terms(q0)
+    ratio, _ = inverse_condition(terms.J)
+    threshold = SingularityPolicy().threshold
+    if ratio < threshold:
+        raise SingularJacobian(q0, ratio, threshold)
+    rows = position_rows(robot)
+    start = terms.x[: len(rows)]
+    suite, rejected = [], []
+    for index, axis in enumerate(rows):
+        for sign, word in ((1.0, "plus"), (-1.0, "minus")):
+            goal = start.copy()
+            goal[index] += sign * length
+            spec = PathSpec(
+                f"{'xyz'[axis]}_{word}",
+                tuple(float(v) for v in q0),
+                tuple(float(v) for v in goal),
+                f"{length:g} m along {'+' if sign > 0 else '-'}{'xyz'[axis]} from q0",
+                timing=timing,
+                accel=accel,
+            )
+            try:
+                spec.line(robot)
+            except Unreachable as err:
+                rejected.append(f"{spec.name}: {err}")
+                continue
+            suite.append(spec)
+    if not suite:
+        raise Unreachable(
+            f"no line of {length:g} m along the axes from q0 is reachable on {robot.name!r}; "
+            "try a shorter length or another q0. " + "; ".join(rejected)
+        )
+    return suite

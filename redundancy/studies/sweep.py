@@ -1,0 +1,596 @@
+"""Grid studies of the laws: start postures x line directions x lengths (x a law parameter).
+
+A sweep runs every chosen law on every straight line of a grid and writes one
+table row per run. Each run starts at rest at a start posture ``q0`` and
+tracks the straight line of length ``L`` [m] from the end-effector's start
+position along a unit direction ``u``, exactly as :func:`redundancy.studies.study.run_study`
+runs one path (bang-bang timing at 1 m/s^2, resolved acceleration control,
+5 ms RK4 steps by default; :class:`SweepSettings`).
+
+The grid and its jobs (:class:`SweepGrid`, :class:`Job`, each job with a
+stable key so a resumed sweep runs only what is missing) are in
+:mod:`redundancy.studies.sweep_grid`; the table (:class:`SweepTable`, its columns,
+:func:`read_table`, :func:`write_parquet`) is in :mod:`redundancy.studies.sweep_table`.
+Both are re-exported here; this module runs the jobs.
+
+Each row (:func:`run_job`) has a ``status``:
+
+- ``ok``: the run reached the end of motion.
+- ``diverged``: it stopped early (non-finite state, a joint faster than
+  100 rad/s, a singular Jacobian, a law that failed); ``reason`` says why.
+- ``unreachable``: the line leaves the workspace
+  (:func:`redundancy.simulation.trajectories.check_reachable`); kept as a row, with no
+  metrics, so the table is the whole grid whatever runs it.
+
+The classifications (thresholds in :class:`SweepSettings`, kept in the manifest;
+the metrics are in the table, so a reader can recompute them):
+
+- ``whip``: the run diverged, or its ``max_qd2`` reached the toolkit's
+  :data:`redundancy.simulation.metrics.WHIP_THRESHOLD` (20 rad^2/s^2, the rule of
+  ``Metrics.whipped``, so a sweep and a comparison call the same runs whips).
+- ``qd2_ratio``: the posture-aware measure beside it, ``max_qd2 / least_qd2``,
+  where ``least_qd2`` is the peak over the run of ``|J+(q) xd_d|^2``, the least
+  joint speed that the line's desired velocity needs at the postures the arm
+  passes through (:func:`least_qd2`). It is unitless; near a singularity
+  numerator and reference grow together, and on a short line a whip shows
+  although ``max_qd2`` stays small. Measured on the paper's arm (the default
+  7 x 7 postures of q2 x q3, 4 directions, 1 m: 164 reachable lines per law):
+  velocity minimization stays within 1.00 to 1.02, the acceleration balancing
+  of ref. 7 below 4.9, and torque minimization's 156 runs that did not
+  diverge have a median of 4.6 and a tail past 10^4.
+- ``ends_moving``: ``end_qd2`` (``sum qd_i^2`` at the end of motion) above
+  :data:`ENDS_MOVING_QD2` = 1e-3 rad^2/s^2, or diverged.
+
+A manifest (``sweep.json``) records the robot, the grid and the settings:
+resuming into a folder that holds a different study is refused. When every
+job is done the table is rewritten in grid order, so a local and a
+distributed run of the same study write the same rows in the same order (bit
+for bit when every worker runs the same code on the same kind of machine);
+then the stability map (:mod:`redundancy.studies.stability_map`) and, on request, a
+Parquet copy (needs ``pyarrow``). One sweep at a time may write a folder.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import sys
+import threading
+from collections.abc import Iterable, Sequence
+from dataclasses import asdict, dataclass, field
+from functools import partial
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from ..exceptions import InvalidInput, RedundancyError, RobotLoadError, Unreachable
+from ..model.robot import Robot, load_robot
+from ..simulation.control import ResolvedAcceleration
+from ..simulation.integrators import INTEGRATORS
+from ..simulation.metrics import WHIP_THRESHOLD
+from ..simulation.simulate import simulate
+from ..simulation.trajectories import TIMINGS, StraightLine, check_reachable, position_rows
+from .executors import Executor, LocalExecutor
+from .sweep_grid import (
+    DEFAULT_LAWS,
+    Job,
+    SweepGrid,
+    default_postures,
+    law_parameters,
+    posture_grid,
+    random_postures,
+    task_directions,
+)
+from .sweep_table import (
+    METRIC_COLUMNS,
+    STATUSES,
+    SweepTable,
+    _require_pyarrow,
+    read_table,
+    table_columns,
+    write_parquet,
+)
+
+#: ``end_qd2`` [rad^2/s^2] above which a run ends moving.
+ENDS_MOVING_QD2 = 1e-3
+
+#: File names in the output folder.
+TABLE_NAME = "sweep.csv"
+MANIFEST_NAME = "sweep.json"
+PARQUET_NAME = "sweep.parquet"
+FIGURE_NAME = "stability_map.png"
+
+#: Version of the table and manifest layout.
+FORMAT_VERSION = 1
+
+_AXIS_NAMES = "xyz"
+
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+@dataclass(frozen=True)
+class RobotSpec:
+    """How a worker loads the robot: the arguments of :func:`redundancy.model.robot.load_robot`.
+
+    Workers receive this small picklable record, never Pinocchio objects, and
+    load the robot once per process and thread (:meth:`load`). A URDF is
+    carried as its text so that workers on other machines need no file.
+
+    Attributes:
+        robot: A built-in or example-robot-data name, or None.
+        urdf_xml: URDF text, or None.
+        frame: End-effector frame, or None for the loader's default.
+        task: ``planar``, ``position`` or ``pose``, or None for the default.
+        gravity: Keep the model's gravity.
+        package_dirs: Folders resolving ``package://`` meshes (meshes are not
+            needed for the dynamics; a worker that lacks them loads without).
+    """
+
+    robot: str | None = None
+    urdf_xml: str | None = None
+    frame: str | None = None
+    task: str | None = None
+    gravity: bool = True
+    package_dirs: tuple[str, ...] = ()
+
+    @classmethod
+    def from_options(
+        cls,
+        robot: str | None = None,
+        urdf: str | Path | None = None,
+        frame: str | None = None,
+        task: str | None = None,
+        gravity: bool = True,
+        package_dirs: Sequence[str] = (),
+    ) -> RobotSpec:
+        """The spec of ``load_robot``'s options; a URDF path is read here.
+
+        Raises:
+            RobotLoadError: If the URDF file does not exist.
+        """
+        dirs = list(package_dirs)
+        xml = None
+        if urdf is not None:
+            text = str(urdf)
+            if not isinstance(urdf, Path) and text.lstrip().startswith("<"):
+                xml = text
+            else:
+                path = Path(urdf)
+                if not path.is_file():
+                    raise RobotLoadError(
+                        f"URDF file not found: {path} (working directory {Path.cwd()})"
+                    )
+                xml = path.read_text()
+                dirs.append(str(path.resolve().parent))
+        return cls(robot, xml, frame, task, bool(gravity), tuple(dirs))
+
+    def load(self) -> Robot:
+        """The robot, loaded once per process and thread (a Robot's data is not thread-safe)."""
+        cache = getattr(_WORKER_CACHE, "robots", None)
+        if cache is None:
+            cache = _WORKER_CACHE.robots = {}
+        if self not in cache:
+            cache[self] = load_robot(
+                self.robot,
+                urdf=self.urdf_xml,
+                frame=self.frame,
+                task=self.task,
+                gravity=self.gravity,
+                package_dirs=list(self.package_dirs),
+            )
+        return cache[self]
+
+    def identity(self) -> dict:
+        """What identifies the robot in the manifest (the URDF by its SHA-256)."""
+        digest = None
+        if self.urdf_xml is not None:
+            digest = hashlib.sha256(self.urdf_xml.encode()).hexdigest()
+        return {
+            "robot": self.robot,
+            "urdf_sha256": digest,
+            "frame": self.frame,
+            "task": self.task,
+            "gravity": self.gravity,
+        }
+
+
+_WORKER_CACHE = threading.local()
+
+
+@dataclass(frozen=True)
+class SweepSettings:
+    """Simulation settings shared by every run, and the classification thresholds.
+
+    Attributes:
+        dt: Integration step [s].
+        accel: Peak acceleration along the lines [m/s^2].
+        timing: ``bang_bang`` (the paper's) or ``quintic``.
+        integrator: ``rk4`` or ``semi_implicit_euler``.
+        hold: Time simulated at the goal after the end of motion [s].
+        kp: Position gain of resolved acceleration control [1/s^2].
+        kv: Its velocity gain [1/s].
+        whip_threshold: ``max_qd2`` [rad^2/s^2] from which a run whips.
+        ends_moving: Threshold on ``end_qd2`` [rad^2/s^2].
+    """
+
+    dt: float = 0.005
+    accel: float = 1.0
+    timing: str = "bang_bang"
+    integrator: str = "rk4"
+    hold: float = 0.0
+    kp: float = 200.0
+    kv: float = 30.0
+    whip_threshold: float = WHIP_THRESHOLD
+    ends_moving: float = ENDS_MOVING_QD2
+
+    def __post_init__(self) -> None:
+        for name, unit in (
+            ("dt", "s"),
+            ("accel", "m/s^2"),
+            ("whip_threshold", "rad^2/s^2"),
+            ("ends_moving", ""),
+        ):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value > 0):
+                unit = f" [{unit}]" if unit else ""
+                raise InvalidInput(f"{name} must be positive{unit}; got {value}")
+        if not (np.isfinite(self.hold) and self.hold >= 0):
+            raise InvalidInput(f"hold must be >= 0 [s]; got {self.hold}")
+        if self.timing not in TIMINGS:
+            raise InvalidInput(f"unknown timing {self.timing!r}; expected one of {TIMINGS}")
+        if self.integrator not in INTEGRATORS:
+            raise InvalidInput(
+                f"unknown integrator {self.integrator!r}; expected one of {INTEGRATORS}"
+            )
+        ResolvedAcceleration(self.kp, self.kv)
+
+
+def position_axis_names(robot: Robot) -> tuple[str, ...]:
+    """Names (``x``, ``y``, ``z``) of the task's position coordinates."""
+    return tuple(_AXIS_NAMES[r] for r in position_rows(robot))
+
+
+def least_qd2(robot: Robot, line: StraightLine, t: np.ndarray, q: np.ndarray) -> float:
+    """The peak of the least joint speed the desired task velocity needs along a run.
+
+    At each sample, the minimum-norm joint velocity ``J+(q) xd_d(t)`` that
+    realizes the line's desired velocity at the posture the arm is in (zero
+    angular velocity for the pose task); returns the maximum over the
+    samples of its square norm [rad^2/s^2]. A law that tracks the line with
+    ``max_qd2`` far above this moves its joints faster than the task needs:
+    that excess is the whip; the ratio is the table's ``qd2_ratio``.
+
+    Args:
+        robot: The robot.
+        line: The desired line.
+        t: Sample times [s], shape (K,).
+        q: Joint positions at those times [rad], shape (K, n).
+    """
+    model, data = robot.model, robot.model.createData()
+    p = len(line.start)
+    velocities = np.zeros((len(t), robot.task_dim))
+    velocities[:, :p] = [line.sample(time)[1] for time in t]
+    moving = np.flatnonzero(np.any(velocities != 0, axis=1))
+    if moving.size == 0:
+        return 0.0
+    jacobians = np.array(
+        [
+            pin.computeFrameJacobian(model, data, q[k], robot.frame_id, _LWA)[robot.task_rows]
+            for k in moving
+        ]
+    )
+    least = np.linalg.pinv(jacobians) @ velocities[moving, :, None]
+    return float(np.max(np.sum(least[..., 0] ** 2, axis=1)))
+
+
+def run_job(spec: RobotSpec, settings: SweepSettings, job: Job) -> dict:
+    """Run one job and return its table row (the worker function of a sweep).
+
+    Args:
+        spec: How to load the robot (cached per worker).
+        settings: Simulation settings.
+        job: The job.
+
+    Returns:
+        The row: a dict over :func:`table_columns` (None for empty cells).
+    """
+    robot = spec.load()
+    axes = position_axis_names(robot)
+    q0 = np.array(job.q0)
+    start = robot.joint_positions(q0)[-1][position_rows(robot)]
+    line = StraightLine(
+        start, start + job.length * np.array(job.u), settings.accel, settings.timing
+    )
+    row = {
+        "key": job.key,
+        "law": job.law,
+        "param": job.param,
+        "value": job.value,
+        "posture": job.posture,
+        **{f"q0_{i + 1}": float(v) for i, v in enumerate(job.q0)},
+        "direction": job.direction,
+        **{f"dir_{a}": float(v) for a, v in zip(axes, job.u, strict=True)},
+        "length": float(job.length),
+        **{f"start_{a}": float(v) for a, v in zip(axes, start, strict=True)},
+        "duration": float(line.duration),
+        "whip": None,
+        "ends_moving": None,
+        "qd2_ratio": None,
+        **dict.fromkeys(METRIC_COLUMNS),
+        "reason": "",
+    }
+    try:
+        check_reachable(robot, q0, line)
+    except Unreachable as err:
+        row.update(status="unreachable", reason=str(err))
+        return row
+    try:
+        result = simulate(
+            robot,
+            job.make_law(),
+            line,
+            q0,
+            dt=settings.dt,
+            controller=ResolvedAcceleration(settings.kp, settings.kv),
+            integrator=settings.integrator,
+            hold=settings.hold,
+            fast=True,  # the compiled loop: the plain loop's result to rounding (1e-13 here)
+        )
+    except InvalidInput:  # the user's settings, not an outcome of this run: stop the sweep
+        raise
+    except RedundancyError as err:  # a law that failed (e.g. a non-finite torque)
+        row.update(status="diverged", whip=True, ends_moving=True, reason=str(err))
+        return row
+    metrics = result.metrics
+    least = least_qd2(robot, line, result.t, result.q)
+    ratio = metrics.max_qd2 / least if least > 0 else float("inf")
+    row.update(
+        status="diverged" if metrics.diverged else "ok",
+        whip=bool(metrics.diverged or metrics.max_qd2 >= settings.whip_threshold),
+        ends_moving=bool(metrics.diverged or metrics.end_qd2 > settings.ends_moving),
+        qd2_ratio=float(ratio),
+        reason=result.reason,
+        **{name: getattr(metrics, name) for name in METRIC_COLUMNS},
+    )
+    return row
+
+
+@dataclass
+class SweepResult:
+    """What a sweep wrote.
+
+    Attributes:
+        table: The CSV table.
+        manifest: The manifest (robot, grid, settings).
+        figure: The stability map PNG, or None.
+        parquet: The Parquet copy, or None.
+        rows: Every row, in grid order.
+        new: Rows run by this call.
+        resumed: Rows found in the table and not run again.
+        dropped: Lines dropped from the table (cut or malformed).
+        summary: Per law variant (:func:`summarize`).
+    """
+
+    table: Path
+    manifest: Path
+    figure: Path | None
+    parquet: Path | None
+    rows: list[dict]
+    new: int
+    resumed: int
+    dropped: int
+    summary: list[dict] = field(default_factory=list)
+
+
+def summarize(rows: Iterable[dict]) -> list[dict]:
+    """Per law variant: row counts by status, and the whip and ends-moving fractions.
+
+    The fractions are over the reachable runs (``ok`` and ``diverged``); None
+    if there are none.
+    """
+    groups: dict[tuple, list[dict]] = {}
+    for row in rows:
+        groups.setdefault((row["law"], row["param"], row["value"]), []).append(row)
+    summary = []
+    for (law, param, value), group in groups.items():
+        reachable = [r for r in group if r["status"] != "unreachable"]
+        count = len(reachable)
+        summary.append(
+            {
+                "law": law,
+                "param": param,
+                "value": value,
+                "rows": len(group),
+                "ok": sum(r["status"] == "ok" for r in group),
+                "diverged": sum(r["status"] == "diverged" for r in group),
+                "unreachable": len(group) - count,
+                "whip_fraction": sum(r["whip"] for r in reachable) / count if count else None,
+                "ends_moving_fraction": (
+                    sum(r["ends_moving"] for r in reachable) / count if count else None
+                ),
+            }
+        )
+    return summary
+
+
+def _manifest(spec: RobotSpec, grid: SweepGrid, settings: SweepSettings, columns) -> dict:
+    manifest = {
+        "format": FORMAT_VERSION,
+        "robot": spec.identity(),
+        "grid": grid.as_dict(),
+        "settings": asdict(settings),
+        "columns": [name for name, _ in columns],
+    }
+    return json.loads(json.dumps(manifest))
+
+
+def _check_manifest(path: Path, manifest: dict) -> None:
+    try:
+        old = json.loads(path.read_text())
+    except (OSError, ValueError) as err:
+        raise InvalidInput(
+            f"{path} is not a readable sweep manifest ({err}); use --no-resume to start over"
+        ) from err
+    if old != manifest:
+        keys = sorted(k for k in set(old) | set(manifest) if old.get(k) != manifest.get(k))
+        raise InvalidInput(
+            f"{path.parent} holds a different sweep (its {', '.join(keys)} differ); "
+            "use --no-resume to overwrite it, or another --out folder"
+        )
+
+
+def _write_json(path: Path, data: dict) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(data, indent=1) + "\n")
+    os.replace(tmp, path)
+
+
+def run_sweep(
+    spec: RobotSpec,
+    grid: SweepGrid,
+    out_dir: str | Path,
+    settings: SweepSettings | None = None,
+    *,
+    executor: Executor | None = None,
+    resume: bool = True,
+    progress: bool = False,
+    figure: bool = True,
+    parquet: bool = False,
+) -> SweepResult:
+    """Run a sweep into ``out_dir``, resuming what a previous call left there.
+
+    Args:
+        spec: The robot.
+        grid: The grid.
+        out_dir: The output folder (created if needed).
+        settings: Simulation settings (defaults: the paper's).
+        executor: Where the jobs run (default: a :class:`LocalExecutor` on all
+            local cores, closed at the end; a given executor is left open).
+        resume: Keep the rows of a previous run of the same sweep and run only
+            the missing ones; False deletes the folder's sweep files first.
+        progress: Show a progress bar on stderr.
+        figure: Draw the stability map.
+        parquet: Also write the table as Parquet (needs ``pyarrow``).
+
+    Returns:
+        What was written and the rows.
+
+    Raises:
+        InvalidInput: On a grid that does not fit the robot, or a folder that
+            holds another sweep (with ``resume``).
+        MissingDependency: With ``parquet`` but no ``pyarrow``.
+    """
+    settings = settings or SweepSettings()
+    if parquet:
+        _require_pyarrow()
+    robot = spec.load()
+    grid.check(robot)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    columns = table_columns(robot.nv, position_axis_names(robot))
+    manifest = _manifest(spec, grid, settings, columns)
+    paths = {name: out / name for name in (TABLE_NAME, MANIFEST_NAME, PARQUET_NAME, FIGURE_NAME)}
+    if resume and paths[MANIFEST_NAME].exists():
+        _check_manifest(paths[MANIFEST_NAME], manifest)
+    elif not resume:
+        for path in paths.values():
+            path.unlink(missing_ok=True)
+    _write_json(paths[MANIFEST_NAME], manifest)
+
+    table = SweepTable(paths[TABLE_NAME], columns)
+    done, dropped = table.load()
+    jobs = grid.jobs()
+    keys = {job.key for job in jobs}
+    stray = [key for key in done if key not in keys]
+    for key in stray:
+        del done[key]
+    dropped += len(stray)
+    resumed = len(done)
+    todo = [job for job in jobs if job.key not in done]
+
+    own_executor = executor is None
+    executor = executor or LocalExecutor()
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(
+            total=len(jobs), initial=resumed, file=sys.stderr, unit="run", dynamic_ncols=True
+        )
+    try:
+        for row in executor.imap_unordered(partial(run_job, spec, settings), todo):
+            table.append(row)
+            done[row["key"]] = row
+            if bar is not None:
+                bar.set_postfix_str(f"{row['law']} {row['status']}", refresh=False)
+                bar.update()
+    finally:
+        table.close()
+        if bar is not None:
+            bar.close()
+        if own_executor:
+            executor.close()
+
+    rows = [done[job.key] for job in jobs]
+    table.write_all(rows)
+    parquet_path = None
+    if parquet:
+        parquet_path = paths[PARQUET_NAME]
+        write_parquet(rows, columns, parquet_path)
+    figure_path = None
+    if figure:
+        from .stability_map import plot_stability_map
+
+        figure_path = plot_stability_map(
+            rows,
+            paths[FIGURE_NAME],
+            axes=grid.axes,
+            joint_names=robot.joint_names,
+            position_axes=position_axis_names(robot),
+            title=f"{robot.name}: {len(rows)} runs",
+        )
+    return SweepResult(
+        table=paths[TABLE_NAME],
+        manifest=paths[MANIFEST_NAME],
+        figure=figure_path,
+        parquet=parquet_path,
+        rows=rows,
+        new=len(todo),
+        resumed=resumed,
+        dropped=dropped,
+        summary=summarize(rows),
+    )
+
+
+__all__ = [
+    "DEFAULT_LAWS",
+    "ENDS_MOVING_QD2",
+    "FIGURE_NAME",
+    "FORMAT_VERSION",
+    "Job",
+    "MANIFEST_NAME",
+    "METRIC_COLUMNS",
+    "PARQUET_NAME",
+    "RobotSpec",
+    "STATUSES",
+    "SweepGrid",
+    "SweepResult",
+    "SweepSettings",
+    "SweepTable",
+    "TABLE_NAME",
+    "default_postures",
+    "law_parameters",
+    "least_qd2",
+    "position_axis_names",
+    "posture_grid",
+    "random_postures",
+    "read_table",
+    "run_job",
+    "run_sweep",
+    "summarize",
+    "table_columns",
+    "task_directions",
+    "write_parquet",
+]

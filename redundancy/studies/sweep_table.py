@@ -1,0 +1,237 @@
+"""The resumable table of a sweep: one CSV row per job, appended as it finishes.
+
+Rows (:func:`redundancy.studies.sweep.run_job` fills them; the columns are
+:func:`table_columns`) hold the key, the parameters (``q0_1 .. q0_n`` [rad],
+``dir_x, dir_y[, dir_z]``, ``length`` [m], the start position
+``start_x, ...`` [m], ``param``/``value``), a ``status`` (:data:`STATUSES`)
+and the metrics of :mod:`redundancy.simulation.metrics` (:data:`METRIC_COLUMNS`).
+
+The table (``sweep.csv`` in the output folder) is appended one flushed row at
+a time, so a killed sweep keeps what it finished; a last line cut by the kill
+is dropped on resume (:class:`SweepTable`). :func:`read_table` reads a table
+back into typed rows, and :func:`write_parquet` writes a Parquet copy (needs
+``pyarrow``).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import os
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+
+from ..exceptions import InvalidInput, MissingDependency
+
+#: Statuses of a row.
+STATUSES = ("ok", "diverged", "unreachable")
+
+#: Metrics columns [see redundancy.simulation.metrics for units].
+METRIC_COLUMNS = ("max_qd2", "end_qd2", "int_tau2", "max_tau2", "max_err", "diverged_at")
+
+
+def table_columns(n_joints: int, axes: Sequence[str]) -> list[tuple[str, type]]:
+    """The table's columns and their types (``float`` columns may be empty)."""
+    columns = [
+        ("key", str),
+        ("law", str),
+        ("param", str),
+        ("value", float),
+        ("posture", int),
+        *((f"q0_{i + 1}", float) for i in range(n_joints)),
+        ("direction", int),
+        *((f"dir_{a}", float) for a in axes),
+        ("length", float),
+        *((f"start_{a}", float) for a in axes),
+        ("duration", float),
+        ("status", str),
+        ("whip", bool),
+        ("ends_moving", bool),
+        ("qd2_ratio", float),
+        *((name, float) for name in METRIC_COLUMNS),
+        ("reason", str),
+    ]
+    return columns
+
+
+class SweepTable:
+    """The CSV table of a sweep: appended row by row, read back on resume.
+
+    Each row is written as one line and flushed at once, so a process killed
+    at any moment leaves every finished row in the file and at most one cut
+    last line, which :meth:`load` drops. Floats are written with ``repr``, so
+    they read back bit for bit.
+
+    Args:
+        path: The CSV file.
+        columns: Its columns (:func:`table_columns`).
+    """
+
+    def __init__(self, path: str | Path, columns: Sequence[tuple[str, type]]):
+        self.path = Path(path)
+        self.columns = list(columns)
+        self.names = [name for name, _ in self.columns]
+        self._file = None
+
+    def load(self) -> tuple[dict[str, dict], int]:
+        """The rows already in the file, by key, and the number of lines dropped.
+
+        A cut last line (no newline: the process was killed while writing it),
+        a line with the wrong number of cells or an unreadable cell, and a
+        repeated key are dropped; if any was, the file is rewritten without
+        them (atomically).
+
+        Raises:
+            InvalidInput: If the file's header is not this table's.
+        """
+        if not self.path.exists():
+            return {}, 0
+        data = self.path.read_bytes()
+        cut = data.rfind(b"\n") + 1
+        dropped = 1 if cut < len(data) else 0
+        lines = data[:cut].decode("utf-8", errors="replace").splitlines()
+        if not lines:
+            self.path.unlink()
+            return {}, dropped
+        header = next(csv.reader([lines[0]]))
+        if header != self.names:
+            raise InvalidInput(
+                f"{self.path} has other columns than this sweep's; use --no-resume to "
+                "overwrite it or another --out folder"
+            )
+        rows: dict[str, dict] = {}
+        for cells in csv.reader(lines[1:]):
+            row = self._parse(cells)
+            if row is None or row["key"] in rows:
+                dropped += 1
+                continue
+            rows[row["key"]] = row
+        if dropped:
+            self.write_all(rows.values())
+        return rows, dropped
+
+    def _parse(self, cells: list[str]) -> dict | None:
+        if len(cells) != len(self.columns):
+            return None
+        row = {}
+        try:
+            for (name, kind), cell in zip(self.columns, cells, strict=True):
+                row[name] = _parse_cell(cell, kind)
+        except ValueError:
+            return None
+        if not row["key"] or row["status"] not in STATUSES:
+            return None
+        return row
+
+    def _header(self) -> str:
+        return self._line(dict(zip(self.names, self.names, strict=True)), header=True)
+
+    def _line(self, row: dict, header: bool = False) -> str:
+        buffer = io.StringIO()
+        writer = csv.writer(buffer, lineterminator="\n")
+        kinds = [str if header else kind for _, kind in self.columns]
+        writer.writerow(
+            [
+                _format_cell(row.get(name), kind)
+                for (name, _), kind in zip(self.columns, kinds, strict=True)
+            ]
+        )
+        return buffer.getvalue()
+
+    def append(self, row: dict) -> None:
+        """Append one row and flush it to the operating system."""
+        if self._file is None:
+            new = not self.path.exists() or self.path.stat().st_size == 0
+            self._file = open(self.path, "a", encoding="utf-8", newline="")
+            if new:
+                self._file.write(self._header())
+        self._file.write(self._line(row))
+        self._file.flush()
+
+    def close(self) -> None:
+        """Close the file opened by :meth:`append`."""
+        if self._file is not None:
+            self._file.close()
+            self._file = None
+
+    def write_all(self, rows: Iterable[dict]) -> None:
+        """Replace the file by these rows (written to a temporary file, then renamed)."""
+        self.close()
+        tmp = self.path.with_name(self.path.name + ".tmp")
+        with open(tmp, "w", encoding="utf-8", newline="") as f:
+            f.write(self._header())
+            for row in rows:
+                f.write(self._line(row))
+        os.replace(tmp, self.path)
+
+
+def _format_cell(value, kind: type) -> str:
+    if value is None:
+        return ""
+    if kind is bool:
+        return "1" if value else "0"
+    if kind is float:
+        return repr(float(value))
+    if kind is str:
+        return str(value).replace("\r", " ").replace("\n", " ")
+    return str(value)
+
+
+def _parse_cell(cell: str, kind: type):
+    if kind is str:
+        return cell
+    if cell == "":
+        return None
+    if kind is bool:
+        if cell not in ("0", "1"):
+            raise ValueError(cell)
+        return cell == "1"
+    return kind(cell)
+
+
+def read_table(path: str | Path) -> list[dict]:
+    """Read a sweep's CSV table back into typed rows (in file order).
+
+    The columns are read from the header; a joint count or task dimension is
+    inferred from the ``q0_*`` and ``dir_*`` names.
+    """
+    path = Path(path)
+    with open(path, encoding="utf-8", newline="") as f:
+        header = next(csv.reader(f))
+    n = sum(1 for name in header if name.startswith("q0_"))
+    axes = [name[4:] for name in header if name.startswith("dir_")]
+    table = SweepTable(path, table_columns(n, axes))
+    if table.names != header:
+        raise InvalidInput(f"{path} is not a sweep table (its columns: {', '.join(header)})")
+    with open(path, encoding="utf-8", newline="") as f:
+        reader = csv.reader(f)
+        next(reader)
+        rows = [table._parse(cells) for cells in reader]
+    if any(row is None for row in rows):
+        raise InvalidInput(f"{path} has malformed rows; resume the sweep to repair it")
+    return rows
+
+
+def _require_pyarrow():
+    try:
+        import pyarrow
+        import pyarrow.parquet
+    except ImportError as err:
+        raise MissingDependency("pyarrow", "Parquet output") from err
+    return pyarrow
+
+
+def write_parquet(rows: Sequence[dict], columns: Sequence[tuple[str, type]], path: Path) -> Path:
+    """Write the rows as a Parquet file with typed columns (needs ``pyarrow``).
+
+    Raises:
+        MissingDependency: If ``pyarrow`` is not installed.
+    """
+    pa = _require_pyarrow()
+    types = {str: pa.string(), float: pa.float64(), int: pa.int64(), bool: pa.bool_()}
+    schema = pa.schema([(name, types[kind]) for name, kind in columns])
+    table = pa.Table.from_pylist([{name: row[name] for name, _ in columns} for row in rows], schema)
+    tmp = path.with_name(path.name + ".tmp")
+    pa.parquet.write_table(table, tmp)
+    os.replace(tmp, path)
+    return path
