@@ -443,3 +443,19 @@ def test_make_law_unknown_name_lists_the_available_laws():
 def test_make_law_rejects_a_wrong_parameter(name, params, message):
     with pytest.raises(InvalidInput, match=message):
         make_law(name, **params)
+
+
+@pytest.mark.parametrize(
+    "name, params, label",
+    [
+        ("balanced_velocity", {}, "balanced_velocity"),
+        ("balanced_velocity", {"alpha": 0.5}, "balanced_velocity (alpha=0.5)"),
+        ("balanced_accel", {"k": 0.01}, "balanced_accel (k=0.01)"),
+        ("weighted_torque_min", {"k": 2.0}, "weighted_torque_min (k=2)"),
+        ("weighted_torque_min", {"k": 1.0}, "weighted_torque_min"),
+        ("torque_min_damped", {"kN": 2.0}, "torque_min_damped (kN=2)"),
+        ("torque_min", {}, "torque_min"),
+    ],
+)
+def test_label_names_every_non_default_parameter(name, params, label):
+    assert make_law(name, **params).label == label

@@ -29,6 +29,11 @@ class BalancedLaw(Law):
             False: default_alpha_policy(False, k),
         }
 
+    def parameters(self) -> dict[str, object]:
+        if self.alpha_policy is not None:  # k matters only to the determinant rule
+            return {"alpha": getattr(self.alpha_policy, "value", self.alpha_policy)}
+        return {} if self.k == PAPER_K else {"k": float(self.k)}
+
     def alpha(self, algebra: TaskAlgebra) -> float:
         """The weight at this state."""
         policy = self.alpha_policy or self._defaults[algebra.terms.planar]

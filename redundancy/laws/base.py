@@ -67,6 +67,27 @@ class Law:
             )
         return LawOutput(tau=tau, qdd=qdd, alpha=alpha)
 
+    def parameters(self) -> dict[str, object]:
+        """The law's own parameters that differ from their defaults, name -> value."""
+        return {}
+
+    @property
+    def label(self) -> str:
+        """What ran: the registry name with every non-default parameter.
+
+        For example ``balanced_velocity (alpha=0.5)``, ``weighted_torque_min (k=2)``;
+        the plain name at the defaults. Tables, JSON (``law_label``), figures and
+        the 3D legend show this.
+        """
+        parameters = self.parameters()
+        if not parameters:
+            return self.name
+        shown = ", ".join(
+            f"{key}={value:g}" if isinstance(value, float) else f"{key}={value}"
+            for key, value in parameters.items()
+        )
+        return f"{self.name} ({shown})"
+
     def torque(self, algebra: TaskAlgebra) -> tuple[np.ndarray, float | None]:
         """The torque and the alpha used (None if the law has none)."""
         raise NotImplementedError

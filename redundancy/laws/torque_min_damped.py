@@ -32,6 +32,9 @@ class TorqueMinDamped(Law):
             raise InvalidInput(f"the damping gain kN must be finite and >= 0 [1/s]; got {kN}")
         self.kN = float(kN)
 
+    def parameters(self) -> dict[str, object]:
+        return {} if self.kN == DEFAULT_KN else {"kN": self.kN}
+
     def torque(self, algebra: TaskAlgebra):
         t = algebra.terms
         return algebra.tau_torque_min - self.kN * (algebra.Nt @ (t.H @ t.qd)), None

@@ -35,6 +35,9 @@ class WeightedTorqueMin(Law):
             raise InvalidInput(f"the exponent k must be finite; got {k}")
         self.k = float(k)
 
+    def parameters(self) -> dict[str, object]:
+        return {} if self.k == 1.0 else {"k": self.k}
+
     def torque(self, algebra: TaskAlgebra):
         H, J = algebra.terms.H, algebra.terms.J
         if self.k == 1.0:
