@@ -113,9 +113,9 @@ def run_study(
     ]
     bar = None
     if progress:
-        from tqdm import tqdm
+        from ..output.progress import progress_bar
 
-        bar = tqdm(total=len(jobs), file=sys.stderr, unit="run", leave=False)
+        bar = progress_bar(len(jobs), file=sys.stderr, leave=False)
     runs = []
     for spec, line, law in jobs:
         if bar is not None:

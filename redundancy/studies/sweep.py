@@ -514,11 +514,9 @@ def run_sweep(
     executor = executor or LocalExecutor()
     bar = None
     if progress:
-        from tqdm import tqdm
+        from ..output.progress import progress_bar
 
-        bar = tqdm(
-            total=len(jobs), initial=resumed, file=sys.stderr, unit="run", dynamic_ncols=True
-        )
+        bar = progress_bar(len(jobs), initial=resumed, file=sys.stderr, dynamic_ncols=True)
     try:
         for row in executor.imap_unordered(partial(run_job, spec, settings), todo):
             table.append(row)
