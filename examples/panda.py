@@ -29,6 +29,7 @@ from redundancy.laws import LAWS, make_law
 from redundancy.model.fk_check import check_forward_kinematics
 from redundancy.model.limits import format_limit_violations
 from redundancy.model.robot import TASKS, load_robot
+from redundancy.output.law_curves import law_curves_figure
 from redundancy.studies.study import run_study
 from redundancy.studies.suites_spatial import PANDA_SUITE
 
@@ -42,37 +43,23 @@ def print_table(robot, runs) -> None:
         f"{'path':9s} {'law':20s} {'max_err':>9s} {'end_qd2':>9s} {'max_qd2':>9s} "
         f"{'int_tau2':>9s}  limits beyond (largest |tau|/effort)"
     )
-    print(f"{'':9s} {'':20s} {'[mm]':>9s} {'[rad2/s2]':>9s} {'[rad2/s2]':>9s} {'[N2m2s]':>9s}")
+    print(f"{'':9s} {'':20s} {'[m]':>9s} {'[rad2/s2]':>9s} {'[rad2/s2]':>9s} {'[N2m2s]':>9s}")
     for run in runs:
         m = run.result.metrics
         status = f"  diverged at {m.diverged_at:.2f} s" if m.diverged else ""
         print(
-            f"{run.path.name:9s} {run.result.law:20s} {1e3 * m.max_err:9.3f} {m.end_qd2:9.2e} "
+            f"{run.path.name:9s} {run.result.law:20s} {m.max_err:9.2e} {m.end_qd2:9.2e} "
             f"{m.max_qd2:9.2e} {m.int_tau2:9.2e}  "
             f"{format_limit_violations(run.limits)}{status}"
         )
 
 
 def plot_qd2(runs, path_name: str, out: Path) -> Path:
-    """sum qd_i^2 over time [rad^2/s^2] of every law on one path (log scale)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(7, 4))
-    for run in runs:
-        if run.path.name == path_name:
-            ax.semilogy(run.result.t, np.sum(run.result.qd**2, axis=1), label=run.result.law)
-    ax.set_ylim(bottom=1e-4)  # the runs start at rest: qd = 0 is off the log scale
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("sum qd_i^2 [rad^2/s^2]")
-    ax.set_title(f"Panda, {path_name}: joint velocities")
-    ax.legend(fontsize=8)
-    path = out / "qd2.png"
-    fig.savefig(path, dpi=100, bbox_inches="tight")
-    plt.close(fig)
-    return path
+    """sum qd_i^2 over time [rad^2/s^2] of every law on one path, in the toolkit's law colours."""
+    path_runs = [run for run in runs if run.path.name == path_name]
+    return law_curves_figure(
+        path_runs, out / "qd2.png", title=f"Panda, {path_name}: joint velocities"
+    )
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -7,6 +7,7 @@ assert_close, random_state``); the robots come as fixtures.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -42,6 +43,20 @@ def assert_close(actual, expected, tol: float = 1e-9, what: str = "") -> None:
         f"{what}: shape {actual.shape} != expected shape {expected.shape}"
     )
     np.testing.assert_allclose(actual, expected, rtol=tol, atol=tol, err_msg=what)
+
+
+def read_png(file: Path) -> np.ndarray:
+    """The image as an (H, W, 3) array in [0, 1]."""
+    from matplotlib.image import imread
+
+    assert file.is_file() and file.stat().st_size > 0, f"{file} missing or empty"
+    assert file.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", f"{file} is not a PNG"
+    return imread(file)[:, :, :3]
+
+
+def colour_pixels(image: np.ndarray, rgb, tol: float = 0.1) -> int:
+    """How many pixels lie within ``tol`` of the colour ``rgb`` (each channel)."""
+    return int(np.sum(np.all(np.abs(image - np.asarray(rgb)) <= tol, axis=-1)))
 
 
 def random_state(

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import colour_pixels, read_png
 
 from redundancy.exceptions import InvalidInput, MissingDependency
 from redundancy.laws import make_law
@@ -51,20 +52,6 @@ def robot():
 def runs(robot) -> list[Run]:
     """Three laws on the long and the short line (six runs)."""
     return run_study(robot, [LONG, SHORT], {name: make_law(name) for name in LAWS})
-
-
-def read_png(file: Path) -> np.ndarray:
-    """The image as an (H, W, 3) array in [0, 1]."""
-    from matplotlib.image import imread
-
-    assert file.is_file() and file.stat().st_size > 0, f"{file} missing or empty"
-    assert file.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", f"{file} is not a PNG"
-    return imread(file)[:, :, :3]
-
-
-def colour_pixels(image: np.ndarray, rgb, tol: float = 0.1) -> int:
-    """How many pixels lie within ``tol`` of the colour ``rgb`` (each channel)."""
-    return int(np.sum(np.all(np.abs(image - np.asarray(rgb)) <= tol, axis=-1)))
 
 
 def ink(image: np.ndarray) -> float:
@@ -116,6 +103,37 @@ def test_law_grid_rows_follow_the_runs(robot, runs, tmp_path):
         ]
         assert mine > 80, f"row {row} ({run.result.law}) is not drawn in its colour"
         assert mine > 5 * max(others), f"row {row} holds another law's colour"
+
+
+def figure_texts(monkeypatch) -> list[str]:
+    """The texts of the next figures saved (filled in as they are saved)."""
+    import redundancy.output.figures as figures
+
+    texts: list[str] = []
+    save = figures._save
+
+    def record_then_save(figure, file, dpi):
+        texts.extend(text.get_text() for ax in figure.axes for text in ax.texts)
+        return save(figure, file, dpi)
+
+    monkeypatch.setattr(figures, "_save", record_then_save)
+    return texts
+
+
+def test_the_panel_notes_say_peak_and_end_value_with_units(robot, runs, tmp_path, monkeypatch):
+    """Not "peak 20.7, at T 15.7" (read as "the peak is at time 15.7"): both values, both units."""
+    texts = figure_texts(monkeypatch)
+    run = runs[0]
+    assert (run.path.name, run.result.law) == ("long_left", "torque_min")
+    run_figure(robot, run, tmp_path / "run.png", dpi=DPI)
+    assert "peak 20.7 rad²/s² · at end 15.7 rad²/s²" in texts
+    m = run.result.metrics
+    assert f"peak {m.max_tau2:.3g} N² m² · ∫ to end {m.int_tau2:.3g} N² m² s" in texts
+    assert "peak 1.07e+04 N² m² · ∫ to end 2.06e+03 N² m² s" in texts
+    texts.clear()
+    law_grid_figure(robot, runs[:3], tmp_path / "grid.png", dpi=DPI)
+    qd_notes = [text for text in texts if "rad²/s²" in text]
+    assert len(qd_notes) == 3 and all(" · at end " in text for text in qd_notes)
 
 
 def test_law_grid_rejects_bad_input(robot, runs, tmp_path):

@@ -46,6 +46,7 @@ from ..simulation.simulate import simulate
 from ..simulation.trajectories import StraightLine, position_rows
 from ..studies.study import PathSpec, Run
 from .colours import PALETTE, PATH_COLOUR, law_colours
+from .ticks import plain_axis, small_range_note
 
 #: Resolution [dots per inch] of the PNG files.
 DPI = 120
@@ -280,12 +281,19 @@ def _figure_legend(figure, axes_list, ncol: int) -> None:
 
 
 def _series_notes(run: Run) -> tuple[str, str]:
+    """The notes of panels (b) and (c): peak and end value, each with its unit.
+
+    E.g. ``peak 20.7 rad²/s² · at end 15.7 rad²/s²`` and
+    ``peak 1.07e+04 N² m² · ∫ to end 2.06e+03 N² m² s``; a diverged run says
+    ``at the stop`` and when and why it stopped.
+    """
     m, result = run.result.metrics, run.result
-    qd_note = f"peak {m.max_qd2:.3g}, at T {m.end_qd2:.3g}"
-    tau_note = f"peak {m.max_tau2:.3g}, " + r"$\int_0^T$" + f" {m.int_tau2:.3g} N$^2$ m$^2$ s"
+    qd2, tau2 = "rad²/s²", "N² m²"
+    qd_note = f"peak {m.max_qd2:.3g} {qd2} · at end {m.end_qd2:.3g} {qd2}"
+    tau_note = f"peak {m.max_tau2:.3g} {tau2} · ∫ to end {m.int_tau2:.3g} {tau2} s"
     if result.diverged:
         qd_note = (
-            f"peak {m.max_qd2:.3g}, at the stop {m.end_qd2:.3g}\n"
+            f"peak {m.max_qd2:.3g} {qd2} · at the stop {m.end_qd2:.3g} {qd2}\n"
             f"diverged at {result.diverged_at:.3f} s: {result.reason}"
         )
     return qd_note, tau_note
@@ -624,6 +632,7 @@ def tradeoff_figure(
         )
         labels += [(end(p), p.int_tau2, f"{prefix}{p.value:g}", colour) for p in series]
     _cross_diverged(ax_plane, [(end(p), p.int_tau2) for p in points if p.diverged])
+    _plain_torque_axis(ax_plane, points)
     ax_plane.set_xscale("log")
     ax_plane.margins(x=0.12, y=0.08)
     _place_labels(ax_plane, labels, fontsize=7)
@@ -647,12 +656,18 @@ def tradeoff_figure(
     )
     ax_k.set_title(r"eq. (11): $\alpha = 1 - k\,\min|d_{ij}|$", fontsize=10)
     if gains:
-        ax_k.set_xticks(
-            [p.value for p in gains],
-            [f"{p.value:g}\n[{p.alpha_min:.2f},\n{p.alpha_max:.2f}]" for p in gains],
-            fontsize=7,
-        )
+        # The ticks name k alone; the range of alpha each k gave labels its point,
+        # placed clear of the other labels (as tick labels they overlapped).
+        ax_k.set_xticks([p.value for p in gains], [f"{p.value:g}" for p in gains], fontsize=7)
         ax_k.minorticks_off()
+        _place_labels(
+            ax_k,
+            [
+                (p.value, p.int_tau2, f"α {p.alpha_min:.3f}–{p.alpha_max:.3f}", c_gain)
+                for p in gains
+            ],
+            fontsize=6.5,
+        )
     first = points[0]
     figure.suptitle(
         title
@@ -674,6 +689,7 @@ def _sweep_panel(ax, series, xlabel, colour, log_x: bool, legend: str) -> None:
         return
     xs = [p.value for p in series]
     ax.plot(xs, [p.int_tau2 for p in series], "-o", color=colour, ms=4, label="torque integral")
+    _plain_torque_axis(ax, series)
     twin = ax.twinx()
     twin.plot(
         xs,
@@ -690,13 +706,36 @@ def _sweep_panel(ax, series, xlabel, colour, log_x: bool, legend: str) -> None:
     ax.legend(handles=handles, fontsize=7.5, loc=legend)
 
 
+def _plain_torque_axis(ax, points: Sequence[TradeoffPoint]) -> None:
+    """The torque integral's axis with plain ticks, and a note if its range is tiny.
+
+    matplotlib would write such an axis as small ticks under an offset
+    (``+1.197e3``), which makes a change of 0.01 % look like the whole story.
+    """
+    plain_axis(ax.yaxis)
+    note = small_range_note([p.int_tau2 for p in points], "the torque integral", "N² m² s")
+    if note:
+        ax.text(
+            0.5,
+            0.02,
+            _wrap(note, 44),
+            transform=ax.transAxes,
+            fontsize=7.5,
+            ha="center",
+            va="bottom",
+            bbox={"boxstyle": "round,pad=0.25", "fc": "#fff3cd", "ec": "0.7", "alpha": 0.95},
+        )
+
+
 def _place_labels(ax, labels, fontsize: float) -> None:
     """Annotate points without printing labels over each other or over the points.
 
     Greedy: each label takes the first of a few offsets around its point whose
     box (estimated from the text length) overlaps no box already placed and
-    no marker. Positions are taken from the axes' current limits and size,
-    so call it after the scales are set and the data plotted.
+    no marker, trying the offsets near the point first, then twice, three
+    and four times as far (joined to the point by a thin leader line).
+    Positions are taken from the axes' current limits and size, so call it
+    after the scales are set and the data plotted.
     """
     ax.autoscale_view()
     to_points = ax.transData.transform
@@ -704,7 +743,8 @@ def _place_labels(ax, labels, fontsize: float) -> None:
     anchors = [to_points((x, y)) * scale for x, y, _, _ in labels]
     markers = [(px - 3, py - 3, px + 3, py + 3) for px, py in anchors]
     placed: list[tuple[float, float, float, float]] = []
-    offsets = [(4, 3), (4, -10), (-4, 3), (-4, -10), (4, 12), (4, -19), (-4, 12), (-4, -19)]
+    near = [(4, 3), (4, -10), (-4, 3), (-4, -10), (4, 12), (4, -19), (-4, 12), (-4, -19)]
+    offsets = near + [(m * dx, m * dy) for m in (2, 3, 4) for dx, dy in near]
 
     def overlaps(box) -> bool:
         return any(
@@ -723,6 +763,7 @@ def _place_labels(ax, labels, fontsize: float) -> None:
                 chosen = (dx, dy)
                 placed.append(box)
                 break
+        far = chosen not in near
         ax.annotate(
             text,
             (x, y),
@@ -731,6 +772,7 @@ def _place_labels(ax, labels, fontsize: float) -> None:
             ha="left" if chosen[0] > 0 else "right",
             fontsize=fontsize,
             color=colour,
+            arrowprops={"arrowstyle": "-", "color": colour, "lw": 0.5} if far else None,
         )
 
 
