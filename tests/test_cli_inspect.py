@@ -99,10 +99,15 @@ def test_negative_first_entry_with_equals(capsys, paper_arm):
     assert_report_matches(report, compute_terms(paper_arm, [-0.5, 0.25, -1], [-1, 0, 0]))
 
 
-def test_spatial_arm_has_no_determinants(capsys):
+def test_spatial_arm_shows_the_determinants_alpha_uses(capsys):
     q = [0.0, -0.3, 0.0, -2.0, 0.0, 1.8, 0.8]
     report = run_json(capsys, "--robot", "panda", "--q=" + ",".join(map(str, q)))
-    assert report["d"] is None
+    # |r_i x r_j| from the joint positions (a second way to the link vectors), as alpha uses it.
+    r = np.diff(load_robot("panda").joint_positions(np.array(q)), axis=0)
+    assert report["d"] and report["d_rule"].startswith("d_ij = |r_i x r_j|")
+    for pair, value in report["d"].items():
+        i, j = (int(c) - 1 for c in pair)
+        assert_close(value, np.linalg.norm(np.cross(r[i], r[j])), tol=1e-9, what=pair)
     assert report["frame"] == "panda_hand_tcp" and report["task"] == "position"
     assert np.shape(report["J"]) == (3, 7)
     assert_report_matches(report, compute_terms(load_robot("panda"), q))
@@ -112,7 +117,7 @@ def test_spatial_arm_has_no_determinants(capsys):
     out = capsys.readouterr().out
     assert "task rows: x, y, z, rx, ry, rz" in out
     assert "x: task position [m; rad (rotation vector)]" in out
-    assert "none: the chain is not planar" in out
+    assert "  d_ij = |r_i x r_j|, the toolkit's generalization of eq. (11)" in out
 
 
 def test_urdf_frame_task_and_gravity_options(capsys, tmp_path):

@@ -213,7 +213,7 @@ def test_the_text_table(capsys):
         "beyond",
         "limits",
     ]
-    assert "[mm]" in lines[header + 1] and "[rad^2/s^2]" in lines[header + 1]
+    assert "[m]" in lines[header + 1] and "[rad^2/s^2]" in lines[header + 1]
     rows = [line.split() for line in lines[header + 2 :]]
     assert [row[:2] for row in rows] == [["custom", "torque_min"], ["custom", "balanced_velocity"]]
     for row in rows:
@@ -335,7 +335,7 @@ def test_the_table_shows_a_new_row_key_without_more_code():
         "0",
         "1.235e+04",
         "2",
-        "0.123",
+        "0.000123",
         "at",
         "0.250",
         "s",

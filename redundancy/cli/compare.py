@@ -13,9 +13,24 @@ writes the figures and a report page (``index.html``) into ``--out``
     redundancy compare --robot panda --json --no-figures
 
 ``--json`` prints only ``{"robot": NAME, "runs": [ROW, ...]}`` on stdout,
-one row per run (:meth:`redundancy.studies.study.Run.as_row`: ``path``, ``q0``
-[rad], ``goal`` [m], ``duration`` [s], ``law`` and the metrics of
-:mod:`redundancy.simulation.metrics`); never NaN.
+one row per run (:meth:`redundancy.studies.study.Run.as_row`); never NaN.
+The keys of a row, with the units they are in (the same units as the
+table's unit line, the report's headers and ``metrics.csv``)::
+
+    path              the path's name
+    q0                start configuration [rad]
+    goal              goal of the line [m]
+    duration          end of motion T [s]
+    law               the law's name
+    max_qd2           peak of sum_i qd_i^2 [rad^2/s^2]
+    end_qd2           sum_i qd_i^2 at T (at the stop if diverged) [rad^2/s^2]
+    int_tau2          integral of sum_i tau_i^2 up to T [N^2 m^2 s]
+    max_tau2          peak of sum_i tau_i^2 [N^2 m^2]
+    max_err           largest task-position error |x - x_d| [m]
+    diverged          true if the run stopped early
+    diverged_at       when it stopped [s], or null
+    limit_violations  fractions of the run beyond the URDF's limits
+                      (redundancy.model.limits)
 
 The text table shows every key of a row except those in :data:`NOT_IN_TABLE`,
 in the row's order, each with its :data:`COLUMNS` entry (header, unit,
@@ -103,7 +118,7 @@ COLUMNS: dict[str, Column] = {
     "end_qd2": Column("end_qd2", "[rad^2/s^2]"),
     "int_tau2": Column("int_tau2", "[N^2 m^2 s]"),
     "max_tau2": Column("max_tau2", "[N^2 m^2]"),
-    "max_err": Column("max_err", "[mm]", lambda row: f"{row['max_err'] * 1e3:.3g}"),
+    "max_err": Column("max_err", "[m]"),
     "diverged": Column("diverged", "(time)", _diverged, left=True),
     "limit_violations": Column(
         "beyond limits",
@@ -153,7 +168,8 @@ def add_parser(subparsers, name: str = "compare") -> argparse.ArgumentParser:
     output.add_argument(
         "--json",
         action="store_true",
-        help="print only one JSON object on stdout: {robot, runs: [rows]}",
+        help="print only one JSON object on stdout: {robot, runs: [rows]}; units as in the "
+        "table (max_err [m], max_qd2 [rad^2/s^2], int_tau2 [N^2 m^2 s], ...)",
     )
     parser.set_defaults(run=run)
     return parser
@@ -224,6 +240,10 @@ def run(args: argparse.Namespace) -> int:
     laws = laws_from_args(args)
     robot = robot_from_args(args)
     paths = paths_from_args(args, robot)
+    if not args.no_figures:
+        from ..output.manifest import remove_previous_run
+
+        remove_previous_run(args.out)  # the last run's files there (its manifest's), first
     start = time.perf_counter()
     runs = study_from_args(args, robot, paths, laws)
     elapsed = time.perf_counter() - start
@@ -233,9 +253,8 @@ def run(args: argparse.Namespace) -> int:
 
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
-        if not args.no_3d:
-            write_path_pages(out, robot, runs)
-        report = write_report(out, robot, runs, per_run=args.per_run_figures)
+        pages = [] if args.no_3d else write_path_pages(out, robot, runs)
+        report = write_report(out, robot, runs, per_run=args.per_run_figures, also_written=pages)
     if args.json:
         print(json.dumps(json_report(robot, runs), allow_nan=False))
         if report is not None:

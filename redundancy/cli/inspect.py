@@ -9,10 +9,12 @@ as one JSON object on stdout (loader notes go to stderr)::
 JSON keys: ``robot``, ``frame``, ``task``, ``q`` [rad], ``qd`` [rad/s] (in
 radians even with ``--deg``), ``H`` [kg m^2], ``c``, ``g``, ``b`` [N m],
 ``J``, ``Jd``, ``x``, ``xd`` (nested lists, task rows in the robot's order),
-and ``d``: for a planar chain an object keyed by link pair, ``"12"`` for
-links 1 and 2 (``"i-j"`` when ``i`` or ``j`` is 10 or more, so ``"1-12"``
-and ``"12"`` never collide) [m^2]; ``null`` for a non-planar chain, where
-the paper defines no determinants. Entries of prismatic joints are in m,
+and ``d``: the determinants alpha uses, an object keyed by link pair, ``"12"``
+for links 1 and 2 (``"i-j"`` when ``i`` or ``j`` is 10 or more, so ``"1-12"``
+and ``"12"`` never collide) [m^2]: for a planar chain the paper's
+``d_ij = a . (r_i x r_j)``, for a spatial chain the toolkit's generalization
+``d_ij = |r_i x r_j|`` (:func:`redundancy.model.dynamics.virtual_determinants`);
+``d_rule`` says which. Entries of prismatic joints are in m,
 m/s and N instead of rad, rad/s and N m.
 
 With ``--xdd=XDD`` (a commanded task acceleration [m/s^2]) the report also
@@ -58,6 +60,12 @@ LABELS = {
 _HEADER_KEYS = ("robot", "frame", "task")
 
 _ROW_NAMES = ("x", "y", "z", "rx", "ry", "rz")
+
+#: ``d_rule`` of the report by ``robot.is_planar``: the determinants alpha uses.
+DETERMINANT_RULES = {
+    True: "d_ij = a . (r_i x r_j), the paper's (eq. 11), on this planar chain",
+    False: "d_ij = |r_i x r_j|, the toolkit's generalization of eq. (11) to spatial chains",
+}
 
 
 def add_parser(subparsers, name: str = "inspect") -> argparse.ArgumentParser:
@@ -132,11 +140,8 @@ def terms_report(robot: Robot, terms: DynamicsTerms) -> dict:
     report = {"robot": robot.name, "frame": robot.frame, "task": robot.task}
     for key in ("q", "qd", "H", "c", "g", "b", "J", "Jd", "x", "xd"):
         report[key] = np.asarray(getattr(terms, key), dtype=float).tolist()
-    report["d"] = (
-        {pair_key(i, j): float(value) for (i, j), value in sorted(terms.d.items())}
-        if robot.is_planar
-        else None
-    )
+    report["d"] = {pair_key(i, j): float(value) for (i, j), value in sorted(terms.d.items())}
+    report["d_rule"] = DETERMINANT_RULES[robot.is_planar]
     return report
 
 
@@ -176,8 +181,11 @@ def format_report(robot: Robot, report: dict) -> str:
         unit = units.get(key, unit)
         title = " ".join(part for part in (f"{key}:", description, unit) if part)
         if key == "d":
-            lines.append(f"{title}\n  {_format_determinants(value)}")
+            rule = report.get("d_rule", "")
+            lines.append(f"{title}\n  {rule}\n  {_format_determinants(value)}")
             continue
+        if key == "d_rule":
+            continue  # printed with d
         if isinstance(value, dict):
             width = max(len(name) for name in value)
             rows = [
@@ -204,7 +212,5 @@ def _units(robot: Robot) -> dict[str, str]:
     }
 
 
-def _format_determinants(d: dict | None) -> str:
-    if d is None:
-        return "none: the chain is not planar (the paper defines them for planar chains)"
-    return ", ".join(f"d{pair} = {value:.6g}" for pair, value in d.items())
+def _format_determinants(d: dict) -> str:
+    return ", ".join(f"d{pair} = {value:.6g}" for pair, value in d.items()) or "none"

@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 
 from ..exceptions import InvalidInput
+from ..laws import LAWS
 from .compare import add_study_options, laws_from_args, paths_from_args, study_from_args
 from .options import robot_from_args
 
@@ -39,6 +40,9 @@ def add_parser(subparsers, name: str = "view") -> argparse.ArgumentParser:
     )
     add_study_options(parser)
     parser.set_defaults(laws=DEFAULT_VIEW_LAWS)
+    parser._option_string_actions["--laws"].help = (  # compare's help says "default: all"
+        f"comma-separated laws (default: {DEFAULT_VIEW_LAWS}; available: {', '.join(LAWS)})"
+    )
     view = parser.add_argument_group("viewer")
     view.add_argument("--path", metavar="NAME", help="which path of the suite (default: its first)")
     view.add_argument(

@@ -15,7 +15,10 @@
   first path on which ``torque_min`` whips (:func:`whips`), else the first path;
 - ``metrics.csv``: one row per run (the metrics of :mod:`redundancy.simulation.metrics`);
 - ``index.html``: all of it, with relative links, so the folder can be moved
-  or served as it is.
+  or served as it is;
+- ``redundancy-files.json``: the list of the files above (and of the
+  caller's ``also_written``), by which the next run into the folder removes
+  them first (:func:`~redundancy.output.manifest.remove_previous_run`).
 
 Pages made by others join the report by link: a per-path 3D animation
 written as ``<path>_3d.html`` into the same folder *before* the report is
@@ -47,20 +50,23 @@ from .figures import (
     tradeoff_data,
     tradeoff_figure,
 )
+from .manifest import write_manifest
 
 #: The law whose whipping picks the trade-off path, and the law swept on it.
 WHIPPING_LAW = "torque_min"
 TRADEOFF_LAW = "balanced_velocity"
 
-_COLUMNS = (
-    ("duration", "T [s]"),
-    ("max_qd2", "max Σ q̇² [rad²/s²]"),
-    ("end_qd2", "Σ q̇² at T [rad²/s²]"),
-    ("int_tau2", "∫ Σ τ² dt [N² m² s]"),
-    ("max_tau2", "max Σ τ² [N² m²]"),
-    ("max_err", "max |x − x_d| [m]"),
-    ("whipped", "whips"),
-    ("diverged_at", "diverged at [s]"),
+#: The metrics table's columns: row key, unit (as in ``redundancy compare``'s table
+#: and JSON, "" for none), what it is (the header's tooltip).
+COLUMNS: tuple[tuple[str, str, str], ...] = (
+    ("duration", "[s]", "end of motion T"),
+    ("max_qd2", "[rad²/s²]", "peak of Σ q̇²"),
+    ("end_qd2", "[rad²/s²]", "Σ q̇² at T"),
+    ("int_tau2", "[N² m² s]", "∫ Σ τ² dt up to T"),
+    ("max_tau2", "[N² m²]", "peak of Σ τ²"),
+    ("max_err", "[m]", "largest task-position error |x − x_d|"),
+    ("whipped", "", f"peak of Σ q̇² at least {WHIP_THRESHOLD:g} rad²/s²"),
+    ("diverged_at", "[s]", "when the run stopped early"),
 )
 
 _STYLE = """
@@ -104,6 +110,7 @@ def write_report(
     tradeoff: bool = True,
     per_run: bool = False,
     extra_links: Mapping[str, str] | None = None,
+    also_written: Sequence[str | Path] = (),
     alphas: Sequence[float] = DEFAULT_ALPHAS,
     ks: Sequence[float] = DEFAULT_KS,
     title: str | None = None,
@@ -120,6 +127,9 @@ def write_report(
         per_run: Also write one figure per run (the grids hold the same panels).
         extra_links: More pages to link from the top of the report, label -> href
             (relative to ``out_dir`` or absolute).
+        also_written: Files the caller wrote into ``out_dir`` for this report (the
+            3D pages), listed with the report's own in the manifest
+            (:mod:`redundancy.output.manifest`), so that the next run removes them.
         alphas, ks: The trade-off sweep (constant alphas; gains k [1/m^2] of eq. 11).
         title: The page title; default names the robot.
         dpi: Resolution of the figures.
@@ -194,6 +204,8 @@ def write_report(
     )
     index = out_dir / "index.html"
     index.write_text(page, encoding="utf-8")
+    written = [suite_png, *grids.values(), *run_pngs.values(), metrics_csv, index]
+    write_manifest(out_dir, [*written, *([tradeoff_png] if tradeoff_png else []), *also_written])
     return index
 
 
@@ -238,13 +250,18 @@ def _number(value) -> str:
 
 
 def _metrics_table(by_path: Mapping[str, list[Run]], colours: Mapping[str, str]) -> str:
-    head = "".join(f"<th>{html.escape(label)}</th>" for _, label in _COLUMNS)
+    head = "".join(
+        f"<th title='{html.escape(what, quote=True)}'>{html.escape(key)}"
+        + (f"<br>{html.escape(unit)}" if unit else "")
+        + "</th>"
+        for key, unit, what in COLUMNS
+    )
     lines = [f"<table><tr><th class='name'>path</th><th class='name'>law</th>{head}</tr>"]
     for name, group in by_path.items():
         for run in group:
             row = {**run.as_row(), "whipped": run.result.metrics.whipped}
             law = run.result.law
-            cells = "".join(f"<td>{_number(row[key])}</td>" for key, _ in _COLUMNS)
+            cells = "".join(f"<td>{_number(row[key])}</td>" for key, _, _ in COLUMNS)
             css = ' class="diverged"' if run.result.diverged else ""
             lines.append(
                 f"<tr{css}><td class='name'>{html.escape(name)}</td>"
@@ -319,9 +336,11 @@ def _page(
         f'<img src="{_rel(suite_png, out_dir)}" alt="the paths of the study">',
         "<h2>Metrics</h2>",
         "<p class='note'>Σ q̇² is the square sum of the joint velocities, Σ τ² of the joint "
-        "torques; T is the end of motion; a run whips when its max Σ q̇² reaches "
-        f"{WHIP_THRESHOLD:g} rad²/s²; a diverged run (red) is measured up to where it "
-        f'stopped. Also as <a href="{_rel(metrics_csv, out_dir)}">metrics.csv</a>.</p>',
+        "torques; T (duration) is the end of motion; "
+        + "; ".join(f"{e(key)}: {e(what)}" for key, _, what in COLUMNS[1:])
+        + "; a diverged run (red) is measured up to where it stopped. The keys and units "
+        "are those of <code>redundancy compare --json</code>. Also as "
+        f'<a href="{_rel(metrics_csv, out_dir)}">metrics.csv</a>.</p>',
         _metrics_table(by_path, colours),
     ]
     for name, group in by_path.items():
@@ -357,4 +376,4 @@ def _page(
     return "\n".join(parts) + "\n"
 
 
-__all__ = ["file_stem", "tradeoff_path", "whips", "write_report"]
+__all__ = ["COLUMNS", "file_stem", "tradeoff_path", "whips", "write_report"]
