@@ -6,6 +6,7 @@ assert_close, random_state``); the robots come as fixtures.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
@@ -14,14 +15,59 @@ import pytest
 
 from redundancy.model.planar_arm import planar_arm_urdf
 from redundancy.model.robot import Robot, load_robot
+from redundancy.output.browser import BrowserNotFound
 
 #: Seed of the ``rng`` fixture: every run draws the same states.
 SEED = 19960301
 
 
+#: Set to 1 (as CI does) to make a missing Chromium fail the browser tests instead of skipping them.
+REQUIRE_BROWSER = "REDUNDANCY_REQUIRE_BROWSER"
+
+#: Node ids of the tests skipped for want of Chromium, and why (for the summary line).
+_BROWSER_SKIPS: dict[str, str] = {}
+
+
 def pytest_configure(config: pytest.Config) -> None:
     config.addinivalue_line(
         "markers", "slow: a test that takes minutes (it still runs by default, and in CI)"
+    )
+
+
+def browser_required() -> bool:
+    """True if a missing Chromium must fail the browser tests (``REDUNDANCY_REQUIRE_BROWSER=1``)."""
+    return os.environ.get(REQUIRE_BROWSER, "").strip() == "1"
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item: pytest.Item, call: pytest.CallInfo):
+    """A test stopped by :class:`BrowserNotFound` is reported skipped, unless CI requires it.
+
+    The screenshot tests need headless Chromium, which a fresh machine may
+    not have: there they skip (with the summary line of
+    :func:`pytest_terminal_summary`) rather than fail, so ``pytest`` passes
+    after a plain install; CI sets ``REDUNDANCY_REQUIRE_BROWSER=1`` so that
+    none is skipped there.
+    """
+    outcome = yield
+    report = outcome.get_result()
+    excinfo = call.excinfo
+    if excinfo is None or not excinfo.errisinstance(BrowserNotFound) or browser_required():
+        return
+    _BROWSER_SKIPS[item.nodeid] = str(excinfo.value)
+    report.outcome = "skipped"
+    report.longrepr = (str(item.path), item.location[1] or 0, f"Skipped: {excinfo.value}")
+
+
+def pytest_terminal_summary(terminalreporter) -> None:
+    """One line naming how many browser tests were skipped, and how to run them."""
+    if not _BROWSER_SKIPS:
+        return
+    terminalreporter.write_line(
+        f"{len(_BROWSER_SKIPS)} browser test(s) skipped: {next(iter(_BROWSER_SKIPS.values()))}; "
+        f"{REQUIRE_BROWSER}=1 makes a missing browser a failure",
+        yellow=True,
+        bold=True,
     )
 
 

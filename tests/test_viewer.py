@@ -1,7 +1,8 @@
 """The browser viewer: pages checked by their pixels in headless Chromium, the live server.
 
 The screenshots need Chromium (``apt-get install chromium``); without it these
-tests fail, they do not skip.
+tests skip with one line saying so (conftest.py), or fail where
+``REDUNDANCY_REQUIRE_BROWSER=1`` (CI).
 """
 
 from __future__ import annotations
