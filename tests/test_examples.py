@@ -14,6 +14,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 EXAMPLES = sorted((Path(__file__).resolve().parents[1] / "examples").glob("*.py"))
@@ -64,3 +65,82 @@ def test_example_runs(example: Path, tmp_path: Path):
         assert sum(Path(name).name.startswith("grid_") for name in written) >= 1
         assert all(Path(name).is_relative_to(tmp_path / "out") for name in written)
         assert "torque_min" in done.stdout and "balanced_velocity" in done.stdout
+
+
+# --------------------------------------------------------------------------- the notebook
+
+NOTEBOOK = Path(__file__).resolve().parents[1] / "examples" / "tutorial.ipynb"
+
+
+def test_the_committed_notebook_has_no_outputs():
+    import nbformat
+
+    notebook = nbformat.read(NOTEBOOK, as_version=4)
+    nbformat.validate(notebook)
+    code = [cell for cell in notebook.cells if cell.cell_type == "code"]
+    assert len(code) >= 6
+    for cell in code:
+        assert cell.outputs == [] and cell.execution_count is None, cell.source[:60]
+
+
+@pytest.fixture(scope="module")
+def executed_notebook(tmp_path_factory):
+    """The notebook run top to bottom in a fresh kernel, in an empty folder: (notebook, folder)."""
+    import nbclient
+    import nbformat
+
+    folder = tmp_path_factory.mktemp("notebook")
+    notebook = nbformat.read(NOTEBOOK, as_version=4)
+    client = nbclient.NotebookClient(
+        notebook, timeout=TIMEOUT, kernel_name="python3", resources={"metadata": {"path": folder}}
+    )
+    client.execute()  # raises CellExecutionError, with the cell and traceback, on any error
+    return notebook, folder
+
+
+def outputs_of(notebook, kind: str) -> list:
+    """Every output of the notebook's code cells that carries ``kind`` (a MIME type or "stream")."""
+    found = []
+    for cell in notebook.cells:
+        for output in cell.get("outputs", []):
+            if kind == "stream" and output.output_type == "stream":
+                found.append(output.text)
+            elif kind in output.get("data", {}):
+                found.append(output.data[kind])
+    return found
+
+
+def test_the_notebook_runs_top_to_bottom(executed_notebook):
+    notebook, folder = executed_notebook
+    outputs = [o for cell in notebook.cells for o in cell.get("outputs", [])]
+    assert not [o for o in outputs if o.output_type == "error"]
+    text = "".join(outputs_of(notebook, "stream"))
+    assert "robot 'planar_rrr': 3 joints" in text and "robot 'four_link_arm': 4 joints" in text
+    assert "alpha (eq. 11, k = 0.002) = 0.999" in text
+    assert re.search(r"torque_min +peak sum qd\^2 +20\.7 rad\^2/s\^2", text)
+    assert re.search(r"balanced_velocity +peak sum qd\^2 +1\.09 rad\^2/s\^2", text)
+    assert len(outputs_of(notebook, "image/png")) == 2  # the paper's panels, the own arm's qd2
+    written = folder / "tutorial-out"
+    for name in ("grid_long_left.png", "long_left_3d.html", "four_link_arm.urdf", "qd2.png"):
+        assert (written / name).is_file() and (written / name).stat().st_size > 0, name
+
+
+def test_the_notebooks_inline_3d_view_shows_both_laws(executed_notebook, tmp_path):
+    """The iframe of the 3D cell, rendered in headless Chromium: each law's arm in its colour."""
+    from matplotlib.colors import rgb_to_hsv
+    from PIL import Image
+
+    from redundancy.output.browser import screenshot
+    from redundancy.output.colours import hue, law_colour
+
+    notebook, _ = executed_notebook
+    (frame,) = [html for html in outputs_of(notebook, "text/html") if "<iframe srcdoc=" in html]
+    page = tmp_path / "cell.html"
+    page.write_text(f"<!DOCTYPE html><html><body style='margin:0'>{frame}</body></html>")
+    png = screenshot(page, tmp_path / "cell.png", size=(900, 520))
+    with Image.open(png) as image:
+        hsv = rgb_to_hsv(np.asarray(image.convert("RGB"), dtype=float)[140:] / 255.0)
+    saturated = (hsv[..., 1] > 0.35) & (hsv[..., 2] > 0.2)
+    for law in ("torque_min", "balanced_velocity"):
+        distance = np.abs((360.0 * hsv[..., 0] - hue(law_colour(law)) + 180.0) % 360.0 - 180.0)
+        assert int((saturated & (distance < 12.0)).sum()) > 500, f"{law}'s arm is not drawn"
