@@ -235,6 +235,72 @@ def test_tradeoff_figure_marks_diverged_points(tmp_path):
     assert colour_pixels(image, (0.85, 0.0, 0.0)) > 10, "diverged point not crossed out"
 
 
+#: (k, int_tau2, end_qd2, alpha_min, alpha_max) of balanced_velocity on long_left, from a run:
+#: crowded at small k (torque integrals 1412, 1407, 1383 at end velocities 2e-5 to 1e-4).
+PAPER_GAINS = (
+    (0.002, 1412.5, 2.31e-05, 0.999, 0.9998),
+    (0.01, 1407.4, 3.37e-05, 0.995, 0.9988),
+    (0.05, 1382.6, 1.09e-04, 0.975, 0.9937),
+    (0.2, 1300.4, 1.95e-04, 0.900, 0.9747),
+    (0.5, 1173.6, 4.35e-03, 0.750, 0.9353),
+    (1.0, 1007.9, 1.68e-01, 0.500, 0.9052),
+)
+
+
+def test_tradeoff_labels_do_not_overlap(tmp_path, monkeypatch):
+    """The k labels (ticks, alpha ranges, plane labels) as drawn: no two boxes overlap."""
+    import redundancy.output.figures as figures
+
+    boxes: dict[int, list] = {}
+    save = figures._save
+
+    def measure_then_save(figure, file, dpi):
+        figure.canvas.draw()
+        renderer = figure.canvas.get_renderer()
+        for index, ax in enumerate(figure.axes[:3]):
+            texts = [t for t in ax.texts if t.get_text()]
+            texts += [t.label1 for t in ax.xaxis.get_major_ticks() if t.label1.get_text()]
+            boxes[index] = [(t.get_text(), t.get_window_extent(renderer)) for t in texts]
+        return save(figure, file, dpi)
+
+    monkeypatch.setattr(figures, "_save", measure_then_save)
+    points = [
+        TradeoffPoint("determinant", k, tau, end, 1.1, low, high, False, "long_left", "b")
+        for k, tau, end, low, high in PAPER_GAINS
+    ]
+    points += [
+        TradeoffPoint(
+            "constant",
+            a,
+            1414 - 800 * a * (1 - a),
+            10 ** (-5 * a),
+            1.1,
+            a,
+            a,
+            False,
+            "long_left",
+            "b",
+        )
+        for a in (0.0, 0.5, 0.9, 1.0)
+    ]
+    tradeoff_figure(points, tmp_path / "t.png", dpi=DPI * 2)
+    plane, _, gains = boxes[0], boxes[1], boxes[2]
+    assert sum(text.startswith("k=") for text, _ in plane) == len(PAPER_GAINS)
+    assert sum(text.startswith("α ") for text, _ in gains) == len(PAPER_GAINS)
+    assert [text for text, _ in gains if not text.startswith("α")] == [
+        "0.002",
+        "0.01",
+        "0.05",
+        "0.2",
+        "0.5",
+        "1",
+    ]
+    for panel in (plane, gains):
+        for i, (text, box) in enumerate(panel):
+            for other, other_box in panel[i + 1 :]:
+                assert not box.overlaps(other_box), f"{text!r} overlaps {other!r}"
+
+
 def test_tradeoff_path(runs):
     assert tradeoff_path(runs).name == LONG.name
     calm = [run for run in runs if run.path.name == SHORT.name]
