@@ -1,0 +1,183 @@
+"""The whole-path optimum as a crocoddyl shooting problem on the robot's own Pinocchio model.
+
+One node per step of ``dt`` from t = 0 to the end of motion T (the laws'
+samples), the state ``(q, qd)``, the joint torque ``tau`` held over each step
+and integrated by symplectic Euler (``IntegratedActionModelEuler``:
+``qd' = qd + dt qdd``, ``q' = q + dt qd'``). The cost is
+
+    J = sum_k dt |tau_k|^2                                   (the objective)
+      + sum_k dt w_path |W (x(q_k) - x_d(t_k))|^2 / 2         (on the line)
+      + w_end |qd_N|^2 / 2                                    (at rest at T)
+      + sum_k dt w_limit |q_k - clip(q_k, lower, upper)|^2 / 2 (joint limits)
+
+``x`` is the task frame's world position, ``W`` keeps the task's position
+coordinates (x, y for the planar task); the pose task adds the orientation
+held at its start, ``log3(R_0^T R)``. The penalty form stands for the hard
+path constraint (crocoddyl 3.2.1's constrained solver crashes on it); the path
+weight is raised until the error bound holds (:mod:`redundancy.optimum.solve`).
+Gravity is the model's.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..exceptions import MissingDependency
+from ..model.limits import joint_limits
+from ..model.robot import Robot
+from ..simulation.trajectories import StraightLine, position_rows
+from .settings import OptimumSettings
+
+#: Bound [rad or m, rad/s or m/s] standing for "no limit" in the barrier.
+NO_LIMIT = 1e6
+
+
+def import_crocoddyl():
+    """The crocoddyl module.
+
+    Raises:
+        MissingDependency: If crocoddyl is not installed, saying how to install it.
+    """
+    try:
+        import crocoddyl
+    except ImportError as err:
+        raise MissingDependency("crocoddyl", "the whole-path optimum", extra="optimum") from err
+    return crocoddyl
+
+
+def end_step(path: StraightLine, dt: float) -> int:
+    """Index N of the node at the end of motion: the first sample at or after T."""
+    return int(np.ceil(path.duration / dt - 1e-9))
+
+
+@dataclass
+class PathProblem:
+    """A built shooting problem and the handles to re-weight its path cost.
+
+    Attributes:
+        problem: The ``crocoddyl.ShootingProblem`` (N running nodes, one terminal).
+        running_path_costs: The cost items on the line of the running nodes (weight
+            ``w_path``, multiplied by dt by the integrator).
+        terminal_path_costs: Those of the terminal node (weight ``w_path dt``: the terminal
+            node is not multiplied by dt).
+        path_weight: The path weight ``w_path`` the items carry now.
+        dt: Node spacing [s].
+    """
+
+    problem: object
+    running_path_costs: list
+    terminal_path_costs: list
+    path_weight: float
+    dt: float
+
+    @property
+    def nodes(self) -> int:
+        """Number N of running nodes (steps of dt)."""
+        return self.problem.T
+
+    def set_path_weight(self, weight: float) -> None:
+        """Re-weight the path cost of every node (no rebuild)."""
+        for item in self.running_path_costs:
+            item.weight = weight
+        for item in self.terminal_path_costs:
+            item.weight = weight * self.dt
+        self.path_weight = weight
+
+
+def position_reference(robot: Robot, path: StraightLine, start: np.ndarray, t: float) -> np.ndarray:
+    """The frame's desired world position [m] at time t [s]: the line's point in the task's
+    coordinates, the frame's ``start`` position [m] in the others (weighted zero)."""
+    reference = start.copy()
+    reference[position_rows(robot)] = path.sample(t)[0]
+    return reference
+
+
+def limit_bounds(robot: Robot, margin: float) -> tuple[np.ndarray, np.ndarray]:
+    """Barrier bounds on the state (q, qd): position limits less ``margin``, velocity free."""
+    (lower, upper), has = joint_limits(robot)["position"]
+    inset = np.minimum(margin, 0.25 * (upper - lower))
+    low = np.where(has, lower + inset, -NO_LIMIT)
+    high = np.where(has, upper - inset, NO_LIMIT)
+    free = np.full(robot.nv, NO_LIMIT)
+    return np.concatenate([low, -free]), np.concatenate([high, free])
+
+
+def build_problem(
+    robot: Robot, path: StraightLine, q0: np.ndarray, settings: OptimumSettings
+) -> PathProblem:
+    """The shooting problem of ``path`` from rest at ``q0`` (see the module docstring).
+
+    Raises:
+        MissingDependency: Without crocoddyl.
+    """
+    crocoddyl = import_crocoddyl()
+    import pinocchio as pin
+
+    dt = settings.dt
+    model = robot.model
+    state = crocoddyl.StateMultibody(model)
+    actuation = crocoddyl.ActuationModelFull(state)
+    nu = actuation.nu
+    selected = np.zeros(3)
+    selected[position_rows(robot)] = 1.0
+    rotation_0 = None
+    if robot.task == "pose":
+        pin.forwardKinematics(model, robot.data, q0)
+        rotation_0 = pin.updateFramePlacement(model, robot.data, robot.frame_id).rotation.copy()
+    low, high = limit_bounds(robot, settings.limit_margin)
+    barrier = crocoddyl.ActivationModelQuadraticBarrier(crocoddyl.ActivationBounds(low, high))
+    weight = settings.path_weight
+    start = robot.joint_positions(q0)[-1]
+
+    def node(t: float, terminal: bool):
+        costs = crocoddyl.CostModelSum(state, nu)
+        on_line = crocoddyl.CostModelResidual(
+            state,
+            crocoddyl.ActivationModelWeightedQuad(selected),
+            crocoddyl.ResidualModelFrameTranslation(
+                state, robot.frame_id, position_reference(robot, path, start, t), nu
+            ),
+        )
+        costs.addCost("path", on_line, weight)
+        if rotation_0 is not None:
+            held = crocoddyl.CostModelResidual(
+                state, crocoddyl.ResidualModelFrameRotation(state, robot.frame_id, rotation_0, nu)
+            )
+            costs.addCost("orientation", held, weight)
+        limits = crocoddyl.CostModelResidual(
+            state, barrier, crocoddyl.ResidualModelState(state, nu)
+        )
+        if terminal:
+            at_rest = crocoddyl.CostModelResidual(
+                state,
+                crocoddyl.ActivationModelWeightedQuad(
+                    np.concatenate([np.zeros(robot.nv), np.ones(robot.nv)])
+                ),
+                crocoddyl.ResidualModelState(state, nu),
+            )
+            costs.addCost("at_rest", at_rest, settings.end_weight)
+            costs.addCost("limits", limits, settings.limit_weight * dt)
+        else:
+            # weight 2 on |tau|^2 / 2: the running cost is dt |tau|^2 after Euler.
+            torque = crocoddyl.CostModelResidual(state, crocoddyl.ResidualModelControl(state, nu))
+            costs.addCost("torque", torque, 2.0)
+            costs.addCost("limits", limits, settings.limit_weight)
+        dynamics = crocoddyl.DifferentialActionModelFreeFwdDynamics(state, actuation, costs)
+        return crocoddyl.IntegratedActionModelEuler(dynamics, 0.0 if terminal else dt), costs
+
+    on_line = ("path", "orientation") if rotation_0 is not None else ("path",)
+    steps = end_step(path, dt)
+    running, running_costs = [], []
+    for k in range(steps):
+        action, costs = node(k * dt, terminal=False)
+        running.append(action)
+        running_costs.extend(costs.costs[name] for name in on_line)
+    terminal, costs = node(steps * dt, terminal=True)
+    x0 = np.concatenate([q0, np.zeros(robot.nv)])
+    problem = crocoddyl.ShootingProblem(x0, running, terminal)
+    problem.nthreads = 1  # OpenMP threads were several times slower on a loaded 2-core machine
+    built = PathProblem(problem, running_costs, [costs.costs[name] for name in on_line], 0.0, dt)
+    built.set_path_weight(weight)
+    return built

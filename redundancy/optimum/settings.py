@@ -1,0 +1,80 @@
+"""The settings of the whole-path optimum: bounds, weights, starts, solver limits."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..exceptions import InvalidInput
+
+
+@dataclass(frozen=True)
+class OptimumSettings:
+    """How the whole-path optimum is set up and solved.
+
+    The bounds (``max_err``, ``end_qd2``, joint limits) are what the answer
+    must meet; the weights are how the penalty form gets there (the path
+    weight is raised by ``weight_factor`` until ``max_err`` holds).
+
+    Attributes:
+        dt: Node spacing [s], the laws' step (default 5 ms).
+        max_err: Bound on the task-position error at every node [m] (1 mm).
+        end_qd2: Bound on ``|qd|^2`` at the end of motion [rad^2/s^2] (1e-6).
+        path_weight: First weight of the per-node path cost [1/m^2 per N^2 m^2].
+        max_path_weight: Largest path weight tried before giving up.
+        weight_factor: Factor by which the path weight grows between solves.
+        end_weight: Weight of the terminal velocity cost ``|qd(T)|^2``.
+        limit_weight: Weight of the joint-limit barrier.
+        limit_margin: Distance [rad or m] inside each position limit where the barrier starts.
+        max_iterations: Iteration cap of one FDDP solve.
+        agree: Relative tolerance on ``int_tau2`` under which two starts agree (1 %).
+        cold_start: Also solve from rest at the start posture (no law's help).
+    """
+
+    dt: float = 0.005
+    max_err: float = 1e-3
+    end_qd2: float = 1e-6
+    path_weight: float = 1e8
+    max_path_weight: float = 1e13
+    weight_factor: float = 10.0
+    end_weight: float = 1e8
+    limit_weight: float = 1e8
+    limit_margin: float = 0.01
+    max_iterations: int = 400
+    agree: float = 0.01
+    cold_start: bool = True
+
+    def __post_init__(self) -> None:
+        positive = {
+            "dt": "[s]",
+            "max_err": "[m]",
+            "end_qd2": "[rad^2/s^2]",
+            "path_weight": "",
+            "max_path_weight": "",
+            "end_weight": "",
+            "limit_weight": "",
+            "agree": "(a fraction)",
+        }
+        for name, unit in positive.items():
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value > 0):
+                raise InvalidInput(f"OptimumSettings.{name} must be positive {unit}; got {value}")
+        if not (np.isfinite(self.weight_factor) and self.weight_factor > 1):
+            raise InvalidInput(
+                f"OptimumSettings.weight_factor must be above 1; got {self.weight_factor}"
+            )
+        if self.max_path_weight < self.path_weight:
+            raise InvalidInput(
+                "OptimumSettings.max_path_weight must be at least path_weight; got "
+                f"{self.max_path_weight:g} < {self.path_weight:g}"
+            )
+        if not (np.isfinite(self.limit_margin) and self.limit_margin >= 0):
+            raise InvalidInput(
+                f"OptimumSettings.limit_margin must be >= 0 [rad or m]; got {self.limit_margin}"
+            )
+        if not (isinstance(self.max_iterations, int) and self.max_iterations > 0):
+            raise InvalidInput(
+                f"OptimumSettings.max_iterations must be a positive integer; "
+                f"got {self.max_iterations!r}"
+            )

@@ -1,0 +1,190 @@
+"""The whole-path optimum: several starts, the best converged one, the path weight raised
+until the error bound holds.
+
+1. Build the problem (:mod:`redundancy.optimum.problem`) at the first path weight.
+2. Solve it with FDDP from every start (:mod:`redundancy.optimum.starts`): at rest,
+   and from each stable law's trajectory. Keep the converged start of lowest cost;
+   count the converged starts whose torque integral lies within ``agree`` of its.
+3. While its path error exceeds ``max_err``, multiply the path weight by
+   ``weight_factor`` and solve again from the last solution.
+4. The answer counts as the optimum (``converged``) only if the last solve
+   converged and it meets every bound: path error, end velocity, joint limits.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping
+
+import numpy as np
+
+from ..exceptions import InvalidInput
+from ..laws.base import Law
+from ..model.limits import limit_violations
+from ..model.robot import Robot
+from ..simulation.control import ResolvedAcceleration
+from ..simulation.simulate import SimulationResult
+from ..simulation.trajectories import StraightLine
+from .problem import PathProblem, build_problem, end_step, import_crocoddyl
+from .result import OptimumResult, StartOutcome, node_series, replay_drift
+from .settings import OptimumSettings
+from .starts import Start, simulate_laws, starts_from
+
+#: Largest distance [m] between the path's start and the frame at q0.
+START_TOLERANCE = 1e-6
+
+
+def optimum(
+    robot: Robot,
+    path: StraightLine,
+    q0,
+    settings: OptimumSettings | None = None,
+    *,
+    runs: Mapping[str, SimulationResult] | None = None,
+    laws: Mapping[str, Law] | None = None,
+    controller: ResolvedAcceleration | None = None,
+) -> OptimumResult:
+    """The joint trajectory that follows ``path`` from rest at ``q0`` to rest with least torque.
+
+    Minimizes ``sum_k dt |tau_k|^2`` (the laws' ``int_tau2``) over the whole path, with
+    the frame on the line at every node (error at most ``settings.max_err``), at rest at
+    the end (``|qd(T)|^2`` at most ``settings.end_qd2``) and within the joint limits:
+    the global problem the paper's conclusion asks for in place of the local laws.
+
+    Args:
+        robot: The robot (its own Pinocchio model, task and gravity).
+        path: The line the laws follow; it must start at the frame's position at ``q0``.
+        q0: Start configuration [rad].
+        settings: Bounds, weights and solver limits (defaults: :class:`OptimumSettings`).
+        runs: The laws' runs on this path, by label, as warm starts (their stable ones);
+            None simulates ``laws`` here.
+        laws: The laws to simulate when ``runs`` is None (default: every registered law).
+        controller: Their controller when simulated here (default Kp = 200, Kv = 30).
+
+    Returns:
+        The result; ``converged`` is False (with ``reason``) if it is not an optimum.
+
+    Raises:
+        InvalidInput: On a bad q0, a path that does not start at the frame, or runs on
+            another step or shorter than the path.
+        MissingDependency: Without crocoddyl (``pip install 'redundancy[optimum]'``).
+    """
+    settings = settings or OptimumSettings()
+    q0, _ = robot.check_state(q0)
+    check_path_start(robot, path, q0)
+    crocoddyl = import_crocoddyl()
+    nodes = end_step(path, settings.dt)
+    if runs is None:
+        runs = simulate_laws(robot, path, q0, settings.dt, laws, controller)
+    starts = starts_from(runs, q0, nodes, settings.dt, settings.cold_start)
+    if not starts:
+        raise InvalidInput(
+            "the optimum needs a start: no law's run is stable and cold_start is off"
+        )
+    problem = build_problem(robot, path, q0, settings)
+
+    clock = time.perf_counter()
+    outcomes, solutions = [], []
+    for start in starts:
+        solver, outcome = solve_from(crocoddyl, problem, start, robot, path, settings)
+        outcomes.append(outcome)
+        solutions.append(solver)
+    converged = [i for i, outcome in enumerate(outcomes) if outcome.converged]
+    iterations = sum(outcome.iterations for outcome in outcomes)
+    if not converged:
+        best = int(np.argmin([outcome.cost for outcome in outcomes]))
+        result = node_series(robot, path, solutions[best].xs, solutions[best].us, settings.dt)
+        return described(
+            robot, result, clock, iterations, 0, outcomes, problem, "no start converged"
+        )
+    best = min(converged, key=lambda i: outcomes[i].cost)
+    agreeing = sum(
+        abs(outcomes[i].int_tau2 - outcomes[best].int_tau2)
+        <= settings.agree * outcomes[best].int_tau2
+        for i in converged
+    )
+    solver = solutions[best]
+    result = node_series(robot, path, solver.xs, solver.us, settings.dt)
+    solved = True
+    while result.metrics.max_err > settings.max_err:
+        weight = problem.path_weight * settings.weight_factor
+        if weight > settings.max_path_weight:
+            break
+        problem.set_path_weight(weight)
+        solved = solver.solve(list(solver.xs), list(solver.us), settings.max_iterations, False)
+        iterations += solver.iter
+        result = node_series(robot, path, solver.xs, solver.us, settings.dt)
+        if not solved:
+            break
+    reason = unmet_bounds(robot, result, settings, solved)
+    return described(robot, result, clock, iterations, agreeing, outcomes, problem, reason)
+
+
+def check_path_start(robot: Robot, path: StraightLine, q0: np.ndarray) -> None:
+    """Raises InvalidInput unless the path starts at the frame's task position at q0."""
+    from .result import task_positions
+
+    frame = task_positions(robot, q0[None])[0]
+    if frame.shape != path.start.shape or np.linalg.norm(frame - path.start) > START_TOLERANCE:
+        raise InvalidInput(
+            f"the path must start at the frame's position at q0, {np.round(frame, 6).tolist()} m; "
+            f"it starts at {np.round(path.start, 6).tolist()} m (use line_from(robot, q0, goal))"
+        )
+
+
+def solve_from(crocoddyl, problem: PathProblem, start: Start, robot, path, settings):
+    """One FDDP solve from ``start``: the solver (holding the solution) and its outcome."""
+    solver = crocoddyl.SolverFDDP(problem.problem)
+    us = start.us if start.us is not None else problem.problem.quasiStatic(start.xs[:-1])
+    clock = time.perf_counter()
+    converged = solver.solve(start.xs, us, settings.max_iterations, False)
+    elapsed = time.perf_counter() - clock
+    series = node_series(robot, path, solver.xs, solver.us, settings.dt)
+    outcome = StartOutcome(
+        label=start.label,
+        converged=bool(converged),
+        iterations=int(solver.iter),
+        cost=float(solver.cost),
+        int_tau2=series.metrics.int_tau2,
+        max_err=series.metrics.max_err,
+        solve_s=elapsed,
+    )
+    return solver, outcome
+
+
+def unmet_bounds(
+    robot: Robot, result: OptimumResult, settings: OptimumSettings, solved: bool
+) -> str:
+    """What keeps ``result`` from being the optimum ("" if nothing)."""
+    unmet = [] if solved else ["the last solve did not converge"]
+    if result.metrics.max_err > settings.max_err:
+        unmet.append(
+            f"path error {result.metrics.max_err * 1e3:.3g} mm > {settings.max_err * 1e3:.3g} mm"
+        )
+    if result.metrics.end_qd2 > settings.end_qd2:
+        unmet.append(f"end_qd2 {result.metrics.end_qd2:.3g} > {settings.end_qd2:.3g} rad^2/s^2")
+    if limit_violations(robot, result)["position"] > 0:
+        unmet.append("beyond a joint position limit")
+    return "; ".join(unmet)
+
+
+def described(
+    robot: Robot,
+    result: OptimumResult,
+    clock: float,
+    iterations: int,
+    agreeing: int,
+    outcomes: list[StartOutcome],
+    problem: PathProblem,
+    reason: str,
+) -> OptimumResult:
+    """``result`` with the solve's figures filled in."""
+    result.solve_s = time.perf_counter() - clock
+    result.replay_drift = replay_drift(robot, result)
+    result.iterations = iterations
+    result.starts_agreeing = agreeing
+    result.starts = outcomes
+    result.path_weight = problem.path_weight
+    result.converged = not reason
+    result.reason = reason
+    return result

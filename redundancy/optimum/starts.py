@@ -1,0 +1,111 @@
+"""Where the solver starts: at rest (cold), or on a stable local law's simulated trajectory.
+
+The whole-path problem has local minima, so the optimum is solved from
+several starts and the best converged one kept (:mod:`redundancy.optimum.solve`).
+A law's run is a start when it is *stable*: it neither diverged nor whipped
+(:attr:`redundancy.simulation.metrics.Metrics.whipped`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..exceptions import InvalidInput
+from ..laws import LAWS, Law, make_law
+from ..model.robot import Robot
+from ..simulation.control import ResolvedAcceleration
+from ..simulation.simulate import SimulationResult, simulate
+from ..simulation.trajectories import StraightLine
+
+#: The label of the start at rest.
+COLD = "cold"
+
+#: Largest joint distance [rad] over the path under which two laws' runs count as one start
+#: (velocity minimization and its balanced form often run within it): solving from both
+#: would cost a solve and find nothing new.
+SAME_START = 0.01
+
+
+@dataclass(frozen=True)
+class Start:
+    """An initial guess: states ``(q, qd)`` at the N + 1 nodes and torques at the N steps.
+
+    Attributes:
+        label: ``"cold"`` or the law's label.
+        xs: States, N + 1 arrays of size 2n [rad, rad/s].
+        us: Torques, N arrays of size n [N m]; None for a cold start (the solver's
+            quasi-static torques are used).
+    """
+
+    label: str
+    xs: list
+    us: list | None
+
+
+def is_stable(result: SimulationResult) -> bool:
+    """True if the run neither diverged nor whipped."""
+    return not result.metrics.diverged and not result.metrics.whipped
+
+
+def cold_start(q0: np.ndarray, nodes: int) -> Start:
+    """At rest at ``q0`` on every node."""
+    x0 = np.concatenate([q0, np.zeros(len(q0))])
+    return Start(COLD, [x0] * (nodes + 1), None)
+
+
+def law_start(label: str, result: SimulationResult, nodes: int, dt: float) -> Start:
+    """The first N + 1 samples of a law's run as a start.
+
+    Raises:
+        InvalidInput: If the run's step is not ``dt`` or it is shorter than N + 1 samples.
+    """
+    if not np.isclose(result.dt, dt, rtol=1e-12, atol=0.0):
+        raise InvalidInput(
+            f"the run of {label!r} has dt = {result.dt:g} s; the optimum's nodes are {dt:g} s apart"
+        )
+    if len(result.t) < nodes + 1:
+        raise InvalidInput(
+            f"the run of {label!r} has {len(result.t)} samples; a start needs {nodes + 1} "
+            "(the path's end of motion)"
+        )
+    states = np.hstack([result.q[: nodes + 1], result.qd[: nodes + 1]])
+    return Start(label, list(states), list(result.tau[:nodes]))
+
+
+def simulate_laws(
+    robot: Robot,
+    path: StraightLine,
+    q0: np.ndarray,
+    dt: float,
+    laws: Mapping[str, Law] | None = None,
+    controller: ResolvedAcceleration | None = None,
+) -> dict[str, SimulationResult]:
+    """Every law's run on ``path`` (default: every law of the registry with its defaults)."""
+    if laws is None:
+        laws = {name: make_law(name) for name in LAWS}
+    return {
+        law.label: simulate(robot, law, path, q0, dt=dt, controller=controller)
+        for law in laws.values()
+    }
+
+
+def starts_from(
+    runs: Mapping[str, SimulationResult], q0: np.ndarray, nodes: int, dt: float, cold: bool
+) -> list[Start]:
+    """The cold start (if ``cold``) and one start per stable run, less runs within
+    :data:`SAME_START` of a start already kept."""
+    starts = [cold_start(q0, nodes)] if cold else []
+    kept: list[np.ndarray] = []
+    for label, result in runs.items():
+        if not is_stable(result):
+            continue
+        start = law_start(label, result, nodes, dt)
+        q = result.q[: nodes + 1]
+        if any(np.max(np.abs(q - other)) < SAME_START for other in kept):
+            continue
+        kept.append(q)
+        starts.append(start)
+    return starts
