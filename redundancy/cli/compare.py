@@ -150,6 +150,7 @@ def add_parser(subparsers, name: str = "compare") -> argparse.ArgumentParser:
         "--no-3d", action="store_true", help="write no 3D page (<path>_3d.html) per path"
     )
     output.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    add_optimum_option(parser)
     output.add_argument(
         "--json",
         action="store_true",
@@ -226,6 +227,8 @@ def run(args: argparse.Namespace) -> int:
     paths = paths_from_args(args, robot)
     start = time.perf_counter()
     runs = study_from_args(args, robot, paths, laws)
+    if args.optimum:
+        runs = optimum_from_args(args, robot, runs)
     elapsed = time.perf_counter() - start
     report = None
     if not args.no_figures:
@@ -247,7 +250,7 @@ def run(args: argparse.Namespace) -> int:
     )
     print(format_paths(runs))
     print()
-    print(format_table([run.as_row() for run in runs]))
+    print(format_table(table_rows(runs)))
     if report is not None:
         print(f"\nreport written to {report}")
     return 0
@@ -291,6 +294,60 @@ def write_path_pages(out: Path, robot: Robot, runs: list[Run]) -> list[Path]:
         )
         pages.append(page)
     return pages
+
+
+def add_optimum_option(parser: argparse.ArgumentParser) -> None:
+    """``--optimum``: the whole-path optimum per path (:mod:`redundancy.optimum`, crocoddyl).
+
+    Off by default: it needs the optional crocoddyl and adds about as much time as
+    the laws' simulations (one to a few seconds per path on the paper's arm).
+    """
+    parser.add_argument(
+        "--optimum",
+        action="store_true",
+        help="also solve the whole-path least-torque optimum per path (needs crocoddyl: "
+        "pip install 'redundancy[optimum]'); adds an 'optimum' row per path and each law's "
+        "tau_ratio = int_tau2 / int_tau2 of the optimum",
+    )
+
+
+#: Table columns of the optimum's keys (:mod:`redundancy.optimum.study`).
+COLUMNS.update(
+    {
+        "tau_ratio": Column("tau_ratio", "(to optimum)"),
+        "solve_s": Column("solve", "[s]"),
+        "replay_drift": Column(
+            "RK4 drift",
+            "[mm]",
+            lambda row: "-" if row["replay_drift"] is None else f"{row['replay_drift'] * 1e3:.3g}",
+        ),
+        "starts_agreeing": Column("starts", "agreeing"),
+    }
+)
+
+#: Keys of the optimum's row that the table leaves out (its trajectory, its solver detail).
+OPTIMUM_NOT_IN_TABLE = ("t", "q", "qd", "tau", "iterations", "reason")
+
+
+def optimum_from_args(args: argparse.Namespace, robot: Robot, runs: list[Run]) -> list[Run]:
+    """The runs with each path's optimum after its laws (``--optimum``), at the runs' ``--dt``.
+
+    Raises:
+        MissingDependency: Without crocoddyl.
+    """
+    from ..optimum.settings import OptimumSettings
+    from ..optimum.study import with_optimum
+
+    return with_optimum(robot, runs, OptimumSettings(dt=args.dt))
+
+
+def table_rows(runs: list[Run]) -> list[dict]:
+    """The rows of the text table: every key any row has (None where a row has none, shown
+    "-"), in first-seen order, less the optimum's trajectory and solver detail."""
+    rows = [run.as_row() for run in runs]
+    keys = [key for key in dict.fromkeys(k for row in rows for k in row)]
+    keys = [key for key in keys if key not in OPTIMUM_NOT_IN_TABLE]
+    return [{key: row.get(key) for key in keys} for row in rows]
 
 
 def laws_from_args(args: argparse.Namespace) -> dict[str, Law]:
