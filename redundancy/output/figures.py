@@ -41,6 +41,7 @@ import numpy as np
 from ..exceptions import InvalidInput, MissingDependency
 from ..laws import make_law
 from ..model.robot import Robot
+from ..optimum.result import OPTIMUM
 from ..simulation.control import ResolvedAcceleration
 from ..simulation.simulate import simulate
 from ..simulation.trajectories import StraightLine, position_rows
@@ -69,6 +70,9 @@ _POSE_GREY = (0.62, 0.62, 0.62)
 _DIVERGED_COLOUR = (0.85, 0.0, 0.0)
 # Floor [rad^2/s^2] of end_qd2 on the trade-off's log axis: a run that ends exactly at rest.
 _LOG_FLOOR = 1e-12
+
+#: Look of the whole-path optimum (:mod:`redundancy.optimum`) drawn as a reference.
+_OPTIMUM_STYLE = {"color": "0.1", "ls": (0, (4, 2)), "lw": 1.1, "label": "whole-path optimum"}
 
 
 # --------------------------------------------------------------------------- matplotlib
@@ -263,6 +267,15 @@ def _draw_series(ax, run, values, colour, t_max, ylabel, note: str) -> None:
     )
 
 
+def _draw_reference(ax, reference: Run | None, values: np.ndarray) -> None:
+    """The optimum's curve over a law's panel (b) or (c), the y-range widened to hold it."""
+    if reference is None or not len(values):
+        return
+    ax.plot(reference.result.t, values, **_OPTIMUM_STYLE)
+    bottom, top = ax.get_ylim()
+    ax.set_ylim(bottom, max(top, 1.3 * float(np.max(values))))
+
+
 def _figure_legend(figure, axes_list, ncol: int) -> None:
     """One legend for the figure, below it: every distinct label of the given axes once."""
     handles: dict[str, object] = {}
@@ -394,6 +407,8 @@ def law_grid_figure(
         raise InvalidInput(f"interval must be positive [s]; got {interval}")
     laws = [run.result.law for run in runs]
     colours = dict(colours or law_colours(laws))
+    # The whole-path optimum, if among the runs, is also drawn over every law's (b) and (c).
+    reference = next((run for run in runs if run.result.law == OPTIMUM), None)
     all_postures = [_postures(robot, run, interval) for run in runs]
     axes = drawing_axes(robot, np.concatenate(all_postures), [run.line for run in runs])
     limits = _limits(_arm_points(robot, runs, all_postures, axes))
@@ -428,6 +443,9 @@ def law_grid_figure(
         _draw_series(
             ax_tau, run, np.sum(result.tau**2, axis=1), colour, t_max, _TAU2_LABEL, tau_note
         )
+        if reference is not None and run is not reference:
+            _draw_reference(ax_qd, reference, np.sum(reference.result.qd**2, axis=1))
+            _draw_reference(ax_tau, reference, np.sum(reference.result.tau**2, axis=1))
         ax_arm.set_title(result.law, fontsize=10, color=colour, fontweight="bold", loc="left")
         if first:
             ax_qd.set_title("(b) square sum of joint velocities", fontsize=10)
@@ -571,7 +589,12 @@ def tradeoff_data(
 
 
 def tradeoff_figure(
-    points: Sequence[TradeoffPoint], file: str | Path, *, title: str | None = None, dpi: int = DPI
+    points: Sequence[TradeoffPoint],
+    file: str | Path,
+    *,
+    title: str | None = None,
+    dpi: int = DPI,
+    optimum=None,
 ) -> Path:
     """The trade-off: torque spent against joint velocity left at the end of motion.
 
@@ -587,6 +610,10 @@ def tradeoff_figure(
         file: The PNG to write.
         title: Figure title; default names the law and the path.
         dpi: Resolution; the image is 15 x 4.8 inches.
+        optimum: The whole-path optimum's metrics on the path
+            (:class:`~redundancy.simulation.metrics.Metrics`), or None: marked as a star
+            in the plane (least torque and zero end velocity at once, no trade-off) and as
+            a line at its torque integral in the sweeps.
 
     Returns:
         The path written.
@@ -624,6 +651,16 @@ def tradeoff_figure(
         )
         labels += [(end(p), p.int_tau2, f"{prefix}{p.value:g}", colour) for p in series]
     _cross_diverged(ax_plane, [(end(p), p.int_tau2) for p in points if p.diverged])
+    if optimum is not None:
+        ax_plane.plot(
+            max(optimum.end_qd2, _LOG_FLOOR),
+            optimum.int_tau2,
+            "*",
+            ms=14,
+            color=_OPTIMUM_STYLE["color"],
+            label=f"whole-path optimum ({optimum.int_tau2:.3g})",
+            zorder=6,
+        )
     ax_plane.set_xscale("log")
     ax_plane.margins(x=0.12, y=0.08)
     _place_labels(ax_plane, labels, fontsize=7)
@@ -646,6 +683,9 @@ def tradeoff_figure(
         legend="center left",
     )
     ax_k.set_title(r"eq. (11): $\alpha = 1 - k\,\min|d_{ij}|$", fontsize=10)
+    if optimum is not None:
+        for ax in (ax_alpha, ax_k):
+            ax.axhline(optimum.int_tau2, **_OPTIMUM_STYLE)
     if gains:
         ax_k.set_xticks(
             [p.value for p in gains],

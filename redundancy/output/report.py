@@ -172,7 +172,10 @@ def write_report(
             )
         else:
             tradeoff_png = tradeoff_figure(
-                points, out_dir / f"tradeoff_{file_stem(spec.name)}.png", dpi=dpi
+                points,
+                out_dir / f"tradeoff_{file_stem(spec.name)}.png",
+                dpi=dpi,
+                optimum=_optimum_metrics(by_path[spec.name]),
             )
             tradeoff_note = _tradeoff_reason(by_path[spec.name], spec)
 
@@ -195,6 +198,14 @@ def write_report(
     index = out_dir / "index.html"
     index.write_text(page, encoding="utf-8")
     return index
+
+
+def _optimum_metrics(path_runs: list[Run]):
+    """The metrics of the path's converged whole-path optimum among its runs, else None."""
+    for run in path_runs:
+        if run.result.law == "optimum" and getattr(run.result, "converged", False):
+            return run.result.metrics
+    return None
 
 
 def _tradeoff_reason(path_runs: list[Run], spec: PathSpec) -> str:
