@@ -4,8 +4,10 @@ Load a robot (:func:`load_robot`), evaluate its dynamics terms with Pinocchio
 (:func:`compute_terms`), resolve redundancy with a law (:func:`make_law`,
 ``LAWS``), simulate it under resolved acceleration control
 (:func:`simulate`) and compare laws over a suite of paths
-(:func:`run_study`). The reference is S. Ma (1996), "A Balancing Technique
-to Stabilize Local Torque Optimization Solution of Redundant Manipulators".
+(:func:`run_study`), and measure them against the whole-path least-torque
+optimum (:func:`optimum`, with the optional crocoddyl). The reference is
+S. Ma (1996), "A Balancing Technique to Stabilize Local Torque Optimization
+Solution of Redundant Manipulators".
 """
 
 from .exceptions import (
@@ -24,6 +26,7 @@ from .laws.alpha import ConstantAlpha, DeterminantAlpha, SpatialDeterminantAlpha
 from .model.dynamics import DynamicsTerms, compute_terms, virtual_determinants
 from .model.planar_arm import planar_arm_urdf
 from .model.robot import Robot, available_robots, load_robot
+from .optimum import OptimumResult, OptimumSettings, optimum
 from .simulation.control import ResolvedAcceleration
 from .simulation.metrics import Metrics
 from .simulation.simulate import SimulationResult, simulate
@@ -45,6 +48,8 @@ __all__ = [
     "LawOutput",
     "Metrics",
     "MissingDependency",
+    "OptimumResult",
+    "OptimumSettings",
     "PathSpec",
     "RedundancyError",
     "ResolvedAcceleration",
@@ -68,6 +73,7 @@ __all__ = [
     "line_from",
     "load_robot",
     "make_law",
+    "optimum",
     "planar_arm_urdf",
     "run_study",
     "run_sweep",
