@@ -171,13 +171,18 @@ def test_panda_optimum_meets_every_bound_and_beats_every_stable_law():
     spec = PANDA_SUITE[0]
     line, q0 = spec.line(robot), np.array(spec.q0)
     runs = simulate_laws(robot, line, q0, DT)
-    best = optimum(robot, line, q0, runs=runs)
+    # One warm start keeps the test short (a cold start on Panda with gravity is the slowest)
+    one_start = OptimumSettings(cold_start=False)
+    best = optimum(robot, line, q0, one_start, runs={"accel_min": runs["accel_min"]})
     assert best.converged, best.reason
     assert best.metrics.max_err <= 1e-3
     assert best.metrics.end_qd2 <= 1e-6
-    assert limit_violations(robot, best)["position"] == 0.0
-    (lower, upper) = robot.model.lowerPositionLimit, robot.model.upperPositionLimit
-    assert np.all(best.q >= lower) and np.all(best.q <= upper)
+    beyond = limit_violations(robot, best)
+    assert beyond["position"] == beyond["velocity"] == beyond["effort"] == 0.0
+    model = robot.model
+    assert np.all(best.q >= model.lowerPositionLimit) and np.all(best.q <= model.upperPositionLimit)
+    assert np.all(np.abs(best.qd) <= model.velocityLimit)
+    assert np.all(np.abs(best.tau) <= model.effortLimit)
     stable = [result for result in runs.values() if is_stable(result)]
     assert stable
     assert all(best.metrics.int_tau2 < result.metrics.int_tau2 for result in stable)

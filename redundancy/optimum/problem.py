@@ -8,10 +8,12 @@ and integrated by symplectic Euler (``IntegratedActionModelEuler``:
     J = sum_k dt |tau_k|^2                                   (the objective)
       + sum_k dt w_path |W (x(q_k) - x_d(t_k))|^2 / 2         (on the line)
       + w_end |qd_N|^2 / 2                                    (at rest at T)
-      + sum_k dt w_limit |q_k - clip(q_k, lower, upper)|^2 / 2 (joint limits)
+      + sum_k dt w_limit (|s_k - clip(s_k, s_low, s_high)|^2
+                          + |tau_k - clip(tau_k, -effort, effort)|^2) / 2  (joint limits)
 
-``x`` is the task frame's world position, ``W`` keeps the task's position
-coordinates (x, y for the planar task); the pose task adds the orientation
+``x(q)`` is the task frame's world position, ``s_k = (q_k, qd_k)`` the state bounded
+by the model's position and velocity limits, ``effort`` its effort limits; ``W``
+keeps the task's position coordinates (x, y for the planar task); the pose task adds the orientation
 held at its start, ``log3(R_0^T R)``. The penalty form stands for the hard
 path constraint (crocoddyl 3.2.1's constrained solver crashes on it); the path
 weight is raised until the error bound holds (:mod:`redundancy.optimum.solve`).
@@ -30,8 +32,12 @@ from ..model.robot import Robot
 from ..simulation.trajectories import StraightLine, position_rows
 from .settings import OptimumSettings
 
-#: Bound [rad or m, rad/s or m/s] standing for "no limit" in the barrier.
+#: Bound [rad or m, rad/s or m/s, N m] standing for "no limit" in the barrier.
 NO_LIMIT = 1e6
+
+#: Fraction of a velocity or effort limit kept free: the barrier is a penalty, so the
+#: answer may sit a little past where it starts.
+RATE_MARGIN = 0.02
 
 
 def import_crocoddyl():
@@ -94,14 +100,25 @@ def position_reference(robot: Robot, path: StraightLine, start: np.ndarray, t: f
     return reference
 
 
-def limit_bounds(robot: Robot, margin: float) -> tuple[np.ndarray, np.ndarray]:
-    """Barrier bounds on the state (q, qd): position limits less ``margin``, velocity free."""
-    (lower, upper), has = joint_limits(robot)["position"]
+def limit_bounds(robot: Robot, margin: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Barrier bounds: on the state (q, qd) and the torque, from the model's limits.
+
+    Position limits less ``margin`` [rad or m]; velocity and effort limits less
+    :data:`RATE_MARGIN` of themselves; a joint without a limit gets :data:`NO_LIMIT`.
+
+    Returns:
+        The state's lower and upper bounds (2n,) and the torque's bound (n,) [N m].
+    """
+    limits = joint_limits(robot)
+    (lower, upper), has = limits["position"]
     inset = np.minimum(margin, 0.25 * (upper - lower))
     low = np.where(has, lower + inset, -NO_LIMIT)
     high = np.where(has, upper - inset, NO_LIMIT)
-    free = np.full(robot.nv, NO_LIMIT)
-    return np.concatenate([low, -free]), np.concatenate([high, free])
+    velocity, has_velocity = limits["velocity"]
+    speed = np.where(has_velocity, (1 - RATE_MARGIN) * velocity, NO_LIMIT)
+    effort, has_effort = limits["effort"]
+    torque = np.where(has_effort, (1 - RATE_MARGIN) * effort, NO_LIMIT)
+    return np.concatenate([low, -speed]), np.concatenate([high, speed]), torque
 
 
 def build_problem(
@@ -126,8 +143,11 @@ def build_problem(
     if robot.task == "pose":
         pin.forwardKinematics(model, robot.data, q0)
         rotation_0 = pin.updateFramePlacement(model, robot.data, robot.frame_id).rotation.copy()
-    low, high = limit_bounds(robot, settings.limit_margin)
+    low, high, torque_bound = limit_bounds(robot, settings.limit_margin)
     barrier = crocoddyl.ActivationModelQuadraticBarrier(crocoddyl.ActivationBounds(low, high))
+    effort_barrier = crocoddyl.ActivationModelQuadraticBarrier(
+        crocoddyl.ActivationBounds(-torque_bound, torque_bound)
+    )
     weight = settings.path_weight
     start = robot.joint_positions(q0)[-1]
 
@@ -163,6 +183,10 @@ def build_problem(
             # weight 2 on |tau|^2 / 2: the running cost is dt |tau|^2 after Euler.
             torque = crocoddyl.CostModelResidual(state, crocoddyl.ResidualModelControl(state, nu))
             costs.addCost("torque", torque, 2.0)
+            effort = crocoddyl.CostModelResidual(
+                state, effort_barrier, crocoddyl.ResidualModelControl(state, nu)
+            )
+            costs.addCost("effort", effort, settings.limit_weight)
             costs.addCost("limits", limits, settings.limit_weight)
         dynamics = crocoddyl.DifferentialActionModelFreeFwdDynamics(state, actuation, costs)
         return crocoddyl.IntegratedActionModelEuler(dynamics, 0.0 if terminal else dt), costs

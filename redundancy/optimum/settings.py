@@ -25,9 +25,13 @@ class OptimumSettings:
         max_path_weight: Largest path weight tried before giving up.
         weight_factor: Factor by which the path weight grows between solves.
         end_weight: Weight of the terminal velocity cost ``|qd(T)|^2``.
-        limit_weight: Weight of the joint-limit barrier.
+        limit_weight: Weight of the joint-limit barriers (position, velocity, effort).
         limit_margin: Distance [rad or m] inside each position limit where the barrier starts.
         max_iterations: Iteration cap of one FDDP solve.
+        stop_threshold: FDDP's stopping threshold (``th_stop``, on its stopping criterion, a
+            squared gradient norm in the cost's units); crocoddyl's default 1e-9 is below
+            what the kinks of the limit barriers let it reach on Panda, where 1e-3 stops
+            within 0.1 % of the cost it creeps to.
         agree: Relative tolerance on ``int_tau2`` under which two starts agree (1 %).
         cold_start: Also solve from rest at the start posture (no law's help).
     """
@@ -41,7 +45,8 @@ class OptimumSettings:
     end_weight: float = 1e8
     limit_weight: float = 1e8
     limit_margin: float = 0.01
-    max_iterations: int = 400
+    max_iterations: int = 1000
+    stop_threshold: float = 1e-3
     agree: float = 0.01
     cold_start: bool = True
 
@@ -54,6 +59,7 @@ class OptimumSettings:
             "max_path_weight": "",
             "end_weight": "",
             "limit_weight": "",
+            "stop_threshold": "[N^2 m^2 s]",
             "agree": "(a fraction)",
         }
         for name, unit in positive.items():

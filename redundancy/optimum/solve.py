@@ -20,7 +20,7 @@ import numpy as np
 
 from ..exceptions import InvalidInput
 from ..laws.base import Law
-from ..model.limits import limit_violations
+from ..model.limits import LIMIT_KINDS, limit_violations
 from ..model.robot import Robot
 from ..simulation.control import ResolvedAcceleration
 from ..simulation.simulate import SimulationResult
@@ -111,6 +111,7 @@ def optimum(
         if weight > settings.max_path_weight:
             break
         problem.set_path_weight(weight)
+        solver.th_stop = settings.stop_threshold
         solved = solver.solve(list(solver.xs), list(solver.us), settings.max_iterations, False)
         iterations += solver.iter
         result = node_series(robot, path, solver.xs, solver.us, settings.dt)
@@ -135,6 +136,7 @@ def check_path_start(robot: Robot, path: StraightLine, q0: np.ndarray) -> None:
 def solve_from(crocoddyl, problem: PathProblem, start: Start, robot, path, settings):
     """One FDDP solve from ``start``: the solver (holding the solution) and its outcome."""
     solver = crocoddyl.SolverFDDP(problem.problem)
+    solver.th_stop = settings.stop_threshold
     us = start.us if start.us is not None else problem.problem.quasiStatic(start.xs[:-1])
     clock = time.perf_counter()
     converged = solver.solve(start.xs, us, settings.max_iterations, False)
@@ -163,8 +165,10 @@ def unmet_bounds(
         )
     if result.metrics.end_qd2 > settings.end_qd2:
         unmet.append(f"end_qd2 {result.metrics.end_qd2:.3g} > {settings.end_qd2:.3g} rad^2/s^2")
-    if limit_violations(robot, result)["position"] > 0:
-        unmet.append("beyond a joint position limit")
+    beyond = limit_violations(robot, result)
+    for kind in LIMIT_KINDS:
+        if beyond[kind] > 0:
+            unmet.append(f"beyond a joint {kind} limit on {beyond[kind]:.1%} of the nodes")
     return "; ".join(unmet)
 
 
