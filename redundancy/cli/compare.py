@@ -11,6 +11,7 @@ writes the figures and a report page (``index.html``) into ``--out``
     redundancy compare --laws torque_min,balanced_velocity --no-figures
     redundancy compare --q0=-30,90,60 --deg --goal=-1,1 --k 0.2
     redundancy compare --robot panda --json --no-figures
+    redundancy compare --optimum    # and the whole-path optimum per path (crocoddyl)
 
 ``--json`` prints only ``{"robot": NAME, "runs": [ROW, ...]}`` on stdout,
 one row per run (:meth:`redundancy.studies.study.Run.as_row`: ``path``, ``q0``

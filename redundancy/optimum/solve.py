@@ -26,7 +26,7 @@ from ..simulation.control import ResolvedAcceleration
 from ..simulation.simulate import SimulationResult
 from ..simulation.trajectories import StraightLine
 from .problem import PathProblem, build_problem, end_step, import_crocoddyl
-from .result import OptimumResult, StartOutcome, node_series, replay_drift
+from .result import OptimumResult, StartOutcome, node_series, replay_drift, task_positions
 from .settings import OptimumSettings
 from .starts import Start, simulate_laws, starts_from
 
@@ -111,7 +111,6 @@ def optimum(
         if weight > settings.max_path_weight:
             break
         problem.set_path_weight(weight)
-        solver.th_stop = settings.stop_threshold
         solved = solver.solve(list(solver.xs), list(solver.us), settings.max_iterations, False)
         iterations += solver.iter
         result = node_series(robot, path, solver.xs, solver.us, settings.dt)
@@ -123,8 +122,6 @@ def optimum(
 
 def check_path_start(robot: Robot, path: StraightLine, q0: np.ndarray) -> None:
     """Raises InvalidInput unless the path starts at the frame's task position at q0."""
-    from .result import task_positions
-
     frame = task_positions(robot, q0[None])[0]
     if frame.shape != path.start.shape or np.linalg.norm(frame - path.start) > START_TOLERANCE:
         raise InvalidInput(
