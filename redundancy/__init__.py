@@ -5,7 +5,7 @@ Load a robot (:func:`load_robot`), evaluate its dynamics terms with Pinocchio
 ``LAWS``), simulate it under resolved acceleration control
 (:func:`simulate`) and compare laws over a suite of paths
 (:func:`run_study`), and measure them against the whole-path least-torque
-optimum (:func:`optimum`, with the optional crocoddyl). The reference is
+optimum (:func:`redundancy.optimum.optimum`, with the optional crocoddyl). The reference is
 S. Ma (1996), "A Balancing Technique to Stabilize Local Torque Optimization
 Solution of Redundant Manipulators".
 """
@@ -26,7 +26,6 @@ from .laws.alpha import ConstantAlpha, DeterminantAlpha, SpatialDeterminantAlpha
 from .model.dynamics import DynamicsTerms, compute_terms, virtual_determinants
 from .model.planar_arm import planar_arm_urdf
 from .model.robot import Robot, available_robots, load_robot
-from .optimum import OptimumResult, OptimumSettings, optimum
 from .simulation.control import ResolvedAcceleration
 from .simulation.metrics import Metrics
 from .simulation.simulate import SimulationResult, simulate
@@ -48,8 +47,6 @@ __all__ = [
     "LawOutput",
     "Metrics",
     "MissingDependency",
-    "OptimumResult",
-    "OptimumSettings",
     "PathSpec",
     "RedundancyError",
     "ResolvedAcceleration",
@@ -73,7 +70,6 @@ __all__ = [
     "line_from",
     "load_robot",
     "make_law",
-    "optimum",
     "planar_arm_urdf",
     "run_study",
     "run_sweep",
