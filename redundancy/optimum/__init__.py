@@ -11,7 +11,9 @@ subpackage solves it with crocoddyl (an optional dependency, ``pip install
 - :mod:`~redundancy.optimum.solve`: :func:`optimum`, the best converged start, the path
   weight raised until the error bound holds;
 - :mod:`~redundancy.optimum.result`: :class:`OptimumResult`, a simulation result plus how it
-  was solved, and the open-loop RK4 replay.
+  was solved, and the open-loop RK4 replay;
+- :mod:`~redundancy.optimum.study`: the optimum as one more run per path of a comparison
+  study, and each law's ``tau_ratio`` to it (``redundancy compare --optimum``).
 """
 
 from .result import OPTIMUM, OptimumResult, StartOutcome
