@@ -188,6 +188,26 @@ def test_panda_optimum_meets_every_bound_and_beats_every_stable_law():
     assert all(best.metrics.int_tau2 < result.metrics.int_tau2 for result in stable)
 
 
+def test_the_pose_task_holds_the_start_orientation():
+    robot = load_robot("panda", task="pose")
+    spec = PANDA_SUITE[0]
+    line, q0 = spec.line(robot), np.array(spec.q0)
+    law = simulate(robot, make_law("accel_min"), line, q0)
+    best = optimum(robot, line, q0, OptimumSettings(cold_start=False), runs={"accel_min": law})
+    assert best.converged, best.reason
+    model, data = robot.model, robot.model.createData()
+
+    def rotation(q):
+        pin.framesForwardKinematics(model, data, q)
+        return data.oMf[robot.frame_id].rotation.copy()
+
+    start = rotation(q0)
+    turned = max(np.linalg.norm(pin.log3(start.T @ rotation(q))) for q in best.q)
+    assert turned < 1e-3  # [rad]
+    assert best.metrics.max_err <= 1e-3
+    assert best.metrics.int_tau2 < law.metrics.int_tau2
+
+
 def test_a_path_that_does_not_start_at_the_frame_is_refused(arm):
     spec = get_suite("paper")[0]
     line = spec.line(arm)
