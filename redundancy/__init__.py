@@ -4,8 +4,10 @@ Load a robot (:func:`load_robot`), evaluate its dynamics terms with Pinocchio
 (:func:`compute_terms`), resolve redundancy with a law (:func:`make_law`,
 ``LAWS``), simulate it under resolved acceleration control
 (:func:`simulate`) and compare laws over a suite of paths
-(:func:`run_study`). The reference is S. Ma (1996), "A Balancing Technique
-to Stabilize Local Torque Optimization Solution of Redundant Manipulators".
+(:func:`run_study`), and measure them against the whole-path least-torque
+optimum (:func:`redundancy.optimum.optimum`, with the optional crocoddyl). The reference is
+S. Ma (1996), "A Balancing Technique to Stabilize Local Torque Optimization
+Solution of Redundant Manipulators".
 """
 
 from .exceptions import (
