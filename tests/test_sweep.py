@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import operator
@@ -397,6 +398,23 @@ def count_rows(path: Path) -> int:
         return 0
 
 
+def child_pids(pid: int) -> list[int]:
+    """The pids of a process's children (from every thread's ``children`` list in /proc)."""
+    pids = []
+    for path in Path(f"/proc/{pid}/task").glob("*/children"):
+        pids += [int(word) for word in path.read_text().split()]
+    return sorted(set(pids))
+
+
+def is_alive(pid: int) -> bool:
+    """Whether a process exists and is not a zombie (a dead child nobody reaped yet)."""
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except FileNotFoundError:
+        return False
+    return stat.rpartition(")")[2].split()[0] not in ("Z", "X")
+
+
 def test_a_killed_sweep_resumes_to_the_full_table_without_duplicates(tmp_path, capsys):
     # 3 postures x 8 directions x 2 lengths x 2 laws = 96 runs: several seconds on 2 workers.
     grid_args = [
@@ -424,16 +442,26 @@ def test_a_killed_sweep_resumes_to_the_full_table_without_duplicates(tmp_path, c
         start_new_session=True,
         env=env,
     )
-    deadline = time.monotonic() + 120
-    while count_rows(table) < 5 and process.poll() is None and time.monotonic() < deadline:
-        time.sleep(0.05)
-    os.killpg(process.pid, signal.SIGKILL)
-    process.wait()
-    assert process.returncode == -signal.SIGKILL, "the sweep ended before it could be killed"
+    try:
+        deadline = time.monotonic() + 120
+        while count_rows(table) < 5 and process.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.05)
+        workers = child_pids(process.pid)
+        assert len(workers) >= 2, f"expected the pool's 2 workers, found {workers}"
+        os.kill(process.pid, signal.SIGKILL)  # the parent alone, as the OOM killer would
+        process.wait()
+        assert process.returncode == -signal.SIGKILL, "the sweep ended before it could be killed"
+        deadline = time.monotonic() + 5
+        while any(map(is_alive, workers)) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert [pid for pid in workers if is_alive(pid)] == []
+    finally:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(process.pid, signal.SIGKILL)  # whatever is left, if the test failed
     kept = count_rows(table)
     assert 5 <= kept < 96
     before = {line.split(",")[0]: line for line in table.read_text().splitlines()[1:]}
-    # SIGKILL of the group took the pool's workers too: nothing appends to the table any more.
+    # The workers are gone: nothing appends to the table any more.
     time.sleep(0.5)
     assert count_rows(table) == kept
     # A kill in the middle of a write leaves a cut line: add one, the resume must drop it.

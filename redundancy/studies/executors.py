@@ -22,8 +22,14 @@ midway has submitted little more than it finished.
 
 from __future__ import annotations
 
+import ctypes
+import ctypes.util
 import multiprocessing
 import os
+import signal
+import sys
+import threading
+import time
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
@@ -38,12 +44,47 @@ JOBS_PER_WORKER = 4
 #: Seconds to wait for a Dask scheduler to answer.
 DASK_CONNECT_TIMEOUT = 10.0
 
+#: Seconds between two looks of a worker's watch thread at its parent.
+PARENT_POLL_SECONDS = 0.5
+
+_PR_SET_PDEATHSIG = 1  # from <linux/prctl.h>
+
 
 def local_cores() -> int:
     """The number of cores this process may run on (its CPU affinity where the OS tells it)."""
     if hasattr(os, "sched_getaffinity"):
         return len(os.sched_getaffinity(0))
     return os.cpu_count() or 1  # pragma: no cover - platforms without sched_getaffinity
+
+
+def end_with_parent(parent_pid: int, kernel_signal: bool = True) -> None:
+    """Make this worker process end when the process ``parent_pid`` dies, however it dies.
+
+    The initializer of :class:`LocalExecutor`'s workers. On Linux the kernel
+    sends SIGKILL at the parent's death (``prctl(PR_SET_PDEATHSIG)``); on every
+    platform a daemon thread also checks every :data:`PARENT_POLL_SECONDS`
+    that the parent is still the one this process started under and exits
+    when it is not (a worker re-parented to init). A parent that died before
+    this ran is caught by the first check.
+
+    Args:
+        parent_pid: The pid of the process that started the pool.
+        kernel_signal: Ask the kernel too. Linux sends it when the *thread*
+            that started the worker ends, so it is asked only by pools
+            started from the main thread.
+    """
+    if kernel_signal and sys.platform.startswith("linux"):
+        libc = ctypes.CDLL(ctypes.util.find_library("c"), use_errno=True)
+        libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+    if os.getppid() != parent_pid:
+        os._exit(1)
+
+    def watch() -> None:
+        while os.getppid() == parent_pid:
+            time.sleep(PARENT_POLL_SECONDS)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="parent-watch", daemon=True).start()
 
 
 class Executor(ABC):
@@ -88,7 +129,8 @@ class LocalExecutor(Executor):
 
     Workers start fresh interpreters, so a script that runs a sweep on a pool
     needs the usual ``if __name__ == "__main__":`` guard around its top-level
-    code (the ``redundancy`` command needs nothing).
+    code (the ``redundancy`` command needs nothing). Workers end with this
+    process, even when it is killed with SIGKILL (:func:`end_with_parent`).
 
     Args:
         workers: Number of processes; None for all cores available
@@ -112,7 +154,10 @@ class LocalExecutor(Executor):
             return
         if self._pool is None:
             self._pool = ProcessPoolExecutor(
-                max_workers=self.workers, mp_context=multiprocessing.get_context("spawn")
+                max_workers=self.workers,
+                mp_context=multiprocessing.get_context("spawn"),
+                initializer=end_with_parent,
+                initargs=(os.getpid(), threading.current_thread() is threading.main_thread()),
             )
         pending = set()
         iterator = iter(items)
