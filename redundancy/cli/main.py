@@ -40,8 +40,20 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+#: Exit status after Ctrl-C (128 + SIGINT, the shells' convention).
+EXIT_INTERRUPTED = 130
+
+#: What an interrupted command says when it does not say more.
+INTERRUPTED_DEFAULT = "stopped before it finished, its output is incomplete; run it again"
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Run the command line; returns the exit status (0 success, 2 usage or input error)."""
+    """Run the command line; returns the exit status.
+
+    0 on success, 2 on a usage or input error, 130 after Ctrl-C: then one
+    line, no traceback; a command says what it saved and how to resume by
+    raising ``KeyboardInterrupt(line)`` (``sweep`` does).
+    """
     parser = build_parser()
     args = parser.parse_args(argv)
     if args.command is None:
@@ -52,6 +64,10 @@ def main(argv: list[str] | None = None) -> int:
     except RedundancyError as err:
         print(f"redundancy {args.command}: error: {err}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt as err:
+        said = err.args[0] if err.args and isinstance(err.args[0], str) else INTERRUPTED_DEFAULT
+        print(f"redundancy {args.command}: interrupted: {said}", file=sys.stderr)
+        return EXIT_INTERRUPTED
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from pathlib import Path
 
 import numpy as np
 
@@ -30,7 +31,7 @@ from ..model.robot import Robot, warn
 from ..simulation.metrics import WHIP_THRESHOLD
 from ..simulation.trajectories import TIMINGS, position_rows
 from ..studies.executors import make_executor
-from ..studies.sweep import ENDS_MOVING_QD2, RobotSpec, SweepSettings, run_sweep
+from ..studies.sweep import ENDS_MOVING_QD2, TABLE_NAME, RobotSpec, SweepSettings, run_sweep
 from ..studies.sweep_grid import (
     DEFAULT_LAWS,
     SweepGrid,
@@ -219,23 +220,26 @@ def run(args: argparse.Namespace) -> int:
         ends_moving=args.ends_moving,
     )
     grid.check(robot)
-    with make_executor(args.workers, args.scheduler) as executor:
-        print(
-            f"sweep: {len(grid.jobs())} runs into {args.out} on the {executor.describe()}",
-            file=sys.stderr,
-        )
-        result = run_sweep(
-            spec,
-            grid,
-            args.out,
-            settings,
-            executor=executor,
-            resume=args.resume,
-            progress=not args.no_progress,
-            figure=not args.no_figure,
-            parquet=args.parquet,
-        )
-        where = executor.describe()
+    total = len(grid.jobs())
+    try:
+        with make_executor(args.workers, args.scheduler) as executor:
+            print(
+                f"sweep: {total} runs into {args.out} on the {executor.describe()}", file=sys.stderr
+            )
+            result = run_sweep(
+                spec,
+                grid,
+                args.out,
+                settings,
+                executor=executor,
+                resume=args.resume,
+                progress=not args.no_progress,
+                figure=not args.no_figure,
+                parquet=args.parquet,
+            )
+            where = executor.describe()
+    except KeyboardInterrupt:
+        raise KeyboardInterrupt(interrupted_line(Path(args.out), total)) from None
     if args.json:
         print(
             json.dumps(
@@ -256,6 +260,19 @@ def run(args: argparse.Namespace) -> int:
     else:
         print(format_summary(result))
     return 0
+
+
+def interrupted_line(out: Path, total: int) -> str:
+    """What a stopped sweep saved and how to resume it (one line)."""
+    table = out / TABLE_NAME
+    try:
+        saved = max(0, table.read_bytes().count(b"\n") - 1)
+    except OSError:
+        saved = 0
+    return (
+        f"{saved} of {total} runs saved in {table}; run the same command again to resume "
+        "(the saved runs are kept)"
+    )
 
 
 def format_summary(result) -> str:

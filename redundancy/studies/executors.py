@@ -87,6 +87,17 @@ def end_with_parent(parent_pid: int, kernel_signal: bool = True) -> None:
     threading.Thread(target=watch, name="parent-watch", daemon=True).start()
 
 
+def _start_worker(parent_pid: int, kernel_signal: bool) -> None:
+    """Initializer of a local worker: end with the parent; leave Ctrl-C to the parent.
+
+    A Ctrl-C in a terminal reaches every process of the group; the parent
+    stops the sweep and says what was saved, the workers ignore it (no
+    traceback per worker) and end with the pool.
+    """
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    end_with_parent(parent_pid, kernel_signal)
+
+
 class Executor(ABC):
     """Runs ``fn(item)`` for many items, yielding results as they finish.
 
@@ -156,7 +167,7 @@ class LocalExecutor(Executor):
             self._pool = ProcessPoolExecutor(
                 max_workers=self.workers,
                 mp_context=multiprocessing.get_context("spawn"),
-                initializer=end_with_parent,
+                initializer=_start_worker,
                 initargs=(os.getpid(), threading.current_thread() is threading.main_thread()),
             )
         pending = set()

@@ -1,0 +1,110 @@
+"""The command line under stress: Ctrl-C, two sweeps into one folder, bad output paths, bounds."""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+#: 3 postures x 8 directions x 2 lengths x 2 laws = 96 runs: several seconds.
+SWEEP_ARGS = [
+    "sweep",
+    "--grid",
+    "2=50,90,130",
+    "--grid",
+    "3=60",
+    "--deg",
+    "--directions",
+    "8",
+    "--lengths",
+    "0.2,0.3",
+    "--laws",
+    "torque_min,balanced_velocity",
+    "--no-figure",
+    "--no-progress",
+]
+
+
+def start(argv: list[str], stderr: Path) -> subprocess.Popen:
+    """``redundancy ARGV`` as a real process in its own group (a terminal's foreground job)."""
+    with open(stderr, "wb") as err:
+        return subprocess.Popen(
+            [sys.executable, "-m", "redundancy", *argv],
+            stdout=subprocess.DEVNULL,
+            stderr=err,
+            start_new_session=True,
+            env=dict(os.environ, PYTHONPATH=str(ROOT)),
+        )
+
+
+def wait_for(condition, process: subprocess.Popen, timeout: float = 120.0) -> None:
+    deadline = time.monotonic() + timeout
+    while not condition() and process.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert process.poll() is None, "the command ended before the test could act on it"
+    assert condition(), "the command did not get there in time"
+
+
+def table_rows(path: Path) -> int:
+    try:
+        return max(0, path.read_bytes().count(b"\n") - 1)
+    except FileNotFoundError:
+        return 0
+
+
+@contextlib.contextmanager
+def reaped(process: subprocess.Popen):
+    """Kill the process group on the way out, whatever the test found."""
+    try:
+        yield process
+    finally:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(process.pid, signal.SIGKILL)
+        process.wait()
+
+
+# --- Ctrl-C -------------------------------------------------------------------------------
+
+
+def test_ctrl_c_during_a_sweep_says_what_was_saved_and_exits_130(tmp_path):
+    out, err = tmp_path / "s", tmp_path / "err.txt"
+    with reaped(start([*SWEEP_ARGS, "--out", str(out), "--workers", "2"], err)) as process:
+        wait_for(lambda: table_rows(out / "sweep.csv") >= 3, process)
+        os.killpg(process.pid, signal.SIGINT)  # what Ctrl-C in a terminal does: the whole group
+        assert process.wait(timeout=60) == 130
+    text = err.read_text()
+    assert "Traceback" not in text
+    lines = text.splitlines()
+    assert lines[0] == f"sweep: 96 runs into {out} on the local executor, 2 worker(s)"
+    saved = table_rows(out / "sweep.csv")
+    assert lines[1:] == [
+        f"redundancy sweep: interrupted: {saved} of 96 runs saved in {out / 'sweep.csv'}; run "
+        "the same command again to resume (the saved runs are kept)"
+    ]
+    assert 3 <= saved < 96
+
+
+def cpu_seconds(pid: int) -> float:
+    """User plus system CPU time a process has used [s] (from /proc/PID/stat)."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rpartition(")")[2].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def test_ctrl_c_during_compare_prints_one_line_and_exits_130(tmp_path):
+    err = tmp_path / "err.txt"
+    argv = ["compare", "--hold", "20", "--out", str(tmp_path / "c"), "--no-figures"]
+    with reaped(start([*argv, "--no-progress"], err)) as process:
+        # Start-up takes about 2 s of CPU; the 56 runs of 20 s each take a minute.
+        wait_for(lambda: cpu_seconds(process.pid) > 6, process)
+        os.killpg(process.pid, signal.SIGINT)
+        assert process.wait(timeout=60) == 130
+    assert err.read_text() == (
+        "redundancy compare: interrupted: stopped before it finished, its output is "
+        "incomplete; run it again\n"
+    )
