@@ -10,6 +10,7 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -19,6 +20,8 @@ from conftest import assert_close
 
 from redundancy.cli.main import main
 from redundancy.exceptions import InvalidInput, MissingDependency
+from redundancy.model.planar_arm import planar_arm_urdf
+from redundancy.model.robot import load_robot
 from redundancy.simulation.metrics import WHIP_THRESHOLD
 from redundancy.studies.executors import DaskExecutor, LocalExecutor, make_executor
 from redundancy.studies.suites import PAPER_SUITE
@@ -211,6 +214,53 @@ def test_grid_rejects_duplicates_and_a_parameter_no_law_takes(paper_arm):
     )
     with pytest.raises(InvalidInput, match="a constant alpha must lie in \\[0, 1\\]; got 2.0"):
         grid.check(paper_arm)
+
+
+# --- the robot a worker loads ------------------------------------------------------------
+
+TRIANGLE_STL = """solid t
+facet normal 0 0 1
+outer loop
+vertex 0 0 0
+vertex 0.1 0 0
+vertex 0 0.1 0
+endloop
+endfacet
+endsolid t
+"""
+
+
+def mesh_files(robot) -> list[Path]:
+    return [
+        Path(g.meshPath).resolve()
+        for g in robot.visual_model.geometryObjects
+        if g.meshPath.endswith(".stl")
+    ]
+
+
+def test_a_worker_loads_a_urdf_with_the_meshes_load_robot_finds(tmp_path):
+    # package://arm_pkg/... resolves against the folder holding arm_pkg: three levels up.
+    mesh = tmp_path / "arm_pkg" / "meshes" / "link.stl"
+    mesh.parent.mkdir(parents=True)
+    mesh.write_text(TRIANGLE_STL)
+    urdf = tmp_path / "arm_pkg" / "urdf" / "variants" / "arm.urdf"
+    urdf.parent.mkdir(parents=True)
+    mesh_tag = '<mesh filename="package://arm_pkg/meshes/link.stl"/>'
+    beam = '<visual name="link1_beam">'
+    visual = f'<visual name="link1_mesh"><geometry>{mesh_tag}</geometry></visual>{beam}'
+    text = planar_arm_urdf([0.5, 0.4, 0.3], [1.0, 1.0, 1.0])
+    assert beam in text
+    urdf.write_text(text.replace(beam, visual, 1))
+    direct = load_robot(urdf=urdf)
+    spec = RobotSpec.from_options(urdf=urdf)
+    in_worker = []  # another thread has its own cache: it loads from the spec, as a worker does
+    thread = threading.Thread(target=lambda: in_worker.append(spec.load()))
+    thread.start()
+    thread.join()
+    assert in_worker[0] is not direct
+    assert mesh_files(in_worker[0]) == mesh_files(direct) == [mesh.resolve()]
+    assert in_worker[0].notes == direct.notes
+    assert spec.identity()["urdf_sha256"] == hashlib.sha256(direct.urdf_xml.encode()).hexdigest()
 
 
 # --- rows --------------------------------------------------------------------------------

@@ -10,8 +10,9 @@ runs one path (bang-bang timing at 1 m/s^2, resolved acceleration control,
 The grid and its jobs (:class:`SweepGrid`, :class:`Job`, each job with a
 stable key so a resumed sweep runs only what is missing) are in
 :mod:`redundancy.studies.sweep_grid`; the table (:class:`SweepTable`, its columns,
-:func:`read_table`, :func:`write_parquet`) is in :mod:`redundancy.studies.sweep_table`.
-Both are re-exported here; this module runs the jobs.
+:func:`read_table`, :func:`write_parquet`) is in :mod:`redundancy.studies.sweep_table`;
+how workers load the robot (:class:`RobotSpec`, through ``load_robot`` only) is in
+:mod:`redundancy.studies.sweep_robot`. All are re-exported here; this module runs the jobs.
 
 Each row (:func:`run_job`) has a ``status``:
 
@@ -52,12 +53,10 @@ Parquet copy (needs ``pyarrow``). One sweep at a time may write a folder.
 
 from __future__ import annotations
 
-import hashlib
 import json
 import os
 import sys
-import threading
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable
 from dataclasses import asdict, dataclass, field
 from functools import partial
 from pathlib import Path
@@ -65,8 +64,8 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from ..exceptions import InvalidInput, RedundancyError, RobotLoadError, Unreachable
-from ..model.robot import Robot, load_robot
+from ..exceptions import InvalidInput, RedundancyError, Unreachable
+from ..model.robot import Robot
 from ..simulation.control import ResolvedAcceleration
 from ..simulation.integrators import INTEGRATORS
 from ..simulation.metrics import WHIP_THRESHOLD
@@ -83,6 +82,7 @@ from .sweep_grid import (
     random_postures,
     task_directions,
 )
+from .sweep_robot import RobotSpec
 from .sweep_table import (
     METRIC_COLUMNS,
     STATUSES,
@@ -108,95 +108,6 @@ FORMAT_VERSION = 1
 _AXIS_NAMES = "xyz"
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-
-
-@dataclass(frozen=True)
-class RobotSpec:
-    """How a worker loads the robot: the arguments of :func:`redundancy.model.robot.load_robot`.
-
-    Workers receive this small picklable record, never Pinocchio objects, and
-    load the robot once per process and thread (:meth:`load`). A URDF is
-    carried as its text so that workers on other machines need no file.
-
-    Attributes:
-        robot: A built-in or example-robot-data name, or None.
-        urdf_xml: URDF text, or None.
-        frame: End-effector frame, or None for the loader's default.
-        task: ``planar``, ``position`` or ``pose``, or None for the default.
-        gravity: Keep the model's gravity.
-        package_dirs: Folders resolving ``package://`` meshes (meshes are not
-            needed for the dynamics; a worker that lacks them loads without).
-    """
-
-    robot: str | None = None
-    urdf_xml: str | None = None
-    frame: str | None = None
-    task: str | None = None
-    gravity: bool = True
-    package_dirs: tuple[str, ...] = ()
-
-    @classmethod
-    def from_options(
-        cls,
-        robot: str | None = None,
-        urdf: str | Path | None = None,
-        frame: str | None = None,
-        task: str | None = None,
-        gravity: bool = True,
-        package_dirs: Sequence[str] = (),
-    ) -> RobotSpec:
-        """The spec of ``load_robot``'s options; a URDF path is read here.
-
-        Raises:
-            RobotLoadError: If the URDF file does not exist.
-        """
-        dirs = list(package_dirs)
-        xml = None
-        if urdf is not None:
-            text = str(urdf)
-            if not isinstance(urdf, Path) and text.lstrip().startswith("<"):
-                xml = text
-            else:
-                path = Path(urdf)
-                if not path.is_file():
-                    raise RobotLoadError(
-                        f"URDF file not found: {path} (working directory {Path.cwd()})"
-                    )
-                xml = path.read_text()
-                dirs.append(str(path.resolve().parent))
-        return cls(robot, xml, frame, task, bool(gravity), tuple(dirs))
-
-    def load(self) -> Robot:
-        """The robot, loaded once per process and thread (a Robot's data is not thread-safe)."""
-        cache = getattr(_WORKER_CACHE, "robots", None)
-        if cache is None:
-            cache = _WORKER_CACHE.robots = {}
-        if self not in cache:
-            cache[self] = load_robot(
-                self.robot,
-                urdf=self.urdf_xml,
-                frame=self.frame,
-                task=self.task,
-                gravity=self.gravity,
-                package_dirs=list(self.package_dirs),
-            )
-        return cache[self]
-
-    def identity(self) -> dict:
-        """What identifies the robot in the manifest (the URDF by its SHA-256)."""
-        digest = None
-        if self.urdf_xml is not None:
-            digest = hashlib.sha256(self.urdf_xml.encode()).hexdigest()
-        return {
-            "robot": self.robot,
-            "urdf_sha256": digest,
-            "frame": self.frame,
-            "task": self.task,
-            "gravity": self.gravity,
-        }
-
-
-_WORKER_CACHE = threading.local()
 
 
 @dataclass(frozen=True)

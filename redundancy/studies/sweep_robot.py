@@ -1,0 +1,117 @@
+"""How a sweep's workers load the robot: a small picklable record of ``load_robot``'s options.
+
+Workers receive a :class:`RobotSpec`, never Pinocchio objects, and load the
+robot once per process and thread. The robot is read by
+:func:`redundancy.model.robot.load_robot` only, in the parent and in every
+worker alike: the parent's load fixes the URDF text and the folders that
+resolve its meshes, and the spec carries both, so a worker (on this machine
+or another) needs no file and resolves the same meshes.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import threading
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..model.robot import Robot, load_robot
+
+_WORKER_CACHE = threading.local()
+
+
+@dataclass(frozen=True)
+class RobotSpec:
+    """The arguments of :func:`redundancy.model.robot.load_robot` a worker calls it with.
+
+    Build it with :meth:`from_options` (which loads the robot once, here)
+    rather than by hand when the robot is a URDF file.
+
+    Attributes:
+        robot: A built-in or example-robot-data name, or None.
+        urdf_xml: URDF text, or None.
+        frame: End-effector frame, or None for the loader's default.
+        task: ``planar``, ``position`` or ``pose``, or None for the default.
+        gravity: Keep the model's gravity.
+        package_dirs: Folders resolving ``package://`` meshes (meshes are not
+            needed for the dynamics; a worker that lacks them loads without).
+    """
+
+    robot: str | None = None
+    urdf_xml: str | None = None
+    frame: str | None = None
+    task: str | None = None
+    gravity: bool = True
+    package_dirs: tuple[str, ...] = ()
+
+    @classmethod
+    def from_options(
+        cls,
+        robot: str | None = None,
+        urdf: str | Path | None = None,
+        frame: str | None = None,
+        task: str | None = None,
+        gravity: bool = True,
+        package_dirs: Sequence[str] = (),
+    ) -> RobotSpec:
+        """Load the robot with ``load_robot``'s options and keep what a worker needs.
+
+        A URDF file is read by ``load_robot``; the spec keeps the text it
+        loaded and every folder it searched for meshes (the file's folder and
+        those above it, as ``load_robot`` chooses them). The loaded robot is
+        cached, so :meth:`load` in this thread costs nothing.
+
+        Raises:
+            RobotLoadError, UnknownRobot, FrameNotFound, InvalidInput: As ``load_robot``.
+        """
+        loaded = load_robot(
+            robot,
+            urdf=urdf,
+            frame=frame,
+            task=task,
+            gravity=gravity,
+            package_dirs=list(package_dirs),
+        )
+        if urdf is None:
+            spec = cls(robot, None, frame, task, bool(gravity), tuple(package_dirs))
+        else:
+            spec = cls(
+                None, loaded.urdf_xml, frame, task, bool(gravity), tuple(loaded.package_dirs)
+            )
+        _cache()[spec] = loaded
+        return spec
+
+    def load(self) -> Robot:
+        """The robot, loaded once per process and thread (a Robot's data is not thread-safe)."""
+        cache = _cache()
+        if self not in cache:
+            cache[self] = load_robot(
+                self.robot,
+                urdf=self.urdf_xml,
+                frame=self.frame,
+                task=self.task,
+                gravity=self.gravity,
+                package_dirs=list(self.package_dirs),
+            )
+        return cache[self]
+
+    def identity(self) -> dict:
+        """What identifies the robot in the manifest (the URDF by its SHA-256)."""
+        digest = None
+        if self.urdf_xml is not None:
+            digest = hashlib.sha256(self.urdf_xml.encode()).hexdigest()
+        return {
+            "robot": self.robot,
+            "urdf_sha256": digest,
+            "frame": self.frame,
+            "task": self.task,
+            "gravity": self.gravity,
+        }
+
+
+def _cache() -> dict:
+    cache = getattr(_WORKER_CACHE, "robots", None)
+    if cache is None:
+        cache = _WORKER_CACHE.robots = {}
+    return cache
