@@ -10,6 +10,9 @@ import sys
 import time
 from pathlib import Path
 
+from redundancy.cli.main import main
+from redundancy.studies.sweep import read_table
+
 ROOT = Path(__file__).resolve().parents[1]
 
 #: 3 postures x 8 directions x 2 lengths x 2 laws = 96 runs: several seconds.
@@ -108,3 +111,39 @@ def test_ctrl_c_during_compare_prints_one_line_and_exits_130(tmp_path):
         "redundancy compare: interrupted: stopped before it finished, its output is "
         "incomplete; run it again\n"
     )
+
+
+# --- one sweep per folder -----------------------------------------------------------------
+
+
+def test_a_second_sweep_into_the_same_folder_exits_2_naming_the_first(tmp_path):
+    out, err = tmp_path / "s", tmp_path / "err.txt"
+    with reaped(start([*SWEEP_ARGS, "--out", str(out), "--workers", "1"], err)) as first:
+        wait_for(lambda: table_rows(out / "sweep.csv") >= 1, first)
+        assert (out / "sweep.lock").read_text() == f"{first.pid}\n"
+        second = subprocess.run(
+            [sys.executable, "-m", "redundancy", *SWEEP_ARGS, "--out", str(out), "--workers", "1"],
+            capture_output=True,
+            text=True,
+            timeout=120,
+            env=dict(os.environ, PYTHONPATH=str(ROOT)),
+        )
+        assert first.poll() is None, "the first sweep ended before the second was refused"
+    assert second.returncode == 2
+    assert second.stderr.splitlines()[-1] == (
+        f"redundancy sweep: error: {out} is being written by another sweep (process "
+        f"{first.pid}, lock file {out / 'sweep.lock'}); wait for it to end, stop it, or use "
+        "another --out folder"
+    )
+
+
+def test_a_stale_lock_of_a_dead_sweep_is_taken_over(tmp_path, capsys):
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()
+    out = tmp_path / "s"
+    out.mkdir()
+    (out / "sweep.lock").write_text(f"{dead.pid}\n")  # what a SIGKILLed sweep leaves
+    argv = ["sweep", "--q0=0.3,1.2,0.8", "--directions", "2", "--lengths", "0.2"]
+    assert main([*argv, "--laws", "torque_min", "--out", str(out), "--workers", "1"]) == 0
+    assert len(read_table(out / "sweep.csv")) == 2
+    assert not (out / "sweep.lock").exists()  # given back at the end

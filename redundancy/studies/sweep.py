@@ -48,7 +48,8 @@ job is done the table is rewritten in grid order, so a local and a
 distributed run of the same study write the same rows in the same order (bit
 for bit when every worker runs the same code on the same kind of machine);
 then the stability map (:mod:`redundancy.studies.stability_map`) and, on request, a
-Parquet copy (needs ``pyarrow``). One sweep at a time may write a folder.
+Parquet copy (needs ``pyarrow``). One sweep at a time may write a folder: it
+holds ``sweep.lock`` (:mod:`redundancy.studies.sweep_lock`) while it runs.
 """
 
 from __future__ import annotations
@@ -82,6 +83,7 @@ from .sweep_grid import (
     random_postures,
     task_directions,
 )
+from .sweep_lock import SweepLock
 from .sweep_robot import RobotSpec
 from .sweep_table import (
     METRIC_COLUMNS,
@@ -391,6 +393,7 @@ def run_sweep(
     Raises:
         InvalidInput: On a grid that does not fit the robot, or a folder that
             holds another sweep (with ``resume``).
+        SweepLocked: If another live process is writing a sweep into ``out_dir``.
         MissingDependency: With ``parquet`` but no ``pyarrow``.
     """
     settings = settings or SweepSettings()
@@ -400,6 +403,13 @@ def run_sweep(
     grid.check(robot)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    with SweepLock(out):  # one sweep per folder: a second one stops here, naming the first
+        return _sweep_locked(
+            spec, grid, robot, out, settings, executor, resume, progress, figure, parquet
+        )
+
+
+def _sweep_locked(spec, grid, robot, out, settings, executor, resume, progress, figure, parquet):
     columns = table_columns(robot.nv, position_axis_names(robot))
     manifest = _manifest(spec, grid, settings, columns)
     paths = {name: out / name for name in (TABLE_NAME, MANIFEST_NAME, PARQUET_NAME, FIGURE_NAME)}
