@@ -354,17 +354,56 @@ def test_summary_fractions_are_over_reachable_runs():
         {**base, "status": "ok", "whip": False, "ends_moving": True},
         {**base, "status": "diverged", "whip": True, "ends_moving": True},
         {**base, "status": "unreachable", "whip": None, "ends_moving": None},
+        {**base, "status": "failed", "whip": None, "ends_moving": None},
     ]
     (entry,) = summarize(rows)
     assert entry == {
         **base,
-        "rows": 4,
+        "rows": 5,
         "ok": 2,
         "diverged": 1,
         "unreachable": 1,
+        "failed": 1,
         "whip_fraction": 2 / 3,
         "ends_moving_fraction": 1.0,
     }
+
+
+def test_a_singular_start_is_a_failed_row_and_the_sweep_finishes_and_resumes(tmp_path, capsys):
+    # q2 = 180 deg folds the arm: J is singular at the start of every line.
+    argv = ["sweep", "--out", str(tmp_path), "--q0=0,180,0", "--deg", "--directions", "4"]
+    argv += ["--lengths", "0.3", "--workers", "1", "--no-figure", "--json"]
+    assert main(argv) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert (report["rows"], report["new"]) == (12, 12)
+    assert [entry["failed"] for entry in report["summary"]] == [4, 4, 4]
+    rows = read_table(tmp_path / "sweep.csv")
+    assert {row["status"] for row in rows} == {"failed"}
+    assert {row["reason"] for row in rows} == {
+        "could not start: singular Jacobian (6.4e-17 < 0.001)"
+    }
+    assert all(row[name] is None for row in rows for name in METRIC_COLUMNS)
+    assert main(argv) == 0  # resumed: kept, not run again
+    again = json.loads(capsys.readouterr().out)
+    assert (again["new"], again["resumed"], again["dropped"]) == (0, 12, 0)
+
+
+def test_a_run_that_raises_is_a_failed_row_naming_the_error(monkeypatch):
+    # Fault injection: the run's own code raising what no law was written to raise.
+    import redundancy.studies.sweep as sweep_module
+
+    def broken(*args, **kwargs):
+        raise ValueError("could not broadcast input array from shape (0,) into shape (0,2)")
+
+    monkeypatch.setattr(sweep_module, "least_qd2", broken)
+    job = small_grid().jobs()[0]
+    row = run_job(RobotSpec(), SweepSettings(), job)
+    assert row["status"] == "failed"
+    assert row["reason"] == (
+        "ValueError: could not broadcast input array from shape (0,) into shape (0,2)"
+    )
+    assert (row["key"], row["law"], row["length"]) == (job.key, job.law, job.length)
+    assert row["q0_2"] == job.q0[1]
 
 
 # --- executors ---------------------------------------------------------------------------

@@ -298,10 +298,16 @@ def format_summary(result) -> str:
             if not entry["param"]
             else f"{entry['law']} {entry['param']}={entry['value']:g}"
         )
-        reachable = entry["rows"] - entry["unreachable"]
+        reachable = entry["rows"] - entry["unreachable"] - entry["failed"]
         lines.append(
             f"{name:34s} {entry['rows']:6d} {reachable:9d} {entry['diverged']:8d} "
             f"{_percent(entry['whip_fraction']):>7s} {_percent(entry['ends_moving_fraction']):>11s}"
+        )
+    failed = sum(entry["failed"] for entry in result.summary)
+    if failed:
+        lines.append(
+            f"{failed} run(s) failed to start or raised an error: status 'failed' in the table, "
+            "the reason beside it (kept on resume)"
         )
     return "\n".join(lines)
 

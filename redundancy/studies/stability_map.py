@@ -3,8 +3,9 @@
 One column of panels per law (per law and parameter value when one was
 swept), two rows: the fraction of runs from each start posture that whip,
 and the fraction that end moving (:mod:`redundancy.studies.sweep` defines both),
-over the reachable runs from that posture (all directions and lengths).
-Postures whose every line was unreachable are grey.
+over the simulated runs from that posture (all directions and lengths; not
+the unreachable lines, nor the runs that failed to start).
+Postures with no simulated run are grey.
 
 The map's plane:
 
@@ -25,6 +26,8 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
+
+from .sweep_table import SIMULATED
 
 #: Largest number of cells per axis that get their percentage written in.
 LABEL_CELLS = 12
@@ -49,7 +52,7 @@ def posture_fractions(rows: Sequence[dict], quantity: str) -> dict[int, tuple[fl
     counts: dict[int, list[int]] = {}
     for row in rows:
         entry = counts.setdefault(row["posture"], [0, 0])
-        if row["status"] != "unreachable":
+        if row["status"] in SIMULATED:
             entry[0] += bool(row[quantity])
             entry[1] += 1
     return {
@@ -125,8 +128,8 @@ def plot_stability_map(
         bar = figure.colorbar(image, ax=panels, shrink=0.8, pad=0.02)
         labelled = mode == "grid" and max(_grid_shape(postures, axes)) <= LABEL_CELLS
         bar.set_label("fraction of reachable runs" + (" (numbers: percent)" if labelled else ""))
-    reachable = sum(row["status"] != "unreachable" for row in rows)
-    subtitle = f"{reachable} of {len(rows)} runs reachable; grey: no reachable line"
+    reachable = sum(row["status"] in SIMULATED for row in rows)
+    subtitle = f"{reachable} of {len(rows)} runs simulated; grey: no simulated run"
     figure.suptitle(f"{title}\n{subtitle}" if title else subtitle, fontsize=11)
     figure.savefig(path, dpi=110)
     return path

@@ -19,6 +19,9 @@ Each row (:func:`run_job`) has a ``status``:
 - ``ok``: the run reached the end of motion.
 - ``diverged``: it stopped early (non-finite state, a joint faster than
   100 rad/s, a singular Jacobian, a law that failed); ``reason`` says why.
+- ``failed``: the run could not start (e.g. a singular Jacobian at the start
+  posture) or raised an error; ``reason`` says which; no metrics. One run's
+  failure never ends a sweep, and a resumed sweep keeps the row.
 - ``unreachable``: the line leaves the workspace
   (:func:`redundancy.simulation.trajectories.check_reachable`); kept as a row, with no
   metrics, so the table is the whole grid whatever runs it.
@@ -65,7 +68,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from ..exceptions import InvalidInput, RedundancyError, Unreachable
+from ..exceptions import InvalidInput, RedundancyError, RobotLoadError, Unreachable
 from ..model.robot import Robot
 from ..simulation.control import ResolvedAcceleration
 from ..simulation.integrators import INTEGRATORS
@@ -87,6 +90,7 @@ from .sweep_lock import SweepLock
 from .sweep_robot import RobotSpec
 from .sweep_table import (
     METRIC_COLUMNS,
+    SIMULATED,
     STATUSES,
     SweepTable,
     _require_pyarrow,
@@ -181,6 +185,8 @@ def least_qd2(robot: Robot, line: StraightLine, t: np.ndarray, q: np.ndarray) ->
         t: Sample times [s], shape (K,).
         q: Joint positions at those times [rad], shape (K, n).
     """
+    if len(t) == 0:  # a run that stopped before its first sample needs no joint speed
+        return 0.0
     model, data = robot.model, robot.model.createData()
     p = len(line.start)
     velocities = np.zeros((len(t), robot.task_dim))
@@ -201,6 +207,11 @@ def least_qd2(robot: Robot, line: StraightLine, t: np.ndarray, q: np.ndarray) ->
 def run_job(spec: RobotSpec, settings: SweepSettings, job: Job) -> dict:
     """Run one job and return its table row (the worker function of a sweep).
 
+    A run that raises anything but the user's own bad input (``InvalidInput``,
+    ``RobotLoadError``: those stop the sweep) is a ``failed`` row whose
+    ``reason`` names the error: one run never ends the sweep, and a resumed
+    sweep keeps the row rather than failing on it again.
+
     Args:
         spec: How to load the robot (cached per worker).
         settings: Simulation settings.
@@ -209,6 +220,35 @@ def run_job(spec: RobotSpec, settings: SweepSettings, job: Job) -> dict:
     Returns:
         The row: a dict over :func:`table_columns` (None for empty cells).
     """
+    try:
+        return _run_job(spec, settings, job)
+    except (InvalidInput, RobotLoadError, MemoryError):
+        raise
+    except Exception as err:  # noqa: BLE001 - one run's failure is its row, not the sweep's end
+        return failed_row(spec.load(), job, f"{type(err).__name__}: {err}")
+
+
+def failed_row(robot: Robot, job: Job, reason: str) -> dict:
+    """The row of a job that failed before it had metrics: its parameters, ``failed``, why."""
+    axes = position_axis_names(robot)
+    row = dict.fromkeys(name for name, _ in table_columns(robot.nv, axes))
+    row.update(
+        key=job.key,
+        law=job.law,
+        param=job.param,
+        value=job.value,
+        posture=job.posture,
+        direction=job.direction,
+        length=float(job.length),
+        status="failed",
+        reason=reason,
+        **{f"q0_{i + 1}": float(v) for i, v in enumerate(job.q0)},
+        **{f"dir_{a}": float(v) for a, v in zip(axes, job.u, strict=True)},
+    )
+    return row
+
+
+def _run_job(spec: RobotSpec, settings: SweepSettings, job: Job) -> dict:
     robot = spec.load()
     axes = position_axis_names(robot)
     q0 = np.array(job.q0)
@@ -257,13 +297,15 @@ def run_job(spec: RobotSpec, settings: SweepSettings, job: Job) -> dict:
         row.update(status="diverged", whip=True, ends_moving=True, reason=str(err))
         return row
     metrics = result.metrics
+    if metrics.diverged and len(result.t) <= 1:  # stopped at its start: it never moved
+        return failed_row(robot, job, f"could not start: {result.reason}")
     least = least_qd2(robot, line, result.t, result.q)
-    ratio = metrics.max_qd2 / least if least > 0 else float("inf")
+    ratio = metrics.max_qd2 / least if least > 0 else None  # no reference: no ratio
     row.update(
         status="diverged" if metrics.diverged else "ok",
         whip=bool(metrics.diverged or metrics.max_qd2 >= settings.whip_threshold),
         ends_moving=bool(metrics.diverged or metrics.end_qd2 > settings.ends_moving),
-        qd2_ratio=float(ratio),
+        qd2_ratio=ratio,
         reason=result.reason,
         **{name: getattr(metrics, name) for name in METRIC_COLUMNS},
     )
@@ -300,15 +342,15 @@ class SweepResult:
 def summarize(rows: Iterable[dict]) -> list[dict]:
     """Per law variant: row counts by status, and the whip and ends-moving fractions.
 
-    The fractions are over the reachable runs (``ok`` and ``diverged``); None
-    if there are none.
+    The fractions are over the simulated runs (``ok`` and ``diverged``, not
+    ``unreachable`` or ``failed``); None if there are none.
     """
     groups: dict[tuple, list[dict]] = {}
     for row in rows:
         groups.setdefault((row["law"], row["param"], row["value"]), []).append(row)
     summary = []
     for (law, param, value), group in groups.items():
-        reachable = [r for r in group if r["status"] != "unreachable"]
+        reachable = [r for r in group if r["status"] in SIMULATED]
         count = len(reachable)
         summary.append(
             {
@@ -318,7 +360,8 @@ def summarize(rows: Iterable[dict]) -> list[dict]:
                 "rows": len(group),
                 "ok": sum(r["status"] == "ok" for r in group),
                 "diverged": sum(r["status"] == "diverged" for r in group),
-                "unreachable": len(group) - count,
+                "unreachable": sum(r["status"] == "unreachable" for r in group),
+                "failed": sum(r["status"] == "failed" for r in group),
                 "whip_fraction": sum(r["whip"] for r in reachable) / count if count else None,
                 "ends_moving_fraction": (
                     sum(r["ends_moving"] for r in reachable) / count if count else None

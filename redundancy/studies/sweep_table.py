@@ -24,7 +24,10 @@ from pathlib import Path
 from ..exceptions import InvalidInput, MissingDependency
 
 #: Statuses of a row.
-STATUSES = ("ok", "diverged", "unreachable")
+STATUSES = ("ok", "diverged", "unreachable", "failed")
+
+#: Statuses of the rows that were simulated and have metrics.
+SIMULATED = ("ok", "diverged")
 
 #: Metrics columns [see redundancy.simulation.metrics for units].
 METRIC_COLUMNS = ("max_qd2", "end_qd2", "int_tau2", "max_tau2", "max_err", "diverged_at")
