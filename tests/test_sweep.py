@@ -704,3 +704,42 @@ def test_stability_map_colours_whips_fine_runs_and_unreachable_postures(tmp_path
     assert colour_present(image, cmap(0.0)[:3])  # fine postures
     assert colour_present(image, cmap(0.5)[:3])  # ends moving on half the directions
     assert colour_present(image, matplotlib.colors.to_rgb(UNREACHABLE_COLOUR))
+
+
+# --- resumed rows are checked -----------------------------------------------------------
+
+
+@pytest.mark.parametrize("cell", ["nan", "-inf", "1e999", "-5"])
+def test_a_resumed_row_with_an_impossible_metric_is_dropped_and_run_again(tmp_path, capsys, cell):
+    argv = ["sweep", *SMALL_GRID, "--out", str(tmp_path), "--workers", "1", "--json"]
+    assert main(argv) == 0
+    capsys.readouterr()
+    table = tmp_path / "sweep.csv"
+    clean = read_table(table)
+    lines = table.read_text().splitlines()
+    header = lines[0].split(",")
+    cells = lines[1].split(",")
+    cells[header.index("max_qd2")] = cell  # a hand edit, or a damaged disk
+    lines[1] = ",".join(cells)
+    table.write_text("\n".join(lines) + "\n")
+    assert main(argv) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert (report["dropped"], report["new"], report["resumed"]) == (1, 1, 7)
+    assert read_table(table) == clean  # the run again gives the row its real value back
+    assert report["summary"] == summarize(clean)
+
+
+def test_a_resumed_row_whose_flags_contradict_its_metrics_is_dropped(tmp_path, capsys):
+    argv = ["sweep", *SMALL_GRID, "--out", str(tmp_path), "--workers", "1", "--json"]
+    assert main(argv) == 0
+    capsys.readouterr()
+    table = tmp_path / "sweep.csv"
+    rows = read_table(table)
+    edited = [dict(row) for row in rows]
+    edited[0]["whip"] = not edited[0]["whip"]
+    edited[1]["length"] = 0.5  # not its job's length
+    SweepTable(table, table_columns(3, "xy")).write_all(edited)
+    assert main(argv) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert (report["dropped"], report["new"]) == (2, 2)
+    assert read_table(table) == rows

@@ -280,7 +280,11 @@ def format_summary(result) -> str:
     lines = [
         f"table: {result.table} ({len(result.rows)} rows: {result.new} run now, "
         f"{result.resumed} resumed"
-        + (f", {result.dropped} cut line(s) dropped" if result.dropped else "")
+        + (
+            f", {result.dropped} cut or invalid row(s) dropped and run again"
+            if result.dropped
+            else ""
+        )
         + ")",
         f"manifest: {result.manifest}",
     ]

@@ -76,6 +76,7 @@ from ..simulation.metrics import WHIP_THRESHOLD
 from ..simulation.simulate import simulate
 from ..simulation.trajectories import TIMINGS, StraightLine, check_reachable, position_rows
 from .executors import Executor, LocalExecutor
+from .sweep_check import row_problem
 from .sweep_grid import (
     DEFAULT_LAWS,
     Job,
@@ -324,7 +325,8 @@ class SweepResult:
         rows: Every row, in grid order.
         new: Rows run by this call.
         resumed: Rows found in the table and not run again.
-        dropped: Lines dropped from the table (cut or malformed).
+        dropped: Lines dropped from the table and run again (cut, malformed, or
+            failing :func:`redundancy.studies.sweep_check.row_problem`).
         summary: Per law variant (:func:`summarize`).
     """
 
@@ -466,10 +468,17 @@ def _sweep_locked(spec, grid, robot, out, settings, executor, resume, progress, 
     table = SweepTable(paths[TABLE_NAME], columns)
     done, dropped = table.load()
     jobs = grid.jobs()
-    keys = {job.key for job in jobs}
-    stray = [key for key in done if key not in keys]
+    by_key = {job.key: job for job in jobs}
+    thresholds = settings.whip_threshold, settings.ends_moving
+    stray = [  # not this grid's, or not what a run writes (edited, damaged): run it again
+        key
+        for key, row in done.items()
+        if key not in by_key or row_problem(row, by_key[key], *thresholds)
+    ]
     for key in stray:
         del done[key]
+    if stray:
+        table.write_all(done.values())
     dropped += len(stray)
     resumed = len(done)
     todo = [job for job in jobs if job.key not in done]
