@@ -10,6 +10,8 @@ import sys
 import time
 from pathlib import Path
 
+import pytest
+
 from redundancy.cli.main import main
 from redundancy.studies.sweep import read_table
 
@@ -147,3 +149,75 @@ def test_a_stale_lock_of_a_dead_sweep_is_taken_over(tmp_path, capsys):
     assert main([*argv, "--laws", "torque_min", "--out", str(out), "--workers", "1"]) == 0
     assert len(read_table(out / "sweep.csv")) == 2
     assert not (out / "sweep.lock").exists()  # given back at the end
+
+
+# --- output paths, checked before any work -------------------------------------------------
+
+
+@pytest.fixture
+def no_simulation(monkeypatch):
+    """Make every command's first simulating call fail the test: the error must come first."""
+
+    def simulated(*args, **kwargs):
+        raise AssertionError("a simulation ran before the output path was checked")
+
+    import redundancy.cli.compare
+    import redundancy.cli.sweep
+    import redundancy.cli.view
+
+    monkeypatch.setattr(redundancy.cli.compare, "study_from_args", simulated)
+    monkeypatch.setattr(redundancy.cli.view, "study_from_args", simulated)
+    monkeypatch.setattr(redundancy.cli.sweep, "run_sweep", simulated)
+
+
+def error_of(capsys, argv: list[str]) -> str:
+    assert main(argv) == 2
+    captured = capsys.readouterr()
+    assert "Traceback" not in captured.err
+    return captured.err.strip()
+
+
+def test_compare_refuses_an_output_path_that_is_a_file(tmp_path, capsys, no_simulation):
+    file = tmp_path / "report.txt"
+    file.write_text("not a folder")
+    assert error_of(capsys, ["compare", "--out", str(file)]) == (
+        f"redundancy compare: error: --out {file}: exists and is not a folder; give a folder"
+    )
+    under = file / "sub"
+    assert error_of(capsys, ["compare", "--out", str(under)]) == (
+        f"redundancy compare: error: --out {under}: {file} is a file, not a folder; give a folder"
+    )
+
+
+def test_compare_refuses_a_folder_it_cannot_write(capsys, no_simulation):
+    # Root may write almost anywhere; not in /proc.
+    assert error_of(capsys, ["compare", "--out", "/proc/nope"]) == (
+        "redundancy compare: error: --out /proc/nope: cannot write in /proc (No such file or "
+        "directory); give a path you can write"
+    )
+    folder = f"/proc/{os.getpid()}"  # a folder that exists, where no file can be created
+    assert error_of(capsys, ["compare", "--out", folder]).startswith(
+        f"redundancy compare: error: --out {folder}: cannot write in {folder} ("
+    )
+
+
+def test_view_refuses_an_html_path_in_a_missing_folder_or_that_is_a_folder(
+    tmp_path, capsys, no_simulation
+):
+    assert error_of(capsys, ["view", "--html", "/nonexistent/dir/x.html"]) == (
+        "redundancy view: error: --html /nonexistent/dir/x.html: the folder /nonexistent/dir "
+        "does not exist; create it first or give another path"
+    )
+    assert error_of(capsys, ["view", "--html", str(tmp_path)]) == (
+        f"redundancy view: error: --html {tmp_path}: is a folder; give a file name "
+        f"(e.g. {tmp_path / 'x'})"
+    )
+
+
+def test_sweep_refuses_an_empty_output_path(capsys, no_simulation):
+    assert error_of(capsys, ["sweep", "--out", ""]) == (
+        "redundancy sweep: error: --out is empty; give a folder"
+    )
+    assert error_of(capsys, ["sweep", "--out", "/proc/nope"]).startswith(
+        "redundancy sweep: error: --out /proc/nope: cannot write in /proc ("
+    )

@@ -48,6 +48,7 @@ from ..simulation.trajectories import TIMINGS, line_from, position_rows
 from ..studies.study import PathSpec, Run, run_study
 from ..studies.suites import DEFAULT_SUITE, SUITES, get_suite
 from .options import add_robot_options, parse_vector, robot_from_args
+from .paths import check_output_folder
 
 #: Default output folder, relative to the working directory.
 DEFAULT_OUT = "redundancy-out"
@@ -221,6 +222,8 @@ def run(args: argparse.Namespace) -> int:
     Raises:
         RedundancyError: On a bad option, robot, law, suite or path (the CLI prints it, exit 2).
     """
+    if not args.no_figures:
+        check_output_folder(args.out, "--out")  # before any simulation
     laws = laws_from_args(args)
     robot = robot_from_args(args)
     paths = paths_from_args(args, robot)

@@ -41,6 +41,7 @@ from ..studies.sweep_grid import (
     task_directions,
 )
 from .options import add_robot_options, parse_vector
+from .paths import check_output_folder
 
 #: Law parameters that can be swept from the command line: option -> help.
 SWEPT_PARAMETERS = {
@@ -197,6 +198,7 @@ def run(args: argparse.Namespace) -> int:
     """
     if args.workers is not None and args.scheduler is not None:
         raise InvalidInput("give --workers or --scheduler, not both")
+    check_output_folder(args.out, "--out")
     spec = RobotSpec.from_options(
         args.robot,
         urdf=args.urdf,

@@ -21,6 +21,7 @@ import argparse
 from ..exceptions import InvalidInput
 from .compare import add_study_options, laws_from_args, paths_from_args, study_from_args
 from .options import robot_from_args
+from .paths import check_output_file
 
 #: The laws shown when ``--laws`` is not given: the paper's figures 2 to 4.
 DEFAULT_VIEW_LAWS = "torque_min,balanced_velocity,balanced_accel"
@@ -64,6 +65,8 @@ def run(args: argparse.Namespace) -> int:
     """
     from ..output.viewer import export_html, watch
 
+    if args.html is not None:
+        check_output_file(args.html, "--html")  # before any simulation
     laws = laws_from_args(args)
     robot = robot_from_args(args)
     paths = paths_from_args(args, robot)
