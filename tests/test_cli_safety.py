@@ -8,6 +8,7 @@ import signal
 import subprocess
 import sys
 import time
+import tracemalloc
 from pathlib import Path
 
 import pytest
@@ -221,3 +222,93 @@ def test_sweep_refuses_an_empty_output_path(capsys, no_simulation):
     assert error_of(capsys, ["sweep", "--out", "/proc/nope"]).startswith(
         "redundancy sweep: error: --out /proc/nope: cannot write in /proc ("
     )
+
+
+# --- bounds on memory ------------------------------------------------------------------------
+
+
+def refused_without_allocating(capsys, argv: list[str]) -> str:
+    """Run ``argv``, assert exit 2, and that it never held more than 64 MB of new memory."""
+    tracemalloc.start()
+    try:
+        status = main(argv)
+        _, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    assert status == 2
+    assert peak < 64 * 2**20, f"{peak / 2**20:.0f} MB allocated before refusing"
+    return capsys.readouterr().err.strip()
+
+
+@pytest.mark.parametrize(
+    ("option", "asked"),
+    [
+        (
+            "--hold=1e7",
+            "2e+09 samples (2.743 s of motion plus 1e+07 s held, at dt = 0.005 s; "
+            "about 358 GiB of results)",
+        ),
+        (
+            "--accel=1e-12",
+            "5.49e+08 samples (2.743e+06 s of motion plus 0 s held, at dt = 0.005 s; "
+            "about 98.1 GiB of results)",
+        ),
+        (
+            "--dt=1e-300",
+            "2.74e+300 samples (2.743 s of motion plus 0 s held, at dt = 1e-300 s; "
+            "about 4.9e+293 GiB of results)",
+        ),
+        (
+            "--hold=1e300",
+            "2e+302 samples (2.743 s of motion plus 1e+300 s held, at dt = 0.005 s; "
+            "about 3.58e+295 GiB of results)",
+        ),
+    ],
+)
+def test_compare_refuses_a_run_too_long_to_hold(tmp_path, capsys, option, asked):
+    argv = ["compare", option, "--out", str(tmp_path), "--no-figures"]
+    assert refused_without_allocating(capsys, argv) == (
+        f"redundancy compare: error: a run of path 'long_left' would take {asked}, more than the "
+        "bound of 10,000,000 samples per run; shorten it (a larger --dt or --accel, a shorter "
+        "--hold or line) or raise the bound with --max-samples"
+    )
+
+
+def test_sweep_refuses_a_grid_of_a_billion_postures(tmp_path, capsys):
+    argv = ["sweep", "--grid", "2=0:1:1000000000", "--out", str(tmp_path / "s")]
+    assert refused_without_allocating(capsys, argv) == (
+        "redundancy sweep: error: the sweep would have 1,000,000,000 runs (--grid "
+        "2=0:1:1000000000: 1000000000 values), more than the bound of 1,000,000 runs per sweep; "
+        "split it into smaller sweeps or raise the bound with --max-jobs"
+    )
+    argv = ["sweep", "--grid", "2=0:1:1000", "--grid", "3=0:1:1001", "--out", str(tmp_path / "s")]
+    assert "1,001,000 runs (1000 x 1001 postures)" in refused_without_allocating(capsys, argv)
+    assert not (tmp_path / "s").exists()
+
+
+def test_sweep_refuses_a_line_whose_duration_overflows(tmp_path, capsys):
+    argv = ["sweep", "--lengths=1e308", "--out", str(tmp_path / "s")]
+    assert refused_without_allocating(capsys, argv) == (
+        "redundancy sweep: error: a run of the longest line (--lengths 1e+308 m) would take inf "
+        "samples (inf s of motion plus 0 s held, at dt = 0.005 s; about inf GiB of results), "
+        "more than the bound of 10,000,000 samples per run; shorten it (a larger --dt or "
+        "--accel, a shorter --hold or line) or raise the bound with --max-samples"
+    )
+
+
+def test_the_bounds_are_raised_or_lowered_on_purpose(tmp_path, capsys):
+    # 2 postures x 2 directions x 1 length x 2 laws = 8 runs of 0.98 s at 5 ms: 197 samples each.
+    argv = ["sweep", "--grid", "2=60,100", "--grid", "3=70", "--deg", "--directions", "2"]
+    argv += ["--lengths", "0.25", "--laws", "torque_min,balanced_velocity", "--no-figure"]
+    argv += ["--workers", "1", "--out", str(tmp_path)]
+    assert "the sweep would have 8 runs" in refused_without_allocating(
+        capsys, [*argv, "--max-jobs", "7"]
+    )
+    assert "would take 201 samples" in refused_without_allocating(
+        capsys, [*argv, "--max-samples", "200"]
+    )
+    assert main([*argv, "--max-jobs", "8", "--max-samples", "201"]) == 0
+    assert len(read_table(tmp_path / "sweep.csv")) == 8
+    err = error_of(capsys, ["compare", "--hold=1e7", "--max-samples", "1e10", "--dt=-1"])
+    # Past the raised bound, the dt's own check speaks.
+    assert err.endswith("redundancy compare: error: dt must be positive [s]; got -1.0")

@@ -45,6 +45,7 @@ from ..model.robot import Robot
 from ..simulation.control import ResolvedAcceleration
 from ..simulation.integrators import INTEGRATORS
 from ..simulation.trajectories import TIMINGS, line_from, position_rows
+from ..studies.budget import add_budget_options, check_run_samples
 from ..studies.study import PathSpec, Run, run_study
 from ..studies.suites import DEFAULT_SUITE, SUITES, get_suite
 from .options import add_robot_options, parse_vector, robot_from_args
@@ -186,6 +187,7 @@ def add_study_options(parser: argparse.ArgumentParser) -> None:
     paths.add_argument(
         "--accel", type=float, help="peak path acceleration [m/s^2] (default: each path's, 1)"
     )
+    add_budget_options(parser)
     laws = parser.add_argument_group("laws")
     laws.add_argument(
         "--laws",
@@ -260,6 +262,16 @@ def study_from_args(
     args: argparse.Namespace, robot: Robot, paths: list[PathSpec], laws: dict[str, Law]
 ) -> list[Run]:
     """Simulate ``laws`` on ``paths`` with the simulation options (``--dt``, ``--kp``, ...)."""
+    for spec in paths:  # refuse a run too long to hold before allocating it
+        check_run_samples(
+            spec.line(robot).duration,
+            args.hold,
+            args.dt,
+            nv=robot.nv,
+            p=len(position_rows(robot)),
+            what=f"a run of path {spec.name!r}",
+            max_samples=args.max_samples,
+        )
     return run_study(
         robot,
         paths,

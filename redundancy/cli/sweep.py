@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -29,7 +30,8 @@ from ..exceptions import InvalidInput
 from ..laws import LAWS
 from ..model.robot import Robot, warn
 from ..simulation.metrics import WHIP_THRESHOLD
-from ..simulation.trajectories import TIMINGS, position_rows
+from ..simulation.trajectories import TIMINGS, StraightLine, position_rows
+from ..studies.budget import MAX_JOBS, add_budget_options, check_job_count, check_run_samples
 from ..studies.executors import make_executor
 from ..studies.sweep import ENDS_MOVING_QD2, TABLE_NAME, RobotSpec, SweepSettings, run_sweep
 from ..studies.sweep_grid import (
@@ -162,6 +164,7 @@ def add_parser(subparsers, name: str = "sweep") -> argparse.ArgumentParser:
         help=f"end_qd2 above which a run ends moving [rad^2/s^2] (default {ENDS_MOVING_QD2:g})",
     )
 
+    add_budget_options(parser, jobs=True)
     output = parser.add_argument_group("execution and output")
     output.add_argument("--out", required=True, metavar="DIR", help="output folder")
     output.add_argument(
@@ -222,6 +225,7 @@ def run(args: argparse.Namespace) -> int:
         ends_moving=args.ends_moving,
     )
     grid.check(robot)
+    check_longest_run(grid, settings, robot, args.max_samples)
     total = len(grid.jobs())
     try:
         with make_executor(args.workers, args.scheduler) as executor:
@@ -262,6 +266,30 @@ def run(args: argparse.Namespace) -> int:
     else:
         print(format_summary(result))
     return 0
+
+
+def check_longest_run(grid: SweepGrid, settings: SweepSettings, robot: Robot, max_samples: int):
+    """Refuse a grid whose longest line would take more than ``max_samples`` samples.
+
+    Raises:
+        BudgetExceeded: With the numbers.
+    """
+    longest = max(grid.lengths)
+    p = len(position_rows(robot))
+    with np.errstate(over="ignore"):  # a length whose duration overflows is refused below
+        line = StraightLine(
+            np.zeros(p), longest * np.array(grid.directions[0]), settings.accel, settings.timing
+        )
+        duration = line.duration
+    check_run_samples(
+        duration,
+        settings.hold,
+        settings.dt,
+        nv=robot.nv,
+        p=p,
+        what=f"a run of the longest line (--lengths {longest:g} m)",
+        max_samples=max_samples,
+    )
 
 
 def interrupted_line(out: Path, total: int) -> str:
@@ -332,15 +360,23 @@ def grid_from_args(args: argparse.Namespace, robot: Robot) -> SweepGrid:
     for name in laws:
         if name not in LAWS:
             raise InvalidInput(f"unknown law {name!r}; available: {', '.join(LAWS)}")
-    postures, axes = _postures(args, robot)
+    max_jobs = getattr(args, "max_jobs", MAX_JOBS)
+    postures, axes = _postures(args, robot, max_jobs)
     p = len(position_rows(robot))
     count = args.directions if args.directions is not None else (8 if p == 2 else 6)
+    check_job_count(count, f"--directions {count}", max_jobs)
     lengths = tuple(parse_vector(args.lengths, "lengths"))
     param, values = "", ()
     for option in SWEPT_PARAMETERS:
         text = getattr(args, option)
         if text is not None:
             param, values = option, tuple(parse_vector(text, option))
+    sizes = (len(postures), count, len(lengths), len(laws), max(1, len(values)))
+    check_job_count(
+        math.prod(sizes),
+        "{} postures x {} directions x {} lengths x {} laws x {} parameter values".format(*sizes),
+        max_jobs,
+    )
     return SweepGrid(
         postures=tuple(postures),
         directions=tuple(task_directions(p, count)),
@@ -352,7 +388,7 @@ def grid_from_args(args: argparse.Namespace, robot: Robot) -> SweepGrid:
     )
 
 
-def _postures(args: argparse.Namespace, robot: Robot):
+def _postures(args: argparse.Namespace, robot: Robot, max_jobs: int = MAX_JOBS):
     sources = [name for name in ("q0", "grid", "random") if getattr(args, name)]
     if len(sources) > 1:
         raise InvalidInput(
@@ -373,19 +409,24 @@ def _postures(args: argparse.Namespace, robot: Robot):
             base, _ = robot.check_state(parse_vector(args.base, "base", degrees=args.deg))
         axes = {}
         for text in args.grid:
-            joint, values = parse_joint_values(text, robot, degrees=args.deg)
+            joint, values = parse_joint_values(text, robot, degrees=args.deg, max_values=max_jobs)
             if joint in axes:
                 raise InvalidInput(f"--grid names joint {joint + 1} twice")
             axes[joint] = values
+        sizes = [len(values) for values in axes.values()]
+        check_job_count(math.prod(sizes), " x ".join(map(str, sizes)) + " postures", max_jobs)
         return posture_grid(base, axes)
     if args.random is not None:
+        check_job_count(args.random, f"--random {args.random} postures", max_jobs)
         spread = 0.5 if args.spread is None else args.spread
         spread = float(np.deg2rad(spread)) if args.deg and args.spread is not None else spread
         return random_postures(robot, args.random, spread, args.seed), ()
     return default_postures(robot)
 
 
-def parse_joint_values(text: str, robot: Robot, degrees: bool = False) -> tuple[int, np.ndarray]:
+def parse_joint_values(
+    text: str, robot: Robot, degrees: bool = False, max_values: int = MAX_JOBS
+) -> tuple[int, np.ndarray]:
     """Parse ``JOINT=START:STOP:COUNT`` or ``JOINT=V1,V2,...`` of ``--grid``.
 
     ``JOINT`` is a 1-based index (``2``), ``qN`` (``q2``) or a joint name.
@@ -395,6 +436,7 @@ def parse_joint_values(text: str, robot: Robot, degrees: bool = False) -> tuple[
 
     Raises:
         InvalidInput: On a malformed text or an unknown joint.
+        BudgetExceeded: On more than ``max_values`` values (checked before any is made).
     """
     joint, sep, spec = text.partition("=")
     joint, spec = joint.strip(), spec.replace(" ", "")
@@ -413,6 +455,7 @@ def parse_joint_values(text: str, robot: Robot, degrees: bool = False) -> tuple[
             raise InvalidInput(
                 f"--grid range must be START:STOP:COUNT (COUNT an integer >= 1); got {spec!r}"
             )
+        check_job_count(count, f"--grid {text}: {count} values", max_values)
         values = np.linspace(start, stop, count)
     else:
         values = parse_vector(spec, "grid")
