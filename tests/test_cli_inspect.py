@@ -10,6 +10,7 @@ from conftest import assert_close
 
 from redundancy.cli.inspect import format_report, pair_key, terms_report
 from redundancy.cli.main import main
+from redundancy.laws import LAWS
 from redundancy.model.dynamics import compute_terms
 from redundancy.model.planar_arm import planar_arm_urdf
 from redundancy.model.robot import load_robot
@@ -22,7 +23,16 @@ def run_json(capsys, *args: str) -> dict:
     out = capsys.readouterr().out
     assert status == 0
     assert out.count("\n") == 1, "--json prints one line, one object"
-    return json.loads(out)
+    return strict_json(out)
+
+
+def strict_json(text: str):
+    """Parse JSON as the standard has it: NaN, Infinity and -Infinity are not JSON."""
+
+    def refuse(token):
+        raise AssertionError(f"{token} is not JSON")
+
+    return json.loads(text, parse_constant=refuse)
 
 
 def run_error(capsys, *args: str) -> str:
@@ -151,7 +161,23 @@ def test_report_is_extensible(paper_arm):
     report["tau_T"] = [1.0, 2.0, 3.0]
     text = format_report(paper_arm, report)
     assert "tau_T:\n  [1. 2. 3.]" in text
-    json.dumps(report)
+
+
+def test_the_json_output_is_strict_json_with_every_law_torque(capsys):
+    report = run_json(capsys, "--q=0.1,0.2,0.3", "--qd=0.5,-1,2", "--xdd=0.3,-0.2")
+    assert set(report["tau"]) == set(LAWS)
+    assert all(np.all(np.isfinite(tau)) for tau in report["tau"].values())
+
+
+@pytest.mark.parametrize("qd", ["1e308,0,0", "1e200,0,0"])
+def test_a_state_whose_terms_overflow_is_refused_naming_the_inputs(capsys, qd):
+    for output in ([], ["--json"]):
+        err = run_error(capsys, "--q=0,0,0", f"--qd={qd}", *output)
+        assert err == (
+            f"redundancy inspect: error: the terms at --q=0,0,0 --qd={qd} are not finite "
+            "(c[0] is nan): these inputs are too large for double precision; give smaller "
+            "--q, --qd or --xdd\n"
+        )
 
 
 def test_bad_q_length(capsys):

@@ -27,7 +27,6 @@ JSON and the table at once; a :data:`COLUMNS` entry only tailors its look.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 import time
@@ -42,6 +41,7 @@ from ..laws import LAWS, Law, make_law
 from ..laws.balanced import BalancedLaw
 from ..model.limits import format_limit_violations
 from ..model.robot import Robot
+from ..output.finite import to_json
 from ..simulation.control import ResolvedAcceleration
 from ..simulation.integrators import INTEGRATORS
 from ..simulation.trajectories import TIMINGS, line_from, position_rows
@@ -242,7 +242,7 @@ def run(args: argparse.Namespace) -> int:
             write_path_pages(out, robot, runs)
         report = write_report(out, robot, runs, per_run=args.per_run_figures)
     if args.json:
-        print(json.dumps(json_report(robot, runs), allow_nan=False))
+        print(to_json(json_report(robot, runs), "compare --json"))
         if report is not None:
             print(f"report: {report}", file=sys.stderr)
         return 0

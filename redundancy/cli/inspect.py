@@ -22,18 +22,21 @@ eq. 11 on planar chains, the toolkit's generalization on spatial arms), and
 joint torques [N m] (:func:`law_torques`).
 
 The report is a dict built by :func:`terms_report`; :func:`format_report`
-prints any key it is given.
+prints any key it is given. A state whose terms are not finite (``--qd=1e200``
+overflows the Coriolis terms) is refused, naming the inputs: neither output
+ever holds NaN or an infinity.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 
 import numpy as np
 
+from ..exceptions import InvalidInput
 from ..model.dynamics import DynamicsTerms, compute_terms
 from ..model.robot import Robot
+from ..output.finite import first_non_finite, to_json
 from .options import add_robot_options, parse_vector, robot_from_args
 
 #: Human labels of the report's keys: key -> (description, unit for a revolute arm).
@@ -115,16 +118,38 @@ def run(args: argparse.Namespace) -> int:
     q = parse_vector(args.q, "q", degrees=args.deg)
     qd = parse_vector(args.qd, "qd", degrees=args.deg)
     robot = robot_from_args(args)
-    terms = compute_terms(robot, q, qd)
-    report = terms_report(robot, terms)
     xdd = parse_vector(args.xdd, "xdd")
-    if xdd is not None:
-        report.update(law_torques(terms, xdd, args.singularity))
+    with np.errstate(over="ignore", invalid="ignore"):  # an overflow is refused just below
+        terms = compute_terms(robot, q, qd)
+        report = terms_report(robot, terms)
+        if xdd is not None:
+            report.update(law_torques(terms, xdd, args.singularity))
+    check_finite_report(report, args)
     if args.json:
-        print(json.dumps(report))
+        print(to_json(report, "inspect --json"))
     else:
         print(format_report(robot, report))
     return 0
+
+
+def check_finite_report(report: dict, args: argparse.Namespace) -> None:
+    """Refuse a state whose terms overflow double precision, naming the inputs.
+
+    Raises:
+        InvalidInput: If any number of the report is NaN or infinite.
+    """
+    found = first_non_finite(report)
+    if found is None:
+        return
+    given = " ".join(
+        f"--{name}={getattr(args, name)}"
+        for name in ("q", "qd", "xdd")
+        if getattr(args, name) is not None
+    )
+    raise InvalidInput(
+        f"the terms at {given} are not finite ({found[0]} is {found[1]!r}): these inputs are "
+        "too large for double precision; give smaller --q, --qd or --xdd"
+    )
 
 
 def terms_report(robot: Robot, terms: DynamicsTerms) -> dict:

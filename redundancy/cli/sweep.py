@@ -19,7 +19,6 @@ the finished rows and runs only the others (``--no-resume`` starts over).
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 from pathlib import Path
@@ -29,6 +28,7 @@ import numpy as np
 from ..exceptions import InvalidInput
 from ..laws import LAWS
 from ..model.robot import Robot, warn
+from ..output.finite import to_json
 from ..simulation.metrics import WHIP_THRESHOLD
 from ..simulation.trajectories import TIMINGS, StraightLine, position_rows
 from ..studies.budget import MAX_JOBS, add_budget_options, check_job_count, check_run_samples
@@ -248,7 +248,7 @@ def run(args: argparse.Namespace) -> int:
         raise KeyboardInterrupt(interrupted_line(Path(args.out), total)) from None
     if args.json:
         print(
-            json.dumps(
+            to_json(
                 {
                     "table": str(result.table),
                     "manifest": str(result.manifest),
@@ -260,7 +260,8 @@ def run(args: argparse.Namespace) -> int:
                     "resumed": result.resumed,
                     "dropped": result.dropped,
                     "summary": result.summary,
-                }
+                },
+                "sweep --json",
             )
         )
     else:

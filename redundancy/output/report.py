@@ -47,6 +47,7 @@ from .figures import (
     tradeoff_data,
     tradeoff_figure,
 )
+from .finite import finite_rows
 
 #: The law whose whipping picks the trade-off path, and the law swept on it.
 WHIPPING_LAW = "torque_min"
@@ -221,7 +222,7 @@ def _write_metrics(file: Path, runs: Sequence[Run]) -> Path:
     with file.open("w", newline="", encoding="utf-8") as handle:
         writer = csv.DictWriter(handle, fieldnames=fields, extrasaction="ignore")
         writer.writeheader()
-        writer.writerows(rows)
+        writer.writerows(finite_rows(rows, str(file)))
     return file
 
 

@@ -70,6 +70,7 @@ import pinocchio as pin
 
 from ..exceptions import InvalidInput, RedundancyError, RobotLoadError, Unreachable
 from ..model.robot import Robot
+from ..output.finite import first_non_finite, to_json
 from ..simulation.control import ResolvedAcceleration
 from ..simulation.integrators import INTEGRATORS
 from ..simulation.metrics import WHIP_THRESHOLD
@@ -211,7 +212,8 @@ def run_job(spec: RobotSpec, settings: SweepSettings, job: Job) -> dict:
     A run that raises anything but the user's own bad input (``InvalidInput``,
     ``RobotLoadError``: those stop the sweep) is a ``failed`` row whose
     ``reason`` names the error: one run never ends the sweep, and a resumed
-    sweep keeps the row rather than failing on it again.
+    sweep keeps the row rather than failing on it again. So is a run whose
+    row would hold a non-finite number (a metric past double precision).
 
     Args:
         spec: How to load the robot (cached per worker).
@@ -222,11 +224,15 @@ def run_job(spec: RobotSpec, settings: SweepSettings, job: Job) -> dict:
         The row: a dict over :func:`table_columns` (None for empty cells).
     """
     try:
-        return _run_job(spec, settings, job)
+        row = _run_job(spec, settings, job)
     except (InvalidInput, RobotLoadError, MemoryError):
         raise
     except Exception as err:  # noqa: BLE001 - one run's failure is its row, not the sweep's end
         return failed_row(spec.load(), job, f"{type(err).__name__}: {err}")
+    overflow = first_non_finite(row)
+    if overflow is not None:  # a metric past double precision: no number to keep
+        return failed_row(spec.load(), job, f"non-finite {overflow[0]} ({overflow[1]!r})")
+    return row
 
 
 def failed_row(robot: Robot, job: Job, reason: str) -> dict:
@@ -381,7 +387,7 @@ def _manifest(spec: RobotSpec, grid: SweepGrid, settings: SweepSettings, columns
         "settings": asdict(settings),
         "columns": [name for name, _ in columns],
     }
-    return json.loads(json.dumps(manifest))
+    return json.loads(to_json(manifest, MANIFEST_NAME))
 
 
 def _check_manifest(path: Path, manifest: dict) -> None:
@@ -401,7 +407,7 @@ def _check_manifest(path: Path, manifest: dict) -> None:
 
 def _write_json(path: Path, data: dict) -> None:
     tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(data, indent=1) + "\n")
+    tmp.write_text(to_json(data, str(path), indent=1) + "\n")
     os.replace(tmp, path)
 
 

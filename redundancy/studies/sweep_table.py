@@ -22,6 +22,7 @@ from collections.abc import Iterable, Sequence
 from pathlib import Path
 
 from ..exceptions import InvalidInput, MissingDependency
+from ..output.finite import require_finite
 
 #: Statuses of a row.
 STATUSES = ("ok", "diverged", "unreachable", "failed")
@@ -132,6 +133,7 @@ class SweepTable:
     def _line(self, row: dict, header: bool = False) -> str:
         buffer = io.StringIO()
         writer = csv.writer(buffer, lineterminator="\n")
+        require_finite(row, f"{self.path}, row {row.get('key')!r}")  # no nan or inf cell, ever
         kinds = [str if header else kind for _, kind in self.columns]
         writer.writerow(
             [
