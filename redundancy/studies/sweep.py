@@ -461,6 +461,7 @@ def run_sweep(
 
 
 def _sweep_locked(spec, grid, robot, out, settings, executor, resume, progress, figure, parquet):
+    """The body of :func:`run_sweep`, run while this process holds ``out``'s lock."""
     columns = table_columns(robot.nv, position_axis_names(robot))
     manifest = _manifest(spec, grid, settings, columns)
     paths = {name: out / name for name in (TABLE_NAME, MANIFEST_NAME, PARQUET_NAME, FIGURE_NAME)}
