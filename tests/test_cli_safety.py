@@ -274,6 +274,14 @@ def test_compare_refuses_a_run_too_long_to_hold(tmp_path, capsys, option, asked)
     )
 
 
+def test_view_refuses_a_run_too_long_to_hold(tmp_path, capsys):
+    argv = ["view", "--hold=1e7", "--html", str(tmp_path / "page.html")]
+    assert refused_without_allocating(capsys, argv).startswith(
+        "redundancy view: error: a run of path 'long_left' would take 2e+09 samples"
+    )
+    assert not (tmp_path / "page.html").exists()
+
+
 def test_sweep_refuses_a_grid_of_a_billion_postures(tmp_path, capsys):
     argv = ["sweep", "--grid", "2=0:1:1000000000", "--out", str(tmp_path / "s")]
     assert refused_without_allocating(capsys, argv) == (
