@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import operator
@@ -9,6 +10,7 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -18,6 +20,8 @@ from conftest import assert_close
 
 from redundancy.cli.main import main
 from redundancy.exceptions import InvalidInput, MissingDependency
+from redundancy.model.planar_arm import planar_arm_urdf
+from redundancy.model.robot import load_robot
 from redundancy.simulation.metrics import WHIP_THRESHOLD
 from redundancy.studies.executors import DaskExecutor, LocalExecutor, make_executor
 from redundancy.studies.suites import PAPER_SUITE
@@ -212,6 +216,53 @@ def test_grid_rejects_duplicates_and_a_parameter_no_law_takes(paper_arm):
         grid.check(paper_arm)
 
 
+# --- the robot a worker loads ------------------------------------------------------------
+
+TRIANGLE_STL = """solid t
+facet normal 0 0 1
+outer loop
+vertex 0 0 0
+vertex 0.1 0 0
+vertex 0 0.1 0
+endloop
+endfacet
+endsolid t
+"""
+
+
+def mesh_files(robot) -> list[Path]:
+    return [
+        Path(g.meshPath).resolve()
+        for g in robot.visual_model.geometryObjects
+        if g.meshPath.endswith(".stl")
+    ]
+
+
+def test_a_worker_loads_a_urdf_with_the_meshes_load_robot_finds(tmp_path):
+    # package://arm_pkg/... resolves against the folder holding arm_pkg: three levels up.
+    mesh = tmp_path / "arm_pkg" / "meshes" / "link.stl"
+    mesh.parent.mkdir(parents=True)
+    mesh.write_text(TRIANGLE_STL)
+    urdf = tmp_path / "arm_pkg" / "urdf" / "variants" / "arm.urdf"
+    urdf.parent.mkdir(parents=True)
+    mesh_tag = '<mesh filename="package://arm_pkg/meshes/link.stl"/>'
+    beam = '<visual name="link1_beam">'
+    visual = f'<visual name="link1_mesh"><geometry>{mesh_tag}</geometry></visual>{beam}'
+    text = planar_arm_urdf([0.5, 0.4, 0.3], [1.0, 1.0, 1.0])
+    assert beam in text
+    urdf.write_text(text.replace(beam, visual, 1))
+    direct = load_robot(urdf=urdf)
+    spec = RobotSpec.from_options(urdf=urdf)
+    in_worker = []  # another thread has its own cache: it loads from the spec, as a worker does
+    thread = threading.Thread(target=lambda: in_worker.append(spec.load()))
+    thread.start()
+    thread.join()
+    assert in_worker[0] is not direct
+    assert mesh_files(in_worker[0]) == mesh_files(direct) == [mesh.resolve()]
+    assert in_worker[0].notes == direct.notes
+    assert spec.identity()["urdf_sha256"] == hashlib.sha256(direct.urdf_xml.encode()).hexdigest()
+
+
 # --- rows --------------------------------------------------------------------------------
 
 
@@ -303,17 +354,56 @@ def test_summary_fractions_are_over_reachable_runs():
         {**base, "status": "ok", "whip": False, "ends_moving": True},
         {**base, "status": "diverged", "whip": True, "ends_moving": True},
         {**base, "status": "unreachable", "whip": None, "ends_moving": None},
+        {**base, "status": "failed", "whip": None, "ends_moving": None},
     ]
     (entry,) = summarize(rows)
     assert entry == {
         **base,
-        "rows": 4,
+        "rows": 5,
         "ok": 2,
         "diverged": 1,
         "unreachable": 1,
+        "failed": 1,
         "whip_fraction": 2 / 3,
         "ends_moving_fraction": 1.0,
     }
+
+
+def test_a_singular_start_is_a_failed_row_and_the_sweep_finishes_and_resumes(tmp_path, capsys):
+    # q2 = 180 deg folds the arm: J is singular at the start of every line.
+    argv = ["sweep", "--out", str(tmp_path), "--q0=0,180,0", "--deg", "--directions", "4"]
+    argv += ["--lengths", "0.3", "--workers", "1", "--no-figure", "--json"]
+    assert main(argv) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert (report["rows"], report["new"]) == (12, 12)
+    assert [entry["failed"] for entry in report["summary"]] == [4, 4, 4]
+    rows = read_table(tmp_path / "sweep.csv")
+    assert {row["status"] for row in rows} == {"failed"}
+    assert {row["reason"] for row in rows} == {
+        "could not start: singular Jacobian (6.4e-17 < 0.001)"
+    }
+    assert all(row[name] is None for row in rows for name in METRIC_COLUMNS)
+    assert main(argv) == 0  # resumed: kept, not run again
+    again = json.loads(capsys.readouterr().out)
+    assert (again["new"], again["resumed"], again["dropped"]) == (0, 12, 0)
+
+
+def test_a_run_that_raises_is_a_failed_row_naming_the_error(monkeypatch):
+    # Fault injection: the run's own code raising what no law was written to raise.
+    import redundancy.studies.sweep as sweep_module
+
+    def broken(*args, **kwargs):
+        raise ValueError("could not broadcast input array from shape (0,) into shape (0,2)")
+
+    monkeypatch.setattr(sweep_module, "least_qd2", broken)
+    job = small_grid().jobs()[0]
+    row = run_job(RobotSpec(), SweepSettings(), job)
+    assert row["status"] == "failed"
+    assert row["reason"] == (
+        "ValueError: could not broadcast input array from shape (0,) into shape (0,2)"
+    )
+    assert (row["key"], row["law"], row["length"]) == (job.key, job.law, job.length)
+    assert row["q0_2"] == job.q0[1]
 
 
 # --- executors ---------------------------------------------------------------------------
@@ -397,6 +487,23 @@ def count_rows(path: Path) -> int:
         return 0
 
 
+def child_pids(pid: int) -> list[int]:
+    """The pids of a process's children (from every thread's ``children`` list in /proc)."""
+    pids = []
+    for path in Path(f"/proc/{pid}/task").glob("*/children"):
+        pids += [int(word) for word in path.read_text().split()]
+    return sorted(set(pids))
+
+
+def is_alive(pid: int) -> bool:
+    """Whether a process exists and is not a zombie (a dead child nobody reaped yet)."""
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except FileNotFoundError:
+        return False
+    return stat.rpartition(")")[2].split()[0] not in ("Z", "X")
+
+
 def test_a_killed_sweep_resumes_to_the_full_table_without_duplicates(tmp_path, capsys):
     # 3 postures x 8 directions x 2 lengths x 2 laws = 96 runs: several seconds on 2 workers.
     grid_args = [
@@ -424,16 +531,26 @@ def test_a_killed_sweep_resumes_to_the_full_table_without_duplicates(tmp_path, c
         start_new_session=True,
         env=env,
     )
-    deadline = time.monotonic() + 120
-    while count_rows(table) < 5 and process.poll() is None and time.monotonic() < deadline:
-        time.sleep(0.05)
-    os.killpg(process.pid, signal.SIGKILL)
-    process.wait()
-    assert process.returncode == -signal.SIGKILL, "the sweep ended before it could be killed"
+    try:
+        deadline = time.monotonic() + 120
+        while count_rows(table) < 5 and process.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.05)
+        workers = child_pids(process.pid)
+        assert len(workers) >= 2, f"expected the pool's 2 workers, found {workers}"
+        os.kill(process.pid, signal.SIGKILL)  # the parent alone, as the OOM killer would
+        process.wait()
+        assert process.returncode == -signal.SIGKILL, "the sweep ended before it could be killed"
+        deadline = time.monotonic() + 5
+        while any(map(is_alive, workers)) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert [pid for pid in workers if is_alive(pid)] == []
+    finally:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(process.pid, signal.SIGKILL)  # whatever is left, if the test failed
     kept = count_rows(table)
     assert 5 <= kept < 96
     before = {line.split(",")[0]: line for line in table.read_text().splitlines()[1:]}
-    # SIGKILL of the group took the pool's workers too: nothing appends to the table any more.
+    # The workers are gone: nothing appends to the table any more.
     time.sleep(0.5)
     assert count_rows(table) == kept
     # A kill in the middle of a write leaves a cut line: add one, the resume must drop it.
@@ -587,3 +704,42 @@ def test_stability_map_colours_whips_fine_runs_and_unreachable_postures(tmp_path
     assert colour_present(image, cmap(0.0)[:3])  # fine postures
     assert colour_present(image, cmap(0.5)[:3])  # ends moving on half the directions
     assert colour_present(image, matplotlib.colors.to_rgb(UNREACHABLE_COLOUR))
+
+
+# --- resumed rows are checked -----------------------------------------------------------
+
+
+@pytest.mark.parametrize("cell", ["nan", "-inf", "1e999", "-5"])
+def test_a_resumed_row_with_an_impossible_metric_is_dropped_and_run_again(tmp_path, capsys, cell):
+    argv = ["sweep", *SMALL_GRID, "--out", str(tmp_path), "--workers", "1", "--json"]
+    assert main(argv) == 0
+    capsys.readouterr()
+    table = tmp_path / "sweep.csv"
+    clean = read_table(table)
+    lines = table.read_text().splitlines()
+    header = lines[0].split(",")
+    cells = lines[1].split(",")
+    cells[header.index("max_qd2")] = cell  # a hand edit, or a damaged disk
+    lines[1] = ",".join(cells)
+    table.write_text("\n".join(lines) + "\n")
+    assert main(argv) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert (report["dropped"], report["new"], report["resumed"]) == (1, 1, 7)
+    assert read_table(table) == clean  # the run again gives the row its real value back
+    assert report["summary"] == summarize(clean)
+
+
+def test_a_resumed_row_whose_flags_contradict_its_metrics_is_dropped(tmp_path, capsys):
+    argv = ["sweep", *SMALL_GRID, "--out", str(tmp_path), "--workers", "1", "--json"]
+    assert main(argv) == 0
+    capsys.readouterr()
+    table = tmp_path / "sweep.csv"
+    rows = read_table(table)
+    edited = [dict(row) for row in rows]
+    edited[0]["whip"] = not edited[0]["whip"]
+    edited[1]["length"] = 0.5  # not its job's length
+    SweepTable(table, table_columns(3, "xy")).write_all(edited)
+    assert main(argv) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert (report["dropped"], report["new"]) == (2, 2)
+    assert read_table(table) == rows

@@ -43,7 +43,6 @@ JSON and the table at once; a :data:`COLUMNS` entry only tailors its look.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 import time
@@ -58,12 +57,15 @@ from ..laws import LAWS, Law, make_law
 from ..laws.balanced import BalancedLaw
 from ..model.limits import format_limit_violations
 from ..model.robot import Robot
+from ..output.finite import to_json
 from ..simulation.control import ResolvedAcceleration
 from ..simulation.integrators import INTEGRATORS
 from ..simulation.trajectories import TIMINGS, line_from, position_rows
+from ..studies.budget import add_budget_options, check_run_samples
 from ..studies.study import PathSpec, Run, run_study
 from ..studies.suites import DEFAULT_SUITE, SUITES, get_suite
 from .options import add_robot_options, parse_vector, robot_from_args
+from .paths import check_output_folder
 
 #: Default output folder, relative to the working directory.
 DEFAULT_OUT = "redundancy-out"
@@ -203,6 +205,7 @@ def add_study_options(parser: argparse.ArgumentParser) -> None:
     paths.add_argument(
         "--accel", type=float, help="peak path acceleration [m/s^2] (default: each path's, 1)"
     )
+    add_budget_options(parser)
     laws = parser.add_argument_group("laws")
     laws.add_argument(
         "--laws",
@@ -239,6 +242,8 @@ def run(args: argparse.Namespace) -> int:
     Raises:
         RedundancyError: On a bad option, robot, law, suite or path (the CLI prints it, exit 2).
     """
+    if not args.no_figures:
+        check_output_folder(args.out, "--out")  # before any simulation
     laws = laws_from_args(args)
     robot = robot_from_args(args)
     paths = paths_from_args(args, robot)
@@ -260,7 +265,7 @@ def run(args: argparse.Namespace) -> int:
         pages = [] if args.no_3d else write_path_pages(out, robot, runs)
         report = write_report(out, robot, runs, per_run=args.per_run_figures, also_written=pages)
     if args.json:
-        print(json.dumps(json_report(robot, runs), allow_nan=False))
+        print(to_json(json_report(robot, runs), "compare --json"))
         if report is not None:
             print(f"report: {report}", file=sys.stderr)
         return 0
@@ -280,6 +285,16 @@ def study_from_args(
     args: argparse.Namespace, robot: Robot, paths: list[PathSpec], laws: dict[str, Law]
 ) -> list[Run]:
     """Simulate ``laws`` on ``paths`` with the simulation options (``--dt``, ``--kp``, ...)."""
+    for spec in paths:  # refuse a run too long to hold before allocating it
+        check_run_samples(
+            spec.line(robot).duration,
+            args.hold,
+            args.dt,
+            nv=robot.nv,
+            p=len(position_rows(robot)),
+            what=f"a run of path {spec.name!r}",
+            max_samples=args.max_samples,
+        )
     return run_study(
         robot,
         paths,

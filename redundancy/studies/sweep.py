@@ -10,14 +10,18 @@ runs one path (bang-bang timing at 1 m/s^2, resolved acceleration control,
 The grid and its jobs (:class:`SweepGrid`, :class:`Job`, each job with a
 stable key so a resumed sweep runs only what is missing) are in
 :mod:`redundancy.studies.sweep_grid`; the table (:class:`SweepTable`, its columns,
-:func:`read_table`, :func:`write_parquet`) is in :mod:`redundancy.studies.sweep_table`.
-Both are re-exported here; this module runs the jobs.
+:func:`read_table`, :func:`write_parquet`) is in :mod:`redundancy.studies.sweep_table`;
+how workers load the robot (:class:`RobotSpec`, through ``load_robot`` only) is in
+:mod:`redundancy.studies.sweep_robot`. All are re-exported here; this module runs the jobs.
 
 Each row (:func:`run_job`) has a ``status``:
 
 - ``ok``: the run reached the end of motion.
 - ``diverged``: it stopped early (non-finite state, a joint faster than
   100 rad/s, a singular Jacobian, a law that failed); ``reason`` says why.
+- ``failed``: the run could not start (e.g. a singular Jacobian at the start
+  posture) or raised an error; ``reason`` says which; no metrics. One run's
+  failure never ends a sweep, and a resumed sweep keeps the row.
 - ``unreachable``: the line leaves the workspace
   (:func:`redundancy.simulation.trajectories.check_reachable`); kept as a row, with no
   metrics, so the table is the whole grid whatever runs it.
@@ -47,17 +51,16 @@ job is done the table is rewritten in grid order, so a local and a
 distributed run of the same study write the same rows in the same order (bit
 for bit when every worker runs the same code on the same kind of machine);
 then the stability map (:mod:`redundancy.studies.stability_map`) and, on request, a
-Parquet copy (needs ``pyarrow``). One sweep at a time may write a folder.
+Parquet copy (needs ``pyarrow``). One sweep at a time may write a folder: it
+holds ``sweep.lock`` (:mod:`redundancy.studies.sweep_lock`) while it runs.
 """
 
 from __future__ import annotations
 
-import hashlib
 import json
 import os
 import sys
-import threading
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable
 from dataclasses import asdict, dataclass, field
 from functools import partial
 from pathlib import Path
@@ -66,13 +69,15 @@ import numpy as np
 import pinocchio as pin
 
 from ..exceptions import InvalidInput, RedundancyError, RobotLoadError, Unreachable
-from ..model.robot import Robot, load_robot
+from ..model.robot import Robot
+from ..output.finite import first_non_finite, to_json
 from ..simulation.control import ResolvedAcceleration
 from ..simulation.integrators import INTEGRATORS
 from ..simulation.metrics import WHIP_THRESHOLD
 from ..simulation.simulate import simulate
 from ..simulation.trajectories import TIMINGS, StraightLine, check_reachable, position_rows
 from .executors import Executor, LocalExecutor
+from .sweep_check import row_problem
 from .sweep_grid import (
     DEFAULT_LAWS,
     Job,
@@ -83,8 +88,11 @@ from .sweep_grid import (
     random_postures,
     task_directions,
 )
+from .sweep_lock import SweepLock
+from .sweep_robot import RobotSpec
 from .sweep_table import (
     METRIC_COLUMNS,
+    SIMULATED,
     STATUSES,
     SweepTable,
     _require_pyarrow,
@@ -108,95 +116,6 @@ FORMAT_VERSION = 1
 _AXIS_NAMES = "xyz"
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-
-
-@dataclass(frozen=True)
-class RobotSpec:
-    """How a worker loads the robot: the arguments of :func:`redundancy.model.robot.load_robot`.
-
-    Workers receive this small picklable record, never Pinocchio objects, and
-    load the robot once per process and thread (:meth:`load`). A URDF is
-    carried as its text so that workers on other machines need no file.
-
-    Attributes:
-        robot: A built-in or example-robot-data name, or None.
-        urdf_xml: URDF text, or None.
-        frame: End-effector frame, or None for the loader's default.
-        task: ``planar``, ``position`` or ``pose``, or None for the default.
-        gravity: Keep the model's gravity.
-        package_dirs: Folders resolving ``package://`` meshes (meshes are not
-            needed for the dynamics; a worker that lacks them loads without).
-    """
-
-    robot: str | None = None
-    urdf_xml: str | None = None
-    frame: str | None = None
-    task: str | None = None
-    gravity: bool = True
-    package_dirs: tuple[str, ...] = ()
-
-    @classmethod
-    def from_options(
-        cls,
-        robot: str | None = None,
-        urdf: str | Path | None = None,
-        frame: str | None = None,
-        task: str | None = None,
-        gravity: bool = True,
-        package_dirs: Sequence[str] = (),
-    ) -> RobotSpec:
-        """The spec of ``load_robot``'s options; a URDF path is read here.
-
-        Raises:
-            RobotLoadError: If the URDF file does not exist.
-        """
-        dirs = list(package_dirs)
-        xml = None
-        if urdf is not None:
-            text = str(urdf)
-            if not isinstance(urdf, Path) and text.lstrip().startswith("<"):
-                xml = text
-            else:
-                path = Path(urdf)
-                if not path.is_file():
-                    raise RobotLoadError(
-                        f"URDF file not found: {path} (working directory {Path.cwd()})"
-                    )
-                xml = path.read_text()
-                dirs.append(str(path.resolve().parent))
-        return cls(robot, xml, frame, task, bool(gravity), tuple(dirs))
-
-    def load(self) -> Robot:
-        """The robot, loaded once per process and thread (a Robot's data is not thread-safe)."""
-        cache = getattr(_WORKER_CACHE, "robots", None)
-        if cache is None:
-            cache = _WORKER_CACHE.robots = {}
-        if self not in cache:
-            cache[self] = load_robot(
-                self.robot,
-                urdf=self.urdf_xml,
-                frame=self.frame,
-                task=self.task,
-                gravity=self.gravity,
-                package_dirs=list(self.package_dirs),
-            )
-        return cache[self]
-
-    def identity(self) -> dict:
-        """What identifies the robot in the manifest (the URDF by its SHA-256)."""
-        digest = None
-        if self.urdf_xml is not None:
-            digest = hashlib.sha256(self.urdf_xml.encode()).hexdigest()
-        return {
-            "robot": self.robot,
-            "urdf_sha256": digest,
-            "frame": self.frame,
-            "task": self.task,
-            "gravity": self.gravity,
-        }
-
-
-_WORKER_CACHE = threading.local()
 
 
 @dataclass(frozen=True)
@@ -268,6 +187,8 @@ def least_qd2(robot: Robot, line: StraightLine, t: np.ndarray, q: np.ndarray) ->
         t: Sample times [s], shape (K,).
         q: Joint positions at those times [rad], shape (K, n).
     """
+    if len(t) == 0:  # a run that stopped before its first sample needs no joint speed
+        return 0.0
     model, data = robot.model, robot.model.createData()
     p = len(line.start)
     velocities = np.zeros((len(t), robot.task_dim))
@@ -288,6 +209,12 @@ def least_qd2(robot: Robot, line: StraightLine, t: np.ndarray, q: np.ndarray) ->
 def run_job(spec: RobotSpec, settings: SweepSettings, job: Job) -> dict:
     """Run one job and return its table row (the worker function of a sweep).
 
+    A run that raises anything but the user's own bad input (``InvalidInput``,
+    ``RobotLoadError``: those stop the sweep) is a ``failed`` row whose
+    ``reason`` names the error: one run never ends the sweep, and a resumed
+    sweep keeps the row rather than failing on it again. So is a run whose
+    row would hold a non-finite number (a metric past double precision).
+
     Args:
         spec: How to load the robot (cached per worker).
         settings: Simulation settings.
@@ -296,6 +223,39 @@ def run_job(spec: RobotSpec, settings: SweepSettings, job: Job) -> dict:
     Returns:
         The row: a dict over :func:`table_columns` (None for empty cells).
     """
+    try:
+        row = _run_job(spec, settings, job)
+    except (InvalidInput, RobotLoadError, MemoryError):
+        raise
+    except Exception as err:  # noqa: BLE001 - one run's failure is its row, not the sweep's end
+        return failed_row(spec.load(), job, f"{type(err).__name__}: {err}")
+    overflow = first_non_finite(row)
+    if overflow is not None:  # a metric past double precision: no number to keep
+        return failed_row(spec.load(), job, f"non-finite {overflow[0]} ({overflow[1]!r})")
+    return row
+
+
+def failed_row(robot: Robot, job: Job, reason: str) -> dict:
+    """The row of a job that failed before it had metrics: its parameters, ``failed``, why."""
+    axes = position_axis_names(robot)
+    row = dict.fromkeys(name for name, _ in table_columns(robot.nv, axes))
+    row.update(
+        key=job.key,
+        law=job.law,
+        param=job.param,
+        value=job.value,
+        posture=job.posture,
+        direction=job.direction,
+        length=float(job.length),
+        status="failed",
+        reason=reason,
+        **{f"q0_{i + 1}": float(v) for i, v in enumerate(job.q0)},
+        **{f"dir_{a}": float(v) for a, v in zip(axes, job.u, strict=True)},
+    )
+    return row
+
+
+def _run_job(spec: RobotSpec, settings: SweepSettings, job: Job) -> dict:
     robot = spec.load()
     axes = position_axis_names(robot)
     q0 = np.array(job.q0)
@@ -344,13 +304,15 @@ def run_job(spec: RobotSpec, settings: SweepSettings, job: Job) -> dict:
         row.update(status="diverged", whip=True, ends_moving=True, reason=str(err))
         return row
     metrics = result.metrics
+    if metrics.diverged and len(result.t) <= 1:  # stopped at its start: it never moved
+        return failed_row(robot, job, f"could not start: {result.reason}")
     least = least_qd2(robot, line, result.t, result.q)
-    ratio = metrics.max_qd2 / least if least > 0 else float("inf")
+    ratio = metrics.max_qd2 / least if least > 0 else None  # no reference: no ratio
     row.update(
         status="diverged" if metrics.diverged else "ok",
         whip=bool(metrics.diverged or metrics.max_qd2 >= settings.whip_threshold),
         ends_moving=bool(metrics.diverged or metrics.end_qd2 > settings.ends_moving),
-        qd2_ratio=float(ratio),
+        qd2_ratio=ratio,
         reason=result.reason,
         **{name: getattr(metrics, name) for name in METRIC_COLUMNS},
     )
@@ -369,7 +331,8 @@ class SweepResult:
         rows: Every row, in grid order.
         new: Rows run by this call.
         resumed: Rows found in the table and not run again.
-        dropped: Lines dropped from the table (cut or malformed).
+        dropped: Lines dropped from the table and run again (cut, malformed, or
+            failing :func:`redundancy.studies.sweep_check.row_problem`).
         summary: Per law variant (:func:`summarize`).
     """
 
@@ -387,15 +350,15 @@ class SweepResult:
 def summarize(rows: Iterable[dict]) -> list[dict]:
     """Per law variant: row counts by status, and the whip and ends-moving fractions.
 
-    The fractions are over the reachable runs (``ok`` and ``diverged``); None
-    if there are none.
+    The fractions are over the simulated runs (``ok`` and ``diverged``, not
+    ``unreachable`` or ``failed``); None if there are none.
     """
     groups: dict[tuple, list[dict]] = {}
     for row in rows:
         groups.setdefault((row["law"], row["param"], row["value"]), []).append(row)
     summary = []
     for (law, param, value), group in groups.items():
-        reachable = [r for r in group if r["status"] != "unreachable"]
+        reachable = [r for r in group if r["status"] in SIMULATED]
         count = len(reachable)
         summary.append(
             {
@@ -405,7 +368,8 @@ def summarize(rows: Iterable[dict]) -> list[dict]:
                 "rows": len(group),
                 "ok": sum(r["status"] == "ok" for r in group),
                 "diverged": sum(r["status"] == "diverged" for r in group),
-                "unreachable": len(group) - count,
+                "unreachable": sum(r["status"] == "unreachable" for r in group),
+                "failed": sum(r["status"] == "failed" for r in group),
                 "whip_fraction": sum(r["whip"] for r in reachable) / count if count else None,
                 "ends_moving_fraction": (
                     sum(r["ends_moving"] for r in reachable) / count if count else None
@@ -423,7 +387,7 @@ def _manifest(spec: RobotSpec, grid: SweepGrid, settings: SweepSettings, columns
         "settings": asdict(settings),
         "columns": [name for name, _ in columns],
     }
-    return json.loads(json.dumps(manifest))
+    return json.loads(to_json(manifest, MANIFEST_NAME))
 
 
 def _check_manifest(path: Path, manifest: dict) -> None:
@@ -443,7 +407,7 @@ def _check_manifest(path: Path, manifest: dict) -> None:
 
 def _write_json(path: Path, data: dict) -> None:
     tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(data, indent=1) + "\n")
+    tmp.write_text(to_json(data, str(path), indent=1) + "\n")
     os.replace(tmp, path)
 
 
@@ -480,6 +444,7 @@ def run_sweep(
     Raises:
         InvalidInput: On a grid that does not fit the robot, or a folder that
             holds another sweep (with ``resume``).
+        SweepLocked: If another live process is writing a sweep into ``out_dir``.
         MissingDependency: With ``parquet`` but no ``pyarrow``.
     """
     settings = settings or SweepSettings()
@@ -489,6 +454,14 @@ def run_sweep(
     grid.check(robot)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    with SweepLock(out):  # one sweep per folder: a second one stops here, naming the first
+        return _sweep_locked(
+            spec, grid, robot, out, settings, executor, resume, progress, figure, parquet
+        )
+
+
+def _sweep_locked(spec, grid, robot, out, settings, executor, resume, progress, figure, parquet):
+    """The body of :func:`run_sweep`, run while this process holds ``out``'s lock."""
     columns = table_columns(robot.nv, position_axis_names(robot))
     manifest = _manifest(spec, grid, settings, columns)
     paths = {name: out / name for name in (TABLE_NAME, MANIFEST_NAME, PARQUET_NAME, FIGURE_NAME)}
@@ -502,10 +475,17 @@ def run_sweep(
     table = SweepTable(paths[TABLE_NAME], columns)
     done, dropped = table.load()
     jobs = grid.jobs()
-    keys = {job.key for job in jobs}
-    stray = [key for key in done if key not in keys]
+    by_key = {job.key: job for job in jobs}
+    thresholds = settings.whip_threshold, settings.ends_moving
+    stray = [  # not this grid's, or not what a run writes (edited, damaged): run it again
+        key
+        for key, row in done.items()
+        if key not in by_key or row_problem(row, by_key[key], *thresholds)
+    ]
     for key in stray:
         del done[key]
+    if stray:
+        table.write_all(done.values())
     dropped += len(stray)
     resumed = len(done)
     todo = [job for job in jobs if job.key not in done]

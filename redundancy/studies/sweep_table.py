@@ -22,9 +22,13 @@ from collections.abc import Iterable, Sequence
 from pathlib import Path
 
 from ..exceptions import InvalidInput, MissingDependency
+from ..output.finite import require_finite
 
 #: Statuses of a row.
-STATUSES = ("ok", "diverged", "unreachable")
+STATUSES = ("ok", "diverged", "unreachable", "failed")
+
+#: Statuses of the rows that were simulated and have metrics.
+SIMULATED = ("ok", "diverged")
 
 #: Metrics columns [see redundancy.simulation.metrics for units].
 METRIC_COLUMNS = ("max_qd2", "end_qd2", "int_tau2", "max_tau2", "max_err", "diverged_at")
@@ -129,6 +133,7 @@ class SweepTable:
     def _line(self, row: dict, header: bool = False) -> str:
         buffer = io.StringIO()
         writer = csv.writer(buffer, lineterminator="\n")
+        require_finite(row, f"{self.path}, row {row.get('key')!r}")  # no nan or inf cell, ever
         kinds = [str if header else kind for _, kind in self.columns]
         writer.writerow(
             [
