@@ -140,6 +140,15 @@ def test_tracking_within_1_mm_unless_the_run_diverges_or_whips(runs, case, law):
     whips = result.diverged or result.metrics.max_qd2 > WHIP
     if law in STABLE:
         assert not whips, f"{law} on {case} whipped: max_qd2 {result.metrics.max_qd2:.3g}"
+    elif result.diverged:
+        # A law outside STABLE may stop early, but says when and why, and keeps finite samples.
+        assert result.reason, f"{law} on {case} diverged with no reason"
+        assert 0 < result.diverged_at <= line.duration + result.dt, (law, result.diverged_at)
+        assert np.isfinite(result.q).all() and np.isfinite(result.metrics.max_qd2)
+    else:
+        # Or it runs to the end of the motion, a sample at every step.
+        assert result.t[-1] == pytest.approx(line.duration, abs=result.dt), (law, result.t[-1])
+        assert len(result.t) >= int(line.duration / result.dt)
     if not whips:
         assert result.metrics.max_err < TRACKING, (
             f"{law} on {case}: tracking error {result.metrics.max_err:.3g} m"
