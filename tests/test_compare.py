@@ -234,7 +234,10 @@ def test_a_diverging_run_is_reported_with_finite_numbers(capsys):
         assert np.isfinite(row[key])
     status, out, _ = run_cli(capsys, *ONE_LINE, "--laws", "balanced_velocity", "--kp", "1e6")
     assert status == 0
-    assert re.search(r"custom\s+balanced_velocity\s.*\sat 0\.\d{3} s\s+q \d+%", out, re.M)
+    reason = row["diverged_reason"]
+    assert "100 rad/s" in reason  # the speed bound it crossed (the simulation's own words)
+    pattern = rf"custom\s+balanced_velocity\s.*\sat 0\.\d{{3}} s: {re.escape(reason)}\s+q \d+%"
+    assert re.search(pattern, out, re.M)
 
 
 def test_alpha_and_k_reach_the_balanced_laws_only(capsys):
@@ -270,8 +273,8 @@ def test_path_and_simulation_options(capsys):
         (("--suite", "nope"), "unknown suite 'nope'; available: paper"),
         (("--q0=0.1,0.2", "--goal=1,1"), r"--q0 must have 3 entries, one per joint"),
         (("--q0=0.1,0.2,0.3", "--goal=1,1,1"), r"--goal must have 2 coordinates \(x, y\)"),
-        (("--q0=0.1,0.2,0.3",), "a line needs both --q0 and --goal; --goal is missing"),
-        (("--suite", "paper", *ONE_LINE), "give --suite or one line by --q0 and --goal"),
+        (("--suite", "paper", *ONE_LINE), "give --suite or a line by --q0 and --goal, not both"),
+        (("--q0=0,0,0",), "task Jacobian is singular at q=.0, 0, 0. rad"),
         (("--alpha", "1.5"), r"a constant alpha must lie in \[0, 1\]"),
         (("--kp", "-1"), "gains must be finite and >= 0"),
         (("--accel", "0"), r"--accel must be positive \[m/s\^2\]"),

@@ -273,7 +273,7 @@ def test_default_suite_errors(four_link):
         default_suite_for(four_link, -0.1, FOUR_LINK_START)
     with pytest.raises(SingularJacobian, match="task Jacobian is singular"):
         default_suite_for(four_link, 0.3, np.zeros(4))
-    with pytest.raises(Unreachable, match="no line of 5 m along the axes from q0 is reachable"):
+    with pytest.raises(Unreachable, match="no line of 5 m along the axes from q0 can run on"):
         default_suite_for(four_link, 5.0, FOUR_LINK_START)
 
 

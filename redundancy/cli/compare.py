@@ -37,16 +37,24 @@ from pathlib import Path
 
 import numpy as np
 
-from ..exceptions import InvalidInput
+from ..exceptions import InvalidInput, SingularJacobian
 from ..laws import LAWS, Law, make_law
-from ..laws.balanced import BalancedLaw
+from ..laws.algebra import SingularityPolicy, inverse_condition
 from ..model.limits import format_limit_violations
 from ..model.robot import Robot
 from ..simulation.control import ResolvedAcceleration
 from ..simulation.integrators import INTEGRATORS
 from ..simulation.trajectories import TIMINGS, line_from, position_rows
+from ..studies.start_posture import StartChoice, choose_start
 from ..studies.study import PathSpec, Run, run_study
 from ..studies.suites import DEFAULT_SUITE, SUITES, get_suite
+from ..studies.suites_spatial import (
+    DEFAULT_LENGTH,
+    SkippedPath,
+    comfortable_start,
+    plan_default_suite,
+)
+from ..studies.sweep_grid import law_parameters
 from .options import add_robot_options, parse_vector, robot_from_args
 
 #: Default output folder, relative to the working directory.
@@ -54,6 +62,24 @@ DEFAULT_OUT = "redundancy-out"
 
 #: Name of the one path given by ``--q0`` and ``--goal``.
 CUSTOM_PATH = "custom"
+
+#: The laws' policies at a singular Jacobian (:class:`redundancy.laws.SingularityPolicy`).
+SINGULARITY_MODES = ("raise", "damped")
+
+
+@dataclass(frozen=True)
+class StudyPlan:
+    """The paths a study runs, those it leaves out, and the automatic start.
+
+    Attributes:
+        paths: The paths to simulate.
+        skipped: The paths not simulated, with their reasons.
+        start: The start chosen automatically, or None (a suite's or the user's own).
+    """
+
+    paths: list[PathSpec]
+    skipped: list[SkippedPath]
+    start: StartChoice | None = None
 
 
 def number(value) -> str:
@@ -92,19 +118,22 @@ class Column:
 
 
 def _diverged(row: dict) -> str:
-    return f"at {row['diverged_at']:.3f} s" if row["diverged"] else "no"
+    if not row["diverged"]:
+        return "no"
+    reason = row.get("diverged_reason")
+    return f"at {row['diverged_at']:.3f} s" + (f": {reason}" if reason else "")
 
 
 #: Table columns by row key (keys not listed get a plain Column named after the key).
 COLUMNS: dict[str, Column] = {
     "path": Column("path", left=True),
-    "law": Column("law", left=True),
+    "law": Column("law", left=True, text=lambda row: row.get("law_label") or row["law"]),
     "max_qd2": Column("max_qd2", "[rad^2/s^2]"),
     "end_qd2": Column("end_qd2", "[rad^2/s^2]"),
     "int_tau2": Column("int_tau2", "[N^2 m^2 s]"),
     "max_tau2": Column("max_tau2", "[N^2 m^2]"),
     "max_err": Column("max_err", "[mm]", lambda row: f"{row['max_err'] * 1e3:.3g}"),
-    "diverged": Column("diverged", "(time)", _diverged, left=True),
+    "diverged": Column("diverged", "(time: why)", _diverged, left=True),
     "limit_violations": Column(
         "beyond limits",
         "q qd tau (max |tau|/effort)",
@@ -115,7 +144,7 @@ COLUMNS: dict[str, Column] = {
 
 #: Row keys the table leaves out: they describe the path (listed above the
 #: table) or are shown in another column.
-NOT_IN_TABLE = ("q0", "goal", "duration", "diverged_at")
+NOT_IN_TABLE = ("q0", "goal", "duration", "diverged_at", "law_label", "diverged_reason")
 
 
 def add_parser(subparsers, name: str = "compare") -> argparse.ArgumentParser:
@@ -170,7 +199,10 @@ def add_study_options(parser: argparse.ArgumentParser) -> None:
         "0.3 m along the task axes from a comfortable start)",
     )
     paths.add_argument(
-        "--q0", metavar="Q", help="start configuration, comma-separated [rad; deg with --deg]"
+        "--q0",
+        metavar="Q",
+        help="start configuration, comma-separated [rad; deg with --deg]; alone: the default "
+        "lines along the task axes from there (default: chosen automatically)",
     )
     paths.add_argument("--deg", action="store_true", help="read --q0 in degrees")
     paths.add_argument(
@@ -195,10 +227,18 @@ def add_study_options(parser: argparse.ArgumentParser) -> None:
     balance.add_argument(
         "--k",
         type=float,
-        help="gain k of the alpha rule, eq. (11), of the balanced laws [1/m^2] (default 0.002)",
+        help="k of every law that takes one: the gain of the alpha rule, eq. (11), of the "
+        "balanced laws [1/m^2] (default 0.002) and the exponent of weighted_torque_min "
+        "(default 1), as sweep --k",
     )
     balance.add_argument(
         "--alpha", type=float, help="a constant alpha in [0, 1] for the balanced laws"
+    )
+    laws.add_argument(
+        "--singularity",
+        choices=SINGULARITY_MODES,
+        default="raise",
+        help="at a singular J: stop the run (default) or use damped least squares",
     )
     sim = parser.add_argument_group("simulation")
     sim.add_argument("--dt", type=float, default=0.005, help="integration step [s] (default 0.005)")
@@ -223,7 +263,10 @@ def run(args: argparse.Namespace) -> int:
     """
     laws = laws_from_args(args)
     robot = robot_from_args(args)
-    paths = paths_from_args(args, robot)
+    plan = plan_from_args(args, robot)
+    paths = plan.paths
+    if plan.start is not None:
+        print(plan.start.describe(), file=sys.stderr if args.json else sys.stdout)
     start = time.perf_counter()
     runs = study_from_args(args, robot, paths, laws)
     elapsed = time.perf_counter() - start
@@ -235,9 +278,9 @@ def run(args: argparse.Namespace) -> int:
         out.mkdir(parents=True, exist_ok=True)
         if not args.no_3d:
             write_path_pages(out, robot, runs)
-        report = write_report(out, robot, runs, per_run=args.per_run_figures)
+        report = write_report(out, robot, runs, per_run=args.per_run_figures, skipped=plan.skipped)
     if args.json:
-        print(json.dumps(json_report(robot, runs), allow_nan=False))
+        print(json.dumps(json_report(robot, runs, plan.skipped), allow_nan=False))
         if report is not None:
             print(f"report: {report}", file=sys.stderr)
         return 0
@@ -248,6 +291,9 @@ def run(args: argparse.Namespace) -> int:
     print(format_paths(runs))
     print()
     print(format_table([run.as_row() for run in runs]))
+    if plan.skipped:
+        print()
+        print(format_skipped(plan.skipped))
     if report is not None:
         print(f"\nreport written to {report}")
     return 0
@@ -283,7 +329,7 @@ def write_path_pages(out: Path, robot: Robot, runs: list[Run]) -> list[Path]:
         page = out / f"{file_stem(name)}_3d.html"
         export_html(
             robot,
-            {run.result.law: run.motion() for run in group},
+            {run.law_label: run.motion() for run in group},
             group[0].result.dt,
             path_points=group[0].line.points(),
             file=page,
@@ -315,26 +361,35 @@ def laws_from_args(args: argparse.Namespace) -> dict[str, Law]:
             f"unknown law{'s' if len(unknown) > 1 else ''} {', '.join(map(repr, unknown))}; "
             f"available: {', '.join(LAWS)}"
         )
-    balance = {}
-    if args.k is not None:
-        balance["k"] = args.k
-    if args.alpha is not None:
-        balance["alpha"] = args.alpha
+    given = {"k": args.k, "alpha": args.alpha}
+    given = {key: value for key, value in given.items() if value is not None}
+    singularity = getattr(args, "singularity", "raise")
     return {
-        name: make_law(name, **(balance if issubclass(LAWS[name], BalancedLaw) else {}))
+        name: make_law(
+            name,
+            singularity=singularity,
+            **{key: value for key, value in given.items() if key in law_parameters(name)},
+        )
         for name in names
     }
 
 
 def paths_from_args(args: argparse.Namespace, robot: Robot) -> list[PathSpec]:
-    """The paths: one line from ``--q0``/``--goal``, a ``--suite``, or the robot's default suite.
+    """The paths of :func:`plan_from_args` that run."""
+    return plan_from_args(args, robot).paths
+
+
+def plan_from_args(args: argparse.Namespace, robot: Robot) -> StudyPlan:
+    """The paths: a line by ``--goal`` (from ``--q0`` or the automatic start), the default lines
+    from ``--q0`` alone, a ``--suite``, or the robot's default suite.
 
     ``--timing`` and ``--accel`` override every path's own.
 
     Raises:
-        InvalidInput: On a half-given line, a suite and a line together, a
-            vector of the wrong size, or a suite made for another robot.
+        InvalidInput: On a suite and a line together, a vector of the wrong
+            size, or a suite made for another robot.
         Unreachable: If a line leaves the workspace (checked before any simulation).
+        SingularJacobian: At a singular ``--q0`` (unless ``--singularity damped``).
     """
     if args.accel is not None and not (math.isfinite(args.accel) and args.accel > 0):
         raise InvalidInput(f"--accel must be positive [m/s^2]; got {args.accel}")
@@ -343,37 +398,80 @@ def paths_from_args(args: argparse.Namespace, robot: Robot) -> list[PathSpec]:
         overrides["timing"] = args.timing
     if args.accel is not None:
         overrides["accel"] = args.accel
-    one_line = args.q0 is not None or args.goal is not None
-    if one_line:
-        if args.suite is not None:
-            raise InvalidInput("give --suite or one line by --q0 and --goal, not both")
-        if args.q0 is None or args.goal is None:
-            missing = "--goal" if args.q0 is not None else "--q0"
-            raise InvalidInput(f"a line needs both --q0 and --goal; {missing} is missing")
-        paths = [custom_path(robot, args.q0, args.goal, args.deg)]
+    singularity = getattr(args, "singularity", "raise")
+    if (args.q0 is not None or args.goal is not None) and args.suite is not None:
+        raise InvalidInput("give --suite or a line by --q0 and --goal, not both")
+    if args.deg and args.q0 is None:
+        raise InvalidInput("--deg applies to --q0; give --q0 with it")
+    q0 = None if args.q0 is None else joint_vector(robot, args.q0, args.deg)
+    start, skipped = None, []
+    if args.goal is not None:
+        if q0 is None:
+            start = choose_start(robot, DEFAULT_LENGTH, comfortable_start(robot))
+            q0 = start.q0
+        paths = [custom_path(robot, q0, args.goal)]
+    elif q0 is not None or (args.suite is None and robot.name not in DEFAULT_SUITE):
+        suite = plan_default_suite(robot, DEFAULT_LENGTH, q0, singularity=singularity)
+        paths, skipped, start = suite.paths, suite.skipped, suite.start
     else:
-        if args.deg:
-            raise InvalidInput("--deg applies to --q0; give --q0 and --goal with it")
-        paths = suite_for(robot, args.suite)
+        paths, skipped = singular_starts_left_out(robot, suite_for(robot, args.suite), singularity)
     paths = [replace(spec, **overrides) for spec in paths]
     for spec in paths:
         spec.line(robot)  # the reach check, with the timing and acceleration that will run
-    return paths
+    return StudyPlan(paths, skipped, start)
 
 
-def custom_path(robot: Robot, q0_text: str, goal_text: str, degrees: bool) -> PathSpec:
-    """The one path of ``--q0`` and ``--goal``, checked for size and reach.
+def singular_starts_left_out(
+    robot: Robot, paths: list[PathSpec], singularity: str
+) -> tuple[list[PathSpec], list[SkippedPath]]:
+    """The paths whose start is not singular, and the others as skipped (``"raise"`` only).
+
+    Raises:
+        SingularJacobian: If every path starts singular.
+    """
+    if singularity == "damped":
+        return paths, []
+    threshold = SingularityPolicy().threshold
+    kept, skipped = [], []
+    for spec in paths:
+        ratio, _ = inverse_condition(robot.terms(np.array(spec.q0)).J)
+        if ratio < threshold:
+            skipped.append(
+                SkippedPath(
+                    spec.name,
+                    f"singular start: inverse condition of J {ratio:.2g} < {threshold:g} "
+                    "(run with --singularity damped)",
+                )
+            )
+        else:
+            kept.append(spec)
+    if not kept:
+        raise SingularJacobian(np.array(paths[0].q0), ratio, threshold)
+    return kept, skipped
+
+
+def joint_vector(robot: Robot, text: str, degrees: bool) -> np.ndarray:
+    """``--q0`` as a vector [rad], one entry per joint.
 
     Raises:
         InvalidInput: On a vector of the wrong size.
-        Unreachable: If the line leaves the workspace.
     """
-    q0 = parse_vector(q0_text, "q0", degrees=degrees)
+    q0 = parse_vector(text, "q0", degrees=degrees)
     if q0.shape != (robot.nv,):
         raise InvalidInput(
             f"--q0 must have {robot.nv} entries, one per joint of {robot.name!r} "
             f"({', '.join(robot.joint_names)}); got {q0.size}"
         )
+    return q0
+
+
+def custom_path(robot: Robot, q0: np.ndarray, goal_text: str) -> PathSpec:
+    """The one path from ``q0`` [rad] to ``--goal``, checked for size and reach.
+
+    Raises:
+        InvalidInput: On a goal of the wrong size.
+        Unreachable: If the line leaves the workspace.
+    """
     goal = parse_vector(goal_text, "goal")
     rows = position_rows(robot)
     if goal.shape != (len(rows),):
@@ -401,9 +499,7 @@ def suite_for(robot: Robot, name: str | None) -> list[PathSpec]:
     if name is None:
         name = DEFAULT_SUITE.get(robot.name)
         if name is None:
-            from ..studies.suites_spatial import default_suite_for
-
-            return default_suite_for(robot)
+            return plan_default_suite(robot).paths
     suite = get_suite(name)
     wrong = [spec.name for spec in suite if len(spec.q0) != robot.nv]
     if wrong:
@@ -414,9 +510,19 @@ def suite_for(robot: Robot, name: str | None) -> list[PathSpec]:
     return list(suite)
 
 
-def json_report(robot: Robot, runs: list[Run]) -> dict:
-    """The ``--json`` object: ``{"robot": NAME, "runs": [Run.as_row(), ...]}``."""
-    return {"robot": robot.name, "runs": [run.as_row() for run in runs]}
+def json_report(robot: Robot, runs: list[Run], skipped: list[SkippedPath] = ()) -> dict:
+    """The ``--json`` object: ``{"robot": NAME, "runs": [Run.as_row(), ...], "skipped":
+    [{"path": NAME, "reason": TEXT}, ...]}`` (``skipped`` empty when every path ran)."""
+    return {
+        "robot": robot.name,
+        "runs": [run.as_row() for run in runs],
+        "skipped": [path.as_row() for path in skipped],
+    }
+
+
+def format_skipped(skipped: list[SkippedPath]) -> str:
+    """The table's footer: one line per path not simulated, with its reason."""
+    return "\n".join(["not simulated:", *(f"  {path.path}: {path.reason}" for path in skipped)])
 
 
 def format_paths(runs: list[Run]) -> str:

@@ -108,6 +108,7 @@ def write_report(
     ks: Sequence[float] = DEFAULT_KS,
     title: str | None = None,
     dpi: int = DPI,
+    skipped: Sequence = (),
 ) -> Path:
     """Write the figures, the metrics table and ``index.html`` of a study into ``out_dir``.
 
@@ -123,6 +124,8 @@ def write_report(
         alphas, ks: The trade-off sweep (constant alphas; gains k [1/m^2] of eq. 11).
         title: The page title; default names the robot.
         dpi: Resolution of the figures.
+        skipped: The paths not simulated
+            (:class:`redundancy.studies.suites_spatial.SkippedPath`), listed with their reasons.
 
     Returns:
         The path of ``index.html``.
@@ -191,6 +194,7 @@ def write_report(
         points,
         tradeoff_note,
         dict(extra_links or {}),
+        skipped,
     )
     index = out_dir / "index.html"
     index.write_text(page, encoding="utf-8")
@@ -239,7 +243,10 @@ def _number(value) -> str:
 
 def _metrics_table(by_path: Mapping[str, list[Run]], colours: Mapping[str, str]) -> str:
     head = "".join(f"<th>{html.escape(label)}</th>" for _, label in _COLUMNS)
-    lines = [f"<table><tr><th class='name'>path</th><th class='name'>law</th>{head}</tr>"]
+    lines = [
+        f"<table><tr><th class='name'>path</th><th class='name'>law</th>{head}"
+        "<th class='name'>why it diverged</th></tr>"
+    ]
     for name, group in by_path.items():
         for run in group:
             row = {**run.as_row(), "whipped": run.result.metrics.whipped}
@@ -249,7 +256,8 @@ def _metrics_table(by_path: Mapping[str, list[Run]], colours: Mapping[str, str])
             lines.append(
                 f"<tr{css}><td class='name'>{html.escape(name)}</td>"
                 f"<td class='name'><span class='swatch' style='background:{colours[law]}'></span>"
-                f"{html.escape(law)}</td>{cells}</tr>"
+                f"{html.escape(run.law_label)}</td>{cells}"
+                f"<td class='name'>{html.escape(row['diverged_reason'])}</td></tr>"
             )
     lines.append("</table>")
     return "\n".join(lines)
@@ -288,6 +296,7 @@ def _page(
     points,
     tradeoff_note,
     extra_links,
+    skipped=(),
 ) -> str:
     e = html.escape
     first = next(iter(by_path.values()))[0].result
@@ -324,6 +333,10 @@ def _page(
         f'stopped. Also as <a href="{_rel(metrics_csv, out_dir)}">metrics.csv</a>.</p>',
         _metrics_table(by_path, colours),
     ]
+    if skipped:
+        parts.append("<h3>Not simulated</h3><ul>")
+        parts += [f"<li>{e(s.path)}: {e(s.reason)}</li>" for s in skipped]
+        parts.append("</ul>")
     for name, group in by_path.items():
         spec = group[0].path
         parts.append(f'<h2 id="{e(file_stem(name), quote=True)}">Path {e(name)}</h2>')

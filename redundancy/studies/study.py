@@ -55,12 +55,20 @@ class Run:
         result: The simulation.
         limits: The run's joint-limit report (:func:`redundancy.model.limits.limit_violations`),
             or None if not computed.
+        label: What ran (:attr:`redundancy.laws.base.Law.label`, the law's name with its
+            non-default parameters); "" for the law's name.
     """
 
     path: PathSpec
     line: StraightLine
     result: SimulationResult
     limits: dict | None = None
+    label: str = ""
+
+    @property
+    def law_label(self) -> str:
+        """The law as it ran: its label, else its registry name."""
+        return self.label or self.result.law
 
     def motion(self) -> np.ndarray:
         """The joint trajectory to show (T, n); the start posture alone for a run that
@@ -77,7 +85,9 @@ class Run:
             "goal": [float(v) for v in self.path.goal],
             "duration": float(self.line.duration),
             "law": self.result.law,
+            "law_label": self.law_label,
             **self.result.metrics.as_dict(),
+            "diverged_reason": self.result.reason if self.result.diverged else "",
             **({} if self.limits is None else {"limit_violations": self.limits}),
         }
 
@@ -130,7 +140,7 @@ def run_study(
             integrator=integrator,
             hold=hold,
         )
-        runs.append(Run(spec, line, result, limit_violations(robot, result)))
+        runs.append(Run(spec, line, result, limit_violations(robot, result), law.label))
         if bar is not None:
             bar.update()
     if bar is not None:

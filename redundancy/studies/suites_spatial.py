@@ -10,19 +10,23 @@
   for that: it meets a wrist singularity with the orientation held).
 - :func:`default_suite_for`: for any arm, lines of a given length along
   +-x, +-y, +-z (the task's position axes) from one start configuration,
-  for robots with no hand-made suite, from :func:`comfortable_start`.
+  for robots with no hand-made suite, from a start chosen automatically
+  (:mod:`redundancy.studies.start_posture`), :func:`comfortable_start` kept
+  when it serves.
 
 Start configurations are in radians, goals in metres (world frame).
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from ..exceptions import InvalidInput, SingularJacobian, Unreachable
 from ..laws.algebra import SingularityPolicy, inverse_condition
 from ..model.robot import Robot
-from ..simulation.trajectories import position_rows
+from .start_posture import StartChoice, axis_goals, check_line, choose_start
 from .study import PathSpec
 
 #: Panda's ready posture (example-robot-data's SRDF), end-effector at (0.307, 0, 0.487) m.
@@ -93,6 +97,39 @@ def comfortable_start(robot: Robot) -> np.ndarray:
     return robot.q_home.copy()
 
 
+@dataclass(frozen=True)
+class SkippedPath:
+    """A path of a suite that is not simulated, and why.
+
+    Attributes:
+        path: The path's name.
+        reason: Why (``unreachable: ...``, ``leaves the joint limits: ...``,
+            ``meets a singularity ...``, ``singular start: ...``).
+    """
+
+    path: str
+    reason: str
+
+    def as_row(self) -> dict:
+        """The JSON entry of ``redundancy compare --json``'s ``"skipped"`` list."""
+        return {"path": self.path, "reason": self.reason}
+
+
+@dataclass(frozen=True)
+class DefaultSuite:
+    """The lines along the task axes from one start, those left out, and how the start was chosen.
+
+    Attributes:
+        paths: The lines that run.
+        skipped: The lines left out, with their reasons.
+        start: The automatic choice of the start (None if q0 was given).
+    """
+
+    paths: list[PathSpec]
+    skipped: list[SkippedPath]
+    start: StartChoice | None = None
+
+
 def default_suite_for(
     robot: Robot,
     length: float = DEFAULT_LENGTH,
@@ -101,63 +138,82 @@ def default_suite_for(
     accel: float = 1.0,
     timing: str = "bang_bang",
 ) -> list[PathSpec]:
+    """The lines of :func:`plan_default_suite` that run (see there)."""
+    return plan_default_suite(robot, length, q0, accel=accel, timing=timing).paths
+
+
+def plan_default_suite(
+    robot: Robot,
+    length: float = DEFAULT_LENGTH,
+    q0=None,
+    *,
+    accel: float = 1.0,
+    timing: str = "bang_bang",
+    singularity: str = "raise",
+) -> DefaultSuite:
     """Lines of ``length`` along each positive and negative task axis from ``q0``.
 
     The lines are named ``x_plus``, ``x_minus``, ``y_plus``, ... (only the
     task's position axes: x and y for a planar arm in the x-y plane). A line
-    that fails the workspace check
-    (:func:`redundancy.simulation.trajectories.check_reachable`) is left out; for a
-    spatial arm that check is necessary, not sufficient, so a kept line may
-    still meet a singularity or a joint limit in simulation (the run then
-    reports it).
+    that cannot run (:func:`redundancy.studies.start_posture.check_line`: it
+    leaves the workspace, a joint leaves its limits, or it meets a singularity
+    on the way, followed kinematically) is left out and listed with its reason
+    in ``skipped``. The check follows the minimum-velocity motion, so a kept
+    line may still make another law leave a limit (the run then reports it).
 
     Args:
         robot: The robot.
         length: Length of each line [m], positive.
-        q0: Start configuration [rad]; default :func:`comfortable_start`.
+        q0: Start configuration [rad]; default: chosen by
+            :func:`redundancy.studies.start_posture.choose_start` from
+            :func:`comfortable_start`.
         accel: Peak acceleration along the lines [m/s^2].
         timing: ``"bang_bang"`` or ``"quintic"``.
+        singularity: The laws' policy, ``"raise"`` or ``"damped"``: with
+            ``"damped"`` a singular start or a line through a singularity runs.
 
     Returns:
-        The reachable lines, at most two per task position axis.
+        The lines that run (at most two per task position axis), those skipped, the start.
 
     Raises:
         InvalidInput: On a non-positive length or a bad q0.
-        SingularJacobian: If the task Jacobian is singular at q0.
-        Unreachable: If no line passes the workspace check.
+        SingularJacobian: If the task Jacobian is singular at q0 (``singularity="raise"``).
+        Unreachable: If no line can run, with every line's reason.
     """
     if not (np.isfinite(length) and length > 0):
         raise InvalidInput(f"the line length must be positive [m]; got {length}")
-    q0, _ = robot.check_state(comfortable_start(robot) if q0 is None else q0)
-    terms = robot.terms(q0)
-    ratio, _ = inverse_condition(terms.J)
-    threshold = SingularityPolicy().threshold
-    if ratio < threshold:
-        raise SingularJacobian(q0, ratio, threshold)
-    rows = position_rows(robot)
-    start = terms.x[: len(rows)]
-    suite, rejected = [], []
-    for index, axis in enumerate(rows):
-        for sign, word in ((1.0, "plus"), (-1.0, "minus")):
-            goal = start.copy()
-            goal[index] += sign * length
-            spec = PathSpec(
-                f"{'xyz'[axis]}_{word}",
+    choice = None
+    if q0 is None:
+        choice = choose_start(robot, length, comfortable_start(robot))
+        q0 = choice.q0
+    q0, _ = robot.check_state(q0)
+    damped = singularity == "damped"
+    if not damped:
+        ratio, _ = inverse_condition(robot.terms(q0).J)
+        threshold = SingularityPolicy().threshold
+        if ratio < threshold:
+            raise SingularJacobian(q0, ratio, threshold)
+    suite, skipped = [], []
+    for name, goal in axis_goals(robot, q0, length).items():
+        reason = check_line(robot, q0, goal, singular_below=0.0 if damped else None)
+        if reason is not None:
+            skipped.append(SkippedPath(name, reason))
+            continue
+        axis = name.split("_")[0]
+        suite.append(
+            PathSpec(
+                name,
                 tuple(float(v) for v in q0),
                 tuple(float(v) for v in goal),
-                f"{length:g} m along {'+' if sign > 0 else '-'}{'xyz'[axis]} from q0",
+                f"{length:g} m along {'+' if name.endswith('plus') else '-'}{axis} from q0",
                 timing=timing,
                 accel=accel,
             )
-            try:
-                spec.line(robot)
-            except Unreachable as err:
-                rejected.append(f"{spec.name}: {err}")
-                continue
-            suite.append(spec)
+        )
     if not suite:
         raise Unreachable(
-            f"no line of {length:g} m along the axes from q0 is reachable on {robot.name!r}; "
-            "try a shorter length or another q0. " + "; ".join(rejected)
+            f"no line of {length:g} m along the axes from q0 can run on {robot.name!r}; "
+            "try a shorter length or another q0. "
+            + "; ".join(f"{s.path}: {s.reason}" for s in skipped)
         )
-    return suite
+    return DefaultSuite(suite, skipped, choice)
