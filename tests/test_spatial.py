@@ -358,3 +358,36 @@ def test_kinova_home_is_its_reference_posture_wrapped_by_2_pi(arm):
     wrapper.framesForwardKinematics(wrapper.q0)
     reference = wrapper.data.oMf[wrapper.model.getFrameId(robot.frame)].translation
     assert_close(robot.joint_positions(robot.q_home)[-1], reference, what="same end-effector")
+
+
+def test_xarm7_torque_min_divergence_is_physics_not_the_loader(arm):
+    """torque_min on xarm7 diverges after about 10 ms: its lightest joint spins up.
+
+    Not a loader defect: the inertia matrix equals example-robot-data's own model's,
+    and H77 is the URDF's link7 inertia about the joint axis (izz plus the parallel-axis
+    term of its centre of mass). Minimizing |tau| puts 1.35 N m on joint 7, where gravity
+    needs none, because that joint is the cheapest way to accelerate the frame; on an
+    inertia of 1.4e-4 kg m^2 that is about 1e4 rad/s^2, so 100 rad/s after 10 ms, at any dt.
+    """
+    import example_robot_data
+
+    robot = arm("xarm7")
+    q0 = np.array(SPATIAL_STARTS["xarm7"])
+    terms = robot.terms(q0)
+    wrapper = example_robot_data.load("xarm7")
+    H = pin.crba(wrapper.model, wrapper.data, q0)
+    assert_close(terms.H, np.triu(H) + np.triu(H, 1).T, tol=1e-12, what="H")
+    mass, (cx, cy), izz = 0.17, (0.0, -0.00677), 0.000132  # link7's <inertial> in the URDF
+    assert_close(terms.H[6, 6], izz + mass * (cx**2 + cy**2), tol=1e-9, what="H77")
+
+    line = default_suite_for(robot, q0=q0)[0].line(robot)
+    xdd = ResolvedAcceleration().command(terms, *line.sample(0.0), None)
+    start = make_law("torque_min")(terms, xdd)
+    assert abs(terms.g[6]) < 1e-9 and abs(start.tau[6]) > 1.0  # torque where none is needed
+    predicted = 100.0 / abs(start.qdd[6])  # [s] to reach the 100 rad/s bound from rest
+    assert 0.009 < predicted < 0.011
+    for dt in (0.005, 0.001):
+        result = simulate(robot, make_law("torque_min"), line, q0, dt=dt)
+        assert result.diverged and "100 rad/s" in result.reason, (dt, result.reason)
+        assert abs(result.diverged_at - predicted) <= dt + 1e-3, (dt, result.diverged_at)
+        assert np.argmax(np.abs(result.qd[-1])) == 6  # joint 7 spins up
