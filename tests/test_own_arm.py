@@ -10,6 +10,7 @@ from __future__ import annotations
 import contextlib
 import io
 import json
+import re
 
 import numpy as np
 import pytest
@@ -197,3 +198,38 @@ def test_view_and_compare_take_singularity(capsys):
     for command in ("compare", "view"):
         args = build_parser().parse_args([command, "--singularity", "damped"])
         assert args.singularity == "damped"
+
+
+def test_k_reaches_weighted_torque_min_and_every_label_says_what_ran(tmp_path):
+    """--k is the exponent of weighted_torque_min as in sweep --k, and the labels show it."""
+    one_line = ("--q0=-30,90,60", "--deg", "--goal=-1,1")
+    laws = ("--laws", "weighted_torque_min,balanced_velocity,velocity_min")
+    default, _ = run_json(*one_line, *laws)
+    report, _ = run_json(*one_line, *laws, "--k", "2")
+    labels = [row["law_label"] for row in report["runs"]]
+    assert labels == ["weighted_torque_min (k=2)", "balanced_velocity (k=2)", "velocity_min"]
+    assert [row["law_label"] for row in default["runs"]] == [
+        "weighted_torque_min",
+        "balanced_velocity",
+        "velocity_min",
+    ]
+    # k = 2 ran: the same numbers as the API's weighted_torque_min(k=2) on the line.
+    robot = load_robot()
+    q0 = np.deg2rad([-30.0, 90.0, 60.0])
+    direct = simulate(
+        robot, make_law("weighted_torque_min", k=2.0), line_from(robot, q0, (-1, 1)), q0
+    )
+    assert report["runs"][0]["int_tau2"] == pytest.approx(direct.metrics.int_tau2, rel=1e-12)
+    assert report["runs"][0]["int_tau2"] != pytest.approx(default["runs"][0]["int_tau2"], rel=1e-3)
+    status, out, _ = run_cli(*one_line, *laws, "--k", "2")
+    assert status == 0
+    cells = [
+        re.split(r"\s{2,}", line)[1] for line in out.splitlines() if line.startswith("custom ")
+    ]
+    assert cells == labels, out
+    # The 3D page names the arms by label.
+    args = ["compare", "--no-progress", "--out", str(tmp_path), *one_line, *laws, "--alpha", "0.5"]
+    assert main(args) == 0
+    page = (tmp_path / "custom_3d.html").read_text()
+    assert "balanced_velocity (alpha=0.5)" in page
+    assert "balanced_velocity (alpha=0.5)" in (tmp_path / "index.html").read_text()

@@ -75,11 +75,11 @@ def run(args: argparse.Namespace) -> int:
             )
         paths = chosen
     runs = study_from_args(args, robot, paths[:1], laws)
-    motions = {run.result.law: run.motion() for run in runs}
+    motions = {run.law_label: run.motion() for run in runs}
     for run in runs:
         if run.result.diverged:
             print(
-                f"note: {run.result.law} diverged at {run.result.diverged_at:.3f} s "
+                f"note: {run.law_label} diverged at {run.result.diverged_at:.3f} s "
                 f"({run.result.reason}); it holds its last posture"
             )
     dt, points = runs[0].result.dt, runs[0].line.points()

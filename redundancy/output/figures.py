@@ -342,7 +342,7 @@ def run_figure(
     ax_tau.set_title("(c) square sum of joint torques", fontsize=10)
     for ax in (ax_qd, ax_tau):
         ax.set_xlabel("time [s]")
-    title = f"{run.path.name}: {result.law}"
+    title = f"{run.path.name}: {run.law_label}"
     if run.path.description:
         title += f"  ({run.path.description})"
     figure.suptitle(title, fontsize=12)
@@ -428,7 +428,7 @@ def law_grid_figure(
         _draw_series(
             ax_tau, run, np.sum(result.tau**2, axis=1), colour, t_max, _TAU2_LABEL, tau_note
         )
-        ax_arm.set_title(result.law, fontsize=10, color=colour, fontweight="bold", loc="left")
+        ax_arm.set_title(run.law_label, fontsize=10, color=colour, fontweight="bold", loc="left")
         if first:
             ax_qd.set_title("(b) square sum of joint velocities", fontsize=10)
             ax_tau.set_title("(c) square sum of joint torques", fontsize=10)
