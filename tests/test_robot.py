@@ -383,3 +383,177 @@ def test_meshes_of_a_urdf_file_resolve_from_the_folders_above_it():
     robot = load_robot(urdf=PandaLoader().df_path, frame="panda_hand_tcp")
     assert robot.visual_model.ngeoms > 0
     assert not any("geometry not loaded" in note for note in robot.notes)
+
+
+# --- URDF features the loader must not get wrong ---------------------------------------
+
+
+def mimic_arm(branch: bool) -> str:
+    """world -j1-> a -j2-> b; on the chain b -j3-> c with j3 mimicking j2, or a branch
+    a -j3-> c -j4-> d with j4 mimicking j3 (a gripper's fingers)."""
+
+    def mimicking(text: str, of: str) -> str:
+        return text.replace("</joint>", f"<mimic joint='{of}' multiplier='2' offset='0'/></joint>")
+
+    parts = ["<link name='world'/>", link("a"), link("b"), link("c")]
+    parts += [joint("j1", "world", "a"), joint("j2", "a", "b")]
+    if branch:
+        parts += [link("d"), joint("j3", "a", "c"), mimicking(joint("j4", "c", "d"), "j3")]
+    else:
+        parts += [mimicking(joint("j3", "b", "c"), "j2")]
+    return urdf(*parts)
+
+
+def test_a_mimic_joint_on_the_chain_is_refused_not_taken_as_independent():
+    message = (
+        "URDF string: joint 'j3' mimics joint 'j2' (<mimic>) on the chain to the end-effector; "
+        "coupled joints are not supported (treating it as an independent joint would add a "
+        "degree of freedom the arm does not have); remove the <mimic> to study it as "
+        "independent, or make the joint fixed"
+    )
+    with pytest.raises(RobotLoadError, match=re.escape(message)):
+        load_robot(urdf=mimic_arm(branch=False), frame="c")
+
+
+def test_a_mimic_joint_off_the_chain_is_locked():
+    robot = load_robot(urdf=mimic_arm(branch=True), frame="b")
+    assert robot.joint_names == ["j1", "j2"]
+    assert "locked joints not on the chain to 'b': j3, j4" in robot.notes
+
+
+def test_a_zero_joint_axis_is_refused():
+    text = two_link().replace("<axis xyz='0 0 1'/>", "<axis xyz='0 0 0'/>", 1)
+    with pytest.raises(
+        RobotLoadError,
+        match=re.escape(
+            "URDF string: joint 'j1' has a zero axis (<axis xyz=\"0 0 0\">); a revolute or "
+            'prismatic joint needs a non-zero axis, e.g. xyz="0 0 1"'
+        ),
+    ):
+        load_robot(urdf=text)
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "message"),
+    [
+        (
+            "<mass value='1.0'/>",
+            "<mass value='nan'/>",
+            "link 'b': <mass value=\"nan\"> is NaN; give finite numbers [kg]",
+        ),
+        (
+            "izz='0.1'",
+            "izz='NaN'",
+            "link 'b': <inertia izz=\"NaN\"> is NaN; give finite numbers [kg m^2]",
+        ),
+        (
+            "<origin xyz='1 0 0'/><axis xyz='0 0 1'/><limit lower='-3' upper='3' "
+            "effort='10' velocity='1'/></joint></robot>",
+            "<origin xyz='1 nan 0'/><axis xyz='0 0 1'/><limit lower='-3' upper='3' "
+            "effort='10' velocity='1'/></joint></robot>",
+            "joint 'j2': <origin xyz=\"1 nan 0\"> is NaN; give finite numbers [m, rad]",
+        ),
+        (
+            "<mass value='1.0'/>",
+            "<mass value='inf'/>",
+            "link 'b': <mass value=\"inf\"> is infinite; give finite numbers [kg]",
+        ),
+        (
+            "<mass value='1.0'/>",
+            "<mass value='heavy'/>",
+            "link 'b': <mass value=\"heavy\"> is not a number; give finite numbers [kg]",
+        ),
+    ],
+    ids=["mass", "inertia", "origin", "infinite", "not-a-number"],
+)
+def test_nan_in_a_mass_inertia_or_origin_is_reported_as_nan(old, new, message):
+    text = two_link()
+    # the last occurrence: link b's inertial, or joint j2's origin
+    head, _, tail = text.rpartition(old)
+    assert head, old
+    with pytest.raises(RobotLoadError, match=re.escape(f"URDF string: {message}")):
+        load_robot(urdf=head + new + tail)
+
+
+def test_an_inertia_breaking_the_triangle_inequality_is_refused():
+    inertia = "ixx='1' iyy='1' izz='5' ixy='0' ixz='0' iyz='0'"
+    message = (
+        "URDF string: link 'b' has principal moments of inertia [1.0, 1.0, 5.0] kg m^2 that "
+        "break the triangle inequality: the largest, 5, exceeds the sum of the other two, 2; "
+        "no rigid body has them (check the <inertia> values)"
+    )
+    with pytest.raises(RobotLoadError, match=re.escape(message)):
+        load_robot(urdf=two_link(b_inertia=inertia))
+    # A thin rod is at the bound (1 + 1 = 2), and loads.
+    load_robot(urdf=two_link(b_inertia="ixx='1' iyy='1' izz='2' ixy='0' ixz='0' iyz='0'"))
+
+
+def long_chain(links: int, fixed: int = 0, axis_of=lambda i: "0 0 1") -> str:
+    """A chain of ``links`` revolute links, then ``fixed`` dummy links fixed one after another."""
+    parts = ["<link name='world'/>"]
+    parent = "world"
+    for i in range(links):
+        parts += [link(f"l{i}"), joint(f"j{i}", parent, f"l{i}", axis=axis_of(i))]
+        parent = f"l{i}"
+    for k in range(fixed):
+        parts += [f"<link name='d{k}'/>", joint(f"f{k}", parent, f"d{k}", "fixed")]
+        parent = f"d{k}"
+    return urdf(*parts)
+
+
+def test_a_2000_link_chain_is_refused_clearly():
+    with pytest.raises(
+        RobotLoadError,
+        match=re.escape(
+            "URDF string: the URDF has 2000 movable joints; the toolkit handles at most 200 "
+            "(serial arms have a few dozen)"
+        ),
+    ):
+        load_robot(urdf=long_chain(2000))
+
+
+def test_a_chain_deeper_than_the_parser_can_recurse_is_refused_clearly():
+    # Pinocchio's parser crashes (a segmentation fault) on a chain about 4,000 links deep.
+    with pytest.raises(
+        RobotLoadError,
+        match=re.escape("URDF string: the URDF is 4004 links deep (from the root 'world')"),
+    ):
+        load_robot(urdf=long_chain(3, fixed=4000))
+    robot = load_robot(urdf=long_chain(3, fixed=2000))  # 2,000 fixed links in a row load
+    assert robot.frame == "d1999" and robot.nv == 3
+
+
+def test_ten_thousand_fixed_dummy_links_load_and_the_frame_is_the_chains_tip():
+    """Frame inference is one pass over the frames (it was quadratic: minutes for 60,000)."""
+    arm = long_chain(4, axis_of=lambda i: "0 0 1" if i % 2 == 0 else "0 1 0")
+    arm = arm.replace(
+        "</robot>", "<link name='tool0'/>" + joint("tool", "l3", "tool0", "fixed") + "</robot>"
+    )
+    # 10,000 sensor-like frames hanging off the base and the inner links.
+    dummies = "".join(
+        f"<link name='s{k}'/>"
+        + joint(f"s{k}_joint", ["world", "l0", "l1", "l2"][k % 4], f"s{k}", "fixed")
+        for k in range(10_000)
+    )
+    robot = load_robot(urdf=arm.replace("</robot>", dummies + "</robot>"))
+    assert robot.frame == "tool0" and robot.nv == 4
+    assert "end-effector frame inferred as 'tool0' (the last frame of the chain)" in robot.notes
+    assert "10000 empty fixed leaf links off the arm's end left out (frames only)" in robot.notes[0]
+    # Leaving them out changes nothing the study uses: the arm without them is the same.
+    plain = load_robot(urdf=arm)
+    q = np.array([0.3, -0.5, 0.7, 0.2])
+    assert_close(robot.terms(q).H, plain.terms(q).H, tol=1e-14, what="H")
+    assert_close(robot.terms(q).x, plain.terms(q).x, tol=1e-14, what="x")
+    # A dummy asked for by name is kept.
+    assert load_robot(urdf=arm.replace("</robot>", dummies + "</robot>"), frame="s7").frame == "s7"
+
+
+def test_a_link_and_a_joint_of_the_same_name_do_not_stop_the_loader():
+    """Unitree z1 names a link and a fixed joint 'gripperStator'; Pinocchio's
+    getFrameId refused to choose (ValueError: Several frames match the filter)."""
+    text = two_link().replace(
+        "</robot>", "<link name='tip'/>" + joint("tip", "b", "tip", "fixed") + "</robot>"
+    )
+    robot = load_robot(urdf=text, frame="tip")
+    assert robot.model.frames[robot.frame_id].name == "tip"
+    assert str(robot.model.frames[robot.frame_id].type) == "BODY"

@@ -21,7 +21,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..exceptions import RobotLoadError
-from .robot import Robot
+from .robot import Robot, frame_index
 from .urdf_checks import CONTINUOUS_LIMIT
 
 #: Default tolerance on the entry-wise difference of the transforms.
@@ -105,7 +105,7 @@ def check_forward_kinematics(
             f"robot {robot.name!r}: joints {', '.join(missing)} are not in the URDF yourdfpy read"
         )
     compared = {
-        urdf.joint_map[j].child: model.getFrameId(urdf.joint_map[j].child)
+        urdf.joint_map[j].child: frame_index(model, urdf.joint_map[j].child)
         for j in robot.joint_names
     }
     compared[_link_of_frame(robot, urdf)] = robot.frame_id

@@ -42,6 +42,10 @@ EXAMPLE_ROBOT_FRAMES = {
 #: Tolerance [m, rad] of the planarity test on axes and joint origins.
 PLANAR_TOLERANCE = 1e-9
 
+#: Relative slack of the triangle inequality on principal moments of inertia (rounding in
+#: URDF files written to a few digits).
+TRIANGLE_TOLERANCE = 1e-3
+
 #: Minimal length [m] of a link vector taken into the virtual 2-DOF determinants.
 MIN_LINK_LENGTH = 1e-6
 
@@ -223,11 +227,18 @@ def load_robot(
             xml, source, name, erd_dirs, reference, default_frame = _example_robot(robot)
             default_task = None
             package_dirs += erd_dirs
-    checked = check_urdf(xml, source)
+    frame = frame or default_frame
+    checked = check_urdf(xml, source, keep=frame)
+    if checked.pruned:
+        shown = ", ".join(checked.pruned[:3]) + (", ..." if len(checked.pruned) > 3 else "")
+        notes.append(
+            f"{len(checked.pruned)} empty fixed leaf links off the arm's end left out "
+            f"(frames only): {shown}"
+        )
     full_model = _build_model(checked.xml, source)
     if frame is None:
-        frame = default_frame or _infer_frame(full_model, checked, source, notes)
-    if not full_model.existFrame(frame):
+        frame = _infer_frame(full_model, checked, source, notes)
+    if frame_index(full_model, frame) is None:
         raise FrameNotFound(frame, [f.name for f in full_model.frames])
     visual, collision = _build_geometry(full_model, checked.xml, package_dirs, source, notes)
     reference = _reference_configuration(full_model, reference)
@@ -236,6 +247,7 @@ def load_robot(
     )
     if locked:
         notes.append(f"locked joints not on the chain to {frame!r}: {', '.join(locked)}")
+    _check_mimic(model, checked, source)
     _check_chain(model, checked, source)
     for jname in checked.continuous_joints:
         if model.existJointName(jname):
@@ -255,7 +267,7 @@ def load_robot(
         visual_model=visual,
         collision_model=collision,
         frame=frame,
-        frame_id=model.getFrameId(frame),
+        frame_id=frame_index(model, frame),
         task=task,
         task_rows=rows,
         joint_names=joint_names,
@@ -355,24 +367,60 @@ def _build_geometry(model, xml, package_dirs, source, notes):
     return tuple(geometries)
 
 
+def frame_index(model: pin.Model, name: str) -> int | None:
+    """Index of the frame ``name`` in ``model.frames``: its link (BODY) frame if there is
+    one, else the first frame of that name; None if there is none.
+
+    A URDF may give a link and a fixed joint the same name (Unitree's z1:
+    ``gripperStator``), where ``model.getFrameId(name)`` refuses to choose.
+    """
+    first = None
+    for index, frame in enumerate(model.frames):
+        if frame.name == name:
+            if frame.type == pin.FrameType.BODY:
+                return index
+            first = index if first is None else first
+    return first
+
+
 def _infer_frame(model: pin.Model, checked: CheckedUrdf, source: str, notes: list[str]) -> str:
-    """The last frame of the only movable chain, or an error listing the candidates."""
-    leaves = [link for link in checked.leaf_links() if model.existFrame(link)]
-    chains = {}
-    for link in leaves:
-        joint = model.frames[model.getFrameId(link)].parentJoint
-        chains.setdefault(joint, []).append(link)
-    tips = [j for j in chains if not any(j in model.supports[k] and k != j for k in chains)]
+    """The last frame of the only movable chain, or an error listing the candidates.
+
+    One pass over the frames (a dict of link frames), so a URDF with tens of
+    thousands of fixed dummy links loads in seconds.
+    """
+    bodies = {f.name: f.parentJoint for f in model.frames if f.type == pin.FrameType.BODY}
+    chains: dict[int, list[str]] = {}
+    for link in checked.leaf_links():
+        if link in bodies:
+            chains.setdefault(bodies[link], []).append(link)
+    # A chain's joint is a tip if no other chain's joint lies beyond it (has it in its support).
+    inner = {j for k in chains for j in model.supports[k] if j != k}
+    tips = [j for j in chains if j not in inner]
     if len(tips) != 1:
         raise RobotLoadError(
             f"{source}: the robot is a tree with several end-effectors "
             f"({', '.join(sorted(link for j in tips for link in chains[j]))}); "
             "choose one with frame=... (--frame)"
         )
-    candidates = [f.name for f in model.frames if f.parentJoint == tips[0]]
-    frame = next(f for f in reversed(candidates) if f in chains[tips[0]])
+    leaves = set(chains[tips[0]])
+    frame = next(
+        f.name for f in reversed(model.frames) if f.parentJoint == tips[0] and f.name in leaves
+    )
     notes.append(f"end-effector frame inferred as {frame!r} (the last frame of the chain)")
     return frame
+
+
+def _check_mimic(model: pin.Model, checked: CheckedUrdf, source: str) -> None:
+    """Refuse a mimic joint on the chain: it is coupled to another, not a degree of freedom."""
+    for joint, mimicked in checked.mimic_joints.items():
+        if model.existJointName(joint) or model.existJointName(mimicked):
+            raise RobotLoadError(
+                f"{source}: joint {joint!r} mimics joint {mimicked!r} (<mimic>) on the chain to "
+                "the end-effector; coupled joints are not supported (treating it as an "
+                "independent joint would add a degree of freedom the arm does not have); "
+                "remove the <mimic> to study it as independent, or make the joint fixed"
+            )
 
 
 def _reference_configuration(model: pin.Model, reference: dict | None) -> np.ndarray:
@@ -384,7 +432,7 @@ def _reference_configuration(model: pin.Model, reference: dict | None) -> np.nda
 
 
 def _reduce_to_chain(model, visual, collision, frame, reference):
-    chain = set(model.supports[model.frames[model.getFrameId(frame)].parentJoint])
+    chain = set(model.supports[model.frames[frame_index(model, frame)].parentJoint])
     locked = [j for j in range(1, model.njoints) if j not in chain]
     if not locked:
         return model, visual, collision, []
@@ -423,6 +471,13 @@ def _check_chain(model: pin.Model, checked: CheckedUrdf, source: str) -> None:
                 f"{source}: link {link!r} has a rotational inertia that is not positive "
                 f"definite (eigenvalues {np.round(eig, 9).tolist()} kg m^2)"
             )
+        if eig[2] > (eig[0] + eig[1]) * (1 + TRIANGLE_TOLERANCE):
+            raise RobotLoadError(
+                f"{source}: link {link!r} has principal moments of inertia "
+                f"{np.round(eig, 9).tolist()} kg m^2 that break the triangle inequality: the "
+                f"largest, {eig[2]:.6g}, exceeds the sum of the other two, {eig[0] + eig[1]:.6g}; "
+                "no rigid body has them (check the <inertia> values)"
+            )
 
 
 def _link_of_joint(model: pin.Model, joint_id: int) -> str:
@@ -448,7 +503,7 @@ def _planar_axis(model: pin.Model, frame: str) -> np.ndarray | None:
     if any(np.linalg.norm(np.cross(axis, a)) > PLANAR_TOLERANCE for a in axes):
         return None
     origins = [data.oMi[j].translation for j in range(1, model.njoints)]
-    origins.append(data.oMf[model.getFrameId(frame)].translation)
+    origins.append(data.oMf[frame_index(model, frame)].translation)
     if any(abs(axis @ (p - origins[0])) > PLANAR_TOLERANCE for p in origins):
         return None
     axis = axis if axis[np.argmax(np.abs(axis))] > 0 else -axis

@@ -4,13 +4,19 @@ Pinocchio's parser (urdfdom) answers most malformed files with one line,
 "does not contain a valid URDF model". These checks name what is wrong
 instead: XML syntax (with the line), several roots, a link with two parents
 (a closed loop), a joint naming a link that does not exist, a floating or
-planar joint. They also rewrite ``continuous`` joints as unbounded
+planar joint, a zero joint axis, a number that is NaN, infinite or not a
+number at all (urdfdom reads some as 0), more movable joints than
+:data:`MAX_MOVABLE_JOINTS`. They record mimic joints (the loader refuses
+them on the chain), leave out empty fixed leaf links off the arm's end
+(:func:`_prune_empty_leaves`: Pinocchio's parser takes a time quadratic in
+the number of frames), and rewrite ``continuous`` joints as unbounded
 ``revolute`` ones, so that every joint has one configuration variable (an
 angle) and ``nq == nv``.
 """
 
 from __future__ import annotations
 
+import math
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 
@@ -21,6 +27,29 @@ SUPPORTED_JOINTS = ("revolute", "continuous", "prismatic", "fixed")
 
 #: Position limit given to a continuous joint [rad] (a revolute joint needs one).
 CONTINUOUS_LIMIT = 1.0e4
+
+#: Most movable joints a URDF may have: Pinocchio's data for n joints grows as n^3
+#: (a 2,000-joint chain needs more memory than a machine has); arms have a few dozen.
+MAX_MOVABLE_JOINTS = 200
+
+#: Most links on one path from the root: Pinocchio's parser recurses once per link and
+#: overflows the C stack (a segmentation fault) a little beyond 3,000.
+MAX_DEPTH = 2500
+
+#: Numeric attributes checked to be finite numbers: (element path, attributes, unit).
+_NUMBERS = {
+    "link": (
+        ("inertial/mass", ("value",), "kg"),
+        ("inertial/inertia", ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"), "kg m^2"),
+        ("inertial/origin", ("xyz", "rpy"), "m, rad"),
+    ),
+    "joint": (
+        ("origin", ("xyz", "rpy"), "m, rad"),
+        ("axis", ("xyz",), ""),
+        ("limit", ("lower", "upper", "effort", "velocity"), ""),
+        ("mimic", ("multiplier", "offset"), ""),
+    ),
+}
 
 
 @dataclass
@@ -34,6 +63,8 @@ class CheckedUrdf:
         parent_of: For each link, the joint whose child it is.
         children_of: For each link, the joints whose parent it is.
         continuous_joints: Joints that were ``continuous`` in the source.
+        mimic_joints: Joints with a ``<mimic>``, joint -> the joint it mimics.
+        pruned: Empty fixed leaf links left out of ``xml`` (see :func:`_prune_empty_leaves`).
     """
 
     xml: str
@@ -42,18 +73,21 @@ class CheckedUrdf:
     parent_of: dict[str, str]
     children_of: dict[str, list[str]]
     continuous_joints: list[str] = field(default_factory=list)
+    mimic_joints: dict[str, str] = field(default_factory=dict)
+    pruned: list[str] = field(default_factory=list)
 
     def leaf_links(self) -> list[str]:
         """Links that are the parent of no joint."""
         return [link for link, joints in self.children_of.items() if not joints]
 
 
-def check_urdf(xml: str, source: str) -> CheckedUrdf:
+def check_urdf(xml: str, source: str, keep: str | None = None) -> CheckedUrdf:
     """Check the structure of URDF text and normalize its joints.
 
     Args:
         xml: The URDF text.
         source: Where it came from, for messages (a path, or "URDF string").
+        keep: A link never left out (the end-effector frame asked for).
 
     Returns:
         The checked URDF.
@@ -72,10 +106,20 @@ def check_urdf(xml: str, source: str) -> CheckedUrdf:
         raise RobotLoadError(f"{source}: the URDF has no <link>")
     if None in links:
         raise RobotLoadError(f"{source}: a <link> has no name attribute")
+    for link in root.findall("link"):
+        _check_numbers(link, "link", source)
     children_of: dict[str, list[str]] = {link: [] for link in links}
     parent_of: dict[str, str] = {}
     continuous = []
+    mimic = {}
+    movable = [j for j in root.findall("joint") if j.get("type") != "fixed"]
+    if len(movable) > MAX_MOVABLE_JOINTS:
+        raise RobotLoadError(
+            f"{source}: the URDF has {len(movable)} movable joints; the toolkit handles at most "
+            f"{MAX_MOVABLE_JOINTS} (serial arms have a few dozen)"
+        )
     for joint in root.findall("joint"):
+        _check_numbers(joint, "joint", source)
         name, kind = joint.get("name"), joint.get("type")
         parent, child = joint.find("parent"), joint.find("child")
         if name is None or parent is None or child is None:
@@ -104,6 +148,15 @@ def check_urdf(xml: str, source: str) -> CheckedUrdf:
                 f"{source}: link {child!r} is the child of both {parent_of[child]!r} and {name!r}: "
                 "a closed kinematic loop, which URDF and this toolkit do not support"
             )
+        axis = joint.find("axis")
+        if kind != "fixed" and axis is not None and axis.get("xyz") is not None:
+            if not any(float(v) for v in axis.get("xyz").split()):
+                raise RobotLoadError(
+                    f'{source}: joint {name!r} has a zero axis (<axis xyz="{axis.get("xyz")}">); '
+                    'a revolute or prismatic joint needs a non-zero axis, e.g. xyz="0 0 1"'
+                )
+        if joint.find("mimic") is not None:
+            mimic[name] = joint.find("mimic").get("joint")
         parent_of[child] = name
         children_of[parent].append(name)
         if kind == "continuous":
@@ -120,6 +173,13 @@ def check_urdf(xml: str, source: str) -> CheckedUrdf:
             f"{source}: a URDF needs exactly one root link (a link that is no joint's child); "
             f"found {len(roots)}: {', '.join(roots)}"
         )
+    depth = _depth(roots[0], children_of, {joint: link for link, joint in parent_of.items()})
+    if depth > MAX_DEPTH:
+        raise RobotLoadError(
+            f"{source}: the URDF is {depth} links deep (from the root {roots[0]!r}); the "
+            f"toolkit reads at most {MAX_DEPTH} links on one path (merge fixed dummy links)"
+        )
+    pruned = _prune_empty_leaves(root, parent_of, children_of, keep)
     return CheckedUrdf(
         xml=ET.tostring(root, encoding="unicode"),
         name=root.get("name", "robot"),
@@ -127,4 +187,92 @@ def check_urdf(xml: str, source: str) -> CheckedUrdf:
         parent_of=parent_of,
         children_of=children_of,
         continuous_joints=continuous,
+        mimic_joints=mimic,
+        pruned=pruned,
     )
+
+
+def _prune_empty_leaves(
+    root: ET.Element, parent_of: dict[str, str], children_of: dict[str, list[str]], keep
+) -> list[str]:
+    """Remove the fixed leaf links with no inertial, visual or collision that hang off a
+    link with a movable joint below it (sensor or marker frames on the arm's inner links).
+
+    They carry nothing the dynamics or the 3D page use, and cannot be the end of the
+    arm; the leaves at the arm's end stay (end-effector candidates), and so does ``keep``.
+    Pinocchio's URDF parser takes a time quadratic in the number of frames (16,000
+    frames: 8 s), so 10,000 such links would otherwise take most of the loading time.
+
+    Returns:
+        The names of the links removed (``parent_of`` and ``children_of`` updated).
+    """
+    joints = {joint.get("name"): joint for joint in root.findall("joint")}
+    parent_link = {name: joint.find("parent").get("link") for name, joint in joints.items()}
+    moving_below: set[str] = set()
+    for name, joint in joints.items():
+        if joint.get("type") != "fixed":
+            link = parent_link[name]
+            while link not in moving_below:
+                moving_below.add(link)
+                if link not in parent_of:
+                    break
+                link = parent_link[parent_of[link]]
+    pruned = []
+    for link in root.findall("link"):
+        name = link.get("name")
+        joint = parent_of.get(name)
+        if (
+            name == keep
+            or joint is None
+            or children_of[name]
+            or joints[joint].get("type") != "fixed"
+            or parent_link[joint] not in moving_below
+            or any(link.find(tag) is not None for tag in ("inertial", "visual", "collision"))
+        ):
+            continue
+        root.remove(link)
+        root.remove(joints[joint])
+        children_of[parent_link[joint]].remove(joint)
+        del children_of[name], parent_of[name]
+        pruned.append(name)
+    return pruned
+
+
+def _depth(root: str, children_of: dict[str, list[str]], child_of: dict[str, str]) -> int:
+    """The most links on one path from ``root`` (iterative: no recursion limit)."""
+    deepest, stack = 0, [(root, 1)]
+    while stack:
+        link, depth = stack.pop()
+        deepest = max(deepest, depth)
+        stack.extend((child_of[joint], depth + 1) for joint in children_of[link])
+    return deepest
+
+
+def _check_numbers(element: ET.Element, kind: str, source: str) -> None:
+    """Every numeric attribute of a link or joint is a finite number.
+
+    Raises:
+        RobotLoadError: Naming the element, the attribute and its value (NaN as NaN).
+    """
+    for path, attributes, unit in _NUMBERS[kind]:
+        for sub in element.findall(path):
+            for attribute in attributes:
+                text = sub.get(attribute)
+                if text is None:
+                    continue
+                try:
+                    values = [float(v) for v in text.split()]
+                except ValueError:
+                    values = None
+                if values is not None and all(math.isfinite(v) for v in values):
+                    continue
+                what = (
+                    "not a number"
+                    if values is None
+                    else ("NaN" if any(math.isnan(v) for v in values) else "infinite")
+                )
+                raise RobotLoadError(
+                    f"{source}: {kind} {element.get('name')!r}: <{path.split('/')[-1]} "
+                    f'{attribute}="{text}"> is {what}; give finite numbers'
+                    + (f" [{unit}]" if unit else "")
+                )
