@@ -49,9 +49,9 @@ from ..studies.start_posture import StartChoice, choose_start
 from ..studies.study import PathSpec, Run, run_study
 from ..studies.suites import DEFAULT_SUITE, SUITES, get_suite
 from ..studies.suites_spatial import (
-    DEFAULT_LENGTH,
     SkippedPath,
     comfortable_start,
+    default_length,
     plan_default_suite,
 )
 from ..studies.sweep_grid import law_parameters
@@ -196,7 +196,8 @@ def add_study_options(parser: argparse.ArgumentParser) -> None:
         "--suite",
         metavar="NAME",
         help=f"a named suite ({', '.join(SUITES)}; default: the robot's own, else lines of "
-        "0.3 m along the task axes from a comfortable start)",
+        "0.3 m (0.4 of the reach on small arms) along the task axes from a start "
+        "chosen automatically: well conditioned, inside the joint limits)",
     )
     paths.add_argument(
         "--q0",
@@ -407,11 +408,11 @@ def plan_from_args(args: argparse.Namespace, robot: Robot) -> StudyPlan:
     start, skipped = None, []
     if args.goal is not None:
         if q0 is None:
-            start = choose_start(robot, DEFAULT_LENGTH, comfortable_start(robot))
+            start = choose_start(robot, default_length(robot), comfortable_start(robot))
             q0 = start.q0
         paths = [custom_path(robot, q0, args.goal)]
     elif q0 is not None or (args.suite is None and robot.name not in DEFAULT_SUITE):
-        suite = plan_default_suite(robot, DEFAULT_LENGTH, q0, singularity=singularity)
+        suite = plan_default_suite(robot, q0=q0, singularity=singularity)
         paths, skipped, start = suite.paths, suite.skipped, suite.start
     else:
         paths, skipped = singular_starts_left_out(robot, suite_for(robot, args.suite), singularity)

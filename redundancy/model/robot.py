@@ -37,6 +37,17 @@ EXAMPLE_ROBOT_FRAMES = {
     "xarm7": "link_eef",
     "kinova": "j2s6s200_end_effector",
     "z1": "gripperStator",
+    "talos_arm": "gripper_left_base_link",
+    "panda_collision": "panda_hand_tcp",
+    "bravo7_gripper": "bravo_finger_jaws_base_link",
+    "baxter": "left_gripper",
+    "tiago": "arm_tool_link",
+    "tiago_no_hand": "arm_tool_link",
+    # Floating-base robots, studied with the base fixed in the world: the arm's end.
+    "so100": "gripper",
+    "so101": "gripper_frame_link",
+    "b1_z1": "gripperStator",
+    "anymal_kinova": "j2s6s200_end_effector",
 }
 
 #: Tolerance [m, rad] of the planarity test on axes and joint origins.
@@ -224,9 +235,10 @@ def load_robot(
             path = resources.files("redundancy.robots") / filename
             xml, source, name = path.read_text(), f"built-in robot {robot!r}", robot
         else:
-            xml, source, name, erd_dirs, reference, default_frame = _example_robot(robot)
+            xml, source, name, erd_dirs, reference, default_frame, erd_notes = _example_robot(robot)
             default_task = None
             package_dirs += erd_dirs
+            notes += erd_notes
     frame = frame or default_frame
     checked = check_urdf(xml, source, keep=frame)
     if checked.pruned:
@@ -315,10 +327,6 @@ def _example_robot(name: str):
             f"example-robot-data: {', '.join(sorted(ROBOTS))}; or give --urdf PATH"
         )
     loader_class = ROBOTS[name]
-    if loader_class.free_flyer:
-        raise RobotLoadError(
-            f"robot {name!r} has a floating base; the toolkit handles fixed-base serial arms"
-        )
     if not loader_class.urdf_filename:
         raise RobotLoadError(f"robot {name!r} is described by SDF only; give a URDF instead")
     loader = loader_class()
@@ -329,6 +337,12 @@ def _example_robot(name: str):
     }
     path = Path(loader.df_path)
     package_dir = str((Path(loader.model_path) / ".." / "..").resolve())
+    notes = []
+    if loader_class.free_flyer:
+        notes.append(
+            f"{name!r} has a floating base in example-robot-data; studied here with its base "
+            "fixed in the world (--frame chooses the arm)"
+        )
     return (
         path.read_text(),
         str(path),
@@ -336,6 +350,7 @@ def _example_robot(name: str):
         [package_dir],
         reference,
         EXAMPLE_ROBOT_FRAMES.get(name),
+        notes,
     )
 
 
@@ -437,6 +452,18 @@ def _reduce_to_chain(model, visual, collision, frame, reference):
     if not locked:
         return model, visual, collision, []
     names = [model.names[j] for j in locked]
+    # Pinocchio turns a locked joint into a fixed frame of its name, then looks frames up by
+    # name: a joint named like a link (so100's "gripper") stops it ("Several frames match").
+    # The locked joint's frames take a distinct name; the joint itself is gone after this.
+    bodies = {f.name for f in model.frames if f.type == pin.FrameType.BODY}
+    model = model.copy()
+    for j in locked:
+        if model.names[j] in bodies:
+            for frame_id, frame in enumerate(model.frames):
+                if frame.type == pin.FrameType.JOINT and frame.parentJoint == j:
+                    frame.name = f"{model.names[j]} (locked joint)"
+                    model.frames[frame_id] = frame
+            model.names[j] = f"{model.names[j]} (locked joint)"
     reduced, (visual, collision) = pin.buildReducedModel(
         model, [visual, collision], locked, reference
     )

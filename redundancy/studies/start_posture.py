@@ -43,7 +43,7 @@ LIMIT_MARGIN = 0.1
 UNLIMITED_RANGE = (-np.pi, np.pi)
 
 #: Postures sampled, seed of the sample, postures refined locally.
-SAMPLES, SEED, REFINED = 256, 0, 6
+SAMPLES, SEED, REFINED = 256, 0, 16
 
 #: Inverse condition of J for a reference posture to be kept as it is.
 GOOD_CONDITION = 0.05
@@ -70,18 +70,24 @@ class StartChoice:
         q0: The posture [rad or m].
         condition: Inverse condition number of the task Jacobian there.
         source: ``"reference"`` (the robot's own posture kept) or ``"search"``.
+        prismatic: The joints that are prismatic (shown in m, the others in deg).
     """
 
     q0: np.ndarray
     condition: float
     source: str
+    prismatic: tuple[bool, ...] = ()
 
     def describe(self) -> str:
-        """One line: the posture in degrees and its conditioning."""
-        degrees = ", ".join(f"{v:.1f}" for v in np.rad2deg(self.q0))
+        """One line: the posture in degrees (prismatic joints in m) and its conditioning."""
+        prismatic = self.prismatic or (False,) * len(self.q0)
+        values = ", ".join(
+            f"{v:.3f} m" if slide else f"{np.rad2deg(v):.1f}"
+            for v, slide in zip(self.q0, prismatic, strict=True)
+        )
         how = "the robot's reference posture" if self.source == "reference" else "searched"
         return (
-            f"start posture ({how}): q0 = ({degrees}) deg, "
+            f"start posture ({how}): q0 = ({values}) deg, "
             f"inverse condition of J {self.condition:.3g}"
         )
 
@@ -97,16 +103,16 @@ def sampling_box(robot: Robot, margin: float = LIMIT_MARGIN) -> tuple[np.ndarray
     return lower + span, upper - span
 
 
-def task_jacobian(robot: Robot, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def task_jacobian(robot: Robot, q) -> tuple[np.ndarray, np.ndarray]:
     """The task Jacobian (m, n) and the frame's task position [m] at ``q`` (kinematics only)."""
     model, data = robot.model, robot.data
-    pin.computeJointJacobians(model, data, q)
+    pin.computeJointJacobians(model, data, np.asarray(q, dtype=float))
     pin.updateFramePlacement(model, data, robot.frame_id)
     J = pin.getFrameJacobian(model, data, robot.frame_id, _LWA)[robot.task_rows]
     return J, data.oMf[robot.frame_id].translation[position_rows(robot)].copy()
 
 
-def condition(robot: Robot, q: np.ndarray) -> float:
+def condition(robot: Robot, q) -> float:
     """Inverse condition number (sigma_min / sigma_max) of the task Jacobian at ``q``."""
     return inverse_condition(task_jacobian(robot, q)[0])[0]
 
@@ -226,6 +232,7 @@ def choose_start(robot: Robot, length: float, reference=None) -> StartChoice:
         The chosen start.
     """
     box = sampling_box(robot)
+    prismatic = tuple("P" in robot.model.joints[j].shortname() for j in range(1, robot.nv + 1))
     q_ref = robot.q_home.copy() if reference is None else np.asarray(reference, dtype=float)
     ratio_ref = condition(robot, q_ref)
     if (
@@ -233,7 +240,7 @@ def choose_start(robot: Robot, length: float, reference=None) -> StartChoice:
         and _inside_limits(robot, q_ref).all()
         and not line_failures(robot, q_ref, length)
     ):
-        return StartChoice(q_ref, ratio_ref, "reference")
+        return StartChoice(q_ref, ratio_ref, "reference", prismatic)
     rng = np.random.default_rng(SEED)
     lower, upper = box
     sample = lower + (upper - lower) * rng.random((SAMPLES, robot.nv))
@@ -244,7 +251,7 @@ def choose_start(robot: Robot, length: float, reference=None) -> StartChoice:
     for q, ratio in refined:
         failed = len(line_failures(robot, q, length))
         if failed == 0:
-            return StartChoice(q, ratio, "search")
+            return StartChoice(q, ratio, "search", prismatic)
         if best is None or failed < best[0]:
             best = (failed, q, ratio)
-    return StartChoice(best[1], best[2], "search")
+    return StartChoice(best[1], best[2], "search", prismatic)

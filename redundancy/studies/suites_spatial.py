@@ -73,6 +73,17 @@ PANDA_SUITE = [
 #: Length [m] of the lines of :func:`default_suite_for`.
 DEFAULT_LENGTH = 0.3
 
+#: Largest fraction of the arm's reach a default line takes (small arms get shorter lines).
+REACH_FRACTION = 0.4
+
+
+def default_length(robot: Robot) -> float:
+    """Length [m] of the default lines: :data:`DEFAULT_LENGTH`, or :data:`REACH_FRACTION` of
+    the arm's reach (the sum of its link lengths) if that is shorter, rounded to 1 cm."""
+    reach = float(np.linalg.norm(robot.link_vectors(robot.q_home), axis=1).sum())
+    return min(DEFAULT_LENGTH, max(0.01, round(REACH_FRACTION * reach, 2)))
+
+
 #: Start postures [rad] for example-robot-data arms whose reference posture
 #: is a poor start: UR5's and xarm7's are all zeros, UR5 then stretched out
 #: horizontally (its +x and +y lines run into the workspace boundary and
@@ -132,7 +143,7 @@ class DefaultSuite:
 
 def default_suite_for(
     robot: Robot,
-    length: float = DEFAULT_LENGTH,
+    length: float | None = None,
     q0=None,
     *,
     accel: float = 1.0,
@@ -144,7 +155,7 @@ def default_suite_for(
 
 def plan_default_suite(
     robot: Robot,
-    length: float = DEFAULT_LENGTH,
+    length: float | None = None,
     q0=None,
     *,
     accel: float = 1.0,
@@ -163,7 +174,7 @@ def plan_default_suite(
 
     Args:
         robot: The robot.
-        length: Length of each line [m], positive.
+        length: Length of each line [m], positive; default :func:`default_length`.
         q0: Start configuration [rad]; default: chosen by
             :func:`redundancy.studies.start_posture.choose_start` from
             :func:`comfortable_start`.
@@ -180,6 +191,8 @@ def plan_default_suite(
         SingularJacobian: If the task Jacobian is singular at q0 (``singularity="raise"``).
         Unreachable: If no line can run, with every line's reason.
     """
+    if length is None:
+        length = default_length(robot)
     if not (np.isfinite(length) and length > 0):
         raise InvalidInput(f"the line length must be positive [m]; got {length}")
     choice = None

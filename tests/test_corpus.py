@@ -1,0 +1,103 @@
+"""example-robot-data's arms as a corpus: each loads, gets a start, and the stable laws track.
+
+The corpus is every example-robot-data name the loader accepts with its
+defaults (:data:`CORPUS`, the installed ones among them): the fixed-base arms,
+and the arms of floating-base robots studied with their base fixed in the
+world. The other names are refused by the loader's checks, for reasons listed
+in :data:`REFUSED` (a tree with several end-effectors and no arm frame known,
+fewer joints than the task, SDF only, no moving joint), which
+``test_a_refused_name_gets_a_clear_error`` checks on one of each kind.
+
+To stay affordable (CI: 2 cores), each robot runs the stable laws on two of
+its default lines (the first and the last: two task axes), not the whole
+``compare``; the notes for the README hold the full runs.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from redundancy.exceptions import InvalidInput, RobotLoadError
+from redundancy.laws import make_law
+from redundancy.model.limits import limit_violations
+from redundancy.model.robot import available_robots, load_robot
+from redundancy.simulation.simulate import simulate
+from redundancy.studies.start_posture import condition
+from redundancy.studies.suites_spatial import plan_default_suite
+
+#: Laws that stay stable on short lines (as in test_spatial).
+STABLE = ("accel_min", "velocity_min", "balanced_velocity", "balanced_accel")
+
+#: example-robot-data names the loader accepts with its defaults (fixed-base arms first).
+FIXED_BASE = (
+    "asr_twodof",
+    "baxter",
+    "bravo7_gripper",
+    "bravo7_no_ee",
+    "finger_edu",
+    "kinova",
+    "panda",
+    "panda_collision",
+    "talos_arm",
+    "tiago",
+    "tiago_no_hand",
+    "ur3",
+    "ur3_gripper",
+    "ur3_limited",
+    "ur5",
+    "ur5_gripper",
+    "ur5_limited",
+    "ur10",
+    "ur10_limited",
+    "xarm7",
+    "z1",
+)
+FLOATING_BASE = (
+    "anymal_kinova",
+    "b1_z1",
+    "bluevolta_bravo7_no_ee",
+    "falcon_bravo7_no_ee",
+    "hextilt",
+    "so100",
+    "so101",
+)
+INSTALLED = set(available_robots())
+CORPUS = [name for name in FIXED_BASE + FLOATING_BASE if name in INSTALLED]
+
+#: One refused name of each kind, and the start of its message.
+REFUSED = {
+    "solo12": (RobotLoadError, "the robot is a tree with several end-effectors"),
+    "double_pendulum": (InvalidInput, "task 'position' has dimension 3, more than the 2 joints"),
+    "cassie": (RobotLoadError, "robot 'cassie' is described by SDF only"),
+    "iris": (RobotLoadError, "the chain to the end-effector has no moving joint"),
+}
+
+
+@pytest.mark.parametrize("name", CORPUS)
+def test_every_arm_of_the_corpus_runs_with_the_stable_laws_stable(name):
+    robot = load_robot(name)
+    if name in FLOATING_BASE:
+        assert any("base fixed in the world" in note for note in robot.notes), robot.notes
+    suite = plan_default_suite(robot)
+    assert suite.paths, suite.skipped
+    q0 = suite.paths[0].q0
+    assert condition(robot, q0) > 0.01, (name, q0)  # well away from singularities
+    lower, upper = robot.model.lowerPositionLimit, robot.model.upperPositionLimit
+    assert all(lo <= v <= up for v, lo, up in zip(q0, lower, upper, strict=True)), q0
+    for spec in {spec.name: spec for spec in (suite.paths[0], suite.paths[-1])}.values():
+        line = spec.line(robot)
+        for law in STABLE:
+            result = simulate(robot, make_law(law), line, q0)
+            metrics = result.metrics
+            where = f"{name} {spec.name} {law}"
+            assert not metrics.diverged, f"{where}: {result.reason}"
+            assert metrics.max_err < 1e-3, f"{where}: max_err {metrics.max_err:.3g} m"
+            assert metrics.max_qd2 < 100.0, f"{where}: max_qd2 {metrics.max_qd2:.3g}"
+            assert limit_violations(robot, result)["position"] == 0.0, where
+
+
+@pytest.mark.parametrize("name", [n for n in REFUSED if n in INSTALLED])
+def test_a_refused_name_gets_a_clear_error(name):
+    error, message = REFUSED[name]
+    with pytest.raises(error, match=message):
+        load_robot(name)
