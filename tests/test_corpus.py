@@ -15,6 +15,7 @@ its default lines (the first and the last: two task axes), not the whole
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from redundancy.exceptions import InvalidInput, RobotLoadError
@@ -22,7 +23,8 @@ from redundancy.laws import make_law
 from redundancy.model.limits import limit_violations
 from redundancy.model.robot import available_robots, load_robot
 from redundancy.simulation.simulate import simulate
-from redundancy.studies.start_posture import condition
+from redundancy.simulation.trajectories import line_from
+from redundancy.studies.start_posture import axis_goals, check_line, condition
 from redundancy.studies.suites_spatial import plan_default_suite
 
 #: Laws that stay stable on short lines (as in test_spatial).
@@ -101,3 +103,25 @@ def test_a_refused_name_gets_a_clear_error(name):
     error, message = REFUSED[name]
     with pytest.raises(error, match=message):
         load_robot(name)
+
+
+def test_ur3_velocity_laws_diverged_from_its_stretched_reference_and_not_from_the_chosen_start():
+    """UR3's reference posture (all zeros) is stretched out horizontally: its x_plus and
+    y_plus lines run into the boundary singularity, where velocity_min and balanced_velocity
+    diverged (max_qd2 in the thousands). The kinematic check sees it and the start moves."""
+    if "ur3" not in INSTALLED:
+        pytest.skip("example-robot-data has no ur3")
+    robot = load_robot("ur3")
+    zero = np.zeros(robot.nv)
+    goals = axis_goals(robot, zero, 0.3)
+    for name in ("x_plus", "y_plus"):
+        assert check_line(robot, zero, goals[name]).startswith("meets a singularity"), name
+    old = simulate(robot, make_law("velocity_min"), line_from(robot, zero, goals["x_plus"]), zero)
+    assert old.diverged or old.metrics.max_qd2 > 100.0
+    suite = plan_default_suite(robot)
+    assert suite.start.source == "search" and suite.skipped == []
+    for spec in suite.paths:
+        if spec.name in ("x_plus", "y_plus"):
+            for law in ("velocity_min", "balanced_velocity"):
+                result = simulate(robot, make_law(law), spec.line(robot), spec.q0)
+                assert not result.diverged and result.metrics.max_qd2 < 100.0, (spec.name, law)
