@@ -233,3 +233,15 @@ def test_k_reaches_weighted_torque_min_and_every_label_says_what_ran(tmp_path):
     page = (tmp_path / "custom_3d.html").read_text()
     assert "balanced_velocity (alpha=0.5)" in page
     assert "balanced_velocity (alpha=0.5)" in (tmp_path / "index.html").read_text()
+
+
+def test_view_starts_automatically_and_names_the_arms_by_label(urdf_files, tmp_path):
+    page = tmp_path / "arm5.html"
+    out, err = io.StringIO(), io.StringIO()
+    args = ["view", "--urdf", str(urdf_files["arm5"]), "--html", str(page), "--no-progress"]
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        status = main([*args, "--laws", "velocity_min,balanced_velocity", "--alpha", "0.5"])
+    assert status == 0, err.getvalue()
+    assert "note: start posture (searched): q0 = (" in err.getvalue()
+    text = page.read_text()
+    assert "balanced_velocity (alpha=0.5)" in text and "velocity_min" in text

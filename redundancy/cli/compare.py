@@ -376,8 +376,14 @@ def laws_from_args(args: argparse.Namespace) -> dict[str, Law]:
 
 
 def paths_from_args(args: argparse.Namespace, robot: Robot) -> list[PathSpec]:
-    """The paths of :func:`plan_from_args` that run."""
-    return plan_from_args(args, robot).paths
+    """The paths of :func:`plan_from_args` that run (``view``'s); the automatic start and the
+    paths left out are said on stderr."""
+    plan = plan_from_args(args, robot)
+    if plan.start is not None:
+        print(f"note: {plan.start.describe()}", file=sys.stderr)
+    for path in plan.skipped:
+        print(f"note: not simulated: {path.path}: {path.reason}", file=sys.stderr)
+    return plan.paths
 
 
 def plan_from_args(args: argparse.Namespace, robot: Robot) -> StudyPlan:
