@@ -21,7 +21,8 @@ import numpy as np
 import pinocchio as pin
 
 from ..exceptions import RobotLoadError
-from .robot import Robot, frame_index
+from .frames import frame_index
+from .robot import Robot
 from .urdf_checks import CONTINUOUS_LIMIT
 
 #: Default tolerance on the entry-wise difference of the transforms.

@@ -17,6 +17,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..exceptions import FrameNotFound, InvalidInput, RobotLoadError, UnknownRobot
+from .frames import frame_index, infer_frame
 from .urdf_checks import CONTINUOUS_LIMIT, CheckedUrdf, check_urdf
 
 #: Rows of a 6D LOCAL_WORLD_ALIGNED frame Jacobian (linear first) per task.
@@ -249,7 +250,7 @@ def load_robot(
         )
     full_model = _build_model(checked.xml, source)
     if frame is None:
-        frame = _infer_frame(full_model, checked, source, notes)
+        frame = infer_frame(full_model, checked, source, notes)
     if frame_index(full_model, frame) is None:
         raise FrameNotFound(frame, [f.name for f in full_model.frames])
     visual, collision = _build_geometry(full_model, checked.xml, package_dirs, source, notes)
@@ -380,50 +381,6 @@ def _build_geometry(model, xml, package_dirs, source, notes):
             notes.append(f"{kind.name.lower()} geometry not loaded ({err}); showing simple shapes")
             geometries.append(pin.GeometryModel())
     return tuple(geometries)
-
-
-def frame_index(model: pin.Model, name: str) -> int | None:
-    """Index of the frame ``name`` in ``model.frames``: its link (BODY) frame if there is
-    one, else the first frame of that name; None if there is none.
-
-    A URDF may give a link and a fixed joint the same name (Unitree's z1:
-    ``gripperStator``), where ``model.getFrameId(name)`` refuses to choose.
-    """
-    first = None
-    for index, frame in enumerate(model.frames):
-        if frame.name == name:
-            if frame.type == pin.FrameType.BODY:
-                return index
-            first = index if first is None else first
-    return first
-
-
-def _infer_frame(model: pin.Model, checked: CheckedUrdf, source: str, notes: list[str]) -> str:
-    """The last frame of the only movable chain, or an error listing the candidates.
-
-    One pass over the frames (a dict of link frames), so a URDF with tens of
-    thousands of fixed dummy links loads in seconds.
-    """
-    bodies = {f.name: f.parentJoint for f in model.frames if f.type == pin.FrameType.BODY}
-    chains: dict[int, list[str]] = {}
-    for link in checked.leaf_links():
-        if link in bodies:
-            chains.setdefault(bodies[link], []).append(link)
-    # A chain's joint is a tip if no other chain's joint lies beyond it (has it in its support).
-    inner = {j for k in chains for j in model.supports[k] if j != k}
-    tips = [j for j in chains if j not in inner]
-    if len(tips) != 1:
-        raise RobotLoadError(
-            f"{source}: the robot is a tree with several end-effectors "
-            f"({', '.join(sorted(link for j in tips for link in chains[j]))}); "
-            "choose one with frame=... (--frame)"
-        )
-    leaves = set(chains[tips[0]])
-    frame = next(
-        f.name for f in reversed(model.frames) if f.parentJoint == tips[0] and f.name in leaves
-    )
-    notes.append(f"end-effector frame inferred as {frame!r} (the last frame of the chain)")
-    return frame
 
 
 def _check_mimic(model: pin.Model, checked: CheckedUrdf, source: str) -> None:
