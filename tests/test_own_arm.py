@@ -15,7 +15,8 @@ import re
 import numpy as np
 import pytest
 
-from redundancy.cli.main import main
+from redundancy.cli.main import build_parser, main
+from redundancy.exceptions import InvalidInput
 from redundancy.laws import make_law
 from redundancy.model.limits import limit_violations
 from redundancy.model.robot import load_robot
@@ -193,8 +194,6 @@ def test_singularity_damped_runs_from_a_singular_start(tmp_path):
 
 
 def test_view_and_compare_take_singularity(capsys):
-    from redundancy.cli.main import build_parser
-
     for command in ("compare", "view"):
         args = build_parser().parse_args([command, "--singularity", "damped"])
         assert args.singularity == "damped"
@@ -245,3 +244,19 @@ def test_view_starts_automatically_and_names_the_arms_by_label(urdf_files, tmp_p
     assert "note: start posture (searched): q0 = (" in err.getvalue()
     text = page.read_text()
     assert "balanced_velocity (alpha=0.5)" in text and "velocity_min" in text
+
+
+def test_sweep_takes_singularity_damped():
+    """A sweep job from the folded, singular posture of the paper's arm runs when damped."""
+    from redundancy.studies.sweep import RobotSpec, SweepSettings, run_job
+    from redundancy.studies.sweep_grid import Job
+
+    q0 = (0.0, float(np.pi), 0.0)  # links 1 and 2 folded onto each other: J singular
+    job = Job("velocity_min", "", None, 0, q0, 0, (0.0, 1.0), 0.3)
+    damped = run_job(RobotSpec(), SweepSettings(singularity="damped"), job)
+    assert damped["status"] == "ok", damped["reason"]
+    assert damped["max_err"] < 1e-3 and damped["max_qd2"] < 1.0
+    args = build_parser().parse_args(["sweep", "--out", "x", "--singularity", "damped"])
+    assert args.singularity == "damped"
+    with pytest.raises(InvalidInput, match="singularity must be 'raise' or 'damped'; got 'x'"):
+        SweepSettings(singularity="x")

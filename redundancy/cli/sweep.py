@@ -133,6 +133,12 @@ def add_parser(subparsers, name: str = "sweep") -> argparse.ArgumentParser:
     sim = parser.add_argument_group("simulation")
     sim.add_argument("--dt", type=float, default=0.005, help="integration step [s] (default 0.005)")
     sim.add_argument(
+        "--singularity",
+        choices=("raise", "damped"),
+        default="raise",
+        help="at a singular J: stop the run (default) or use damped least squares",
+    )
+    sim.add_argument(
         "--accel", type=float, default=1.0, help="peak path acceleration [m/s^2] (default 1)"
     )
     sim.add_argument("--timing", choices=TIMINGS, default="bang_bang", help="path timing")
@@ -217,6 +223,7 @@ def run(args: argparse.Namespace) -> int:
         kv=args.kv,
         whip_threshold=args.whip_threshold,
         ends_moving=args.ends_moving,
+        singularity=args.singularity,
     )
     grid.check(robot)
     with make_executor(args.workers, args.scheduler) as executor:

@@ -213,6 +213,7 @@ class SweepSettings:
         kv: Its velocity gain [1/s].
         whip_threshold: ``max_qd2`` [rad^2/s^2] from which a run whips.
         ends_moving: Threshold on ``end_qd2`` [rad^2/s^2].
+        singularity: The laws at a singular J: ``raise`` (the run stops) or ``damped``.
     """
 
     dt: float = 0.005
@@ -224,6 +225,7 @@ class SweepSettings:
     kv: float = 30.0
     whip_threshold: float = WHIP_THRESHOLD
     ends_moving: float = ENDS_MOVING_QD2
+    singularity: str = "raise"
 
     def __post_init__(self) -> None:
         for name, unit in (
@@ -240,6 +242,8 @@ class SweepSettings:
             raise InvalidInput(f"hold must be >= 0 [s]; got {self.hold}")
         if self.timing not in TIMINGS:
             raise InvalidInput(f"unknown timing {self.timing!r}; expected one of {TIMINGS}")
+        if self.singularity not in ("raise", "damped"):
+            raise InvalidInput(f"singularity must be 'raise' or 'damped'; got {self.singularity!r}")
         if self.integrator not in INTEGRATORS:
             raise InvalidInput(
                 f"unknown integrator {self.integrator!r}; expected one of {INTEGRATORS}"
@@ -329,7 +333,7 @@ def run_job(spec: RobotSpec, settings: SweepSettings, job: Job) -> dict:
     try:
         result = simulate(
             robot,
-            job.make_law(),
+            job.make_law(singularity=settings.singularity),
             line,
             q0,
             dt=settings.dt,

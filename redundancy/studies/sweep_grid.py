@@ -84,10 +84,10 @@ class Job:
         )
         return hashlib.sha1(text.encode()).hexdigest()[:16]
 
-    def make_law(self):
-        """The law instance of this job."""
+    def make_law(self, **options):
+        """The law instance of this job (``options``: e.g. ``singularity="damped"``)."""
         params = {} if self.value is None else {self.param: self.value}
-        return make_law(self.law, **params)
+        return make_law(self.law, **params, **options)
 
 
 def law_parameters(name: str) -> set[str]:
