@@ -21,6 +21,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..exceptions import RobotLoadError
+from .frames import frame_index
 from .robot import Robot
 from .urdf_checks import CONTINUOUS_LIMIT
 
@@ -105,7 +106,7 @@ def check_forward_kinematics(
             f"robot {robot.name!r}: joints {', '.join(missing)} are not in the URDF yourdfpy read"
         )
     compared = {
-        urdf.joint_map[j].child: model.getFrameId(urdf.joint_map[j].child)
+        urdf.joint_map[j].child: frame_index(model, urdf.joint_map[j].child)
         for j in robot.joint_names
     }
     compared[_link_of_frame(robot, urdf)] = robot.frame_id

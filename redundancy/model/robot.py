@@ -17,6 +17,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..exceptions import FrameNotFound, InvalidInput, RobotLoadError, UnknownRobot
+from .frames import frame_index, infer_frame
 from .urdf_checks import CONTINUOUS_LIMIT, CheckedUrdf, check_urdf
 
 #: Rows of a 6D LOCAL_WORLD_ALIGNED frame Jacobian (linear first) per task.
@@ -37,10 +38,25 @@ EXAMPLE_ROBOT_FRAMES = {
     "xarm7": "link_eef",
     "kinova": "j2s6s200_end_effector",
     "z1": "gripperStator",
+    "talos_arm": "gripper_left_base_link",
+    "panda_collision": "panda_hand_tcp",
+    "bravo7_gripper": "bravo_finger_jaws_base_link",
+    "baxter": "left_gripper",
+    "tiago": "arm_tool_link",
+    "tiago_no_hand": "arm_tool_link",
+    # Floating-base robots, studied with the base fixed in the world: the arm's end.
+    "so100": "gripper",
+    "so101": "gripper_frame_link",
+    "b1_z1": "gripperStator",
+    "anymal_kinova": "j2s6s200_end_effector",
 }
 
 #: Tolerance [m, rad] of the planarity test on axes and joint origins.
 PLANAR_TOLERANCE = 1e-9
+
+#: Relative slack of the triangle inequality on principal moments of inertia (rounding in
+#: URDF files written to a few digits).
+TRIANGLE_TOLERANCE = 1e-3
 
 #: Minimal length [m] of a link vector taken into the virtual 2-DOF determinants.
 MIN_LINK_LENGTH = 1e-6
@@ -220,14 +236,22 @@ def load_robot(
             path = resources.files("redundancy.robots") / filename
             xml, source, name = path.read_text(), f"built-in robot {robot!r}", robot
         else:
-            xml, source, name, erd_dirs, reference, default_frame = _example_robot(robot)
+            xml, source, name, erd_dirs, reference, default_frame, erd_notes = _example_robot(robot)
             default_task = None
             package_dirs += erd_dirs
-    checked = check_urdf(xml, source)
+            notes += erd_notes
+    frame = frame or default_frame
+    checked = check_urdf(xml, source, keep=frame)
+    if checked.pruned:
+        shown = ", ".join(checked.pruned[:3]) + (", ..." if len(checked.pruned) > 3 else "")
+        notes.append(
+            f"{len(checked.pruned)} empty fixed leaf links off the arm's end left out "
+            f"(frames only): {shown}"
+        )
     full_model = _build_model(checked.xml, source)
     if frame is None:
-        frame = default_frame or _infer_frame(full_model, checked, source, notes)
-    if not full_model.existFrame(frame):
+        frame = infer_frame(full_model, checked, source, notes)
+    if frame_index(full_model, frame) is None:
         raise FrameNotFound(frame, [f.name for f in full_model.frames])
     visual, collision = _build_geometry(full_model, checked.xml, package_dirs, source, notes)
     reference = _reference_configuration(full_model, reference)
@@ -236,6 +260,7 @@ def load_robot(
     )
     if locked:
         notes.append(f"locked joints not on the chain to {frame!r}: {', '.join(locked)}")
+    _check_mimic(model, checked, source)
     _check_chain(model, checked, source)
     for jname in checked.continuous_joints:
         if model.existJointName(jname):
@@ -255,7 +280,7 @@ def load_robot(
         visual_model=visual,
         collision_model=collision,
         frame=frame,
-        frame_id=model.getFrameId(frame),
+        frame_id=frame_index(model, frame),
         task=task,
         task_rows=rows,
         joint_names=joint_names,
@@ -303,10 +328,6 @@ def _example_robot(name: str):
             f"example-robot-data: {', '.join(sorted(ROBOTS))}; or give --urdf PATH"
         )
     loader_class = ROBOTS[name]
-    if loader_class.free_flyer:
-        raise RobotLoadError(
-            f"robot {name!r} has a floating base; the toolkit handles fixed-base serial arms"
-        )
     if not loader_class.urdf_filename:
         raise RobotLoadError(f"robot {name!r} is described by SDF only; give a URDF instead")
     loader = loader_class()
@@ -317,6 +338,12 @@ def _example_robot(name: str):
     }
     path = Path(loader.df_path)
     package_dir = str((Path(loader.model_path) / ".." / "..").resolve())
+    notes = []
+    if loader_class.free_flyer:
+        notes.append(
+            f"{name!r} has a floating base in example-robot-data; studied here with its base "
+            "fixed in the world (--frame chooses the arm)"
+        )
     return (
         path.read_text(),
         str(path),
@@ -324,6 +351,7 @@ def _example_robot(name: str):
         [package_dir],
         reference,
         EXAMPLE_ROBOT_FRAMES.get(name),
+        notes,
     )
 
 
@@ -355,24 +383,16 @@ def _build_geometry(model, xml, package_dirs, source, notes):
     return tuple(geometries)
 
 
-def _infer_frame(model: pin.Model, checked: CheckedUrdf, source: str, notes: list[str]) -> str:
-    """The last frame of the only movable chain, or an error listing the candidates."""
-    leaves = [link for link in checked.leaf_links() if model.existFrame(link)]
-    chains = {}
-    for link in leaves:
-        joint = model.frames[model.getFrameId(link)].parentJoint
-        chains.setdefault(joint, []).append(link)
-    tips = [j for j in chains if not any(j in model.supports[k] and k != j for k in chains)]
-    if len(tips) != 1:
-        raise RobotLoadError(
-            f"{source}: the robot is a tree with several end-effectors "
-            f"({', '.join(sorted(link for j in tips for link in chains[j]))}); "
-            "choose one with frame=... (--frame)"
-        )
-    candidates = [f.name for f in model.frames if f.parentJoint == tips[0]]
-    frame = next(f for f in reversed(candidates) if f in chains[tips[0]])
-    notes.append(f"end-effector frame inferred as {frame!r} (the last frame of the chain)")
-    return frame
+def _check_mimic(model: pin.Model, checked: CheckedUrdf, source: str) -> None:
+    """Refuse a mimic joint on the chain: it is coupled to another, not a degree of freedom."""
+    for joint, mimicked in checked.mimic_joints.items():
+        if model.existJointName(joint) or model.existJointName(mimicked):
+            raise RobotLoadError(
+                f"{source}: joint {joint!r} mimics joint {mimicked!r} (<mimic>) on the chain to "
+                "the end-effector; coupled joints are not supported (treating it as an "
+                "independent joint would add a degree of freedom the arm does not have); "
+                "remove the <mimic> to study it as independent, or make the joint fixed"
+            )
 
 
 def _reference_configuration(model: pin.Model, reference: dict | None) -> np.ndarray:
@@ -384,11 +404,23 @@ def _reference_configuration(model: pin.Model, reference: dict | None) -> np.nda
 
 
 def _reduce_to_chain(model, visual, collision, frame, reference):
-    chain = set(model.supports[model.frames[model.getFrameId(frame)].parentJoint])
+    chain = set(model.supports[model.frames[frame_index(model, frame)].parentJoint])
     locked = [j for j in range(1, model.njoints) if j not in chain]
     if not locked:
         return model, visual, collision, []
     names = [model.names[j] for j in locked]
+    # Pinocchio turns a locked joint into a fixed frame of its name, then looks frames up by
+    # name: a joint named like a link (so100's "gripper") stops it ("Several frames match").
+    # The locked joint's frames take a distinct name; the joint itself is gone after this.
+    bodies = {f.name for f in model.frames if f.type == pin.FrameType.BODY}
+    model = model.copy()
+    for j in locked:
+        if model.names[j] in bodies:
+            for frame_id, frame in enumerate(model.frames):
+                if frame.type == pin.FrameType.JOINT and frame.parentJoint == j:
+                    frame.name = f"{model.names[j]} (locked joint)"
+                    model.frames[frame_id] = frame
+            model.names[j] = f"{model.names[j]} (locked joint)"
     reduced, (visual, collision) = pin.buildReducedModel(
         model, [visual, collision], locked, reference
     )
@@ -423,6 +455,13 @@ def _check_chain(model: pin.Model, checked: CheckedUrdf, source: str) -> None:
                 f"{source}: link {link!r} has a rotational inertia that is not positive "
                 f"definite (eigenvalues {np.round(eig, 9).tolist()} kg m^2)"
             )
+        if eig[2] > (eig[0] + eig[1]) * (1 + TRIANGLE_TOLERANCE):
+            raise RobotLoadError(
+                f"{source}: link {link!r} has principal moments of inertia "
+                f"{np.round(eig, 9).tolist()} kg m^2 that break the triangle inequality: the "
+                f"largest, {eig[2]:.6g}, exceeds the sum of the other two, {eig[0] + eig[1]:.6g}; "
+                "no rigid body has them (check the <inertia> values)"
+            )
 
 
 def _link_of_joint(model: pin.Model, joint_id: int) -> str:
@@ -448,7 +487,7 @@ def _planar_axis(model: pin.Model, frame: str) -> np.ndarray | None:
     if any(np.linalg.norm(np.cross(axis, a)) > PLANAR_TOLERANCE for a in axes):
         return None
     origins = [data.oMi[j].translation for j in range(1, model.njoints)]
-    origins.append(data.oMf[model.getFrameId(frame)].translation)
+    origins.append(data.oMf[frame_index(model, frame)].translation)
     if any(abs(axis @ (p - origins[0])) > PLANAR_TOLERANCE for p in origins):
         return None
     axis = axis if axis[np.argmax(np.abs(axis))] > 0 else -axis

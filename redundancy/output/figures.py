@@ -363,7 +363,7 @@ def run_figure(
     ax_tau.set_title("(c) square sum of joint torques", fontsize=10)
     for ax in (ax_qd, ax_tau):
         ax.set_xlabel("time [s]")
-    title = f"{run.path.name}: {result.law}"
+    title = f"{run.path.name}: {run.law_label}"
     if run.path.description:
         title += f"  ({run.path.description})"
     figure.suptitle(title, fontsize=12)
@@ -454,7 +454,7 @@ def law_grid_figure(
         if reference is not None and run is not reference:
             _draw_reference(ax_qd, reference, np.sum(reference.result.qd**2, axis=1))
             _draw_reference(ax_tau, reference, np.sum(reference.result.tau**2, axis=1))
-        ax_arm.set_title(result.law, fontsize=10, color=colour, fontweight="bold", loc="left")
+        ax_arm.set_title(run.law_label, fontsize=10, color=colour, fontweight="bold", loc="left")
         if first:
             ax_qd.set_title("(b) square sum of joint velocities", fontsize=10)
             ax_tau.set_title("(c) square sum of joint torques", fontsize=10)
