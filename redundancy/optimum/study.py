@@ -93,7 +93,10 @@ def with_optimum(
         best = optimum_run(robot, group, settings)
         result: OptimumResult = best.result
         reference = result.metrics.int_tau2 if result.converged else None
-        out += [RatedRun(run.path, run.line, run.result, run.limits, reference) for run in group]
+        out += [
+            RatedRun(run.path, run.line, run.result, run.limits, run.label, int_tau2_opt=reference)
+            for run in group
+        ]
         out.append(best)
     return out
 
