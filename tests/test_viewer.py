@@ -355,17 +355,17 @@ def test_live_viewer_stops_its_server_on_ctrl_c(arm, arm_motions):
 
 
 def test_live_viewer_stops_its_server_when_the_scene_fails(monkeypatch, arm, arm_motions):
-    import redundancy.output.viewer as viewer_module
+    import redundancy.output.live as viewer_module
 
     started = []
-    real_build = viewer_module._build_scene
+    real_build = viewer_module.build_scene
 
     def failing_build(vis, *args, **kwargs):
         started.append(vis.window.server_proc)
         real_build(vis, *args, **kwargs)
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(viewer_module, "_build_scene", failing_build)
+    monkeypatch.setattr(viewer_module, "build_scene", failing_build)
     with pytest.raises(KeyboardInterrupt):
         LiveViewer(arm, arm_motions, DT)
     assert started and started[0].poll() is not None

@@ -1,0 +1,478 @@
+"""The 3D scene of the browser viewer: one copy of the arm per law, the path, the labels.
+
+The scene (built by the same code for the offline page and the live server):
+
+- one copy of the arm per law, in the law's colour
+  (:func:`redundancy.output.colours.law_colours`), its name written in the scene
+  (meshcat's canvas text: black letters on a square that faces the camera);
+  the static page also has a fixed legend, top left, of names and colours;
+- ``layout="side-by-side"`` (the default) sets the copies one beside the other
+  along the world x axis, ``spacing`` apart (by default the width the motions
+  sweep along x plus a margin of 30 % of the arm's reach, so that the copies
+  never overlap); the default camera looks from the -y side, so they read
+  left to right in the order of ``motions``. ``layout="overlay"`` puts them
+  all at the robot's base, half transparent, which shows directly where the
+  laws' postures part (best for two or three laws); the names are then
+  listed at the left, each after a swatch of its colour;
+- the desired path, if given, drawn under each copy as a dark line with a
+  sphere at its start and a larger one at its goal;
+- a floor grid under it all, and the camera framing everything from the -y
+  side: 60 degrees above the horizon when the motion is flat (a planar arm in
+  the horizontal plane: nearly top-down, the whole workspace in view), 20
+  degrees otherwise. The motion is subsampled to at most :data:`MAX_FPS`
+  frames per second; the static page loops it, the live viewer plays it once
+  per replay.
+
+The arm is drawn from the robot's visual geometry (meshes resolved through
+``package://`` by :func:`redundancy.model.robot.load_robot`), recoloured; a robot
+with no visual geometry is drawn as a stick figure (a sphere at each joint, a
+cylinder along each link, a small sphere at the end-effector frame). Collision
+geometry is not sent: it would be hidden and double the page.
+
+meshcat is imported only when a viewer is made; if it is missing,
+:class:`~redundancy.exceptions.MissingDependency` says how to install it.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import warnings
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from ..exceptions import InvalidInput, MissingDependency
+from ..model.robot import Robot
+from .colours import PATH_COLOUR, hex_colour, law_colours
+from .framing import draw_floor, frame_camera, translation, view_axes
+
+#: Arrangements of the copies of the arm, one per law.
+LAYOUTS = ("side-by-side", "overlay")
+
+#: Highest frame rate [1/s] of the recorded animation; finer motions are subsampled.
+MAX_FPS = 30.0
+
+#: Opacity of the arms in the overlay layout.
+OVERLAY_OPACITY = 0.55
+
+#: Margin between copies, and around the scene, as a fraction of the arm's reach.
+MARGIN = 0.3
+
+#: Background gradient (top, bottom), RGB in [0, 1]: light and grey, so the law colours stand out.
+BACKGROUND = ((1.0, 1.0, 1.0), (0.88, 0.89, 0.91))
+
+#: Side [m] of the square a law's name is written on, as a fraction of the arm's reach.
+LABEL_SIZE = 0.35
+
+#: Width [px] the longest name may take on meshcat's 256 px text canvas.
+LABEL_CANVAS_TEXT_WIDTH = 230
+
+
+def import_meshcat():
+    try:
+        with warnings.catch_warnings():
+            # meshcat 0.3.2 imports zmq.eventloop.ioloop, deprecated by pyzmq 17.
+            warnings.filterwarnings("ignore", category=DeprecationWarning, module="meshcat")
+            import meshcat
+            import meshcat.animation  # noqa: F401
+            import meshcat.geometry  # noqa: F401
+        from pinocchio.visualize import MeshcatVisualizer  # noqa: F401
+    except ImportError as err:
+        raise MissingDependency("meshcat", "the browser viewer") from err
+    return meshcat
+
+
+# --------------------------------------------------------------------------- inputs
+
+
+def check_inputs(robot: Robot, motions, dt, path_points, layout, spacing):
+    if not isinstance(motions, Mapping) or not motions:
+        raise InvalidInput(
+            "motions must be a non-empty dict {law name: joint trajectory (T, n)}; "
+            f"got {type(motions).__name__}"
+        )
+    checked = {}
+    for law, q in motions.items():
+        if not isinstance(law, str) or not law:
+            raise InvalidInput(f"law names must be non-empty strings; got {law!r}")
+        try:
+            q = np.asarray(q, dtype=float)
+        except (TypeError, ValueError) as err:
+            raise InvalidInput(f"motion of law {law!r} is not an array of numbers") from err
+        if q.ndim != 2 or q.shape[0] < 1 or q.shape[1] != robot.nv:
+            raise InvalidInput(
+                f"motion of law {law!r} must have shape (T, {robot.nv}), one row per time step "
+                f"and one column per joint ({', '.join(robot.joint_names)}); got {q.shape}"
+            )
+        bad = np.argwhere(~np.isfinite(q))
+        if bad.size:
+            step, joint = bad[0]
+            raise InvalidInput(
+                f"motion of law {law!r} is not finite at step {step}, joint "
+                f"{robot.joint_names[joint]} ({q[step, joint]})"
+            )
+        checked[law] = q
+    try:
+        dt = float(dt)
+    except (TypeError, ValueError) as err:
+        raise InvalidInput(f"dt must be a number [s]; got {dt!r}") from err
+    if not (np.isfinite(dt) and dt > 0):
+        raise InvalidInput(f"dt must be a positive time step [s]; got {dt}")
+    if path_points is not None:
+        path_points = np.asarray(path_points, dtype=float)
+        planar = robot.task == "planar" and path_points.ndim == 2 and path_points.shape[1] == 2
+        if path_points.ndim != 2 or path_points.shape[1] not in (2, 3) or path_points.shape[0] < 2:
+            raise InvalidInput(
+                "path_points must have shape (K, 3) with K >= 2 points [m] "
+                f"((K, 2) for a planar task); got {path_points.shape}"
+            )
+        if path_points.shape[1] == 2 and not planar:
+            raise InvalidInput(
+                f"path_points of shape {path_points.shape} need a planar task; the robot's "
+                f"task is {robot.task!r}: give (K, 3) points [m]"
+            )
+        if not np.all(np.isfinite(path_points)):
+            raise InvalidInput("path_points must be finite")
+        if planar:
+            # The task's two world coordinates; the third is the arm's plane.
+            first = next(iter(checked.values()))[0]
+            full = np.tile(robot.joint_positions(first)[-1], (len(path_points), 1))
+            full[:, robot.task_rows] = path_points
+            path_points = full
+    if layout not in LAYOUTS:
+        raise InvalidInput(f"unknown layout {layout!r}; expected one of {', '.join(LAYOUTS)}")
+    if spacing is not None and not (np.isfinite(spacing) and spacing >= 0):
+        raise InvalidInput(f"spacing must be a non-negative distance [m]; got {spacing}")
+    return checked, dt, path_points
+
+
+def _node_name(law: str) -> str:
+    return "arm_" + re.sub(r"[^A-Za-z0-9_.-]", "_", law)
+
+
+# --------------------------------------------------------------------------- scene
+
+
+@dataclass
+class _Arm:
+    law: str
+    root: str
+    colour: tuple[float, float, float]
+    offset: np.ndarray
+    q: np.ndarray
+    visualizer: object = None
+
+
+@dataclass
+class SceneInfo:
+    """What was drawn, for the caller to report.
+
+    Attributes:
+        laws: The law names, in the order drawn (left to right when side by side).
+        nodes: The meshcat node of each law's arm (``arm_<law>``).
+        colours: The colour of each law, RGB in [0, 1].
+        offsets: The offset [m] of each law's copy from the robot's base.
+        duration: Length of the animation [s].
+        frames: Number of animation frames.
+        fps: Animation frame rate [1/s].
+        stick_figure: True if the robot had no visual geometry and was drawn as a stick figure.
+    """
+
+    laws: list[str]
+    nodes: dict[str, str]
+    colours: dict[str, tuple[float, float, float]]
+    offsets: dict[str, np.ndarray]
+    duration: float
+    frames: int
+    fps: float
+    stick_figure: bool
+    animation: object = field(default=None, repr=False)
+
+
+def _reach(robot: Robot) -> float:
+    """Sum of the chain's link lengths [m] (at least 10 cm, for scale)."""
+    return max(float(np.linalg.norm(robot.link_vectors(robot.q_home), axis=1).sum()), 0.1)
+
+
+def _stick_figure(robot: Robot, radius: float) -> pin.GeometryModel:
+    """Spheres at the joints and cylinders along the links, for a robot with no visuals."""
+    import coal
+
+    model = robot.model
+    data = model.createData()
+    q = pin.neutral(model)
+    pin.forwardKinematics(model, data, q)
+    pin.updateFramePlacement(model, data, robot.frame_id)
+    geometry = pin.GeometryModel()
+    z_axis = np.array([0.0, 0.0, 1.0])
+    for j in range(1, model.njoints):
+        joint_pose = data.oMi[j]
+        end = data.oMi[j + 1].translation if j + 1 < model.njoints else None
+        if end is None:
+            end = data.oMf[robot.frame_id].translation
+        local_end = joint_pose.actInv(end)
+        geometry.addGeometryObject(
+            pin.GeometryObject(f"joint{j}", j, pin.SE3.Identity(), coal.Sphere(1.6 * radius))
+        )
+        length = float(np.linalg.norm(local_end))
+        if length > 1e-6:
+            rotation = pin.Quaternion.FromTwoVectors(z_axis, local_end / length).matrix()
+            placement = pin.SE3(rotation, local_end / 2.0)
+            geometry.addGeometryObject(
+                pin.GeometryObject(f"link{j}", j, placement, coal.Cylinder(radius, length))
+            )
+    tip = model.frames[robot.frame_id]
+    geometry.addGeometryObject(
+        pin.GeometryObject("end_effector", tip.parentJoint, tip.placement, coal.Sphere(radius))
+    )
+    geometry.addGeometryObject(
+        pin.GeometryObject(
+            "base",
+            0,
+            pin.SE3(np.eye(3), data.oMi[1].translation - np.array([0.0, 0.0, radius])),
+            coal.Cylinder(3.0 * radius, 2.0 * radius),
+        )
+    )
+    return geometry
+
+
+def _law_visualizer_class():
+    """A Pinocchio MeshcatVisualizer whose meshes all take the law's material.
+
+    Pinocchio sends ``.dae`` meshes as Collada text with the file's own
+    colours. The triangles Pinocchio already loaded (a coal BVH model) are sent
+    instead: the law's colour applies, and the page is about four times
+    smaller. The arrays are computed once per mesh and reused by every copy.
+    """
+    import coal
+    import meshcat.geometry as mg
+    from pinocchio.visualize import MeshcatVisualizer
+
+    triangles: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
+
+    class LawVisualizer(MeshcatVisualizer):
+        def loadMeshFromFile(self, geometry_object):  # noqa: N802 - Pinocchio's name
+            mesh = geometry_object.geometry
+            if isinstance(mesh, coal.BVHModelBase) and mesh.num_tris > 0:
+                scale = np.asarray(geometry_object.meshScale, dtype=float).reshape(3)
+                key = (geometry_object.meshPath, tuple(scale), mesh.num_vertices, mesh.num_tris)
+                if key not in triangles:
+                    # coal scaled the vertices; Pinocchio scales the node again.
+                    vertices = mesh.vertices() / np.where(scale == 0, 1.0, scale)
+                    faces = np.empty((mesh.num_tris, 3), dtype=np.uint32)
+                    for k in range(mesh.num_tris):
+                        tri = mesh.tri_indices(k)
+                        faces[k] = (tri[0], tri[1], tri[2])
+                    triangles[key] = (vertices.astype(np.float32), faces)
+                return mg.TriangularMeshGeometry(*triangles[key])
+            if Path(geometry_object.meshPath).suffix.lower() == ".dae":
+                return mg.DaeMeshGeometry.from_file(geometry_object.meshPath)
+            return super().loadMeshFromFile(geometry_object)
+
+    return LawVisualizer
+
+
+def _plane_geometry(width: float, height: float):
+    import meshcat.geometry as mg
+
+    class PlaneGeometry(mg.Geometry):
+        def lower(self, object_data):
+            return {"uuid": self.uuid, "type": "PlaneGeometry", "width": width, "height": height}
+
+    return PlaneGeometry()
+
+
+def _set_label(vis, node: str, text: str, position, view_dir, size: float, font_size: int) -> None:
+    """Write ``text`` on a transparent square facing the camera (meshcat's canvas text texture)."""
+    import meshcat.geometry as mg
+
+    texture = mg.GenericTexture(
+        {"type": "_text", "text": text, "font_size": font_size, "font_face": "sans-serif"}
+    )
+    material = mg.MeshBasicMaterial(map=texture, transparent=True, opacity=1.0)
+    vis[node].set_object(mg.Mesh(_plane_geometry(size, size), material))
+    x_axis = np.array([1.0, 0.0, 0.0])
+    normal = np.asarray(view_dir, dtype=float)
+    pose = np.eye(4)
+    pose[:3, 0] = x_axis
+    pose[:3, 1] = np.cross(normal, x_axis)
+    pose[:3, 2] = normal
+    pose[:3, 3] = position
+    vis[node].set_transform(pose)
+
+
+def _draw_path(vis, node: str, points: np.ndarray, radius: float) -> None:
+    import meshcat.geometry as mg
+
+    colour = int(hex_colour(PATH_COLOUR)[1:], 16)
+    vis[f"{node}/line"].set_object(
+        mg.Line(
+            mg.PointsGeometry(points.T.astype(np.float32)),
+            mg.LineBasicMaterial(color=colour, linewidth=2),
+        )
+    )
+    # WebGL draws lines one pixel wide whatever linewidth says: a thin tube
+    # keeps the path visible on a zoomed-out view.
+    step = max(1, math.ceil((len(points) - 1) / 200))
+    tube = points[::step]
+    if not np.array_equal(tube[-1], points[-1]):
+        tube = np.vstack([tube, points[-1]])
+    material = mg.MeshLambertMaterial(color=colour)
+    z_axis = np.array([0.0, 0.0, 1.0])
+    for k, (a, b) in enumerate(zip(tube[:-1], tube[1:], strict=True)):
+        length = float(np.linalg.norm(b - a))
+        if length < 1e-9:
+            continue
+        pose = np.eye(4)
+        pose[:3, :3] = pin.Quaternion.FromTwoVectors(z_axis, (b - a) / length).matrix()
+        # meshcat's cylinder runs along its local y axis: turn it onto z.
+        pose[:3, :3] = pose[:3, :3] @ np.array([[1, 0, 0], [0, 0, -1], [0, 1, 0]])
+        pose[:3, 3] = (a + b) / 2.0
+        vis[f"{node}/tube/{k}"].set_object(mg.Cylinder(length, radius), material)
+        vis[f"{node}/tube/{k}"].set_transform(pose)
+    vis[f"{node}/start"].set_object(mg.Sphere(2.0 * radius), material)
+    vis[f"{node}/start"].set_transform(translation(points[0]))
+    vis[f"{node}/goal"].set_object(mg.Sphere(3.5 * radius), material)
+    vis[f"{node}/goal"].set_transform(translation(points[-1]))
+
+
+def _joint_cloud(robot: Robot, q: np.ndarray, stride: int) -> np.ndarray:
+    """The base, joint and end-effector positions [m] over a trajectory, stacked, shape (k, 3)."""
+    rows = list(range(0, len(q), stride))
+    if rows[-1] != len(q) - 1:
+        rows.append(len(q) - 1)
+    return np.vstack([np.zeros((1, 3))] + [robot.joint_positions(q[i]) for i in rows])
+
+
+def build_scene(
+    vis,
+    robot: Robot,
+    motions: dict[str, np.ndarray],
+    dt: float,
+    path_points: np.ndarray | None,
+    layout: str,
+    spacing: float | None,
+    labels: bool = True,
+) -> SceneInfo:
+    """Draw the arms, the path and the labels into ``vis``; record (not send) the animation."""
+    import meshcat.animation as ma
+    import meshcat.geometry as mg
+
+    reach = _reach(robot)
+    radius = float(np.clip(0.013 * reach, 0.01, 0.04))
+    stride = max(1, math.ceil((1.0 / dt) / MAX_FPS - 1e-9))
+    fps = 1.0 / (dt * stride)
+    clouds = {law: _joint_cloud(robot, q, stride) for law, q in motions.items()}
+    every = np.vstack(list(clouds.values()) + ([path_points] if path_points is not None else []))
+    if layout == "overlay":
+        spacing = 0.0
+    elif spacing is None:
+        spacing = float(np.ptp(every[:, 0])) + MARGIN * reach
+    laws = list(motions)
+    colours = law_colours(laws)
+    alpha = OVERLAY_OPACITY if layout == "overlay" and len(laws) > 1 else 1.0
+    stick = robot.visual_model.ngeoms == 0
+    visual_model = _stick_figure(robot, radius) if stick else robot.visual_model
+    visualizer_class = _law_visualizer_class()
+
+    vis["/Background"].set_property("top_color", list(BACKGROUND[0]))
+    vis["/Background"].set_property("bottom_color", list(BACKGROUND[1]))
+    vis["/Axes"].set_property("visible", False)
+    vis["/Grid"].set_property("visible", False)
+
+    arms = []
+    for i, law in enumerate(laws):
+        offset = np.array([(i - (len(laws) - 1) / 2.0) * spacing, 0.0, 0.0])
+        arm = _Arm(law, _node_name(law), colours[law], offset, motions[law])
+        vis[arm.root].set_transform(translation(offset))
+        viz = visualizer_class(robot.model, None, visual_model, copy_models=False)
+        viz.initViewer(viewer=vis, loadModel=False)
+        viz.loadViewerModel(rootNodeName=arm.root, visual_color=[*arm.colour, alpha])
+        viz.display(arm.q[0])
+        arm.visualizer = viz
+        if path_points is not None:
+            _draw_path(vis, f"{arm.root}/path", path_points, 0.35 * radius)
+        arms.append(arm)
+
+    # What the camera must frame: every joint of every copy over the motion,
+    # the paths, the labels.
+    points = np.vstack(
+        [clouds[arm.law] + arm.offset for arm in arms]
+        + ([path_points + arm.offset for arm in arms] if path_points is not None else [])
+    )
+    pad = 0.1 * reach + 2.0 * radius
+    extent = np.ptp(points, axis=0)
+    flat = extent[2] < 0.3 * max(extent[0], extent[1])
+    floor = min(0.0, float(points[:, 2].min()) - 2.0 * radius)
+    elevation = 60.0 if flat else 20.0
+    toward, right, up = view_axes(elevation)
+    if labels:
+        # One font size for all names, fitted to the longest; a long name gets
+        # a larger square (meshcat draws the text on a 256 px square canvas).
+        longest = max(len(law) for law in laws)
+        font_size = min(56, int(LABEL_CANVAS_TEXT_WIDTH / (0.55 * longest)))
+        size = LABEL_SIZE * reach * float(np.clip(longest / 10.0, 1.0, 2.0))
+        if layout == "side-by-side" and len(laws) > 1:
+            size = min(size, 0.95 * spacing)
+        corners = []
+        for k, arm in enumerate(arms):
+            cloud = clouds[arm.law] + arm.offset
+            if layout == "overlay":
+                # A column at the left of the scene, first law on top, each
+                # name after a swatch of its colour.
+                left = points[:, 0].min() - pad - 0.5 * size
+                height = (points @ up).max() - k * 0.3 * size
+                position = left * right + height * up + (points @ toward).mean() * toward
+                text_width = min(0.55 * font_size * len(arm.law) / 256.0, 1.0) * size
+                swatch = position - (0.5 * text_width + 0.1 * size) * right
+                vis[f"labels/{arm.root}_swatch"].set_object(
+                    mg.Box([0.12 * size] * 3),
+                    mg.MeshLambertMaterial(color=int(hex_colour(arm.colour)[1:], 16)),
+                )
+                vis[f"labels/{arm.root}_swatch"].set_transform(translation(swatch))
+                corners.append(swatch - 0.1 * size * right)
+            else:
+                # In a row in front of the copies, each under its own.
+                position = (cloud.min(axis=0) + cloud.max(axis=0)) / 2.0
+                if flat:
+                    position[1] = points[:, 1].min() - pad - 0.15 * size
+                    position[2] = floor
+                else:
+                    position[1] = points[:, 1].min() - pad
+                    position[2] = floor + 0.12 * size
+            _set_label(vis, f"labels/{arm.root}", arm.law, position, toward, size, font_size)
+            for du in (-0.5, 0.5):
+                for dv in (-0.12, 0.12):
+                    corners.append(position + du * size * right + dv * size * up)
+        points = np.vstack([points, corners])
+    draw_floor(vis, points.min(axis=0) - pad, points.max(axis=0) + pad, floor)
+    frame_camera(vis, points, pad, elevation)
+
+    # The animation: every copy at each recorded frame.
+    animation = ma.Animation(default_framerate=fps)
+    frames = max(math.ceil((len(q) - 1) / stride) for q in motions.values()) + 1
+    for k in range(frames):
+        with animation.at_frame(vis, k) as frame:
+            for arm in arms:
+                arm.visualizer.viewer = frame
+                arm.visualizer.display(arm.q[min(k * stride, len(arm.q) - 1)])
+    for arm in arms:
+        arm.visualizer.viewer = vis
+    return SceneInfo(
+        laws=laws,
+        nodes={arm.law: arm.root for arm in arms},
+        colours=colours,
+        offsets={arm.law: arm.offset for arm in arms},
+        duration=(frames - 1) / fps,
+        frames=frames,
+        fps=fps,
+        stick_figure=stick,
+        animation=animation,
+    )
+
+
+__all__ = ["LAYOUTS", "SceneInfo", "build_scene", "check_inputs", "import_meshcat"]
