@@ -7,9 +7,14 @@ tests fail, they do not skip.
 from __future__ import annotations
 
 import base64
+import os
 import re
+import socket
+import subprocess
 import sys
+import time
 import urllib.request
+from pathlib import Path
 
 import numpy as np
 import psutil
@@ -125,6 +130,60 @@ def node_position(page: str, path: str) -> np.ndarray:
         if c["type"] == "set_transform" and c["path"] == path
     ]
     return np.reshape(matrices[-1], (4, 4)).T[:3, 3]
+
+
+def listening_sockets(pid: int) -> set[tuple[str, int]]:
+    """(address, port) of every TCP socket process ``pid`` listens on, read from /proc.
+
+    The kernel's tables (/proc/net/tcp and tcp6), not what the program prints:
+    a socket's inode is matched against the process's open file descriptors.
+    """
+    inodes = set()
+    fd_dir = Path(f"/proc/{pid}/fd")
+    for fd in fd_dir.iterdir():
+        try:
+            target = os.readlink(fd)
+        except OSError:
+            continue
+        if target.startswith("socket:["):
+            inodes.add(target[8:-1])
+    found = set()
+    for table, family in (("/proc/net/tcp", socket.AF_INET), ("/proc/net/tcp6", socket.AF_INET6)):
+        for line in Path(table).read_text().splitlines()[1:]:
+            fields = line.split()
+            local, state, inode = fields[1], fields[3], fields[9]
+            if state != "0A" or inode not in inodes:  # 0A: LISTEN
+                continue
+            address_hex, port_hex = local.split(":")
+            raw = bytes.fromhex(address_hex)
+            # The kernel prints each 32-bit word of the address in host (little-endian) order.
+            raw = b"".join(raw[i : i + 4][::-1] for i in range(0, len(raw), 4))
+            found.add((socket.inet_ntop(family, raw), int(port_hex, 16)))
+    return found
+
+
+def listening_ports() -> set[int]:
+    """Every TCP port some process on the machine listens on."""
+    ports = set()
+    for table in ("/proc/net/tcp", "/proc/net/tcp6"):
+        for line in Path(table).read_text().splitlines()[1:]:
+            fields = line.split()
+            if fields[3] == "0A":
+                ports.add(int(fields[1].split(":")[1], 16))
+    return ports
+
+
+def gone_within(pid: int, seconds: float) -> bool:
+    """True if process ``pid`` has ended (or is a zombie) within ``seconds``."""
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        try:
+            if psutil.Process(pid).status() == psutil.STATUS_ZOMBIE:
+                return True
+        except psutil.NoSuchProcess:
+            return True
+        time.sleep(0.05)
+    return False
 
 
 def our_meshcat_servers() -> list[psutil.Process]:
@@ -321,7 +380,13 @@ def test_live_viewer_serves_the_scene_and_stops_its_server(tmp_path, arm, arm_mo
     with LiveViewer(arm, arm_motions, DT, arm_path) as viewer:
         process = viewer.server_process
         assert process.poll() is None
-        assert viewer.url.startswith("http://127.0.0.1:")
+        # What the kernel says the server listens on: loopback only, the web
+        # port and meshcat's ZMQ command port, nothing on 0.0.0.0 or [::].
+        sockets = listening_sockets(process.pid)
+        port = int(re.search(r":(\d+)/static/$", viewer.url).group(1))
+        assert ("127.0.0.1", port) in sockets
+        assert len(sockets) == 2
+        assert {address for address, _ in sockets} == {"127.0.0.1"}
         with urllib.request.urlopen(viewer.url, timeout=10) as answer:
             assert answer.status == 200
             assert "meshcat" in answer.read().decode("utf-8").lower()
@@ -344,6 +409,58 @@ def test_live_viewer_serves_the_scene_and_stops_its_server(tmp_path, arm, arm_mo
     with pytest.raises(RedundancyError, match=r"the viewer is closed"):
         viewer.replay()
     viewer.close()  # closing twice is harmless
+
+
+def test_live_viewer_on_ipv6_loopback_listens_there_only(tmp_path, arm, arm_motions):
+    with LiveViewer(arm, arm_motions, DT, host="::1") as viewer:
+        sockets = listening_sockets(viewer.server_process.pid)
+        port = int(re.search(r":(\d+)/static/$", viewer.url).group(1))
+        assert viewer.url == f"http://[::1]:{port}/static/"
+        # The page on ::1; meshcat's command socket on 127.0.0.1 whatever the host.
+        assert ("::1", port) in sockets
+        assert {address for address, _ in sockets} == {"::1", "127.0.0.1"}
+        with urllib.request.urlopen(viewer.url, timeout=10) as answer:
+            assert answer.status == 200
+
+
+def test_live_viewer_refuses_a_host_that_is_not_an_address(arm, arm_motions):
+    with pytest.raises(
+        InvalidInput,
+        match=r"the viewer's host must be an IP address such as 127.0.0.1 \(this machine only, "
+        r"the default\), ::1 or 0.0.0.0 \(every interface\); got 'example.org'",
+    ):
+        LiveViewer(arm, arm_motions, DT, host="example.org")
+    assert our_meshcat_servers() == []
+
+
+def test_server_without_the_death_signal_still_ends_with_its_parent():
+    # The parent-watching timer alone (as where prctl is unavailable): a
+    # parent that starts the server, then is SIGKILLed.
+    parent = subprocess.Popen(
+        [
+            sys.executable,
+            "-c",
+            "import time\n"
+            "from redundancy.output.live import start_server\n"
+            "process, zmq_url, web_url = start_server(death_signal=False)\n"
+            "print(process.pid, flush=True)\n"
+            "time.sleep(120)\n",
+        ],
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        server = int(parent.stdout.readline())
+        ports = {port for _, port in listening_sockets(server)}
+        assert len(ports) == 2
+        parent.kill()
+        parent.wait()
+        assert gone_within(server, 2.0)
+        assert not ports & listening_ports()
+    finally:
+        parent.kill()
+        parent.wait()
+        parent.stdout.close()
 
 
 def test_live_viewer_stops_its_server_on_ctrl_c(arm, arm_motions):

@@ -3,8 +3,9 @@
 Simulates the chosen laws on one path (the same robot, path, law and
 simulation options as ``compare``), then either serves the motion on
 localhost and plays it (Enter replays, ``q`` or Ctrl-C quits; the meshcat
-server always ends with the command), or, with ``--html FILE``, writes one
-self-contained page that plays offline. Examples::
+server listens on 127.0.0.1 only, unless ``--host`` names another address,
+and always ends with the command, even when that is killed), or, with
+``--html FILE``, writes one self-contained page that plays offline. Examples::
 
     redundancy view                                   # the paper's first path, three laws
     redundancy view --path climb --laws torque_min,balanced_velocity
@@ -19,6 +20,7 @@ from __future__ import annotations
 import argparse
 
 from ..exceptions import InvalidInput
+from ..output.live import LOOPBACK, check_host
 from .compare import add_study_options, laws_from_args, paths_from_args, study_from_args
 from .options import robot_from_args
 
@@ -51,6 +53,13 @@ def add_parser(subparsers, name: str = "view") -> argparse.ArgumentParser:
         help="arms side by side (default) or overlaid, half transparent",
     )
     view.add_argument("--open", action="store_true", help="open the page in the web browser")
+    view.add_argument(
+        "--host",
+        default=LOOPBACK,
+        metavar="ADDR",
+        help=f"address the live page is served on (default {LOOPBACK}: this machine only; "
+        "another address lets anyone who reaches it load the scene)",
+    )
     view.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     parser.set_defaults(run=run)
     return parser
@@ -64,6 +73,7 @@ def run(args: argparse.Namespace) -> int:
     """
     from ..output.viewer import export_html, watch
 
+    host = check_host(args.host)
     laws = laws_from_args(args)
     robot = robot_from_args(args)
     paths = paths_from_args(args, robot)
@@ -95,5 +105,5 @@ def run(args: argparse.Namespace) -> int:
         )
         print(f"page written to {args.html} ({paths[0].name}: {', '.join(motions)})")
         return 0
-    watch(robot, motions, dt, points, layout=args.layout, open_browser=args.open)
+    watch(robot, motions, dt, points, layout=args.layout, open_browser=args.open, host=host)
     return 0

@@ -1,16 +1,28 @@
-"""The live viewer: a meshcat server on localhost playing the motions in a browser tab."""
+"""The live viewer: a meshcat server on localhost playing the motions in a browser tab.
+
+The server is a child process running :mod:`redundancy.output.meshcat_server`:
+its web page is served on 127.0.0.1 only (another address only when asked
+for, with a warning), its ZMQ command socket always on 127.0.0.1, and it ends
+when this process ends, however that happens (``q``, Ctrl-C, closed input,
+an exception, SIGTERM, SIGHUP or SIGKILL).
+"""
 
 from __future__ import annotations
 
 import contextlib
-import io
+import ipaddress
+import os
+import select
+import subprocess
 import sys
+import tempfile
+import time
 from collections.abc import Callable, Mapping
 from pathlib import Path
 
 import numpy as np
 
-from ..exceptions import RedundancyError
+from ..exceptions import InvalidInput, RedundancyError
 from ..model.robot import Robot
 from .page import export_html
 from .scene import build_scene, check_inputs, import_meshcat
@@ -18,12 +30,111 @@ from .scene import build_scene, check_inputs, import_meshcat
 #: Answers to the prompt of :func:`watch` that quit.
 QUIT_ANSWERS = ("q", "quit", "exit")
 
+#: The address the live page is served on unless another is asked for.
+LOOPBACK = "127.0.0.1"
+
+#: Seconds the server has to start and print its addresses.
+SERVER_START_TIMEOUT = 60.0
+
+
+def check_host(host: str) -> str:
+    """The address to serve the page on, checked: an IP address (``127.0.0.1``, ``::1``, ...).
+
+    Raises:
+        InvalidInput: If ``host`` is not an IP address.
+    """
+    try:
+        return str(ipaddress.ip_address(str(host).strip("[]")))
+    except ValueError as err:
+        raise InvalidInput(
+            f"the viewer's host must be an IP address such as 127.0.0.1 (this machine only, "
+            f"the default), ::1 or 0.0.0.0 (every interface); got {host!r}"
+        ) from err
+
+
+def is_loopback(host: str) -> bool:
+    """True if ``host`` (an IP address) is reachable from this machine only."""
+    return ipaddress.ip_address(host).is_loopback
+
+
+def start_server(host: str = LOOPBACK, *, death_signal: bool = True):
+    """Start the meshcat server as a child process; wait until it serves.
+
+    Args:
+        host: The address of the web page (checked by :func:`check_host`).
+        death_signal: Let the kernel end the server when this process dies
+            (Linux ``PR_SET_PDEATHSIG``); False leaves only the server's own
+            parent-watching timer (used to test that fallback).
+
+    Returns:
+        ``(process, zmq_url, web_url)``: the server's ``subprocess.Popen`` and its addresses.
+
+    Raises:
+        RedundancyError: If the server exits or stays silent for
+            :data:`SERVER_START_TIMEOUT` seconds (with its last messages).
+    """
+    host = check_host(host)
+    command = [
+        sys.executable,
+        "-u",
+        "-m",
+        "redundancy.output.meshcat_server",
+        "--host",
+        host,
+        "--parent-pid",
+        str(os.getpid()),
+    ]
+    if not death_signal:
+        command.append("--no-death-signal")
+    # stderr to a file, not a pipe nobody reads (meshcat logs every connection there).
+    log = tempfile.TemporaryFile()
+    # Its own session: Ctrl-C in the terminal reaches this process, which
+    # stops the server itself, and not the server half-way.
+    # Unbuffered, so that select() sees every line readline() has not read.
+    process = subprocess.Popen(
+        command,
+        stdout=subprocess.PIPE,
+        stderr=log,
+        stdin=subprocess.DEVNULL,
+        bufsize=0,
+        start_new_session=True,
+    )
+    urls: dict[str, str] = {}
+    deadline = time.monotonic() + SERVER_START_TIMEOUT
+    try:
+        while len(urls) < 2:
+            wait = max(deadline - time.monotonic(), 0.0)
+            ready, _, _ = select.select([process.stdout], [], [], wait)
+            line = process.stdout.readline().decode("utf-8", "replace").strip() if ready else ""
+            if "=" in line:
+                key, value = line.split("=", 1)
+                urls[key] = value
+            elif not ready or not line:
+                raise RedundancyError("the meshcat server did not start")
+    except BaseException as err:
+        process.kill()
+        process.wait()
+        process.stdout.close()
+        log.seek(0)
+        tail = "\n".join(log.read().decode("utf-8", "replace").splitlines()[-10:])
+        log.close()
+        if isinstance(err, RedundancyError):
+            raise RedundancyError(
+                f"the meshcat server (exit status {process.returncode}) did not start "
+                f"within {SERVER_START_TIMEOUT:.0f} s; its last messages:\n{tail}"
+            ) from None
+        raise
+    log.close()
+    return process, urls["zmq_url"], urls["web_url"]
+
 
 class LiveViewer:
     """A meshcat server on localhost playing the motions; a context manager.
 
-    The server is a subprocess; :meth:`close` (called on leaving a ``with``
-    block, also on Ctrl-C) kills it and waits for it, so none is left behind.
+    The server is a subprocess (see the module's docstring); :meth:`close`
+    (called on leaving a ``with`` block, also on Ctrl-C) kills it and waits
+    for it, so none is left behind, and it ends by itself within a second of
+    this process's death.
 
     Args:
         robot: The robot all motions belong to.
@@ -34,13 +145,15 @@ class LiveViewer:
         spacing: Distance [m] between copies side by side; None chooses one.
         labels: Write each law's name in the scene.
         open_browser: Open the page in the default web browser.
+        host: The address the page is served on: 127.0.0.1 (this machine
+            only) unless another is given on purpose.
 
     Attributes:
         scene: What was drawn (:class:`SceneInfo`).
         server_process: The meshcat server's ``subprocess.Popen``.
 
     Raises:
-        InvalidInput: On bad motions, dt, path or layout.
+        InvalidInput: On bad motions, dt, path, layout or host.
         MissingDependency: If meshcat is not installed.
 
     Example:
@@ -60,15 +173,18 @@ class LiveViewer:
         spacing: float | None = None,
         labels: bool = True,
         open_browser: bool = False,
+        host: str = LOOPBACK,
     ):
         motions, dt, path_points = check_inputs(robot, motions, dt, path_points, layout, spacing)
+        host = check_host(host)
         meshcat = import_meshcat()
         self._closed = False
-        # meshcat prints its URL on stdout; the caller decides what to print.
-        with contextlib.redirect_stdout(io.StringIO()):
-            self._vis = meshcat.Visualizer()
-        self.server_process = self._vis.window.server_proc
+        self._vis = None
+        self.server_process, zmq_url, self._url = start_server(host)
         try:
+            self._vis = meshcat.Visualizer(zmq_url=zmq_url)
+            # meshcat's own name for it: whoever holds the window finds the server.
+            self._vis.window.server_proc = self.server_process
             self.scene = build_scene(
                 self._vis, robot, motions, dt, path_points, layout, spacing, labels
             )
@@ -82,7 +198,7 @@ class LiveViewer:
     @property
     def url(self) -> str:
         """The page's address, ``http://127.0.0.1:<port>/static/``."""
-        return self._vis.url()
+        return self._url
 
     @property
     def visualizer(self):
@@ -128,7 +244,7 @@ class LiveViewer:
             for stream in (proc.stdout, proc.stderr):
                 if stream is not None:
                     stream.close()
-        socket = getattr(self._vis.window, "zmq_socket", None)
+        socket = getattr(getattr(self._vis, "window", None), "zmq_socket", None)
         if socket is not None:
             socket.close(linger=0)
 
@@ -153,6 +269,7 @@ def watch(
     layout: str = "side-by-side",
     spacing: float | None = None,
     open_browser: bool = False,
+    host: str = LOOPBACK,
     prompt: Callable[[str], str] | None = None,
     out=None,
 ) -> None:
@@ -170,13 +287,29 @@ def watch(
         layout: ``"side-by-side"`` or ``"overlay"``.
         spacing: Distance [m] between copies side by side; None chooses one.
         open_browser: Open the page in the default web browser.
+        host: The address the page is served on (127.0.0.1 unless another is
+            given on purpose; then a warning says who can reach it).
         prompt: Reads a line (None: the built-in ``input``; replaced in tests).
         out: Where to print (default ``sys.stdout``).
     """
     out = sys.stdout if out is None else out
     prompt = input if prompt is None else prompt
+    host = check_host(host)
+    if not is_loopback(host):
+        print(
+            f"warning: the viewer is served on {host}, not only on this machine: anyone who "
+            "can reach this address can load the scene",
+            file=sys.stderr,
+        )
     with LiveViewer(
-        robot, motions, dt, path_points, layout=layout, spacing=spacing, open_browser=open_browser
+        robot,
+        motions,
+        dt,
+        path_points,
+        layout=layout,
+        spacing=spacing,
+        open_browser=open_browser,
+        host=host,
     ) as viewer:
         if html is not None:
             export_html(robot, motions, dt, path_points, html, layout=layout, spacing=spacing)
@@ -190,4 +323,4 @@ def watch(
             print(file=out)
 
 
-__all__ = ["LiveViewer", "watch"]
+__all__ = ["LOOPBACK", "LiveViewer", "check_host", "start_server", "watch"]

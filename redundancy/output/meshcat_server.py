@@ -1,0 +1,132 @@
+"""The live viewer's meshcat server, run as a child process: loopback only, dies with its parent.
+
+meshcat 0.3.2's own server (``meshcat.servers.zmqserver``) binds its web port
+on every interface (``app.listen(port)`` with no address), so anyone on the
+network could load the scene. This module runs meshcat's
+``ZMQWebSocketBridge`` with the web app listening on one address only
+(127.0.0.1 unless the user asks for another) and its ZMQ command socket on
+127.0.0.1 always.
+
+The server must not outlive the process that started it, however that one
+dies (SIGKILL included, where no clean-up code runs). On Linux the kernel
+sends it SIGTERM when its parent dies (``PR_SET_PDEATHSIG``); everywhere, a
+timer checks every :data:`PARENT_POLL` seconds that its parent is still the
+process that started it, and stops the server when it is not.
+
+Run by :class:`redundancy.output.live.LiveViewer`::
+
+    python -m redundancy.output.meshcat_server --host 127.0.0.1 --parent-pid PID
+
+It prints ``zmq_url=...`` and ``web_url=...`` (one line each), as meshcat's
+server does, then serves until it is killed or its parent is gone.
+"""
+
+from __future__ import annotations
+
+import argparse
+import ctypes
+import ctypes.util
+import os
+import signal
+import sys
+import warnings
+
+#: Seconds between two checks that the parent process is still alive.
+PARENT_POLL = 0.2
+
+#: prctl's option number that sets the signal sent on the parent's death (linux/prctl.h).
+PR_SET_PDEATHSIG = 1
+
+
+def set_parent_death_signal(sig: int = signal.SIGTERM) -> bool:
+    """Ask the kernel to send ``sig`` to this process when its parent dies (Linux only).
+
+    Returns:
+        True if the kernel accepted it, False where prctl is unavailable
+        (then only the parent-watching timer ends the server).
+    """
+    if not sys.platform.startswith("linux"):
+        return False
+    try:
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
+        return libc.prctl(PR_SET_PDEATHSIG, int(sig), 0, 0, 0) == 0
+    except (OSError, AttributeError):
+        return False
+
+
+def parent_is_gone(parent_pid: int) -> bool:
+    """True once this process is no longer the child of ``parent_pid`` (it was re-parented)."""
+    return os.getppid() != parent_pid
+
+
+def make_bridge(host: str):
+    """meshcat's ZMQ-to-websocket bridge, its web app on ``host`` only, ZMQ on 127.0.0.1.
+
+    Args:
+        host: The address the web page is served on (127.0.0.1, ::1 or another
+            the user chose on purpose).
+    """
+    with warnings.catch_warnings():
+        # meshcat 0.3.2 imports zmq.eventloop.ioloop, deprecated by pyzmq 17.
+        warnings.filterwarnings("ignore", category=DeprecationWarning)
+        from meshcat.servers import zmqserver
+
+    class LoopbackBridge(zmqserver.ZMQWebSocketBridge):
+        """meshcat's bridge whose ``app.listen`` binds one address, not every interface."""
+
+        def make_app(self):
+            app = super().make_app()
+            listen = app.listen
+
+            def listen_on_host(port, **kwargs):
+                return listen(port, address=host, **kwargs)
+
+            app.listen = listen_on_host
+            return app
+
+    # The bridge's host is where ZMQ listens (meshcat takes the first free
+    # port from 6000) and what its URL names; the web app's address is the
+    # one make_app binds.
+    bridge = LoopbackBridge(host="127.0.0.1")
+    shown = f"[{host}]" if ":" in host else host
+    bridge.web_url = f"http://{shown}:{bridge.fileserver_port}/static/"
+    return bridge
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Serve the scene until killed or orphaned (see the module's docstring)."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--host", default="127.0.0.1", help="address of the web page")
+    parser.add_argument(
+        "--parent-pid", type=int, required=True, help="the process whose death ends the server"
+    )
+    parser.add_argument(
+        "--no-death-signal",
+        action="store_true",
+        help="do not use PR_SET_PDEATHSIG (only the parent-watching timer)",
+    )
+    args = parser.parse_args(argv)
+    if not args.no_death_signal:
+        set_parent_death_signal()
+    # The parent may have died before prctl took effect.
+    if parent_is_gone(args.parent_pid):
+        sys.exit(1)
+    import tornado.ioloop
+
+    bridge = make_bridge(args.host)
+
+    def watch_parent():
+        if parent_is_gone(args.parent_pid):
+            bridge.ioloop.stop()
+
+    tornado.ioloop.PeriodicCallback(watch_parent, PARENT_POLL * 1000.0).start()
+    print(f"zmq_url={bridge.zmq_url}", flush=True)
+    print(f"web_url={bridge.web_url}", flush=True)
+    try:
+        bridge.run()
+    except KeyboardInterrupt:
+        pass
+
+
+if __name__ == "__main__":
+    main()
