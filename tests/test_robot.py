@@ -377,9 +377,15 @@ def test_spatial_task_on_a_planar_chain_is_refused():
         load_robot(task="position")
 
 
-def test_meshes_of_a_urdf_file_resolve_from_the_folders_above_it():
+def test_meshes_of_a_urdf_file_resolve_only_from_the_folders_given():
     from example_robot_data.robots_loader import PandaLoader
 
-    robot = load_robot(urdf=PandaLoader().df_path, frame="panda_hand_tcp")
+    loader = PandaLoader()
+    # Its meshes are two folders above the URDF's: not read unless that is given.
+    alone = load_robot(urdf=loader.df_path, frame="panda_hand_tcp")
+    assert alone.visual_model.ngeoms == 0
+    assert any("visual mesh 'package://example-robot-data/" in note for note in alone.notes)
+    share = str(Path(loader.model_path).parent.parent)
+    robot = load_robot(urdf=loader.df_path, frame="panda_hand_tcp", package_dirs=[share])
     assert robot.visual_model.ngeoms > 0
-    assert not any("geometry not loaded" in note for note in robot.notes)
+    assert not any("geometry not loaded" in note or "not read" in note for note in robot.notes)

@@ -11,7 +11,7 @@ from ..model.robot import TASKS, Robot, load_robot, warn
 
 
 def add_robot_options(parser: argparse.ArgumentParser) -> None:
-    """``--robot NAME | --urdf PATH``, ``--frame``, ``--task``, ``--no-gravity``."""
+    """``--robot NAME | --urdf PATH``, ``--frame``, ``--task``, ``--no-gravity``, mesh folders."""
     group = parser.add_argument_group("robot")
     source = group.add_mutually_exclusive_group()
     source.add_argument(
@@ -33,7 +33,13 @@ def add_robot_options(parser: argparse.ArgumentParser) -> None:
         action="append",
         default=[],
         metavar="DIR",
-        help="folder resolving package:// mesh paths (repeatable)",
+        help="folder resolving package:// mesh paths (repeatable); meshes are read only "
+        "under these, the URDF's folder and example-robot-data's tree",
+    )
+    group.add_argument(
+        "--strict-meshes",
+        action="store_true",
+        help="refuse a URDF naming a mesh outside those folders (default: not read, a note)",
     )
 
 
@@ -46,6 +52,7 @@ def robot_from_args(args: argparse.Namespace) -> Robot:
         task=args.task,
         gravity=not args.no_gravity,
         package_dirs=args.package_dir,
+        strict_meshes=args.strict_meshes,
     )
     warn(robot.notes)
     return robot

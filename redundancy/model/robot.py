@@ -17,6 +17,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..exceptions import FrameNotFound, InvalidInput, RobotLoadError, UnknownRobot
+from .mesh_paths import RefusedMesh, allowed_mesh_roots, confine_meshes, mesh_notes
 from .urdf_checks import CONTINUOUS_LIMIT, CheckedUrdf, check_urdf
 
 #: Rows of a 6D LOCAL_WORLD_ALIGNED frame Jacobian (linear first) per task.
@@ -64,6 +65,8 @@ class Robot:
         q_home: A home configuration [rad or m].
         urdf_xml: The URDF text the model was built from.
         package_dirs: Folders that resolve ``package://`` mesh paths.
+        refused_meshes: Meshes not read (outside the allowed folders, see
+            :mod:`redundancy.model.mesh_paths`); their links have no geometry.
         continuous_joints: Joints that were continuous in the URDF (unbounded revolute here).
         locked_configuration: Joints off the chain and the values they are locked at [rad or m].
         notes: What the loader inferred, for the user to read.
@@ -82,6 +85,7 @@ class Robot:
     q_home: np.ndarray
     urdf_xml: str
     package_dirs: list[str] = field(default_factory=list)
+    refused_meshes: list[RefusedMesh] = field(default_factory=list)
     continuous_joints: list[str] = field(default_factory=list)
     locked_configuration: dict[str, float] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
@@ -176,6 +180,7 @@ def load_robot(
     task: str | None = None,
     gravity: bool = True,
     package_dirs: list[str] | None = None,
+    strict_meshes: bool = False,
 ) -> Robot:
     """Load a robot as a fixed-base serial chain with an end-effector task.
 
@@ -192,7 +197,11 @@ def load_robot(
             ``position`` (x, y, z) or ``pose`` (position and orientation).
             Default: ``planar`` for planar chains, else ``position``.
         gravity: Keep the model's gravity (9.81 m/s^2 along -z); False sets it to zero.
-        package_dirs: Folders resolving ``package://`` mesh paths.
+        package_dirs: Folders resolving ``package://`` mesh paths. Mesh files
+            are read only under these, the URDF file's folder and
+            example-robot-data's tree (:mod:`redundancy.model.mesh_paths`);
+            any other is not read, and a note names it.
+        strict_meshes: Refuse the robot if a mesh is not read, instead of a note.
 
     Returns:
         The loaded robot.
@@ -203,16 +212,16 @@ def load_robot(
     if robot is not None and urdf is not None:
         raise InvalidInput("give either a robot name or a URDF, not both")
     package_dirs = list(package_dirs or [])
+    user_dirs, urdf_file, erd_dirs = list(package_dirs), None, []
     notes: list[str] = []
     reference = None
     if urdf is not None:
         xml, source, name = _read_urdf(urdf)
         default_frame, default_task = None, None
         if isinstance(urdf, Path) or not str(urdf).lstrip().startswith("<"):
-            # package://PKG/... resolves against a folder holding PKG: for the usual
-            # PKG/urdf/robot.urdf layout two levels up, deeper for example-robot-data.
-            folder = Path(urdf).resolve().parent
-            package_dirs += [str(folder), *(str(up) for up in list(folder.parents)[:5])]
+            # Only the URDF's own folder: its parents are not the user's choice.
+            urdf_file = Path(urdf)
+            package_dirs.append(str(urdf_file.resolve().parent))
     else:
         robot = DEFAULT_ROBOT if robot is None else robot
         if robot in BUILTIN_ROBOTS:
@@ -229,7 +238,13 @@ def load_robot(
         frame = default_frame or _infer_frame(full_model, checked, source, notes)
     if not full_model.existFrame(frame):
         raise FrameNotFound(frame, [f.name for f in full_model.frames])
-    visual, collision = _build_geometry(full_model, checked.xml, package_dirs, source, notes)
+    roots = allowed_mesh_roots(urdf_file, user_dirs, erd_dirs)
+    search = [Path(d).resolve() for d in package_dirs]
+    geometry_xml, refused = confine_meshes(checked.xml, search, roots)
+    if refused and strict_meshes:
+        raise RobotLoadError(f"{source}: {'; '.join(mesh_notes(refused))} (--strict-meshes)")
+    notes += mesh_notes(refused)
+    visual, collision = _build_geometry(full_model, geometry_xml, package_dirs, source, notes)
     reference = _reference_configuration(full_model, reference)
     model, visual, collision, locked = _reduce_to_chain(
         full_model, visual, collision, frame, reference
@@ -263,6 +278,7 @@ def load_robot(
         q_home=q_home,
         urdf_xml=checked.xml,
         package_dirs=package_dirs,
+        refused_meshes=refused,
         continuous_joints=[j for j in checked.continuous_joints if j in joint_names],
         locked_configuration={
             jname: float(reference[full_model.joints[full_model.getJointId(jname)].idx_q])
