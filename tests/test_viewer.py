@@ -25,6 +25,7 @@ from matplotlib.colors import rgb_to_hsv
 from PIL import Image
 
 from redundancy.exceptions import InvalidInput, MissingDependency, RedundancyError
+from redundancy.laws import LAWS
 from redundancy.model.planar_arm import planar_arm_urdf
 from redundancy.model.robot import load_robot
 from redundancy.output import browser, colours
@@ -122,14 +123,47 @@ def scene_paths(page: str) -> set[str]:
     return {command["path"] for command in scene_commands(page) if "path" in command}
 
 
-def node_position(page: str, path: str) -> np.ndarray:
-    """Translation [m] of the last transform a page sets on a node."""
-    matrices = [
-        c["matrix"]
+def arms_scene(page: str) -> dict:
+    """The three.js JSON of the one object holding every copy of the arm."""
+    (command,) = [
+        c
         for c in scene_commands(page)
-        if c["type"] == "set_transform" and c["path"] == path
+        if c["type"] == "set_object" and c["path"] == "/meshcat/arms"
     ]
-    return np.reshape(matrices[-1], (4, 4)).T[:3, 3]
+    return command["object"]
+
+
+def copies(page: str) -> dict[str, dict]:
+    """Each copy of the arm in a page (a group of its parts), by name."""
+    return {arm["name"]: arm for arm in arms_scene(page)["object"]["children"]}
+
+
+def parts(group: dict) -> dict[str, dict]:
+    """Every object under a group, by name (recursively)."""
+    found = {}
+    for child in group.get("children", []):
+        found[child["name"]] = child
+        found.update(parts(child))
+    return found
+
+
+def position(obj: dict) -> np.ndarray:
+    """Translation [m] of a three.js object's matrix (column-major)."""
+    return np.reshape(obj["matrix"], (4, 4)).T[:3, 3]
+
+
+def vertex_sets(page: str) -> list[set[tuple]]:
+    """The vertices [m] of every triangle mesh stored in a page, one set per geometry."""
+    found = []
+    for command in scene_commands(page):
+        if command["type"] != "set_object":
+            continue
+        for geometry in command["object"].get("geometries", []):
+            attributes = geometry.get("data", {}).get("attributes", {})
+            if "position" in attributes and "index" in geometry.get("data", {}):
+                xyz = np.frombuffer(attributes["position"]["array"].data, dtype=np.float32)
+                found.append({tuple(v) for v in np.round(xyz.reshape(-1, 3), 5)})
+    return found
 
 
 def listening_sockets(pid: int) -> set[tuple[str, int]]:
@@ -245,9 +279,8 @@ def test_page_of_the_planar_arm_shows_each_law_in_its_colour(tmp_path, arm, arm_
     assert re.search(r"<script[^>]*\bsrc=", page) is None
     assert "redundancy-legend" in page and "torque_min" in page and "balanced_velocity" in page
     assert colours.hex_colour(colours.law_colour("torque_min")) in page
-    paths = scene_paths(page)
-    assert {"/meshcat/arm_torque_min", "/meshcat/arm_balanced_velocity"} <= paths
-    assert "/meshcat/arm_torque_min/path/line" in paths
+    assert set(copies(page)) == {"arm_torque_min", "arm_balanced_velocity"}
+    assert "arm_torque_min__path_line" in parts(copies(page)["arm_torque_min"])
 
     png = screenshot(page_file, tmp_path / "arm.png")
     with Image.open(png) as image:
@@ -262,25 +295,52 @@ def test_page_of_the_planar_arm_shows_each_law_in_its_colour(tmp_path, arm, arm_
     assert law_pixels(png, colours.law_colour("velocity_min")).sum() < 50
 
 
-def test_page_of_panda_shows_its_meshes_recoloured(tmp_path, panda):
+#: The laws of ``redundancy view``'s page, and all seven of the registry (``compare``'s pages).
+VIEW_LAWS = ("torque_min", "balanced_velocity", "balanced_accel")
+ALL_LAWS = tuple(LAWS)
+
+
+def panda_motions(panda, laws, frames: int = FRAMES) -> dict[str, np.ndarray]:
+    """A different motion per law, all from Panda's home posture."""
     dq = np.array([0.5, 0.3, 0.0, 0.4, 0.0, -0.3, 0.0])
-    motions = {"torque_min": motion(panda.q_home, dq), "velocity_min": motion(panda.q_home, -dq)}
+    return {law: motion(panda.q_home, (1.0 - 0.4 * k) * dq, frames) for k, law in enumerate(laws)}
+
+
+def test_page_of_panda_is_light_and_shows_each_arm_in_its_colour(tmp_path, panda):
+    motions = panda_motions(panda, VIEW_LAWS, frames=101)  # 4 s at 25 frames/s
     path = np.array([panda.joint_positions(q)[-1] for q in motions["torque_min"]])
     page_file = tmp_path / "panda.html"
     page = export_html(panda, motions, DT, path, file=page_file)
-    paths = scene_paths(page)
-    # The meshes (package:// in the URDF) were resolved and sent, one per link and copy.
-    assert "/meshcat/arm_torque_min/visuals/panda_link4_0" in paths
-    assert "/meshcat/arm_velocity_min/visuals/panda_hand_0" in paths
+    # Each mesh stored once, whatever the number of copies: one geometry per
+    # distinct mesh file (the two fingers share one), every copy pointing at it.
+    mesh_files = {g.meshPath for g in panda.visual_model.geometryObjects}
+    assert len(vertex_sets(page)) == len(mesh_files) + 1  # and the path's tube
+    drawn = copies(page)
+    link4 = {
+        parts(drawn[f"arm_{law}"])[f"arm_{law}__panda_link4_0"]["geometry"] for law in VIEW_LAWS
+    }
+    assert len(link4) == 1
+    assert len(page_file.read_bytes()) <= 5_000_000
 
-    png = screenshot(page_file, tmp_path / "panda.png")
-    torque = law_pixels(png, colours.law_colour("torque_min"))
-    velocity = law_pixels(png, colours.law_colour("velocity_min"))
+    png = screenshot(page_file, tmp_path / "panda.png", (1200, 800))
+    masks = [law_pixels(png, colours.law_colour(law)) for law in VIEW_LAWS]
     # Meshes fill much more of the picture than the planar arm's thin links.
-    assert torque.sum() > 5 * MIN_LAW_PIXELS
-    assert velocity.sum() > 5 * MIN_LAW_PIXELS
-    assert mean_column(torque) < 400 < mean_column(velocity)
-    assert law_pixels(png, colours.law_colour("balanced_velocity")).sum() < 50
+    for mask in masks:
+        assert mask.sum() > 5 * MIN_LAW_PIXELS
+    # Side by side, left to right in the order given.
+    columns = [mean_column(mask) for mask in masks]
+    assert columns == sorted(columns)
+    assert law_pixels(png, colours.law_colour("velocity_min")).sum() < 50
+
+
+def test_page_of_panda_with_seven_laws_stays_light(tmp_path, panda):
+    three = export_html(panda, panda_motions(panda, VIEW_LAWS), DT)
+    seven = export_html(panda, panda_motions(panda, ALL_LAWS), DT)
+    assert set(copies(seven)) == {f"arm_{law}" for law in ALL_LAWS}
+    # Four more copies add their animation and labels, not their meshes.
+    assert len(vertex_sets(seven)) == len(vertex_sets(three))
+    assert len(seven.encode()) - len(three.encode()) < 500_000
+    assert len(seven.encode()) <= 8_000_000
 
 
 def test_robot_without_visual_geometry_is_drawn_as_a_stick_figure(tmp_path):
@@ -293,7 +353,7 @@ def test_robot_without_visual_geometry_is_drawn_as_a_stick_figure(tmp_path):
     page = export_html(
         robot, {"velocity_min": motion([0.3, 0.9, 0.6], [0.5, -0.5, 0.4])}, DT, file=page_file
     )
-    assert "/meshcat/arm_velocity_min/visuals/link1" in scene_paths(page)
+    assert "arm_velocity_min__link1" in parts(copies(page)["arm_velocity_min"])
 
     png = screenshot(page_file, tmp_path / "bare.png")
     assert coloured_pixels(png) > MIN_LAW_PIXELS
@@ -337,13 +397,14 @@ def test_export_checks_its_inputs(arm, arm_motions):
 def test_a_planar_path_may_be_given_in_task_coordinates(arm, arm_motions):
     path_xy = np.array([[1.0, 0.5], [0.2, 0.5], [-0.5, 0.4]])
     page = export_html(arm, arm_motions, DT, path_xy)
-    offset = node_position(page, "/meshcat/arm_torque_min")
-    start = node_position(page, "/meshcat/arm_torque_min/path/start")
-    goal = node_position(page, "/meshcat/arm_torque_min/path/goal")
+    torque = copies(page)["arm_torque_min"]
+    offset = position(torque)
+    start = position(parts(torque)["arm_torque_min__path_start"])
+    goal = position(parts(torque)["arm_torque_min__path_goal"])
     np.testing.assert_allclose(start, [1.0, 0.5, 0.0], atol=1e-12)
     np.testing.assert_allclose(goal, [-0.5, 0.4, 0.0], atol=1e-12)
     # Copies side by side along x, symmetric about the base.
-    balanced = node_position(page, "/meshcat/arm_balanced_velocity")
+    balanced = position(copies(page)["arm_balanced_velocity"])
     assert offset[0] < 0 < balanced[0]
     np.testing.assert_allclose(offset, -balanced, atol=1e-12)
     with pytest.raises(InvalidInput, match=r"need a planar task; the robot's task is 'position'"):
@@ -390,9 +451,9 @@ def test_live_viewer_serves_the_scene_and_stops_its_server(tmp_path, arm, arm_mo
         with urllib.request.urlopen(viewer.url, timeout=10) as answer:
             assert answer.status == 200
             assert "meshcat" in answer.read().decode("utf-8").lower()
-        paths = scene_paths(viewer.static_html())
-        assert {"/meshcat/arm_torque_min", "/meshcat/arm_balanced_velocity"} <= paths
-        assert "/meshcat/arm_torque_min/visuals/link1_0" in paths
+        served = copies(viewer.static_html())
+        assert set(served) == {"arm_torque_min", "arm_balanced_velocity"}
+        assert "arm_torque_min__link1_0" in parts(served["arm_torque_min"])
         viewer.replay()
         assert viewer.scene.frames == FRAMES
         assert viewer.scene.duration == pytest.approx((FRAMES - 1) * DT)
@@ -498,7 +559,7 @@ def test_watch_replays_on_enter_and_quits_on_q(monkeypatch, tmp_path, capsys, ar
     out = capsys.readouterr().out
     assert re.search(r"viewer: http://127\.0\.0\.1:\d+/static/", out)
     assert f"page written to {page}" in out
-    assert page.is_file() and "/meshcat/arm_torque_min" in scene_paths(page.read_text())
+    assert page.is_file() and "arm_torque_min" in copies(page.read_text())
     # One replay when the viewer starts, then one per Enter.
     assert len(replays) == 3
     assert our_meshcat_servers() == []

@@ -10,6 +10,7 @@ an exception, SIGTERM, SIGHUP or SIGKILL).
 from __future__ import annotations
 
 import contextlib
+import io
 import ipaddress
 import os
 import select
@@ -24,7 +25,7 @@ import numpy as np
 
 from ..exceptions import InvalidInput, RedundancyError
 from ..model.robot import Robot
-from .page import export_html
+from .page import SceneRecorder, export_html
 from .scene import build_scene, check_inputs, import_meshcat
 
 #: Answers to the prompt of :func:`watch` that quit.
@@ -128,6 +129,28 @@ def start_server(host: str = LOOPBACK, *, death_signal: bool = True):
     return process, urls["zmq_url"], urls["web_url"]
 
 
+class _RecordingWindow:
+    """meshcat's server window that also keeps every command, for :meth:`LiveViewer.static_html`.
+
+    meshcat's own ``static_html`` asks the server, whose page replays the
+    animation before the objects it moves; the recorder's page replays it last.
+    """
+
+    def __init__(self, window):
+        self.window = window
+        self.recorder = SceneRecorder()
+        self.server_proc = window.server_proc
+        self.zmq_socket = window.zmq_socket
+        self.web_url = window.web_url
+
+    def send(self, command):
+        self.recorder.send(command)
+        return self.window.send(command)
+
+    def __getattr__(self, name):
+        return getattr(self.window, name)
+
+
 class LiveViewer:
     """A meshcat server on localhost playing the motions; a context manager.
 
@@ -182,9 +205,12 @@ class LiveViewer:
         self._vis = None
         self.server_process, zmq_url, self._url = start_server(host)
         try:
-            self._vis = meshcat.Visualizer(zmq_url=zmq_url)
+            # meshcat prints its URL on stdout; the caller decides what to print.
+            with contextlib.redirect_stdout(io.StringIO()):
+                window = meshcat.Visualizer(zmq_url=zmq_url).window
             # meshcat's own name for it: whoever holds the window finds the server.
-            self._vis.window.server_proc = self.server_process
+            window.server_proc = self.server_process
+            self._vis = meshcat.Visualizer(window=_RecordingWindow(window))
             self.scene = build_scene(
                 self._vis, robot, motions, dt, path_points, layout, spacing, labels
             )
@@ -226,9 +252,9 @@ class LiveViewer:
         self._vis.set_animation(self.scene.animation, play=True, repetitions=1)
 
     def static_html(self) -> str:
-        """The scene as one self-contained page, as the server holds it."""
+        """The scene as one self-contained page, as the browsers were sent it."""
         self._check_open()
-        return self._vis.static_html()
+        return self._vis.window.recorder.get_scene()
 
     def close(self) -> None:
         """Stop the server and wait for it to exit; closing twice does nothing."""

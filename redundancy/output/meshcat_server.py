@@ -72,7 +72,26 @@ def make_bridge(host: str):
         from meshcat.servers import zmqserver
 
     class LoopbackBridge(zmqserver.ZMQWebSocketBridge):
-        """meshcat's bridge whose ``app.listen`` binds one address, not every interface."""
+        """meshcat's bridge whose ``app.listen`` binds one address, not every interface.
+
+        It also sends a newly connected browser the animation after the
+        objects, not before (meshcat walks the tree from its root, where the
+        animation is kept): the arms' animation finds its parts by name, in
+        objects that must exist when it is loaded.
+        """
+
+        def send_scene(self, websocket):
+            nodes = list(zmqserver.walk(self.tree))
+            for node in nodes:
+                if node.object is not None:
+                    websocket.write_message(node.object, binary=True)
+                for blob in node.properties:
+                    websocket.write_message(blob, binary=True)
+                if node.transform is not None:
+                    websocket.write_message(node.transform, binary=True)
+            for node in nodes:
+                if node.animation is not None:
+                    websocket.write_message(node.animation, binary=True)
 
         def make_app(self):
             app = super().make_app()

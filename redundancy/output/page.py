@@ -16,7 +16,7 @@ from .colours import hex_colour
 from .scene import SceneInfo, build_scene, check_inputs, import_meshcat
 
 
-class _SceneRecorder:
+class SceneRecorder:
     """Stands in for meshcat's server window: keeps the scene tree as ``meshcat-server`` does.
 
     Building the page in-process needs no server, no port and no subprocess;
@@ -191,7 +191,7 @@ def export_html(
     """
     motions, dt, path_points = check_inputs(robot, motions, dt, path_points, layout, spacing)
     meshcat = import_meshcat()
-    recorder = _SceneRecorder()
+    recorder = SceneRecorder()
     vis = meshcat.Visualizer(window=recorder)
     info = build_scene(vis, robot, motions, dt, path_points, layout, spacing, labels)
     vis.set_animation(info.animation, play=True, repetitions=math.inf if loop else 1)
@@ -202,4 +202,4 @@ def export_html(
     return page
 
 
-__all__ = ["export_html"]
+__all__ = ["SceneRecorder", "export_html"]

@@ -23,11 +23,13 @@ The scene (built by the same code for the offline page and the live server):
   frames per second; the static page loops it, the live viewer plays it once
   per replay.
 
-The arm is drawn from the robot's visual geometry (meshes resolved through
-``package://`` by :func:`redundancy.model.robot.load_robot`), recoloured; a robot
-with no visual geometry is drawn as a stick figure (a sphere at each joint, a
-cylinder along each link, a small sphere at the end-effector frame). Collision
-geometry is not sent: it would be hidden and double the page.
+The arm is drawn from the robot's visual geometry (the meshes
+:func:`redundancy.model.robot.load_robot` read), recoloured, every copy in one
+meshcat object that stores each mesh once (:mod:`redundancy.output.arms`); a
+robot with no visual geometry is drawn as a stick figure (a sphere at each
+joint, a cylinder along each link, a small sphere at the end-effector frame),
+and so is a link whose mesh the loader did not read. Collision geometry is
+not sent: it would be hidden and double the page.
 
 meshcat is imported only when a viewer is made; if it is missing,
 :class:`~redundancy.exceptions.MissingDependency` says how to install it.
@@ -40,14 +42,14 @@ import re
 import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
 from ..exceptions import InvalidInput, MissingDependency
 from ..model.robot import Robot
-from .colours import PATH_COLOUR, hex_colour, law_colours
+from .arms import ARMS_NODE, ArmCopy, ArmsScene, arms_object, build_arms
+from .colours import hex_colour, law_colours
 from .framing import draw_floor, frame_camera, translation, view_axes
 
 #: Arrangements of the copies of the arm, one per law.
@@ -158,22 +160,14 @@ def _node_name(law: str) -> str:
 
 
 @dataclass
-class _Arm:
-    law: str
-    root: str
-    colour: tuple[float, float, float]
-    offset: np.ndarray
-    q: np.ndarray
-    visualizer: object = None
-
-
-@dataclass
 class SceneInfo:
     """What was drawn, for the caller to report.
 
     Attributes:
         laws: The law names, in the order drawn (left to right when side by side).
-        nodes: The meshcat node of each law's arm (``arm_<law>``).
+        nodes: The name of each law's copy (``arm_<law>``), a group in the
+            scene node :data:`~redundancy.output.arms.ARMS_NODE`.
+        parts: For each copy's name, the names of its moving parts.
         colours: The colour of each law, RGB in [0, 1].
         offsets: The offset [m] of each law's copy from the robot's base.
         duration: Length of the animation [s].
@@ -184,13 +178,14 @@ class SceneInfo:
 
     laws: list[str]
     nodes: dict[str, str]
+    parts: dict[str, list[str]]
     colours: dict[str, tuple[float, float, float]]
     offsets: dict[str, np.ndarray]
     duration: float
     frames: int
     fps: float
     stick_figure: bool
-    animation: object = field(default=None, repr=False)
+    animation: ArmsScene | None = field(default=None, repr=False)
 
 
 def _reach(robot: Robot) -> float:
@@ -198,8 +193,15 @@ def _reach(robot: Robot) -> float:
     return max(float(np.linalg.norm(robot.link_vectors(robot.q_home), axis=1).sum()), 0.1)
 
 
-def _stick_figure(robot: Robot, radius: float) -> pin.GeometryModel:
-    """Spheres at the joints and cylinders along the links, for a robot with no visuals."""
+def stick_figure(robot: Robot, radius: float, joints: set[int] | None = None) -> pin.GeometryModel:
+    """Spheres at the joints and cylinders along the links, for links with no visuals.
+
+    Args:
+        robot: The robot.
+        radius: Of the links' cylinders [m] (joints get 1.6 times it).
+        joints: The joints whose link to draw (1 is the first joint; 0 the
+            base), or None for the whole arm, with its base and end-effector.
+    """
     import coal
 
     model = robot.model
@@ -210,6 +212,8 @@ def _stick_figure(robot: Robot, radius: float) -> pin.GeometryModel:
     geometry = pin.GeometryModel()
     z_axis = np.array([0.0, 0.0, 1.0])
     for j in range(1, model.njoints):
+        if joints is not None and j not in joints:
+            continue
         joint_pose = data.oMi[j]
         end = data.oMi[j + 1].translation if j + 1 < model.njoints else None
         if end is None:
@@ -225,55 +229,48 @@ def _stick_figure(robot: Robot, radius: float) -> pin.GeometryModel:
             geometry.addGeometryObject(
                 pin.GeometryObject(f"link{j}", j, placement, coal.Cylinder(radius, length))
             )
-    tip = model.frames[robot.frame_id]
-    geometry.addGeometryObject(
-        pin.GeometryObject("end_effector", tip.parentJoint, tip.placement, coal.Sphere(radius))
-    )
-    geometry.addGeometryObject(
-        pin.GeometryObject(
-            "base",
-            0,
-            pin.SE3(np.eye(3), data.oMi[1].translation - np.array([0.0, 0.0, radius])),
-            coal.Cylinder(3.0 * radius, 2.0 * radius),
+    if joints is None:
+        tip = model.frames[robot.frame_id]
+        geometry.addGeometryObject(
+            pin.GeometryObject("end_effector", tip.parentJoint, tip.placement, coal.Sphere(radius))
         )
-    )
+    if joints is None or 0 in joints:
+        geometry.addGeometryObject(
+            pin.GeometryObject(
+                "base",
+                0,
+                pin.SE3(np.eye(3), data.oMi[1].translation - np.array([0.0, 0.0, radius])),
+                coal.Cylinder(3.0 * radius, 2.0 * radius),
+            )
+        )
     return geometry
 
 
-def _law_visualizer_class():
-    """A Pinocchio MeshcatVisualizer whose meshes all take the law's material.
+def drawn_geometry(robot: Robot, radius: float) -> tuple[pin.GeometryModel, bool]:
+    """What is drawn of the arm: its visual geometry, stick pieces where it has none.
 
-    Pinocchio sends ``.dae`` meshes as Collada text with the file's own
-    colours. The triangles Pinocchio already loaded (a coal BVH model) are sent
-    instead: the law's colour applies, and the page is about four times
-    smaller. The arrays are computed once per mesh and reused by every copy.
+    A robot with no visual geometry is a whole stick figure; a link whose
+    mesh the loader did not read (``Robot.refused_meshes``) gets the stick
+    pieces of its joint.
+
+    Returns:
+        ``(geometry, whole_stick_figure)``.
     """
-    import coal
-    import meshcat.geometry as mg
-    from pinocchio.visualize import MeshcatVisualizer
-
-    triangles: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
-
-    class LawVisualizer(MeshcatVisualizer):
-        def loadMeshFromFile(self, geometry_object):  # noqa: N802 - Pinocchio's name
-            mesh = geometry_object.geometry
-            if isinstance(mesh, coal.BVHModelBase) and mesh.num_tris > 0:
-                scale = np.asarray(geometry_object.meshScale, dtype=float).reshape(3)
-                key = (geometry_object.meshPath, tuple(scale), mesh.num_vertices, mesh.num_tris)
-                if key not in triangles:
-                    # coal scaled the vertices; Pinocchio scales the node again.
-                    vertices = mesh.vertices() / np.where(scale == 0, 1.0, scale)
-                    faces = np.empty((mesh.num_tris, 3), dtype=np.uint32)
-                    for k in range(mesh.num_tris):
-                        tri = mesh.tri_indices(k)
-                        faces[k] = (tri[0], tri[1], tri[2])
-                    triangles[key] = (vertices.astype(np.float32), faces)
-                return mg.TriangularMeshGeometry(*triangles[key])
-            if Path(geometry_object.meshPath).suffix.lower() == ".dae":
-                return mg.DaeMeshGeometry.from_file(geometry_object.meshPath)
-            return super().loadMeshFromFile(geometry_object)
-
-    return LawVisualizer
+    if robot.visual_model.ngeoms == 0:
+        return stick_figure(robot, radius), True
+    refused = {m.link for m in robot.refused_meshes if m.kind == "visual"}
+    joints = {
+        robot.model.frames[robot.model.getFrameId(link)].parentJoint
+        for link in refused
+        if robot.model.existFrame(link)
+    }
+    if not joints:
+        return robot.visual_model, False
+    geometry = robot.visual_model.copy()
+    for piece in stick_figure(robot, radius, joints).geometryObjects:
+        piece.name = f"stick_{piece.name}"
+        geometry.addGeometryObject(piece)
+    return geometry, False
 
 
 def _plane_geometry(width: float, height: float):
@@ -305,41 +302,6 @@ def _set_label(vis, node: str, text: str, position, view_dir, size: float, font_
     vis[node].set_transform(pose)
 
 
-def _draw_path(vis, node: str, points: np.ndarray, radius: float) -> None:
-    import meshcat.geometry as mg
-
-    colour = int(hex_colour(PATH_COLOUR)[1:], 16)
-    vis[f"{node}/line"].set_object(
-        mg.Line(
-            mg.PointsGeometry(points.T.astype(np.float32)),
-            mg.LineBasicMaterial(color=colour, linewidth=2),
-        )
-    )
-    # WebGL draws lines one pixel wide whatever linewidth says: a thin tube
-    # keeps the path visible on a zoomed-out view.
-    step = max(1, math.ceil((len(points) - 1) / 200))
-    tube = points[::step]
-    if not np.array_equal(tube[-1], points[-1]):
-        tube = np.vstack([tube, points[-1]])
-    material = mg.MeshLambertMaterial(color=colour)
-    z_axis = np.array([0.0, 0.0, 1.0])
-    for k, (a, b) in enumerate(zip(tube[:-1], tube[1:], strict=True)):
-        length = float(np.linalg.norm(b - a))
-        if length < 1e-9:
-            continue
-        pose = np.eye(4)
-        pose[:3, :3] = pin.Quaternion.FromTwoVectors(z_axis, (b - a) / length).matrix()
-        # meshcat's cylinder runs along its local y axis: turn it onto z.
-        pose[:3, :3] = pose[:3, :3] @ np.array([[1, 0, 0], [0, 0, -1], [0, 1, 0]])
-        pose[:3, 3] = (a + b) / 2.0
-        vis[f"{node}/tube/{k}"].set_object(mg.Cylinder(length, radius), material)
-        vis[f"{node}/tube/{k}"].set_transform(pose)
-    vis[f"{node}/start"].set_object(mg.Sphere(2.0 * radius), material)
-    vis[f"{node}/start"].set_transform(translation(points[0]))
-    vis[f"{node}/goal"].set_object(mg.Sphere(3.5 * radius), material)
-    vis[f"{node}/goal"].set_transform(translation(points[-1]))
-
-
 def _joint_cloud(robot: Robot, q: np.ndarray, stride: int) -> np.ndarray:
     """The base, joint and end-effector positions [m] over a trajectory, stacked, shape (k, 3)."""
     rows = list(range(0, len(q), stride))
@@ -359,13 +321,13 @@ def build_scene(
     labels: bool = True,
 ) -> SceneInfo:
     """Draw the arms, the path and the labels into ``vis``; record (not send) the animation."""
-    import meshcat.animation as ma
     import meshcat.geometry as mg
 
     reach = _reach(robot)
     radius = float(np.clip(0.013 * reach, 0.01, 0.04))
     stride = max(1, math.ceil((1.0 / dt) / MAX_FPS - 1e-9))
     fps = 1.0 / (dt * stride)
+    frames = max(math.ceil((len(q) - 1) / stride) for q in motions.values()) + 1
     clouds = {law: _joint_cloud(robot, q, stride) for law, q in motions.items()}
     every = np.vstack(list(clouds.values()) + ([path_points] if path_points is not None else []))
     if layout == "overlay":
@@ -375,28 +337,35 @@ def build_scene(
     laws = list(motions)
     colours = law_colours(laws)
     alpha = OVERLAY_OPACITY if layout == "overlay" and len(laws) > 1 else 1.0
-    stick = robot.visual_model.ngeoms == 0
-    visual_model = _stick_figure(robot, radius) if stick else robot.visual_model
-    visualizer_class = _law_visualizer_class()
+    geometry, stick = drawn_geometry(robot, radius)
 
     vis["/Background"].set_property("top_color", list(BACKGROUND[0]))
     vis["/Background"].set_property("bottom_color", list(BACKGROUND[1]))
     vis["/Axes"].set_property("visible", False)
     vis["/Grid"].set_property("visible", False)
 
-    arms = []
-    for i, law in enumerate(laws):
-        offset = np.array([(i - (len(laws) - 1) / 2.0) * spacing, 0.0, 0.0])
-        arm = _Arm(law, _node_name(law), colours[law], offset, motions[law])
-        vis[arm.root].set_transform(translation(offset))
-        viz = visualizer_class(robot.model, None, visual_model, copy_models=False)
-        viz.initViewer(viewer=vis, loadModel=False)
-        viz.loadViewerModel(rootNodeName=arm.root, visual_color=[*arm.colour, alpha])
-        viz.display(arm.q[0])
-        arm.visualizer = viz
-        if path_points is not None:
-            _draw_path(vis, f"{arm.root}/path", path_points, 0.35 * radius)
-        arms.append(arm)
+    arms = [
+        ArmCopy(
+            law,
+            _node_name(law),
+            colours[law],
+            np.array([(i - (len(laws) - 1) / 2.0) * spacing, 0.0, 0.0]),
+            motions[law],
+        )
+        for i, law in enumerate(laws)
+    ]
+    drawn = build_arms(
+        robot,
+        geometry,
+        arms,
+        opacity=alpha,
+        stride=stride,
+        frames=frames,
+        fps=fps,
+        path_points=path_points,
+        path_radius=0.35 * radius,
+    )
+    vis[ARMS_NODE].set_object(arms_object(drawn))
 
     # What the camera must frame: every joint of every copy over the motion,
     # the paths, the labels.
@@ -429,11 +398,11 @@ def build_scene(
                 position = left * right + height * up + (points @ toward).mean() * toward
                 text_width = min(0.55 * font_size * len(arm.law) / 256.0, 1.0) * size
                 swatch = position - (0.5 * text_width + 0.1 * size) * right
-                vis[f"labels/{arm.root}_swatch"].set_object(
+                vis[f"labels/{arm.name}_swatch"].set_object(
                     mg.Box([0.12 * size] * 3),
                     mg.MeshLambertMaterial(color=int(hex_colour(arm.colour)[1:], 16)),
                 )
-                vis[f"labels/{arm.root}_swatch"].set_transform(translation(swatch))
+                vis[f"labels/{arm.name}_swatch"].set_transform(translation(swatch))
                 corners.append(swatch - 0.1 * size * right)
             else:
                 # In a row in front of the copies, each under its own.
@@ -444,7 +413,7 @@ def build_scene(
                 else:
                     position[1] = points[:, 1].min() - pad
                     position[2] = floor + 0.12 * size
-            _set_label(vis, f"labels/{arm.root}", arm.law, position, toward, size, font_size)
+            _set_label(vis, f"labels/{arm.name}", arm.law, position, toward, size, font_size)
             for du in (-0.5, 0.5):
                 for dv in (-0.12, 0.12):
                     corners.append(position + du * size * right + dv * size * up)
@@ -452,26 +421,17 @@ def build_scene(
     draw_floor(vis, points.min(axis=0) - pad, points.max(axis=0) + pad, floor)
     frame_camera(vis, points, pad, elevation)
 
-    # The animation: every copy at each recorded frame.
-    animation = ma.Animation(default_framerate=fps)
-    frames = max(math.ceil((len(q) - 1) / stride) for q in motions.values()) + 1
-    for k in range(frames):
-        with animation.at_frame(vis, k) as frame:
-            for arm in arms:
-                arm.visualizer.viewer = frame
-                arm.visualizer.display(arm.q[min(k * stride, len(arm.q) - 1)])
-    for arm in arms:
-        arm.visualizer.viewer = vis
     return SceneInfo(
         laws=laws,
-        nodes={arm.law: arm.root for arm in arms},
+        nodes={arm.law: arm.name for arm in arms},
+        parts=drawn.parts,
         colours=colours,
         offsets={arm.law: arm.offset for arm in arms},
         duration=(frames - 1) / fps,
         frames=frames,
         fps=fps,
         stick_figure=stick,
-        animation=animation,
+        animation=drawn,
     )
 
 
