@@ -343,6 +343,26 @@ def test_page_of_panda_with_seven_laws_stays_light(tmp_path, panda):
     assert len(seven.encode()) <= 8_000_000
 
 
+def test_simplified_meshes_keep_their_shape_within_a_cell():
+    from pinocchio.visualize.meshcat_visualizer import createCapsule
+
+    from redundancy.output.arms import simplify
+
+    # A finely tessellated capsule [m]: a cylinder of radius 0.05, length 0.2, round ends.
+    capsule = createCapsule(0.2, 0.05, radial_resolution=120, cap_resolution=40)
+    vertices, faces = np.asarray(capsule.vertices, float), np.asarray(capsule.faces, int)
+    cell = 0.01
+    fewer_vertices, fewer_faces = simplify(vertices, faces, cell)
+    assert len(fewer_faces) < len(faces) / 4
+    # Every merged vertex is the mean of vertices within one cell: within a
+    # cell's diagonal of the surface (distance to the axis segment minus radius).
+    along = np.clip(fewer_vertices[:, 2], -0.1, 0.1)
+    to_axis = np.linalg.norm(fewer_vertices - np.c_[np.zeros((len(along), 2)), along], axis=1)
+    assert np.abs(to_axis - 0.05).max() < np.sqrt(3) * cell
+    assert fewer_faces.max() < len(fewer_vertices)
+    assert np.ptp(fewer_vertices, axis=0) == pytest.approx(np.ptp(vertices, axis=0), abs=cell)
+
+
 def test_robot_without_visual_geometry_is_drawn_as_a_stick_figure(tmp_path):
     root = etree.fromstring(planar_arm_urdf([1.0, 0.8, 0.6], [5.0, 4.0, 3.0]).encode())
     for visual in list(root.iter("visual")):

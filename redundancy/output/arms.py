@@ -20,9 +20,9 @@ moving part (three.js finds each part by its name), its keys packed as 32-bit
 floats.
 
 Mesh triangles come from the geometry Pinocchio already loaded (coal BVH
-models: vertices scaled as the URDF says), with per-vertex normals packed as
-normalised 8-bit integers; index arrays are 16-bit when a mesh has fewer than
-65,536 vertices.
+models: vertices scaled as the URDF says), simplified (:func:`simplify`, see
+:data:`MESH_DETAIL`), with per-vertex normals packed as normalised 8-bit
+integers; index arrays are 16-bit when a mesh has fewer than 65,536 vertices.
 """
 
 from __future__ import annotations
@@ -42,6 +42,13 @@ ARMS_NODE = "arms"
 
 #: Rotation taking three.js primitives (cylinders along y) to Pinocchio's (along z).
 _Y_TO_Z = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
+
+#: Detail kept of each mesh: its vertices merge in cubes of 1/MESH_DETAIL of its size
+#: (bounding-box diagonal); 0 keeps every triangle. Panda's visual meshes go from
+#: 135,000 triangles to about a third: headless Chromium's software renderer
+#: draws seven copies in seconds instead of a minute, with no visible loss at
+#: page size.
+MESH_DETAIL = 40
 
 #: Segments of the tube drawn along the desired path, at most.
 PATH_TUBE_SEGMENTS = 200
@@ -110,6 +117,30 @@ def mesh_geometry(key, vertices: np.ndarray, faces: np.ndarray) -> dict:
     }
 
 
+def simplify(vertices: np.ndarray, faces: np.ndarray, cell: float) -> tuple[np.ndarray, np.ndarray]:
+    """Fewer triangles by vertex clustering: the vertices in one cube of side ``cell`` [m] merge.
+
+    Each cluster becomes its mean vertex; triangles that collapse (two corners
+    in one cluster) or repeat are dropped. The shape keeps its outline to
+    within about ``cell``.
+    """
+    keys = np.floor(vertices / cell).astype(np.int64)
+    _, inverse, counts = np.unique(keys, axis=0, return_inverse=True, return_counts=True)
+    inverse = inverse.ravel()
+    merged = np.zeros((len(counts), 3))
+    np.add.at(merged, inverse, vertices)
+    merged /= counts[:, None]
+    remapped = inverse[faces]
+    kept = (
+        (remapped[:, 0] != remapped[:, 1])
+        & (remapped[:, 1] != remapped[:, 2])
+        & (remapped[:, 0] != remapped[:, 2])
+    )
+    remapped = remapped[kept]
+    _, first = np.unique(np.sort(remapped, axis=1), axis=0, return_index=True)
+    return merged, remapped[np.sort(first)]
+
+
 def _bvh_triangles(mesh) -> tuple[np.ndarray, np.ndarray]:
     faces = np.empty((mesh.num_tris, 3), dtype=np.int64)
     for k in range(mesh.num_tris):
@@ -134,7 +165,11 @@ def shape_geometry(geometry_object: pin.GeometryObject) -> tuple[dict, np.ndarra
             return None
         key = ("mesh", geometry_object.meshPath, shape.num_vertices, shape.num_tris)
         key += (tuple(np.asarray(geometry_object.meshScale, dtype=float).ravel()),)
-        return mesh_geometry(key, *_bvh_triangles(shape)), identity
+        vertices, faces = _bvh_triangles(shape)
+        size = float(np.linalg.norm(np.ptp(vertices, axis=0)))
+        if MESH_DETAIL and size > 0:
+            vertices, faces = simplify(vertices, faces, size / MESH_DETAIL)
+        return mesh_geometry(key, vertices, faces), identity
     if isinstance(shape, coal.Box):
         width, height, depth = (float(v) for v in 2.0 * shape.halfSide)
         geometry = {"type": "BoxGeometry", "width": width, "height": height, "depth": depth}

@@ -70,6 +70,9 @@ BACKGROUND = ((1.0, 1.0, 1.0), (0.88, 0.89, 0.91))
 #: Side [m] of the square a law's name is written on, as a fraction of the arm's reach.
 LABEL_SIZE = 0.35
 
+#: From this many copies side by side, their names are written in two staggered rows.
+STAGGERED_LABELS = 5
+
 #: Width [px] the longest name may take on meshcat's 256 px text canvas.
 LABEL_CANVAS_TEXT_WIDTH = 230
 
@@ -385,8 +388,14 @@ def build_scene(
         longest = max(len(law) for law in laws)
         font_size = min(56, int(LABEL_CANVAS_TEXT_WIDTH / (0.55 * longest)))
         size = LABEL_SIZE * reach * float(np.clip(longest / 10.0, 1.0, 2.0))
+        rows = 1
         if layout == "side-by-side" and len(laws) > 1:
-            size = min(size, 0.95 * spacing)
+            # Many copies leave each name a narrow slot: two staggered rows
+            # give each name twice the width (the squares are transparent
+            # around the text), so that it stays readable.
+            if len(laws) >= STAGGERED_LABELS:
+                rows, size = 2, 2.0 * size
+            size = min(size, 0.95 * rows * spacing)
         corners = []
         for k, arm in enumerate(arms):
             cloud = clouds[arm.law] + arm.offset
@@ -413,6 +422,7 @@ def build_scene(
                 else:
                     position[1] = points[:, 1].min() - pad
                     position[2] = floor + 0.12 * size
+                position = position - (k % rows) * 0.22 * size * up
             _set_label(vis, f"labels/{arm.name}", arm.law, position, toward, size, font_size)
             for du in (-0.5, 0.5):
                 for dv in (-0.12, 0.12):
