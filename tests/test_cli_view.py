@@ -6,14 +6,18 @@ import builtins
 import os
 import re
 import signal
+import struct
 import subprocess
 import sys
 
+import numpy as np
 import psutil
 import pytest
-from test_viewer import gone_within, listening_ports, listening_sockets
+from lxml import etree
+from test_viewer import copies, gone_within, listening_ports, listening_sockets, parts, vertex_sets
 
 from redundancy.cli.main import main
+from redundancy.model.planar_arm import planar_arm_urdf
 
 #: A quick ``redundancy view`` to serve live: one law on the shortest path.
 LIVE_VIEW = ["view", "--path", "nudge_left", "--laws", "balanced_velocity", "--no-progress"]
@@ -125,3 +129,104 @@ def test_live_server_dies_with_its_killed_parent(sig):
 def test_view_refuses_a_host_that_is_not_an_address(capsys):
     assert main([*LIVE_VIEW, "--host", "nowhere"]) == 2
     assert "the viewer's host must be an IP address such as 127.0.0.1" in capsys.readouterr().err
+
+
+# --------------------------------------------------------------------------- mesh files read
+
+
+def write_stl(path, vertices) -> None:
+    """A binary STL of the tetrahedron on four vertices [m]."""
+    v = np.asarray(vertices, dtype=np.float32)
+    faces = [(0, 1, 2), (0, 3, 1), (0, 2, 3), (1, 3, 2)]
+    data = bytearray(b"redundancy test mesh".ljust(80, b" ")) + struct.pack("<I", len(faces))
+    for face in faces:
+        data += struct.pack("<3f", 0.0, 0.0, 0.0) + v[list(face)].tobytes() + b"\0\0"
+    path.write_bytes(bytes(data))
+
+
+#: A mesh beside the URDF (read) and one elsewhere on the machine (must not be).
+GOOD = [[0.0, 0.0, 0.0], [0.1, 0.0, 0.0], [0.0, 0.07, 0.0], [0.0, 0.0, 0.05]]
+SECRET = [[0.0, 0.0, 0.0], [0.0123, 0.0, 0.0], [0.0, 0.0456, 0.0], [0.0, 0.0, 0.0789]]
+
+
+def as_set(vertices) -> set[tuple]:
+    return {tuple(v) for v in np.round(np.asarray(vertices, dtype=np.float32), 5)}
+
+
+def hostile_urdf(tmp_path, link2_mesh: str):
+    """arm.urdf in robot/urdf/: link1's visual the good mesh beside it, link2's ``link2_mesh``."""
+    folder = tmp_path / "robot" / "urdf"
+    folder.mkdir(parents=True)
+    (tmp_path / "secret").mkdir()
+    write_stl(folder / "good.stl", GOOD)
+    write_stl(tmp_path / "secret" / "secret.stl", SECRET)
+    root = etree.fromstring(planar_arm_urdf([1.0, 0.8, 0.6], [5.0, 4.0, 3.0]).encode())
+    for link, filename in (("link1", "good.stl"), ("link2", link2_mesh)):
+        geometry = root.find(f"link[@name='{link}']/visual/geometry")
+        for shape in list(geometry):
+            geometry.remove(shape)
+        etree.SubElement(geometry, "mesh", filename=filename)
+    urdf = folder / "arm.urdf"
+    urdf.write_bytes(etree.tostring(root))
+    return urdf
+
+
+def hostile_names(tmp_path) -> dict[str, str]:
+    secret = tmp_path / "secret" / "secret.stl"
+    return {
+        "absolute": str(secret),
+        "file_url": f"file://{secret}",
+        "dot_dot": "../../secret/secret.stl",
+        # Found through a parent folder of the URDF's (tmp_path holds "secret").
+        "package": "package://secret/secret.stl",
+        "symlink": "link.stl",
+    }
+
+
+VIEW_URDF = ["view", "--q0=0.3,0.9,0.6", "--goal=1.0,1.0", "--laws", "torque_min", "--no-progress"]
+
+
+@pytest.mark.parametrize("kind", ["absolute", "file_url", "dot_dot", "package", "symlink"])
+def test_view_reads_no_mesh_from_outside_the_urdfs_folder(tmp_path, capsys, kind):
+    name = hostile_names(tmp_path)[kind]
+    urdf = hostile_urdf(tmp_path, name)
+    if kind == "symlink":
+        (urdf.parent / "link.stl").symlink_to(tmp_path / "secret" / "secret.stl")
+    page = tmp_path / "page.html"
+    assert main([*VIEW_URDF, "--urdf", str(urdf), "--html", str(page)]) == 0
+    err = capsys.readouterr().err
+    warnings = [line for line in err.splitlines() if "not read" in line]
+    assert warnings == [
+        line for line in err.splitlines() if line.startswith(f"note: visual mesh {name!r}")
+    ]
+    assert len(warnings) == 1
+    assert "of link 'link2' not read" in warnings[0]
+    assert "drawn as a stick figure (add its folder with --package-dir DIR" in warnings[0]
+    stored = vertex_sets(page.read_text())
+    assert as_set(GOOD) in stored  # the mesh beside the URDF is drawn
+    assert as_set(SECRET) not in stored  # the other's triangles are not in the page
+    assert not any(as_set(SECRET) <= vertices for vertices in stored)
+    # Its link is drawn as a stick figure instead.
+    drawn = parts(copies(page.read_text())["arm_torque_min"])
+    assert {"arm_torque_min__stick_joint2", "arm_torque_min__stick_link2"} <= set(drawn)
+    assert "arm_torque_min__stick_joint1" not in drawn
+
+
+def test_a_package_dir_given_on_purpose_is_read(tmp_path, capsys):
+    urdf = hostile_urdf(tmp_path, "package://secret/secret.stl")
+    page = tmp_path / "page.html"
+    args = [*VIEW_URDF, "--urdf", str(urdf), "--html", str(page), "--package-dir", str(tmp_path)]
+    assert main(args) == 0
+    assert "not read" not in capsys.readouterr().err
+    assert as_set(SECRET) in vertex_sets(page.read_text())
+
+
+def test_strict_meshes_refuses_a_mesh_from_outside(tmp_path, capsys):
+    urdf = hostile_urdf(tmp_path, "../../secret/secret.stl")
+    page = tmp_path / "page.html"
+    assert main([*VIEW_URDF, "--urdf", str(urdf), "--html", str(page), "--strict-meshes"]) == 2
+    err = capsys.readouterr().err
+    assert "visual mesh '../../secret/secret.stl' of link 'link2' not read: " in err
+    assert f"{tmp_path / 'secret' / 'secret.stl'} is outside the allowed folders (" in err
+    assert err.rstrip().endswith("(--strict-meshes)")
+    assert not page.exists()
