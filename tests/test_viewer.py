@@ -259,7 +259,18 @@ def test_every_law_of_the_registry_has_its_own_colour():
 
 
 def test_unknown_law_colours_are_stable_and_kept_apart():
-    assert colours.law_colour("my_law") == colours.law_colour("my_law")
+    # Stable across runs: the same colour in a process with another hash seed
+    # (Python salts str hashes per process; a page made tomorrow must match).
+    script = "from redundancy.output.colours import law_colour; print(law_colour('my_law'))"
+    other = subprocess.run(
+        [sys.executable, "-c", script],
+        env={**os.environ, "PYTHONHASHSEED": "12345"},
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    assert other.stdout.strip() == str(colours.law_colour("my_law"))
+    assert colours.law_colour("my_law") in colours.PALETTE
     names = ["torque_min", "velocity_min"] + [f"law{k}" for k in range(6)]
     chosen = colours.law_colours(names)
     assert list(chosen) == names
