@@ -45,7 +45,7 @@ _Y_TO_Z = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
 
 #: Detail kept of each mesh: its vertices merge in cubes of 1/MESH_DETAIL of its size
 #: (bounding-box diagonal); 0 keeps every triangle. Panda's visual meshes go from
-#: 135,000 triangles to about a third: headless Chromium's software renderer
+#: 134,913 triangles to 26,893: headless Chromium's software renderer
 #: draws seven copies in seconds instead of a minute, with no visible loss at
 #: page size.
 MESH_DETAIL = 40
