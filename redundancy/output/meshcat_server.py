@@ -141,6 +141,8 @@ def main(argv: list[str] | None = None) -> None:
     tornado.ioloop.PeriodicCallback(watch_parent, PARENT_POLL * 1000.0).start()
     print(f"zmq_url={bridge.zmq_url}", flush=True)
     print(f"web_url={bridge.web_url}", flush=True)
+    # Nobody reads the pipe past these two lines: later prints must not fill it.
+    sys.stdout = open(os.devnull, "w")  # noqa: SIM115 - for the process's lifetime
     try:
         bridge.run()
     except KeyboardInterrupt:
