@@ -126,6 +126,26 @@ def test_live_server_dies_with_its_killed_parent(sig):
             server.kill()
 
 
+def test_view_on_another_host_warns_and_names_an_address_it_cannot_serve(capsys):
+    # 192.0.2.1 (TEST-NET-1, RFC 5737) is no address of this machine: the
+    # warning is printed, then the server says why it cannot serve; nothing
+    # ever listens off loopback in this test.
+    assert main([*LIVE_VIEW, "--host", "192.0.2.1"]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert err[0] == (
+        "warning: the viewer is served on 192.0.2.1, not only on this machine: anyone who can "
+        "reach this address can load the scene"
+    )
+    assert err[1] == (
+        "redundancy view: error: the meshcat server exited (status 1) before serving; its last "
+        "messages:"
+    )
+    assert err[-1] == (
+        "cannot serve the viewer on 192.0.2.1: Cannot assign requested address (not an address "
+        "of this machine)"
+    )
+
+
 def test_view_refuses_a_host_that_is_not_an_address(capsys):
     assert main([*LIVE_VIEW, "--host", "nowhere"]) == 2
     assert "the viewer's host must be an IP address such as 127.0.0.1" in capsys.readouterr().err

@@ -113,6 +113,10 @@ def start_server(host: str = LOOPBACK, *, death_signal: bool = True):
             elif not ready or not line:
                 raise RedundancyError("the meshcat server did not start")
     except BaseException as err:
+        try:  # an end of output means it is exiting: its status says so
+            exited = process.wait(timeout=2.0) if isinstance(err, RedundancyError) else None
+        except subprocess.TimeoutExpired:
+            exited = None
         process.kill()
         process.wait()
         process.stdout.close()
@@ -120,10 +124,12 @@ def start_server(host: str = LOOPBACK, *, death_signal: bool = True):
         tail = "\n".join(log.read().decode("utf-8", "replace").splitlines()[-10:])
         log.close()
         if isinstance(err, RedundancyError):
-            raise RedundancyError(
-                f"the meshcat server (exit status {process.returncode}) did not start "
-                f"within {SERVER_START_TIMEOUT:.0f} s; its last messages:\n{tail}"
-            ) from None
+            how = (
+                f"exited (status {exited}) before serving"
+                if exited is not None
+                else f"did not start within {SERVER_START_TIMEOUT:.0f} s"
+            )
+            raise RedundancyError(f"the meshcat server {how}; its last messages:\n{tail}") from None
         raise
     log.close()
     return process, urls["zmq_url"], urls["web_url"]

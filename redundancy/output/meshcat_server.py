@@ -26,6 +26,7 @@ from __future__ import annotations
 import argparse
 import ctypes
 import ctypes.util
+import errno
 import os
 import signal
 import sys
@@ -98,7 +99,16 @@ def make_bridge(host: str):
             listen = app.listen
 
             def listen_on_host(port, **kwargs):
-                return listen(port, address=host, **kwargs)
+                try:
+                    return listen(port, address=host, **kwargs)
+                except OSError as err:
+                    if err.errno != errno.EADDRNOTAVAIL:
+                        raise  # a busy port: meshcat tries the next one
+                    # Not an address of this machine: no port will do.
+                    raise SystemExit(
+                        f"cannot serve the viewer on {host}: {err.strerror} (not an address "
+                        "of this machine)"
+                    ) from err
 
             app.listen = listen_on_host
             return app
