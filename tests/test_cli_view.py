@@ -9,6 +9,7 @@ import signal
 import struct
 import subprocess
 import sys
+import urllib.request
 
 import numpy as np
 import psutil
@@ -64,12 +65,21 @@ def test_live_view_serves_then_leaves_no_server(monkeypatch, capsys):
         return {p.pid for p in psutil.Process().children(recursive=True)}
 
     before = children()
-    answers = iter(["", "q"])  # replay once, then quit
-    monkeypatch.setattr(builtins, "input", lambda prompt="": next(answers))
-    status = main(LIVE_VIEW)
-    assert status == 0
-    out = capsys.readouterr().out
-    assert "viewer: http://127.0.0.1:" in out
+    seen, printed = [], []
+
+    def answer(prompt=""):
+        # While the prompt waits, the printed page is served, by our server alone.
+        printed.append(capsys.readouterr().out)
+        url = re.search(r"viewer: (http://\S+)", "".join(printed)).group(1)
+        with urllib.request.urlopen(url, timeout=10) as page:
+            seen.append((page.status, children() - before))
+        return "" if len(seen) == 1 else "q"  # replay once, then quit
+
+    monkeypatch.setattr(builtins, "input", answer)
+    capsys.readouterr()
+    assert main(LIVE_VIEW) == 0
+    (status, servers), _ = seen
+    assert status == 200 and len(servers) == 1
     assert children() - before == set()
 
 
