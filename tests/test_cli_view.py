@@ -15,7 +15,15 @@ import numpy as np
 import psutil
 import pytest
 from lxml import etree
-from test_viewer import copies, gone_within, listening_ports, listening_sockets, parts, vertex_sets
+from test_viewer import (
+    copies,
+    gone_within,
+    listening_inodes,
+    listening_sockets,
+    listening_table,
+    parts,
+    vertex_sets,
+)
 
 from redundancy.cli.main import main
 from redundancy.model.planar_arm import planar_arm_urdf
@@ -120,12 +128,12 @@ def test_live_view_listens_on_loopback_only():
 def test_live_server_dies_with_its_killed_parent(sig):
     view, server, port = start_live_view()
     try:
-        ports = {p for _, p in listening_sockets(server.pid)}
-        assert port in ports
+        sockets = listening_inodes(server.pid)
+        assert port in {listening_table()[inode][1] for inode in sockets}
         os.kill(view.pid, sig)  # the parent alone, not its process group
         view.wait(timeout=10)
-        assert gone_within(server.pid, 2.0)
-        assert not ports & listening_ports()
+        # Ended, its sockets closed (another process may since listen on the same port).
+        assert gone_within(server.pid, 2.0, sockets)
     finally:
         if view.poll() is None:
             view.kill()

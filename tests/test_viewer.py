@@ -166,55 +166,59 @@ def vertex_sets(page: str) -> list[set[tuple]]:
     return found
 
 
-def listening_sockets(pid: int) -> set[tuple[str, int]]:
-    """(address, port) of every TCP socket process ``pid`` listens on, read from /proc.
+def listening_table() -> dict[str, tuple[str, int]]:
+    """Every listening TCP socket of the machine: {inode: (address, port)}, from the kernel.
 
-    The kernel's tables (/proc/net/tcp and tcp6), not what the program prints:
-    a socket's inode is matched against the process's open file descriptors.
+    The kernel's tables (/proc/net/tcp and tcp6), not what a program prints.
     """
+    found = {}
+    for table, family in (("/proc/net/tcp", socket.AF_INET), ("/proc/net/tcp6", socket.AF_INET6)):
+        for line in Path(table).read_text().splitlines()[1:]:
+            fields = line.split()
+            local, state, inode = fields[1], fields[3], fields[9]
+            if state != "0A":  # 0A: LISTEN
+                continue
+            address_hex, port_hex = local.split(":")
+            raw = bytes.fromhex(address_hex)
+            # The kernel prints each 32-bit word of the address in host (little-endian) order.
+            raw = b"".join(raw[i : i + 4][::-1] for i in range(0, len(raw), 4))
+            found[inode] = (socket.inet_ntop(family, raw), int(port_hex, 16))
+    return found
+
+
+def listening_inodes(pid: int) -> set[str]:
+    """Inodes of the sockets process ``pid`` listens on (its open descriptors in the table)."""
     inodes = set()
-    fd_dir = Path(f"/proc/{pid}/fd")
-    for fd in fd_dir.iterdir():
+    for fd in Path(f"/proc/{pid}/fd").iterdir():
         try:
             target = os.readlink(fd)
         except OSError:
             continue
         if target.startswith("socket:["):
             inodes.add(target[8:-1])
-    found = set()
-    for table, family in (("/proc/net/tcp", socket.AF_INET), ("/proc/net/tcp6", socket.AF_INET6)):
-        for line in Path(table).read_text().splitlines()[1:]:
-            fields = line.split()
-            local, state, inode = fields[1], fields[3], fields[9]
-            if state != "0A" or inode not in inodes:  # 0A: LISTEN
-                continue
-            address_hex, port_hex = local.split(":")
-            raw = bytes.fromhex(address_hex)
-            # The kernel prints each 32-bit word of the address in host (little-endian) order.
-            raw = b"".join(raw[i : i + 4][::-1] for i in range(0, len(raw), 4))
-            found.add((socket.inet_ntop(family, raw), int(port_hex, 16)))
-    return found
+    return inodes & set(listening_table())
 
 
-def listening_ports() -> set[int]:
-    """Every TCP port some process on the machine listens on."""
-    ports = set()
-    for table in ("/proc/net/tcp", "/proc/net/tcp6"):
-        for line in Path(table).read_text().splitlines()[1:]:
-            fields = line.split()
-            if fields[3] == "0A":
-                ports.add(int(fields[1].split(":")[1], 16))
-    return ports
+def listening_sockets(pid: int) -> set[tuple[str, int]]:
+    """(address, port) of every TCP socket process ``pid`` listens on."""
+    table = listening_table()
+    return {table[inode] for inode in listening_inodes(pid) if inode in table}
 
 
-def gone_within(pid: int, seconds: float) -> bool:
-    """True if process ``pid`` has ended (or is a zombie) within ``seconds``."""
+def gone_within(pid: int, seconds: float, sockets: set[str] = frozenset()) -> bool:
+    """True if, within ``seconds``, process ``pid`` has ended and ``sockets`` no longer listen.
+
+    A zombie counts as ended once its sockets (inodes from :func:`listening_inodes`)
+    are closed: its main thread is reported a zombie before its other threads
+    have let go of its files.
+    """
     deadline = time.monotonic() + seconds
     while time.monotonic() < deadline:
         try:
-            if psutil.Process(pid).status() == psutil.STATUS_ZOMBIE:
-                return True
+            ended = psutil.Process(pid).status() == psutil.STATUS_ZOMBIE
         except psutil.NoSuchProcess:
+            ended = True
+        if ended and not sockets & set(listening_table()):
             return True
         time.sleep(0.05)
     return False
@@ -543,12 +547,12 @@ def test_server_without_the_death_signal_still_ends_with_its_parent():
     )
     try:
         server = int(parent.stdout.readline())
-        ports = {port for _, port in listening_sockets(server)}
-        assert len(ports) == 2
+        sockets = listening_inodes(server)
+        assert len(sockets) == 2  # the web page and meshcat's command socket
         parent.kill()
         parent.wait()
-        assert gone_within(server, 2.0)
-        assert not ports & listening_ports()
+        # Ended, its sockets closed (another process may since listen on the same port).
+        assert gone_within(server, 2.0, sockets)
     finally:
         parent.kill()
         parent.wait()
