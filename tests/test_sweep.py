@@ -239,7 +239,8 @@ def mesh_files(robot) -> list[Path]:
 
 
 def test_a_worker_loads_a_urdf_with_the_meshes_load_robot_finds(tmp_path):
-    # package://arm_pkg/... resolves against the folder holding arm_pkg: three levels up.
+    # package://arm_pkg/... resolves against the folder holding arm_pkg, given on purpose
+    # (meshes are read only under the URDF's folder and the package folders given).
     mesh = tmp_path / "arm_pkg" / "meshes" / "link.stl"
     mesh.parent.mkdir(parents=True)
     mesh.write_text(TRIANGLE_STL)
@@ -251,8 +252,8 @@ def test_a_worker_loads_a_urdf_with_the_meshes_load_robot_finds(tmp_path):
     text = planar_arm_urdf([0.5, 0.4, 0.3], [1.0, 1.0, 1.0])
     assert beam in text
     urdf.write_text(text.replace(beam, visual, 1))
-    direct = load_robot(urdf=urdf)
-    spec = RobotSpec.from_options(urdf=urdf)
+    direct = load_robot(urdf=urdf, package_dirs=[tmp_path])
+    spec = RobotSpec.from_options(urdf=urdf, package_dirs=[tmp_path])
     in_worker = []  # another thread has its own cache: it loads from the spec, as a worker does
     thread = threading.Thread(target=lambda: in_worker.append(spec.load()))
     thread.start()
