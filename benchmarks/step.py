@@ -15,9 +15,13 @@ For the paper's arm (``planar_rrr``) and Panda, it measures:
   step makes five of the seven (``fast_calls_us``):
   ``computeJointJacobiansTimeVariation`` fills what
   ``computeJointJacobians`` would, and the frame Jacobians place the frame
-  themselves.
+  themselves. ``fast_calls`` names them.
+- ``loop_floor_us``: the Pinocchio calls of one simulated RK4 step, the
+  control step's five plus four ``aba`` (``aba_us``, timed as the others at
+  the benchmark state and torque), next to ``sim_step_us``, the measured
+  cost of one simulated step (``loop_ratio`` = ``sim_step_us / loop_floor_us``).
 - For each law, ``step_us``: one control step, dynamics terms plus law, on
-  the fast path (:class:`redundancy.simulation.fast_step.FastStep`); ``ratio`` =
+  the fast path (:class:`redundancy.simulation.compiled_step.CompiledStep`); ``ratio`` =
   ``step_us / floor_us``; ``plain_step_us`` and ``plain_ratio``: the plain
   step, ``law(robot.terms(q, qd), xdd)``. Timed as the floor, in the same
   rounds (each round times every item once, so that a load on the machine
@@ -67,9 +71,10 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from redundancy.laws import make_law
+from redundancy.laws import LAWS, make_law
 from redundancy.model.robot import Robot, load_robot
-from redundancy.simulation.fast_step import FAST_LAWS, FastStep
+from redundancy.simulation.compiled_step import CompiledStep
+from redundancy.simulation.settings import SimulationSettings
 from redundancy.simulation.simulate import simulate
 from redundancy.simulation.trajectories import line_from
 from redundancy.studies.suites import DEFAULT_SUITE, get_suite
@@ -200,9 +205,11 @@ def bench_robot(name: str, laws, loop_s: float, repeat: int, sim_repeat: int) ->
     q, qd = q0.copy(), np.full(robot.nv, 0.5)
     xdd = np.full(robot.task_dim, 0.5)
     items = {f"pin.{call}": fn for call, fn in floor_calls(robot, q, qd).items()}
+    aba_data, tau = robot.model.createData(), robot.terms(q, qd).b.copy()
+    items["pin.aba"] = lambda: pin.aba(robot.model, aba_data, q, qd, tau)
     for law_name in laws:
         law = make_law(law_name)
-        fast = FastStep(robot, law)
+        fast = CompiledStep(robot, law)
         fast(q, qd, xdd)  # compile (or load the cached kernels) before timing
         items[f"fast.{law_name}"] = lambda fast=fast: fast(q, qd, xdd)
         items[f"plain.{law_name}"] = lambda law=law: law(robot.terms(q, qd), xdd)
@@ -212,17 +219,24 @@ def bench_robot(name: str, laws, loop_s: float, repeat: int, sim_repeat: int) ->
     simulate(robot, law, line, q0, fast=True)
     sim_fast = wall_time(lambda: simulate(robot, law, line, q0, fast=True), sim_repeat)
     sim_plain = wall_time(lambda: simulate(robot, law, line, q0), max(1, sim_repeat // 2))
-    steps = int(np.ceil(line.duration / 0.005 - 1e-9)) + 1
+    steps = int(np.ceil(line.duration / SimulationSettings().dt - 1e-9)) + 1
+    fast_calls = sum(best[f"pin.{call}"] for call in FAST_CALLS)
+    loop_floor = fast_calls + 4 * best["pin.aba"]
     return {
         "joints": robot.nv,
         "task_dim": robot.task_dim,
         "floor_us": floor,
         "floor_calls_us": {call: best[f"pin.{call}"] for call in FLOOR_CALLS},
-        "fast_calls_us": sum(best[f"pin.{call}"] for call in FAST_CALLS),
+        "fast_calls": list(FAST_CALLS),
+        "fast_calls_us": fast_calls,
+        "aba_us": best["pin.aba"],
+        "loop_floor_calls": [*FAST_CALLS, "4 x aba"],
+        "loop_floor_us": loop_floor,
         "laws": {
             law_name: {
                 "step_us": best[f"fast.{law_name}"],
                 "ratio": best[f"fast.{law_name}"] / floor,
+                "ratio_to_fast_calls": best[f"fast.{law_name}"] / fast_calls,
                 "plain_step_us": best[f"plain.{law_name}"],
                 "plain_ratio": best[f"plain.{law_name}"] / floor,
             }
@@ -234,6 +248,7 @@ def bench_robot(name: str, laws, loop_s: float, repeat: int, sim_repeat: int) ->
         "sim_path_s": sim_fast,
         "sim_path_plain_s": sim_plain,
         "sim_step_us": sim_fast / steps * 1e6,
+        "loop_ratio": sim_fast / steps * 1e6 / loop_floor,
     }
 
 
@@ -330,16 +345,18 @@ def table(report: dict) -> str:
             f"{name} (n = {r['joints']}, m = {r['task_dim']}): floor {r['floor_us']:.2f} us "
             f"(the fast step's five calls: {r['fast_calls_us']:.2f} us)",
             "  " + ", ".join(f"{call} {t:.2f}" for call, t in r["floor_calls_us"].items()),
-            f"  {'law':<22}{'fast us':>9}{'ratio':>8}{'plain us':>10}{'ratio':>8}",
+            f"  loop floor (five calls + 4 aba): {r['loop_floor_us']:.2f} us",
+            f"  {'law':<22}{'fast us':>9}{'/calls':>8}{'plain us':>10}{'ratio':>8}",
         ]
         for law, t in r["laws"].items():
             lines.append(
-                f"  {law:<22}{t['step_us']:>9.2f}{t['ratio']:>8.2f}"
+                f"  {law:<22}{t['step_us']:>9.2f}{t['ratio_to_fast_calls']:>8.2f}"
                 f"{t['plain_step_us']:>10.2f}{t['plain_ratio']:>8.1f}"
             )
         lines.append(
             f"  simulation of {r['sim_path']} ({r['sim_steps']} steps, {r['sim_law']}): "
-            f"fast {r['sim_path_s'] * 1e3:.1f} ms ({r['sim_step_us']:.1f} us/step), "
+            f"fast {r['sim_path_s'] * 1e3:.1f} ms ({r['sim_step_us']:.1f} us/step, "
+            f"{r['loop_ratio']:.2f} x the loop floor), "
             f"plain {r['sim_path_plain_s'] * 1e3:.1f} ms"
         )
     sweep = report.get("sweep")
@@ -365,7 +382,7 @@ def main(argv=None) -> int:
     parser.add_argument("--json", action="store_true", help="print the report as JSON")
     parser.add_argument("--out", type=Path, help="also write the JSON report to this file")
     parser.add_argument("--robots", nargs="+", default=list(ROBOTS), help="robots to benchmark")
-    parser.add_argument("--laws", nargs="+", default=list(FAST_LAWS), help="laws to time")
+    parser.add_argument("--laws", nargs="+", default=list(LAWS), help="laws to time")
     parser.add_argument(
         "--loop-ms", type=float, default=0.5, help="duration of one timing loop [ms]"
     )

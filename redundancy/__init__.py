@@ -8,6 +8,8 @@ Load a robot (:func:`load_robot`), evaluate its dynamics terms with Pinocchio
 to Stabilize Local Torque Optimization Solution of Redundant Manipulators".
 """
 
+from importlib.metadata import PackageNotFoundError, version
+
 from .exceptions import (
     FrameNotFound,
     InvalidInput,
@@ -19,20 +21,24 @@ from .exceptions import (
     UnknownRobot,
     Unreachable,
 )
-from .laws import LAWS, Law, LawOutput, make_law
+from .laws import LAWS, Law, LawOutput, make_law, register_law
 from .laws.alpha import ConstantAlpha, DeterminantAlpha, SpatialDeterminantAlpha
 from .model.dynamics import DynamicsTerms, compute_terms, virtual_determinants
 from .model.planar_arm import planar_arm_urdf
 from .model.robot import Robot, available_robots, load_robot
 from .simulation.control import ResolvedAcceleration
 from .simulation.metrics import Metrics
+from .simulation.settings import SimulationSettings
 from .simulation.simulate import SimulationResult, simulate
 from .simulation.trajectories import StraightLine, line_from
 from .studies.study import PathSpec, Run, run_study
 from .studies.suites import SUITES, get_suite
 from .studies.sweep import RobotSpec, SweepGrid, SweepSettings, run_sweep
 
-__version__ = "0.1.0"
+try:  # the version lives in pyproject.toml alone
+    __version__ = version("redundancy")
+except PackageNotFoundError:  # pragma: no cover - a source tree that was never installed
+    __version__ = "0+unknown"
 
 __all__ = [
     "ConstantAlpha",
@@ -55,6 +61,7 @@ __all__ = [
     "SUITES",
     "SimulationDiverged",
     "SimulationResult",
+    "SimulationSettings",
     "SingularJacobian",
     "SpatialDeterminantAlpha",
     "StraightLine",
@@ -69,6 +76,7 @@ __all__ = [
     "load_robot",
     "make_law",
     "planar_arm_urdf",
+    "register_law",
     "run_study",
     "run_sweep",
     "simulate",

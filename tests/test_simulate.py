@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import warnings
 
 import numpy as np
@@ -232,7 +233,16 @@ def long_left(paper_arm_module):
 def test_a_joint_speed_limit_stops_the_run(paper_arm_module, long_left):
     line, q0 = long_left
     r = simulate(paper_arm_module, make_law("torque_min"), line, q0, max_speed=2.0)
-    assert r.diverged and r.reason == "joint speed above 2 rad/s"
+    # The state the run refused, integrated again from the last kept one.
+    model = paper_arm_module.model
+    _, qd_next = step(model, model.createData(), r.q[-1], r.qd[-1], r.tau[-1], r.dt)
+    joint = int(np.argmax(np.abs(qd_next)))
+    assert abs(qd_next[joint]) > 2.0
+    assert (
+        r.diverged and r.reason == f"joint {joint + 1} at {abs(qd_next[joint]):.3g} rad/s > 2 rad/s"
+    )
+    fast = simulate(paper_arm_module, make_law("torque_min"), line, q0, max_speed=2.0, fast=True)
+    assert fast.reason == r.reason
     assert 0.0 < r.diverged_at < line.duration
     assert_close(r.diverged_at, r.t[-1] + r.dt)  # the step that broke the limit is not kept
     assert np.abs(r.qd).max() <= 2.0
@@ -253,15 +263,34 @@ def test_absurd_gains_diverge_cleanly_without_overflow(paper_arm_module, long_le
             controller=ResolvedAcceleration(kp=kp),
         )
     assert r.diverged and r.diverged_at < 0.1
-    assert r.reason in ("joint speed above 100 rad/s", f"joint torque above {MAX_TORQUE:g} N m")
+    limit = re.escape(f"MAX_TORQUE {MAX_TORQUE:g} N m")
+    speed, torque = (
+        r"joint [1-3] at \S+ rad/s > 100 rad/s",
+        rf"joint [1-3] torque \S+ N m > {limit}",
+    )
+    assert re.fullmatch(f"{speed}|{torque}", r.reason), r.reason
     assert_finite_metrics(r.metrics)
+    fast = simulate(
+        paper_arm_module,
+        make_law("balanced_velocity"),
+        line,
+        q0,
+        controller=ResolvedAcceleration(kp=kp),
+        fast=True,
+    )
+    assert (fast.reason, fast.diverged_at) == (r.reason, r.diverged_at)
 
 
 def test_a_singular_start_stops_at_once(paper_arm_module):
     outstretched = StraightLine((3.0, 0.0), (2.5, 0.0))
     r = simulate(paper_arm_module, make_law("balanced_velocity"), outstretched, np.zeros(3))
     assert r.diverged and r.diverged_at == 0.0
-    assert r.reason.startswith("singular Jacobian")
+    ratio = np.linalg.svd(paper_arm_module.terms(np.zeros(3)).J, compute_uv=False)
+    measure = ratio[-1] / ratio[0]
+    assert r.reason == f"singular J (inverse condition {measure:.2g} < 0.001)"
+    law = make_law("balanced_velocity")
+    fast = simulate(paper_arm_module, law, outstretched, np.zeros(3), fast=True)
+    assert fast.reason == r.reason
     assert len(r.t) == 0
     assert_finite_metrics(r.metrics)
 
@@ -282,6 +311,23 @@ def test_a_law_returning_nan_stops_the_run(paper_arm_module, long_left):
     assert r.diverged and r.diverged_at == 0.005
     assert "non-finite torque" in r.reason
     assert len(r.t) == 1
+    assert_finite_metrics(r.metrics)
+
+
+class _HugeTorque(TorqueMin):
+    """A law commanding 1e99 N m on every joint: the state overflows within a few steps."""
+
+    name = "huge_torque"
+
+    def torque(self, algebra):
+        return np.full(algebra.n, 1e99), None
+
+
+def test_a_state_that_overflows_stops_the_run_as_non_finite(paper_arm_module, long_left):
+    line, q0 = long_left
+    r = simulate(paper_arm_module, _HugeTorque(), line, q0, max_speed=np.inf)
+    assert r.diverged and r.reason == "non-finite state"
+    assert np.all(np.isfinite(r.qd)) and len(r.t) >= 1
     assert_finite_metrics(r.metrics)
 
 

@@ -42,11 +42,12 @@ from ..laws import LAWS, Law, make_law
 from ..laws.balanced import BalancedLaw
 from ..model.limits import format_limit_violations
 from ..model.robot import Robot
-from ..simulation.control import ResolvedAcceleration
 from ..simulation.integrators import INTEGRATORS
+from ..simulation.settings import SimulationSettings
 from ..simulation.trajectories import TIMINGS, line_from, position_rows
 from ..studies.study import PathSpec, Run, run_study
 from ..studies.suites import DEFAULT_SUITE, SUITES, get_suite
+from ..studies.sweep_grid import law_parameters
 from .options import add_robot_options, parse_vector, robot_from_args
 
 #: Default output folder, relative to the working directory.
@@ -200,10 +201,34 @@ def add_study_options(parser: argparse.ArgumentParser) -> None:
     balance.add_argument(
         "--alpha", type=float, help="a constant alpha in [0, 1] for the balanced laws"
     )
+    laws.add_argument(
+        "--null-damping",
+        type=float,
+        default=0.0,
+        metavar="KN",
+        help="null-space velocity damping of velocity_min and balanced_velocity [1/s] "
+        "(default 0: the paper's laws)",
+    )
     sim = parser.add_argument_group("simulation")
-    sim.add_argument("--dt", type=float, default=0.005, help="integration step [s] (default 0.005)")
-    sim.add_argument("--kp", type=float, default=200.0, help="position gain [1/s^2] (default 200)")
-    sim.add_argument("--kv", type=float, default=30.0, help="velocity gain [1/s] (default 30)")
+    defaults = SimulationSettings()
+    sim.add_argument(
+        "--dt",
+        type=float,
+        default=defaults.dt,
+        help=f"integration step [s] (default {defaults.dt})",
+    )
+    sim.add_argument(
+        "--kp",
+        type=float,
+        default=defaults.kp,
+        help=f"position gain [1/s^2] (default {defaults.kp:g})",
+    )
+    sim.add_argument(
+        "--kv",
+        type=float,
+        default=defaults.kv,
+        help=f"velocity gain [1/s] (default {defaults.kv:g})",
+    )
     sim.add_argument(
         "--hold",
         type=float,
@@ -261,10 +286,9 @@ def study_from_args(
         robot,
         paths,
         laws,
-        dt=args.dt,
-        controller=ResolvedAcceleration(kp=args.kp, kv=args.kv),
-        integrator=args.integrator,
-        hold=args.hold,
+        SimulationSettings(
+            dt=args.dt, kp=args.kp, kv=args.kv, integrator=args.integrator, hold=args.hold
+        ),
         progress=not args.no_progress,
     )
 
@@ -320,8 +344,13 @@ def laws_from_args(args: argparse.Namespace) -> dict[str, Law]:
         balance["k"] = args.k
     if args.alpha is not None:
         balance["alpha"] = args.alpha
+    damping = {"null_damping": args.null_damping} if args.null_damping else {}
     return {
-        name: make_law(name, **(balance if issubclass(LAWS[name], BalancedLaw) else {}))
+        name: make_law(
+            name,
+            **(balance if issubclass(LAWS[name], BalancedLaw) else {}),
+            **(damping if "null_damping" in law_parameters(name) else {}),
+        )
         for name in names
     }
 

@@ -28,6 +28,7 @@ from ..exceptions import InvalidInput
 from ..laws import LAWS
 from ..model.robot import Robot, warn
 from ..simulation.metrics import WHIP_THRESHOLD
+from ..simulation.settings import SimulationSettings
 from ..simulation.trajectories import TIMINGS, position_rows
 from ..studies.executors import make_executor
 from ..studies.sweep import ENDS_MOVING_QD2, RobotSpec, SweepSettings, run_sweep
@@ -130,8 +131,23 @@ def add_parser(subparsers, name: str = "sweep") -> argparse.ArgumentParser:
     for option, text in SWEPT_PARAMETERS.items():
         swept.add_argument(f"--{option}", metavar="LIST", help=f"comma-separated {text}")
 
+    study.add_argument(
+        "--null-damping",
+        type=float,
+        default=0.0,
+        metavar="KN",
+        help="null-space velocity damping of velocity_min and balanced_velocity [1/s] "
+        "(default 0: the paper's laws)",
+    )
+
     sim = parser.add_argument_group("simulation")
-    sim.add_argument("--dt", type=float, default=0.005, help="integration step [s] (default 0.005)")
+    defaults = SimulationSettings()
+    sim.add_argument(
+        "--dt",
+        type=float,
+        default=defaults.dt,
+        help=f"integration step [s] (default {defaults.dt})",
+    )
     sim.add_argument(
         "--accel", type=float, default=1.0, help="peak path acceleration [m/s^2] (default 1)"
     )
@@ -142,8 +158,18 @@ def add_parser(subparsers, name: str = "sweep") -> argparse.ArgumentParser:
     sim.add_argument(
         "--hold", type=float, default=0.0, help="time simulated at the goal after the motion [s]"
     )
-    sim.add_argument("--kp", type=float, default=200.0, help="position gain [1/s^2] (default 200)")
-    sim.add_argument("--kv", type=float, default=30.0, help="velocity gain [1/s] (default 30)")
+    sim.add_argument(
+        "--kp",
+        type=float,
+        default=defaults.kp,
+        help=f"position gain [1/s^2] (default {defaults.kp:g})",
+    )
+    sim.add_argument(
+        "--kv",
+        type=float,
+        default=defaults.kv,
+        help=f"velocity gain [1/s] (default {defaults.kv:g})",
+    )
     sim.add_argument(
         "--whip-threshold",
         type=float,
@@ -217,6 +243,7 @@ def run(args: argparse.Namespace) -> int:
         kv=args.kv,
         whip_threshold=args.whip_threshold,
         ends_moving=args.ends_moving,
+        null_damping=args.null_damping,
     )
     grid.check(robot)
     with make_executor(args.workers, args.scheduler) as executor:

@@ -1,7 +1,9 @@
 """The redundancy-resolution laws, one per module, and their registry.
 
 Adding a law: one module with a :class:`~redundancy.laws.base.Law` subclass
-and one line in ``LAWS``.
+(its numpy form, and optionally its compiled form beside it on
+:mod:`redundancy.laws.kernels`) and one line in ``LAWS`` (or a call of
+:func:`register_law` from code outside the package).
 """
 
 from __future__ import annotations
@@ -32,6 +34,20 @@ LAWS: dict[str, type[Law]] = {
 }
 
 
+def register_law(law: type[Law]) -> type[Law]:
+    """Add a law class to :data:`LAWS` under its ``name`` (usable as a class decorator).
+
+    Raises:
+        InvalidInput: If it is not a Law subclass, has no name, or the name is taken.
+    """
+    if not (isinstance(law, type) and issubclass(law, Law)) or not law.name:
+        raise InvalidInput(f"a law must be a Law subclass with a name; got {law!r}")
+    if law.name in LAWS:
+        raise InvalidInput(f"a law named {law.name!r} is registered already")
+    LAWS[law.name] = law
+    return law
+
+
 def make_law(name: str, **params) -> Law:
     """A law by registry name, with its parameters (e.g. ``alpha``, ``k``, ``kN``).
 
@@ -60,4 +76,5 @@ __all__ = [
     "VelocityMin",
     "WeightedTorqueMin",
     "make_law",
+    "register_law",
 ]

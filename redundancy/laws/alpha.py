@@ -8,7 +8,7 @@ acceleration) minimization.
   the virtual 2-DOF manipulators of a planar chain (all pairs of link
   vectors). The paper prints ``min(d12, d23, d13)``; signed values would give
   ``alpha > 1`` for some elbow postures, against its own ``0 <= alpha <= 1``,
-  so absolute values are used (MATH.md). ``k = 0.002`` as in the paper.
+  so absolute values are used (docs/math.md). ``k = 0.002`` as in the paper.
 - :class:`SpatialDeterminantAlpha`: the toolkit's own generalization to
   non-planar arms, NOT in the paper: the same formula over
   ``d_ij = |r_i x r_j|``, the norms of the cross products of the link vectors
@@ -25,6 +25,7 @@ import numpy as np
 
 from ..exceptions import InvalidInput
 from ..model.dynamics import DynamicsTerms
+from .kernels import determinant_alpha
 
 #: The paper's gain k of eq. (11) [1/m^2].
 PAPER_K = 0.002
@@ -42,7 +43,7 @@ def _determinant_rule(d: dict, k: float) -> float:
         raise InvalidInput(
             "no virtual 2-DOF determinants: the chain has fewer than two links of non-zero length"
         )
-    return float(np.clip(1.0 - k * min(abs(v) for v in d.values()), 0.0, 1.0))
+    return float(determinant_alpha(min(abs(v) for v in d.values()), k))
 
 
 @dataclass(frozen=True)

@@ -3,10 +3,44 @@
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
+from . import kernels
 from .algebra import TaskAlgebra
-from .alpha import PAPER_K, default_alpha_policy, make_alpha_policy
+from .alpha import (
+    PAPER_K,
+    ConstantAlpha,
+    DeterminantAlpha,
+    SpatialDeterminantAlpha,
+    default_alpha_policy,
+    make_alpha_policy,
+)
 from .base import Law
+
+#: Entries of a balanced law's compiled parameters: how alpha is made (1 a
+#: constant, 2 the determinant rule of eq. 11), the constant, the rule's k; the
+#: law's own parameters follow from BALANCED_OWN.
+ALPHA_MODE, ALPHA_VALUE, ALPHA_K, BALANCED_OWN = 0, 1, 2, 3
+_CONSTANT, _DETERMINANT = 1.0, 2.0
+
+
+@njit(cache=True)
+def compiled_alpha(t):
+    """The weight at this state from ``t.params``; -1 if the chain has no determinants."""
+    if t.params[ALPHA_MODE] == _CONSTANT:
+        return t.params[ALPHA_VALUE]
+    smallest = kernels.smallest_determinant(t.points, t.chain)
+    if smallest < 0.0:
+        return -1.0
+    return kernels.determinant_alpha(smallest, t.params[ALPHA_K])
+
+
+@njit(cache=True)
+def blend(t, alpha, tau_other, tau):
+    """``tau = alpha tau_other + (1 - alpha) tau_T`` (eq. 9), tau_T computed into tau."""
+    kernels.tau_torque_min(t, tau)
+    for i in range(tau.shape[0]):
+        tau[i] = alpha * tau_other[i] + (1.0 - alpha) * tau[i]
 
 
 class BalancedLaw(Law):
@@ -20,19 +54,41 @@ class BalancedLaw(Law):
         **kwargs: Singularity options of :class:`~redundancy.laws.base.Law`.
     """
 
+    has_alpha = True
+
     def __init__(self, alpha=None, k: float = PAPER_K, **kwargs):
         super().__init__(**kwargs)
-        self.k = k
-        self.alpha_policy = None if alpha is None else make_alpha_policy(alpha, k)
         self._defaults = {
             True: default_alpha_policy(True, k),
             False: default_alpha_policy(False, k),
         }
+        self.k = self._defaults[True].k
+        self.alpha_policy = None if alpha is None else make_alpha_policy(alpha, self.k)
 
     def parameters(self) -> dict[str, object]:
         if self.alpha_policy is not None:  # k matters only to the determinant rule
             return {"alpha": getattr(self.alpha_policy, "value", self.alpha_policy)}
         return {} if self.k == PAPER_K else {"k": float(self.k)}
+
+    def alpha_parameters(self) -> list[float] | None:
+        """The compiled alpha's entries (ALPHA_MODE, ALPHA_VALUE, ALPHA_K), None for a callable."""
+        policy = self.alpha_policy
+        if policy is None:
+            return [_DETERMINANT, 0.0, self.k]
+        if isinstance(policy, ConstantAlpha):
+            return [_CONSTANT, policy.value, 0.0]
+        if isinstance(policy, (DeterminantAlpha, SpatialDeterminantAlpha)):
+            return [_DETERMINANT, 0.0, policy.k]
+        return None  # a user's callable: the numpy form alone runs it
+
+    def compiled_parameters(self) -> np.ndarray | None:
+        alpha = self.alpha_parameters()
+        return None if alpha is None else np.array(alpha)
+
+    def check_robot(self, robot) -> None:
+        """Refuse a determinant rule given for the wrong kind of chain (its own error)."""
+        if isinstance(self.alpha_policy, (DeterminantAlpha, SpatialDeterminantAlpha)):
+            self.alpha_policy(robot.terms(robot.q_home))
 
     def alpha(self, algebra: TaskAlgebra) -> float:
         """The weight at this state."""

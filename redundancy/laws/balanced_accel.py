@@ -4,22 +4,39 @@ The paper's ref. 7: S. Ma, D. Nenchev and S. Hirose, J. Robotic Systems 8(1), 19
 
 The 1991 formula is not in the paper's text; by its description and by
 analogy with eq. (9) this toolkit reads it as
-``tau = alpha tau_A + (1 - alpha) tau_T`` (MATH.md), with the same alpha rule.
+``tau = alpha tau_A + (1 - alpha) tau_T`` (docs/math.md), with the same alpha rule.
 """
 
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
+from . import kernels
 from .algebra import TaskAlgebra
-from .balanced import BalancedLaw
+from .balanced import BalancedLaw, blend, compiled_alpha
+
+
+@njit(cache=True)
+def compiled_torque(t, tau):
+    """The compiled form."""
+    alpha = compiled_alpha(t)
+    if alpha < 0.0:
+        return kernels.DEFER, alpha
+    n = t.H.shape[0]
+    qdd, tau_a = t.scratch[4, :n], t.scratch[5, :n]
+    kernels.qdd_accel_min(t, qdd)
+    kernels.inverse_dynamics(t, qdd, tau_a)
+    blend(t, alpha, tau_a, tau)
+    return kernels.OK, alpha
 
 
 class BalancedAccel(BalancedLaw):
-    """``tau = alpha tau_A + (1 - alpha) tau_T`` (the paper's ref. 7, as MATH.md reads it)."""
+    """``tau = alpha tau_A + (1 - alpha) tau_T`` (the paper's ref. 7, as docs/math.md reads it)."""
 
     name = "balanced_accel"
     summary = "ref. 7: alpha tau_A + (1 - alpha) tau_T"
+    compiled_torque = staticmethod(compiled_torque)
 
     def other_torque(self, algebra: TaskAlgebra) -> np.ndarray:
         return algebra.inverse_dynamics(algebra.qdd_accel_min)

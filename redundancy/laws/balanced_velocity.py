@@ -3,9 +3,27 @@
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
+from . import kernels
 from .algebra import TaskAlgebra
-from .balanced import BalancedLaw
+from .alpha import PAPER_K
+from .balanced import BALANCED_OWN, BalancedLaw, blend, compiled_alpha
+from .velocity_min import check_null_damping, compiled_qdd, qdd_velocity_min
+
+
+@njit(cache=True)
+def compiled_torque(t, tau):
+    """The compiled form; ``t.params[BALANCED_OWN]`` is KN of the velocity part."""
+    alpha = compiled_alpha(t)
+    if alpha < 0.0:
+        return kernels.DEFER, alpha
+    n = t.H.shape[0]
+    qdd, tau_v = t.scratch[4, :n], t.scratch[5, :n]
+    compiled_qdd(t, t.params[BALANCED_OWN], qdd)
+    kernels.inverse_dynamics(t, qdd, tau_v)
+    blend(t, alpha, tau_v, tau)
+    return kernels.OK, alpha
 
 
 class BalancedVelocity(BalancedLaw):
@@ -13,13 +31,34 @@ class BalancedVelocity(BalancedLaw):
 
     ``tau_V = H qdd_V + b`` with qdd_V from eq. (6); ``tau_T`` from eq. (5).
     The paper's proposal: stable on long paths, ends the motion at rest.
+
+    Args:
+        alpha, k: As :class:`~redundancy.laws.balanced.BalancedLaw`.
+        null_damping: KN [1/s] of the velocity part, default 0 (the paper's law);
+            see :mod:`redundancy.laws.velocity_min`.
+        **kwargs: Singularity options of :class:`~redundancy.laws.base.Law`.
     """
 
     name = "balanced_velocity"
     summary = "Ma 1996: alpha tau_V + (1 - alpha) tau_T (eq. 9)"
+    compiled_torque = staticmethod(compiled_torque)
+
+    def __init__(self, alpha=None, k: float = PAPER_K, null_damping: float = 0.0, **kwargs):
+        super().__init__(alpha, k, **kwargs)
+        self.null_damping = check_null_damping(null_damping)
+
+    def parameters(self) -> dict[str, object]:
+        shown = super().parameters()
+        if self.null_damping != 0.0:
+            shown["KN"] = self.null_damping
+        return shown
+
+    def compiled_parameters(self) -> np.ndarray | None:
+        alpha = self.alpha_parameters()
+        return None if alpha is None else np.array([*alpha, self.null_damping])
 
     def other_torque(self, algebra: TaskAlgebra) -> np.ndarray:
-        return algebra.inverse_dynamics(algebra.qdd_velocity_min)
+        return algebra.inverse_dynamics(qdd_velocity_min(algebra, self.null_damping))
 
 
 def torque_eq8(algebra: TaskAlgebra, alpha: float) -> np.ndarray:

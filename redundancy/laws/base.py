@@ -4,18 +4,29 @@ A law maps the dynamics terms at (q, qd) and a commanded task acceleration
 ``xdd`` to a joint torque ``tau``. Every law here satisfies the torque-based
 task equation (4), ``Jt tau = x0dd + Jt b``, so the commanded task
 acceleration is realized exactly (to rounding) away from singularities.
+
+A law has two forms in its one module: the readable numpy form
+(:meth:`Law.torque` on a :class:`~redundancy.laws.algebra.TaskAlgebra`) and,
+where it has one, the compiled form (:attr:`Law.compiled_torque`, a numba
+function on :class:`~redundancy.laws.kernels.CompiledTerms`) that the
+compiled control step runs. What compiles is declared as data:
+:meth:`Law.compiled_parameters` returns the compiled form's parameter vector,
+or None for parameter values that only the numpy form computes.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
 from ..exceptions import RedundancyError
 from ..model.dynamics import DynamicsTerms
 from .algebra import SingularityPolicy, TaskAlgebra
+
+if TYPE_CHECKING:  # typing only: the model does not import the laws
+    from ..model.robot import Robot
 
 
 @dataclass
@@ -46,6 +57,12 @@ class Law:
     name: ClassVar[str] = ""
     #: One line for tables and help.
     summary: ClassVar[str] = ""
+    #: Whether the law returns an alpha (the balanced laws).
+    has_alpha: ClassVar[bool] = False
+    #: The compiled form, a numba function ``torque(t, tau) -> (status, alpha)`` on
+    #: :class:`~redundancy.laws.kernels.CompiledTerms` (``t.params`` holding
+    #: :meth:`compiled_parameters`), wrapped in ``staticmethod``; None if the law has none.
+    compiled_torque: ClassVar[Any] = None
 
     def __init__(self, singularity: str = "raise", threshold: float = 1e-3, damping: float = 0.05):
         self.policy = SingularityPolicy(singularity, threshold, damping)
@@ -66,6 +83,20 @@ class Law:
                 f"law {self.name!r} produced a non-finite torque at q={terms.q}, qd={terms.qd}"
             )
         return LawOutput(tau=tau, qdd=qdd, alpha=alpha)
+
+    def compiled_parameters(self) -> np.ndarray | None:
+        """The compiled form's parameters (``t.params``), or None if these values do not compile.
+
+        The default: an empty vector for a law with a compiled form, else None.
+        """
+        return np.zeros(0) if self.compiled_torque is not None else None
+
+    def check_robot(self, robot: Robot) -> None:
+        """Refuse a robot the law cannot run on (before a simulation starts).
+
+        Raises:
+            InvalidInput: Naming what does not fit; the default accepts every robot.
+        """
 
     def parameters(self) -> dict[str, object]:
         """The law's own parameters that differ from their defaults, name -> value."""

@@ -2,8 +2,18 @@
 
 from __future__ import annotations
 
+from numba import njit
+
+from . import kernels
 from .algebra import TaskAlgebra
 from .base import Law
+
+
+@njit(cache=True)
+def compiled_torque(t, tau):
+    """The compiled form: ``tau = Jt+ (x0dd + Jt b)``."""
+    kernels.tau_torque_min(t, tau)
+    return kernels.OK, 0.0
 
 
 class TorqueMin(Law):
@@ -14,6 +24,7 @@ class TorqueMin(Law):
 
     name = "torque_min"
     summary = "least ||tau|| (eq. 5, psi = 0)"
+    compiled_torque = staticmethod(compiled_torque)
 
     def torque(self, algebra: TaskAlgebra):
         return algebra.tau_torque_min, None

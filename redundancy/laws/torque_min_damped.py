@@ -3,13 +3,29 @@
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from ..exceptions import InvalidInput
+from . import kernels
 from .algebra import TaskAlgebra
 from .base import Law
 
 #: Default null-space damping gain [1/s].
 DEFAULT_KN = 5.0
+
+
+@njit(cache=True)
+def compiled_torque(t, tau):
+    """The compiled form: ``tau_T - kN (I - Jt+ Jt) H qd``; ``t.params[0]`` is kN."""
+    n = t.H.shape[0]
+    y, ny = t.scratch[4, :n], t.scratch[5, :n]
+    kernels.tau_torque_min(t, tau)
+    kernels.matvec(t.H, t.qd, y)
+    kernels.null_project_t(t, y, ny)
+    kN = t.params[0]
+    for i in range(n):
+        tau[i] -= kN * ny[i]
+    return kernels.OK, 0.0
 
 
 class TorqueMinDamped(Law):
@@ -25,6 +41,7 @@ class TorqueMinDamped(Law):
 
     name = "torque_min_damped"
     summary = "least ||tau|| + null-space damping -kN H qd"
+    compiled_torque = staticmethod(compiled_torque)
 
     def __init__(self, kN: float = DEFAULT_KN, **kwargs):
         super().__init__(**kwargs)
@@ -34,6 +51,9 @@ class TorqueMinDamped(Law):
 
     def parameters(self) -> dict[str, object]:
         return {} if self.kN == DEFAULT_KN else {"kN": self.kN}
+
+    def compiled_parameters(self) -> np.ndarray:
+        return np.array([self.kN])
 
     def torque(self, algebra: TaskAlgebra):
         t = algebra.terms

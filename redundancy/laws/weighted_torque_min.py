@@ -3,10 +3,27 @@
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from ..exceptions import InvalidInput
+from . import kernels
 from .algebra import TaskAlgebra
 from .base import Law
+
+
+@njit(cache=True)
+def compiled_torque(t, tau):
+    """The compiled form at k = 1: ``tau = J^T (J H^-1 J^T)^-1 (x0dd + J H^-1 b)``."""
+    m = t.J.shape[0]
+    G, G_inv = np.empty((m, m)), np.empty((m, m))
+    L, L_inv = np.empty((m, m)), np.empty((m, m))
+    kernels.gram(t.Jt, t.J, G)
+    if not kernels.spd_inverse(G, G_inv, L, L_inv):
+        return kernels.DEFER, 0.0
+    w = t.scratch[0, :m]
+    kernels.matvec(G_inv, t.rhs, w)
+    kernels.matvec_t(t.J, w, tau)
+    return kernels.OK, 0.0
 
 
 def _matrix_power(H: np.ndarray, p: float) -> np.ndarray:
@@ -15,7 +32,7 @@ def _matrix_power(H: np.ndarray, p: float) -> np.ndarray:
 
 
 class WeightedTorqueMin(Law):
-    """``tau = H^(k-1) J^T (J H^(k-2) J^T)^-1 (x0dd + Jt b)`` (MATH.md, law 6).
+    """``tau = H^(k-1) J^T (J H^(k-2) J^T)^-1 (x0dd + Jt b)`` (docs/math.md, law 6).
 
     ``k = 0`` is law 1; ``k = 1`` (the default) the inverse-inertia weighted
     law ``tau = J^T (J H^-1 J^T)^-1 (x0dd + J H^-1 b)``, which Hollerbach &
@@ -28,6 +45,7 @@ class WeightedTorqueMin(Law):
 
     name = "weighted_torque_min"
     summary = "least tau^T H^-k tau (k = 1: inverse-inertia weighted)"
+    compiled_torque = staticmethod(compiled_torque)
 
     def __init__(self, k: float = 1.0, **kwargs):
         super().__init__(**kwargs)
@@ -37,6 +55,10 @@ class WeightedTorqueMin(Law):
 
     def parameters(self) -> dict[str, object]:
         return {} if self.k == 1.0 else {"k": self.k}
+
+    def compiled_parameters(self) -> np.ndarray | None:
+        """Only k = 1 compiles; other k need matrix powers of H (numpy form)."""
+        return np.zeros(0) if self.k == 1.0 else None
 
     def torque(self, algebra: TaskAlgebra):
         H, J = algebra.terms.H, algebra.terms.J

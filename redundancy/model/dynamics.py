@@ -9,11 +9,16 @@ LOCAL_WORLD_ALIGNED so that ``Jd qd`` is the classical drift acceleration.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
 
-from .robot import MIN_LINK_LENGTH, Robot
+if TYPE_CHECKING:  # typing only: robot.py imports this module
+    from .robot import Robot
+
+#: Links shorter than this [m] count as zero length (no virtual determinant).
+MIN_LINK_LENGTH = 1e-6
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 

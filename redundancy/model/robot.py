@@ -17,6 +17,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..exceptions import FrameNotFound, InvalidInput, RobotLoadError, UnknownRobot
+from .dynamics import DynamicsTerms, compute_terms
 from .urdf_checks import CONTINUOUS_LIMIT, CheckedUrdf, check_urdf
 
 #: Rows of a 6D LOCAL_WORLD_ALIGNED frame Jacobian (linear first) per task.
@@ -41,9 +42,6 @@ EXAMPLE_ROBOT_FRAMES = {
 
 #: Tolerance [m, rad] of the planarity test on axes and joint origins.
 PLANAR_TOLERANCE = 1e-9
-
-#: Minimal length [m] of a link vector taken into the virtual 2-DOF determinants.
-MIN_LINK_LENGTH = 1e-6
 
 
 @dataclass
@@ -118,10 +116,8 @@ class Robot:
         qd = np.zeros(self.nv) if qd is None else _as_vector(qd, "qd", self.joint_names)
         return q, qd
 
-    def terms(self, q, qd=None):
+    def terms(self, q, qd=None) -> DynamicsTerms:
         """The dynamics terms at (q, qd): see :func:`redundancy.model.dynamics.compute_terms`."""
-        from .dynamics import compute_terms
-
         return compute_terms(self, q, qd)
 
     def joint_positions(self, q) -> np.ndarray:

@@ -4,6 +4,9 @@
 For the ``pose`` task the orientation is held at its start value ``R_d``:
 the rotational rows command ``Kp log3(R_d R^T) - Kv w`` (the error in the
 world frame, as the Jacobian's rows are LOCAL_WORLD_ALIGNED).
+
+The arithmetic is :func:`command_into`, compiled, used by the plain
+controller and by the compiled control step alike.
 """
 
 from __future__ import annotations
@@ -12,9 +15,25 @@ from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
+from numba import njit
 
 from ..exceptions import InvalidInput
 from ..model.dynamics import DynamicsTerms
+
+#: The paper's gains: position [1/s^2] and velocity [1/s].
+DEFAULT_KP, DEFAULT_KV = 200.0, 30.0
+
+_NO_ROTATION = np.zeros(3)
+
+
+@njit(cache=True)
+def command_into(x_d, xd_d, xdd_d, x, xd, rotation_error, kp, kv, out):
+    """``out = xdd_d + kv (xd_d - xd) + kp (x_d - x)``; rotational rows ``kp e - kv w``."""
+    p = x_d.shape[0]
+    for i in range(p):
+        out[i] = xdd_d[i] + kv * (xd_d[i] - xd[i]) + kp * (x_d[i] - x[i])
+    for i in range(p, out.shape[0]):
+        out[i] = kp * rotation_error[i - p] - kv * xd[i]
 
 
 @dataclass(frozen=True)
@@ -26,10 +45,14 @@ class ResolvedAcceleration:
         kv: Velocity gain [1/s], default 30 (the paper's).
     """
 
-    kp: float = 200.0
-    kv: float = 30.0
+    kp: float = DEFAULT_KP
+    kv: float = DEFAULT_KV
 
     def __post_init__(self) -> None:
+        for name in ("kp", "kv"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float, np.number)):
+                raise InvalidInput(f"{name} must be a number >= 0; got {value!r}")
         if not (np.isfinite(self.kp) and np.isfinite(self.kv) and self.kp >= 0 and self.kv >= 0):
             raise InvalidInput(f"gains must be finite and >= 0; got kp={self.kp}, kv={self.kv}")
 
@@ -49,9 +72,20 @@ class ResolvedAcceleration:
             rotation_d: Held orientation for the pose task (3, 3), else None.
         """
         p = len(x_d)
-        xdd = np.empty(len(terms.xd))
-        xdd[:p] = xdd_d + self.kv * (xd_d - terms.xd[:p]) + self.kp * (x_d - terms.x[:p])
+        error = _NO_ROTATION
         if p < len(terms.xd):
             error = pin.log3(rotation_d @ terms.rotation.T)
-            xdd[p:] = self.kp * error - self.kv * terms.xd[p:]
+        xdd = np.empty(len(terms.xd))
+        as_float = np.asarray
+        command_into(
+            as_float(x_d, dtype=float),
+            as_float(xd_d, dtype=float),
+            as_float(xdd_d, dtype=float),
+            terms.x,
+            terms.xd,
+            error,
+            float(self.kp),
+            float(self.kv),
+            xdd,
+        )
         return xdd

@@ -5,36 +5,47 @@ state, the commanded task acceleration (:mod:`redundancy.simulation.control`), t
 torque, held over the step (zero-order hold) while the forward dynamics is
 integrated (:mod:`redundancy.simulation.integrators`, RK4 by default). The run starts
 at rest and lasts the path's duration (the end of motion), then optionally
-``hold`` seconds more at the goal.
+``hold`` seconds more at the goal. The settings are a
+:class:`~redundancy.simulation.settings.SimulationSettings`.
+
+There is one loop. Its control step is chosen before the loop starts: the
+plain one (:class:`PlainControl`: terms, controller, the law's numpy form)
+or, with ``fast=True`` where the law and the chain declare a compiled form
+(:func:`~redundancy.simulation.compiled_step.compiled_support`), the compiled
+one (:class:`CompiledControl`), equal to rounding.
 
 A run diverges when its state stops being finite, when a joint speed exceeds
-``max_speed`` (default 100 rad/s), when a torque exceeds :data:`MAX_TORQUE`,
-or when the law meets a singular Jacobian (or returns a non-finite torque):
-it then stops cleanly and reports ``diverged`` with the time, never a NaN.
-The samples kept are those before the failure, so every metric stays finite.
+``max_speed`` (default 100 rad/s), when a torque exceeds
+:data:`~redundancy.simulation.settings.MAX_TORQUE`, or when the law meets a
+singular Jacobian (or returns a non-finite torque): it then stops cleanly and
+reports ``diverged`` with the time and the reason (:attr:`SimulationResult.reason`,
+e.g. ``joint 7 at 134 rad/s > 100 rad/s``), never a NaN. The samples kept are
+those before the failure, so every metric stays finite.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
+import pinocchio as pin
 
 from ..exceptions import InvalidInput, RedundancyError, SimulationDiverged, SingularJacobian
+from ..laws import kernels
 from ..laws.base import Law
 from ..model.robot import Robot
+from .compiled_step import LWA, TORQUE_LIMIT, compiled_state, compiled_support, loop_kernel
 from .control import ResolvedAcceleration
-from .integrators import INTEGRATORS, step
+from .integrators import Integrator, state_health
 from .metrics import Metrics, compute_metrics
+from .settings import MAX_SPEED, MAX_TORQUE, SimulationSettings
 from .trajectories import StraightLine
 
-#: Joint speed [rad/s] beyond which a run counts as diverged.
-MAX_SPEED = 100.0
+#: Largest distance [m] between a path's start and the start posture's task position.
+START_TOLERANCE = 1e-6
 
-#: Joint torque [N m] beyond which a run counts as diverged: far above any
-#: physical arm, low enough that squares and time integrals of torques stay
-#: finite (no overflow, so no inf or NaN reaches the metrics).
-MAX_TORQUE = 1e100
+#: Fewest steps a path must last.
+MIN_STEPS = 10
 
 
 @dataclass
@@ -87,20 +98,158 @@ class SimulationResult:
         raise SimulationDiverged(len(self.t), self.diverged_at, q, qd, self.reason)
 
 
-def check_settings(dt: float, hold: float, integrator: str, max_speed: float) -> None:
-    """Validate the simulation settings shared by the plain and the fast loop.
+def singular_reason(error: SingularJacobian) -> str:
+    """``singular J (inverse condition 3e-04 < 0.001)``."""
+    return f"singular J (inverse condition {error.measure:.2g} < {error.threshold:.2g})"
+
+
+def torque_reason(tau: np.ndarray) -> str:
+    """``joint 2 torque 3e+100 N m > MAX_TORQUE 1e+100 N m`` (joints numbered from 1)."""
+    i = int(np.argmax(np.abs(tau)))
+    return f"joint {i + 1} torque {abs(tau[i]):.3g} N m > MAX_TORQUE {MAX_TORQUE:g} N m"
+
+
+def state_reason(q: np.ndarray, qd: np.ndarray, max_speed: float) -> str:
+    """Why a state ends a run, or "".
+
+    ``non-finite state``, or ``joint 7 at 134 rad/s > 100 rad/s`` (joints numbered from 1).
+    """
+    finite, i = state_health(q, qd)
+    if not finite:
+        return "non-finite state"
+    if abs(qd[i]) > max_speed:
+        return f"joint {i + 1} at {abs(qd[i]):.3g} rad/s > {max_speed:g} rad/s"
+    return ""
+
+
+class Log:
+    """The series of a run, row k written by the control step at step k."""
+
+    def __init__(self, samples: int, n: int, p: int):
+        self.q, self.qd, self.qdd, self.tau = (np.zeros((samples, n)) for _ in range(4))
+        self.x, self.x_d = np.zeros((samples, p)), np.zeros((samples, p))
+        self.alpha = np.zeros(samples)
+        self.has_alpha = False
+
+
+class PlainControl:
+    """The plain control step: terms, the controller's command, the law's numpy form.
+
+    ``control(k, q, qd)`` writes row k of the log and returns "" or why the run stops.
+    """
+
+    def __init__(self, robot, law, controller, ref, rotation_d, log: Log):
+        self.robot, self.law, self.controller = robot, law, controller
+        self.ref, self.rotation_d, self.log = ref, rotation_d, log
+
+    def __call__(self, k: int, q: np.ndarray, qd: np.ndarray) -> str:
+        log = self.log
+        try:
+            terms = self.robot.terms(q, qd)
+            x_ref, xd_ref, xdd_ref = self.ref[k]
+            xdd = self.controller.command(terms, x_ref, xd_ref, xdd_ref, self.rotation_d)
+            out = self.law(terms, xdd)
+        except SingularJacobian as err:
+            return singular_reason(err)
+        except InvalidInput:
+            raise
+        except RedundancyError as err:  # a law's non-finite torque: stop, never crash
+            return str(err)
+        if np.max(np.abs(out.tau)) > MAX_TORQUE:
+            return torque_reason(out.tau)
+        log.q[k], log.qd[k], log.qdd[k], log.tau[k] = q, qd, out.qdd, out.tau
+        log.x[k] = terms.x[: log.x.shape[1]]
+        if out.alpha is not None:
+            log.alpha[k], log.has_alpha = out.alpha, True
+        return ""
+
+
+class CompiledControl:
+    """The compiled control step (five Pinocchio calls and one kernel); plain where it defers."""
+
+    def __init__(self, robot, law, controller, ref, rotation_d, log: Log, plain: PlainControl):
+        self.robot, self.ref, self.rotation_d, self.log, self.plain = (
+            robot,
+            ref,
+            rotation_d,
+            log,
+            plain,
+        )
+        self.state = compiled_state(robot, law, controller)
+        self.torque = type(law).compiled_torque
+        self.data = robot.model.createData()
+        self.rotation_error = np.zeros(3)
+        log.has_alpha = law.has_alpha
+
+    def __call__(self, k: int, q: np.ndarray, qd: np.ndarray) -> str:
+        model, data, fid, log = self.robot.model, self.data, self.robot.frame_id, self.log
+        H = pin.crba(model, data, q)
+        b = pin.nonLinearEffects(model, data, q, qd)
+        pin.computeJointJacobiansTimeVariation(model, data, q, qd)
+        J6 = pin.getFrameJacobian(model, data, fid, LWA)
+        Jd6 = pin.getFrameJacobianTimeVariation(model, data, fid, LWA)
+        error = self.rotation_error
+        if self.rotation_d is not None:
+            error = pin.log3(self.rotation_d @ data.oMf[fid].rotation.T)
+        status, alpha = loop_kernel(
+            self.torque, self.state, H, b, J6, Jd6, q, qd, self.ref[k], error,
+            log.x[k], log.tau[k], log.qdd[k],
+        )  # fmt: skip
+        if status == kernels.OK:
+            log.q[k], log.qd[k], log.alpha[k] = q, qd, alpha
+            return ""
+        if status == TORQUE_LIMIT:
+            return torque_reason(log.tau[k])
+        return self.plain(k, q, qd)
+
+
+def resolve_settings(settings: SimulationSettings | None, **overrides) -> SimulationSettings:
+    """``settings`` (default: the defaults) with every override that is not None.
 
     Raises:
-        InvalidInput: Naming the setting and what it must be.
+        InvalidInput: On settings that are not a SimulationSettings, or invalid values.
     """
-    if not (np.isfinite(dt) and dt > 0):
-        raise InvalidInput(f"dt must be positive [s]; got {dt}")
-    if not (np.isfinite(hold) and hold >= 0):
-        raise InvalidInput(f"hold must be >= 0 [s]; got {hold}")
-    if integrator not in INTEGRATORS:
-        raise InvalidInput(f"unknown integrator {integrator!r}; expected one of {INTEGRATORS}")
-    if not (max_speed > 0):
-        raise InvalidInput(f"max_speed must be positive [rad/s]; got {max_speed}")
+    if settings is None:
+        settings = SimulationSettings()
+    if not isinstance(settings, SimulationSettings):
+        raise InvalidInput(f"settings must be a SimulationSettings; got {settings!r}")
+    given = {key: value for key, value in overrides.items() if value is not None}
+    return replace(settings, **given) if given else settings
+
+
+def check_run(robot: Robot, law, path, q: np.ndarray, settings: SimulationSettings) -> None:
+    """Refuse a run that cannot be right, before it starts.
+
+    Raises:
+        InvalidInput: For a law or path of the wrong type, a path of the wrong
+            dimension, not starting at the task position of q0 (1e-6 m), or
+            shorter than 10 steps.
+    """
+    if not isinstance(law, Law):
+        raise InvalidInput(f"law must be a Law (redundancy.laws.make_law(name)); got {law!r}")
+    if not isinstance(path, StraightLine):
+        raise InvalidInput(
+            f"path must be a StraightLine (line_from(robot, q0, goal)); got {path!r}"
+        )
+    p = len(path.start)
+    if not (p == robot.task_dim or (p == 3 and robot.task_dim == 6)):
+        raise InvalidInput(
+            f"the path has {p} coordinates; robot {robot.name!r} has a {robot.task_dim}-D task"
+            f" ({robot.task_dim} coordinates of position)"
+        )
+    x0 = robot.terms(q).x[:p]
+    gap = float(np.linalg.norm(x0 - path.start))
+    if not gap <= START_TOLERANCE:
+        raise InvalidInput(
+            f"the path starts {gap:.3g} m from the task position of q0 "
+            f"({np.round(x0, 6).tolist()} m); start it there (line_from(robot, q0, goal))"
+        )
+    if path.duration < MIN_STEPS * settings.dt:
+        raise InvalidInput(
+            f"dt = {settings.dt:g} s does not fit the path's {path.duration:.3g} s "
+            f"{MIN_STEPS} times; use dt <= {path.duration / MIN_STEPS:.3g} s"
+        )
+    law.check_robot(robot)
 
 
 def simulate(
@@ -108,87 +257,71 @@ def simulate(
     law: Law,
     path: StraightLine,
     q0,
+    settings: SimulationSettings | None = None,
     *,
-    dt: float = 0.005,
+    dt: float | None = None,
     controller: ResolvedAcceleration | None = None,
-    integrator: str = "rk4",
-    hold: float = 0.0,
-    max_speed: float = MAX_SPEED,
-    fast: bool = False,
+    integrator: str | None = None,
+    hold: float | None = None,
+    max_speed: float | None = None,
+    fast: bool | None = None,
 ) -> SimulationResult:
     """Simulate ``law`` tracking ``path`` from rest at ``q0``.
 
     Args:
         robot: The robot.
         law: A law instance (:func:`redundancy.laws.make_law`).
-        path: The desired line; it should start at the frame position of q0.
+        path: The desired line; it must start at the frame position of q0 (1e-6 m).
         q0: Start configuration [rad].
-        dt: Step [s], default 0.005.
-        controller: The resolved acceleration controller (Kp = 200, Kv = 30 by default).
-        integrator: ``"rk4"`` or ``"semi_implicit_euler"``.
-        hold: Time [s] simulated at the goal after the end of motion.
-        max_speed: Joint speed [rad/s] beyond which the run counts as diverged.
-        fast: Run the compiled loop of :mod:`redundancy.simulation.fast_step` (needs numba):
-            the same result to rounding; what it does not handle runs here.
+        settings: The simulation settings (default :class:`SimulationSettings()`).
+        dt, integrator, hold, max_speed, fast: Override the field of ``settings``
+            of that name (dt [s], hold [s], max_speed [rad/s]).
+        controller: A controller object instead of ``settings``' gains: a
+            :class:`ResolvedAcceleration`, or a subclass (which runs the plain step).
 
     Returns:
         The result, with its metrics.
-    """
-    if fast:
-        from .fast_step import simulate_fast
 
-        options = dict(controller=controller, integrator=integrator, hold=hold)
-        return simulate_fast(robot, law, path, q0, dt=dt, max_speed=max_speed, **options)
-    check_settings(dt, hold, integrator, max_speed)
-    controller = controller or ResolvedAcceleration()
+    Raises:
+        InvalidInput: On invalid settings, law, path or start (see :func:`check_run`).
+    """
+    settings = resolve_settings(
+        settings, dt=dt, integrator=integrator, hold=hold, max_speed=max_speed, fast=fast
+    )
+    if controller is None:
+        controller = settings.controller()
+    elif not isinstance(controller, ResolvedAcceleration):
+        raise InvalidInput(f"controller must be a ResolvedAcceleration; got {controller!r}")
+    dt = settings.dt
     q, qd = robot.check_state(q0)
+    check_run(robot, law, path, q, settings)
     p = len(path.start)
-    rotation_d = None
-    if robot.task_dim > p:
-        rotation_d = robot.terms(q).rotation
+    rotation_d = robot.terms(q).rotation if robot.task_dim > p else None
     # The end of motion is the first sample at or after T (a sample before T
     # would still see the reference moving); 1e-9 absorbs rounding of T / dt.
     end_step = int(np.ceil(path.duration / dt - 1e-9))
-    steps = max(end_step, int(np.ceil((path.duration + hold) / dt - 1e-9)))
-    model, data = robot.model, robot.model.createData()
-    n = robot.nv
-    log = {key: np.zeros((steps + 1, n)) for key in ("q", "qd", "qdd", "tau")}
-    x = np.zeros((steps + 1, p))
-    x_d = np.zeros((steps + 1, p))
-    alpha = np.zeros(steps + 1)
-    has_alpha = False
+    steps = max(end_step, int(np.ceil((path.duration + settings.hold) / dt - 1e-9)))
+    ref = np.array([path.sample(k * dt) for k in range(steps + 1)])
+    log = Log(steps + 1, robot.nv, p)
+    log.x_d[:] = ref[:, 0]
+    control = PlainControl(robot, law, controller, ref, rotation_d, log)
+    if settings.fast and not compiled_support(robot, law, controller):
+        control = CompiledControl(robot, law, controller, ref, rotation_d, log, control)
+    integrate = Integrator(robot.model, settings.integrator)
     diverged_at, reason = None, ""
     k = 0
     for k in range(steps + 1):
         t = k * dt
-        try:
-            terms = robot.terms(q, qd)
-            x_ref, xd_ref, xdd_ref = path.sample(t)
-            out = law(terms, controller.command(terms, x_ref, xd_ref, xdd_ref, rotation_d))
-        except SingularJacobian as err:
-            diverged_at, reason = t, f"singular Jacobian ({err.measure:.2g} < {err.threshold:.2g})"
+        reason = control(k, q, qd)
+        if reason:
+            diverged_at = t
             break
-        except InvalidInput:
-            raise
-        except RedundancyError as err:  # a law's non-finite torque: stop, never crash
-            diverged_at, reason = t, str(err)
-            break
-        if np.max(np.abs(out.tau)) > MAX_TORQUE:
-            diverged_at, reason = t, f"joint torque above {MAX_TORQUE:g} N m"
-            break
-        log["q"][k], log["qd"][k], log["qdd"][k], log["tau"][k] = q, qd, out.qdd, out.tau
-        x[k], x_d[k] = terms.x[:p], x_ref
-        if out.alpha is not None:
-            alpha[k], has_alpha = out.alpha, True
         if k == steps:
             break
-        q_next, qd_next = step(model, data, q, qd, out.tau, dt, integrator)
-        if not (np.all(np.isfinite(q_next)) and np.all(np.isfinite(qd_next))):
-            diverged_at, reason = t + dt, "non-finite state"
-            k += 1
-            break
-        if np.max(np.abs(qd_next)) > max_speed:
-            diverged_at, reason = t + dt, f"joint speed above {max_speed:g} rad/s"
+        q_next, qd_next = integrate(q, qd, log.tau[k], dt)
+        reason = state_reason(q_next, qd_next, settings.max_speed)
+        if reason:
+            diverged_at = t + dt
             k += 1
             break
         q, qd = q_next, qd_next
@@ -196,13 +329,13 @@ def simulate(
     result = SimulationResult(
         law=law.name,
         t=np.arange(kept) * dt,
-        q=log["q"][:kept],
-        qd=log["qd"][:kept],
-        qdd=log["qdd"][:kept],
-        tau=log["tau"][:kept],
-        x=x[:kept],
-        x_d=x_d[:kept],
-        alpha=alpha[:kept] if has_alpha else None,
+        q=log.q[:kept],
+        qd=log.qd[:kept],
+        qdd=log.qdd[:kept],
+        tau=log.tau[:kept],
+        x=log.x[:kept],
+        x_d=log.x_d[:kept],
+        alpha=log.alpha[:kept] if log.has_alpha else None,
         duration=path.duration,
         dt=dt,
         diverged=diverged_at is not None,
@@ -211,3 +344,6 @@ def simulate(
     )
     result.metrics = compute_metrics(result, end_step)
     return result
+
+
+__all__ = ["MAX_SPEED", "MAX_TORQUE", "SimulationResult", "SimulationSettings", "simulate"]

@@ -16,6 +16,7 @@ from ..laws.base import Law
 from ..model.limits import limit_violations
 from ..model.robot import Robot
 from ..simulation.control import ResolvedAcceleration
+from ..simulation.settings import SimulationSettings
 from ..simulation.simulate import SimulationResult, simulate
 from ..simulation.trajectories import StraightLine, line_from
 
@@ -86,11 +87,12 @@ def run_study(
     robot: Robot,
     paths: Iterable[PathSpec],
     laws: Mapping[str, Law],
+    settings: SimulationSettings | None = None,
     *,
-    dt: float = 0.005,
+    dt: float | None = None,
     controller: ResolvedAcceleration | None = None,
-    integrator: str = "rk4",
-    hold: float = 0.0,
+    integrator: str | None = None,
+    hold: float | None = None,
     progress: bool = False,
 ) -> list[Run]:
     """Simulate every law on every path (paths checked for reach before any simulation).
@@ -99,7 +101,8 @@ def run_study(
         robot: The robot.
         paths: The paths.
         laws: Law instances by name.
-        dt, controller, integrator, hold: Simulation settings
+        settings: The simulation settings (default ``SimulationSettings()``).
+        dt, controller, integrator, hold: Overrides of ``settings``
             (:func:`redundancy.simulation.simulate.simulate`).
         progress: Show a progress bar on stderr.
 
@@ -125,6 +128,7 @@ def run_study(
             law,
             line,
             np.array(spec.q0),
+            settings,
             dt=dt,
             controller=controller,
             integrator=integrator,

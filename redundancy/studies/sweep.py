@@ -66,10 +66,13 @@ import numpy as np
 import pinocchio as pin
 
 from ..exceptions import InvalidInput, RedundancyError, RobotLoadError, Unreachable
+from ..laws import make_law
+from ..laws.velocity_min import check_null_damping
 from ..model.robot import Robot, load_robot
-from ..simulation.control import ResolvedAcceleration
+from ..simulation.control import DEFAULT_KP, DEFAULT_KV, ResolvedAcceleration
 from ..simulation.integrators import INTEGRATORS
 from ..simulation.metrics import WHIP_THRESHOLD
+from ..simulation.settings import DEFAULT_DT, SimulationSettings
 from ..simulation.simulate import simulate
 from ..simulation.trajectories import TIMINGS, StraightLine, check_reachable, position_rows
 from .executors import Executor, LocalExecutor
@@ -213,17 +216,36 @@ class SweepSettings:
         kv: Its velocity gain [1/s].
         whip_threshold: ``max_qd2`` [rad^2/s^2] from which a run whips.
         ends_moving: Threshold on ``end_qd2`` [rad^2/s^2].
+        null_damping: KN [1/s] of the laws that take it (velocity_min, balanced_velocity).
     """
 
-    dt: float = 0.005
+    dt: float = DEFAULT_DT
     accel: float = 1.0
     timing: str = "bang_bang"
     integrator: str = "rk4"
     hold: float = 0.0
-    kp: float = 200.0
-    kv: float = 30.0
+    kp: float = DEFAULT_KP
+    kv: float = DEFAULT_KV
     whip_threshold: float = WHIP_THRESHOLD
     ends_moving: float = ENDS_MOVING_QD2
+    null_damping: float = 0.0
+
+    def simulation(self) -> SimulationSettings:
+        """The simulation settings of every run (the compiled step where the law has one)."""
+        return SimulationSettings(
+            dt=self.dt,
+            kp=self.kp,
+            kv=self.kv,
+            integrator=self.integrator,
+            hold=self.hold,
+            fast=True,
+        )
+
+    def law_options(self, law: str) -> dict[str, float]:
+        """Options given to every law that takes them: ``null_damping`` [1/s] when not 0."""
+        if self.null_damping and "null_damping" in law_parameters(law):
+            return {"null_damping": self.null_damping}
+        return {}
 
     def __post_init__(self) -> None:
         for name, unit in (
@@ -245,6 +267,7 @@ class SweepSettings:
                 f"unknown integrator {self.integrator!r}; expected one of {INTEGRATORS}"
             )
         ResolvedAcceleration(self.kp, self.kv)
+        check_null_damping(self.null_damping)
 
 
 def position_axis_names(robot: Robot) -> tuple[str, ...]:
@@ -327,17 +350,9 @@ def run_job(spec: RobotSpec, settings: SweepSettings, job: Job) -> dict:
         row.update(status="unreachable", reason=str(err))
         return row
     try:
-        result = simulate(
-            robot,
-            job.make_law(),
-            line,
-            q0,
-            dt=settings.dt,
-            controller=ResolvedAcceleration(settings.kp, settings.kv),
-            integrator=settings.integrator,
-            hold=settings.hold,
-            fast=True,  # the compiled loop: the plain loop's result to rounding (1e-13 here)
-        )
+        params = {} if job.value is None else {job.param: job.value}
+        law = make_law(job.law, **params, **settings.law_options(job.law))
+        result = simulate(robot, law, line, q0, settings.simulation())
     except InvalidInput:  # the user's settings, not an outcome of this run: stop the sweep
         raise
     except RedundancyError as err:  # a law that failed (e.g. a non-finite torque)

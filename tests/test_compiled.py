@@ -1,5 +1,5 @@
-"""The fast control step and simulation loop against the plain ones
-(redundancy.simulation.fast_step).
+"""The compiled control step and loop against the plain ones, for every registered law
+(redundancy.simulation.compiled_step, the laws' compiled forms on redundancy.laws.kernels).
 
 Tolerances, and why:
 
@@ -31,12 +31,18 @@ import pytest
 from conftest import assert_close, random_state
 
 from redundancy.exceptions import InvalidInput, SingularJacobian
-from redundancy.laws import make_law
+from redundancy.laws import LAWS, make_law
 from redundancy.laws.algebra import inverse_condition
 from redundancy.laws.alpha import DeterminantAlpha
+from redundancy.model.planar_arm import planar_arm_urdf
 from redundancy.model.robot import load_robot
+from redundancy.simulation.compiled_step import (
+    CompiledStep,
+    chain_geometry,
+    compiled_support,
+    forward_kinematics,
+)
 from redundancy.simulation.control import ResolvedAcceleration
-from redundancy.simulation.fast_step import FAST_LAWS, FastStep, chain_geometry, simulate_fast
 from redundancy.simulation.simulate import simulate
 from redundancy.simulation.trajectories import StraightLine, line_from
 from redundancy.studies.suites import get_suite
@@ -85,6 +91,11 @@ def robot_named(name: str):
     if name not in _ROBOTS:
         if name == "rprr":
             _ROBOTS[name] = load_robot(urdf=RPRR_URDF, frame="tip")
+        elif name == "planar_4":
+            _ROBOTS[name] = load_robot(urdf=planar_arm_urdf([0.4, 0.35, 0.3, 0.25], [3, 2, 1.5, 1]))
+        elif name == "planar_xz":
+            urdf = planar_arm_urdf([1.0, 1.0, 1.0], [10.0, 10.0, 10.0], plane="xz")
+            _ROBOTS[name] = load_robot(urdf=urdf)
         elif name == "panda_pose":
             _ROBOTS[name] = load_robot("panda", task="pose")
         else:
@@ -92,11 +103,32 @@ def robot_named(name: str):
     return _ROBOTS[name]
 
 
+#: Non-default parameters per law: every parameter a registered law takes.
+NON_DEFAULT = {
+    "velocity_min": [{"null_damping": 5.0}],
+    "balanced_velocity": [{"alpha": 0.3}, {"k": 0.3}, {"null_damping": 5.0}],
+    "balanced_accel": [{"alpha": 0.7}, {"k": 0.3}],
+    "torque_min_damped": [{"kN": 2.0}],
+    "weighted_torque_min": [{"k": 1.0}],
+}
+
+#: Parameter values whose numpy form alone computes (declared by compiled_parameters).
+PLAIN_ONLY = [("weighted_torque_min", {"k": 2.0}), ("weighted_torque_min", {"k": -0.5})]
+
+
 def law_variants():
-    """Every fast law with its defaults, and the balanced ones with a constant alpha too."""
-    variants = [(name, {}) for name in FAST_LAWS]
-    variants += [("balanced_velocity", {"alpha": 0.3}), ("balanced_accel", {"alpha": 0.7})]
-    return variants
+    """Every registered law at its defaults and at each non-default parameter it takes."""
+    return [(name, {}) for name in LAWS] + [
+        (name, params) for name in LAWS for params in NON_DEFAULT.get(name, [])
+    ]
+
+
+def test_every_registered_law_compiles_at_its_defaults_and_the_table_covers_real_laws():
+    for name, law in LAWS.items():
+        assert law().compiled_parameters() is not None, name
+    assert set(NON_DEFAULT) <= set(LAWS)
+    for name, params in PLAIN_ONLY:
+        assert make_law(name, **params).compiled_parameters() is None
 
 
 def variant_id(variant) -> str:
@@ -144,13 +176,13 @@ def assert_same_step(out, plain, tol: float, what: str) -> None:
         assert abs(out.alpha - plain.alpha) <= 1e-15, what
 
 
-@pytest.mark.parametrize("robot_name", ["planar_rrr", "panda"])
+@pytest.mark.parametrize("robot_name", ["planar_rrr", "planar_4", "planar_xz", "panda"])
 @pytest.mark.parametrize("variant", law_variants(), ids=variant_id)
-def test_fast_step_equals_the_plain_step_to_1e_12(robot_name, variant, rng):
+def test_compiled_step_equals_the_plain_step_to_1e_12(robot_name, variant, rng):
     robot = robot_named(robot_name)
     name, params = variant
     law = make_law(name, **params)
-    fast = FastStep(robot, law)
+    fast = CompiledStep(robot, law)
 
     def keep(ratio_j, ratio_jt):
         return min(ratio_j, ratio_jt) >= WELL_CONDITIONED
@@ -162,11 +194,11 @@ def test_fast_step_equals_the_plain_step_to_1e_12(robot_name, variant, rng):
 
 @pytest.mark.parametrize("robot_name", ["planar_rrr", "panda", "rprr", "panda_pose"])
 @pytest.mark.parametrize("variant", law_variants(), ids=variant_id)
-def test_fast_step_equals_the_plain_step_to_their_rounding(robot_name, variant, rng):
+def test_compiled_step_equals_the_plain_step_to_their_rounding(robot_name, variant, rng):
     robot = robot_named(robot_name)
     name, params = variant
     law = make_law(name, **params)
-    fast = FastStep(robot, law)
+    fast = CompiledStep(robot, law)
     threshold = law.policy.threshold
 
     def keep(ratio_j, ratio_jt):
@@ -190,7 +222,7 @@ def paper_arm_at_ratio(robot, low: float, high: float) -> np.ndarray:
 @pytest.mark.parametrize("singularity", ["raise", "damped"])
 def test_states_near_the_threshold_defer_to_the_plain_path(paper_arm, singularity):
     law = make_law("balanced_velocity", singularity=singularity)
-    fast = FastStep(paper_arm, law)
+    fast = CompiledStep(paper_arm, law)
     threshold = law.policy.threshold
     qd, xdd = np.array([0.1, -0.2, 0.3]), np.array([0.5, -0.5])
     # Between the threshold and twice it: regular for the plain path, deferred here.
@@ -214,7 +246,7 @@ def test_states_near_the_threshold_defer_to_the_plain_path(paper_arm, singularit
 
 def test_invalid_inputs_raise_the_plain_errors(paper_arm):
     law = make_law("balanced_velocity")
-    fast = FastStep(paper_arm, law)
+    fast = CompiledStep(paper_arm, law)
     q, qd = np.array([0.1, 1.2, -0.4]), np.zeros(3)
     cases = [
         (q, qd, np.zeros(3)),  # xdd of the wrong size
@@ -233,30 +265,32 @@ def test_invalid_inputs_raise_the_plain_errors(paper_arm):
 def test_lists_and_integers_are_accepted_as_the_plain_step_accepts_them(paper_arm):
     law = make_law("torque_min")
     plain = law(paper_arm.terms([0, 1, 1], [0, 0, 1]), [1, 0])
-    out = FastStep(paper_arm, law)([0, 1, 1], [0, 0, 1], [1, 0])
+    out = CompiledStep(paper_arm, law)([0, 1, 1], [0, 0, 1], [1, 0])
     assert_relative(out.tau, plain.tau, 1e-12, "tau from lists")
 
 
 @pytest.mark.parametrize("robot_name", ["planar_rrr", "panda", "rprr"])
 def test_the_kernel_kinematics_is_pinocchio_s(robot_name, rng):
-    from redundancy.simulation.fast_step import _forward_kinematics
-
     robot = robot_named(robot_name)
-    geometry = chain_geometry(robot)
+    geometry, why = chain_geometry(robot)
+    assert why == ""
     points, rotation, work = np.empty((robot.nv + 1, 3)), np.empty((3, 3)), np.empty((10, 3))
     for _ in range(20):
         q, _ = random_state(rng, robot.nv)
-        _forward_kinematics(geometry, q, points, rotation, work)
+        forward_kinematics(geometry, q, points, rotation, work)
         assert_close(points, robot.joint_positions(q), 1e-13, f"joint positions at {q}")
         assert_close(rotation, robot.data.oMf[robot.frame_id].rotation, 1e-13, "frame rotation")
 
 
-def test_unsupported_laws_are_refused_by_the_step_and_run_plain_in_simulate(paper_arm):
-    law = make_law("weighted_torque_min", k=2.0)
-    with pytest.raises(InvalidInput, match="weighted_torque_min with k = 2"):
-        FastStep(paper_arm, law)
-    with pytest.raises(InvalidInput, match="no fast path for the alpha policy"):
-        FastStep(paper_arm, make_law("balanced_velocity", alpha=lambda terms: 0.5))
+@pytest.mark.parametrize("variant", PLAIN_ONLY, ids=variant_id)
+def test_what_does_not_compile_is_declared_and_runs_plain_in_simulate(paper_arm, variant):
+    name, params = variant
+    law = make_law(name, **params)
+    assert "have no compiled form" in compiled_support(paper_arm, law)
+    with pytest.raises(InvalidInput, match="these parameter values have no compiled form"):
+        CompiledStep(paper_arm, law)
+    callable_alpha = make_law("balanced_velocity", alpha=lambda terms: 0.5)
+    assert callable_alpha.compiled_parameters() is None
     spec = get_suite("paper")[0]
     line, q0 = spec.line(paper_arm), np.array(spec.q0)
     plain = simulate(paper_arm, law, line, q0)
@@ -268,7 +302,7 @@ def test_a_wrong_alpha_rule_raises_the_plain_error():
     panda = robot_named("panda")
     law = make_law("balanced_velocity", alpha=DeterminantAlpha())
     with pytest.raises(InvalidInput, match="defined for planar chains only"):
-        FastStep(panda, law)
+        CompiledStep(panda, law)
 
 
 def assert_same_run(fast, plain, tol: float = 1e-9) -> None:
@@ -291,15 +325,32 @@ def assert_same_run(fast, plain, tol: float = 1e-9) -> None:
             assert other == value, name
 
 
-@pytest.mark.parametrize("name", FAST_LAWS)
-def test_a_fast_simulation_of_a_suite_path_equals_the_plain_one(paper_arm, name):
+@pytest.mark.parametrize("integrator", ["rk4", "semi_implicit_euler"])
+@pytest.mark.parametrize("variant", law_variants(), ids=variant_id)
+def test_a_compiled_simulation_of_a_suite_path_equals_the_plain_one(paper_arm, variant, integrator):
     spec = get_suite("paper")[0]
     line, q0 = spec.line(paper_arm), np.array(spec.q0)
-    law = make_law(name)
-    plain = simulate(paper_arm, law, line, q0)
-    fast = simulate(paper_arm, law, line, q0, fast=True)
+    name, params = variant
+    law = make_law(name, **params)
+    plain = simulate(paper_arm, law, line, q0, integrator=integrator)
+    fast = simulate(paper_arm, law, line, q0, integrator=integrator, fast=True)
     assert not plain.diverged
     assert_same_run(fast, plain)
+
+
+@pytest.mark.parametrize("robot_name", ["planar_4", "planar_xz"])
+@pytest.mark.parametrize("integrator", ["rk4", "semi_implicit_euler"])
+def test_compiled_simulations_on_other_planar_arms_equal_the_plain_ones(robot_name, integrator):
+    robot = robot_named(robot_name)
+    q0 = np.array([0.3, 1.0, -0.8, 0.6][: robot.nv])
+    start = robot.terms(q0).x
+    line = line_from(robot, q0, start + np.array([0.15, -0.1]))
+    for name, params in [("balanced_velocity", {"null_damping": 5.0}), ("torque_min_damped", {})]:
+        law = make_law(name, **params)
+        plain = simulate(robot, law, line, q0, integrator=integrator, hold=0.1)
+        fast = simulate(robot, law, line, q0, integrator=integrator, hold=0.1, fast=True)
+        assert not plain.diverged, (name, plain.reason)
+        assert_same_run(fast, plain)
 
 
 @pytest.mark.parametrize("robot_name", ["panda", "panda_pose"])
@@ -309,7 +360,7 @@ def test_a_fast_simulation_on_panda_equals_the_plain_one(robot_name):
     line = line_from(robot, robot.q_home, start + np.array([0.0, 0.3, 0.0]))
     law = make_law("balanced_velocity")
     plain = simulate(robot, law, line, robot.q_home, hold=0.2)
-    fast = simulate_fast(robot, law, line, robot.q_home, hold=0.2)
+    fast = simulate(robot, law, line, robot.q_home, hold=0.2, fast=True)
     assert not plain.diverged
     assert_same_run(fast, plain)
 
@@ -327,7 +378,7 @@ def test_settings_and_divergences_are_those_of_the_plain_loop(paper_arm):
         plain = simulate(paper_arm, law, line, q0, **option)
         fast = simulate(paper_arm, law, line, q0, fast=True, **option)
         assert_same_run(fast, plain)
-    assert fast.diverged and "joint speed above 0.2 rad/s" in fast.reason
+    assert fast.diverged and fast.reason.endswith("rad/s > 0.2 rad/s")
     with pytest.raises(InvalidInput, match="dt must be positive"):
         simulate(paper_arm, law, line, q0, dt=0.0, fast=True)
 
@@ -341,7 +392,7 @@ def test_a_run_into_a_singularity_ends_as_the_plain_one(paper_arm, singularity):
     plain = simulate(paper_arm, law, line, q0)
     fast = simulate(paper_arm, law, line, q0, fast=True)
     if singularity == "raise":
-        assert plain.reason.startswith("singular Jacobian")
+        assert plain.reason.startswith("singular J (inverse condition ")
     assert_same_run(fast, plain)
 
 
@@ -356,3 +407,69 @@ def test_a_subclassed_controller_runs_the_plain_loop(paper_arm):
     plain = simulate(paper_arm, law, line, q0, controller=Scaled())
     fast = simulate(paper_arm, law, line, q0, controller=Scaled(), fast=True)
     np.testing.assert_array_equal(fast.tau, plain.tau)
+
+
+#: A small law in a module of its own: one file and one registration make it
+#: run on both paths.
+HALF_LAW_MODULE = """
+from numba import njit
+
+from redundancy.laws import kernels
+from redundancy.laws.base import Law
+
+
+@njit(cache=True)
+def compiled_torque(t, tau):
+    n = t.H.shape[0]
+    qdd, tau_a = t.scratch[4, :n], t.scratch[5, :n]
+    kernels.qdd_accel_min(t, qdd)
+    kernels.inverse_dynamics(t, qdd, tau_a)
+    kernels.tau_torque_min(t, tau)
+    for i in range(n):
+        tau[i] = 0.5 * tau_a[i] + 0.5 * tau[i]
+    return kernels.OK, 0.0
+
+
+class HalfAndHalf(Law):
+    name = "half_and_half"
+    compiled_torque = staticmethod(compiled_torque)
+
+    def torque(self, algebra):
+        tau_a = algebra.inverse_dynamics(algebra.qdd_accel_min)
+        return 0.5 * tau_a + 0.5 * algebra.tau_torque_min, None
+"""
+
+
+def test_a_law_from_its_own_module_runs_on_both_paths_after_one_registration(
+    tmp_path, paper_arm, rng
+):
+    import importlib.util
+
+    from redundancy.laws import register_law
+
+    path = tmp_path / "half_law.py"
+    path.write_text(HALF_LAW_MODULE)
+    spec = importlib.util.spec_from_file_location("half_law", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    register_law(module.HalfAndHalf)
+    try:
+        law = make_law("half_and_half")
+        assert compiled_support(paper_arm, law) == ""
+        step = CompiledStep(paper_arm, law)
+        for q, qd, xdd, _ in states(paper_arm, rng, 10, lambda a, b: min(a, b) >= 0.05):
+            plain = law(paper_arm.terms(q, qd), xdd)
+            assert_same_step(step(q, qd, xdd), plain, 1e-12, f"half_and_half at {q}")
+            # The two halves each realize xdd (eq. 4), so the blend does too.
+            terms = paper_arm.terms(q, qd)
+            assert_close(terms.J @ plain.qdd + terms.Jd @ qd, xdd, 1e-9, "task consistency")
+        suite = get_suite("paper")[0]
+        line, q0 = suite.line(paper_arm), np.array(suite.q0)
+        plain_run = simulate(paper_arm, law, line, q0)
+        fast_run = simulate(paper_arm, law, line, q0, fast=True)
+        assert not plain_run.diverged
+        assert_same_run(fast_run, plain_run)
+        with pytest.raises(InvalidInput, match="registered already"):
+            register_law(module.HalfAndHalf)
+    finally:
+        LAWS.pop("half_and_half", None)

@@ -1,0 +1,356 @@
+"""Compiled (numba) primitives that the laws' compiled forms are written on.
+
+Each law module holds its readable numpy form (a :class:`~redundancy.laws.base.Law`
+subclass) and, beside it, its compiled form: a ``@njit`` function
+``torque(t, tau) -> (status, alpha)`` on :class:`CompiledTerms` ``t``. This
+module holds what those forms share, written once: small dense linear algebra
+(Cholesky inverse, Gram matrices, products), the terms every law needs
+(``H^-1``, ``(J J^T)^-1``, ``x0dd``, ``Jt = J H^-1`` and its Gram inverse,
+``x0dd + Jt b``, docs/math.md eqs. 1 to 5), the laws' building blocks
+(``tau_T``, ``J+ x0dd``, eq. (6)'s ``qdd``, the null-space projections) and
+the rule of eq. (11).
+
+The linear algebra is written as loops on preallocated blocks (no allocation
+per call): numba's ``np.dot`` and ``np.linalg`` need SciPy's BLAS and LAPACK,
+and their call overhead would dominate on 2x3 to 7x7 matrices anyway.
+
+Statuses: :data:`OK`, or :data:`DEFER` when the compiled answer could differ
+from the plain one by more than rounding (a near-singular J, an H that is
+not positive definite, a non-finite value); the caller then runs the plain
+form for that state. Kernels are cached on disk (``cache=True``), so later
+processes (sweep workers too) load them instead of compiling.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import namedtuple
+
+from numba import njit
+
+#: Kernel statuses.
+OK, DEFER = 0, 1
+
+#: The terms a compiled law reads, built by :func:`prepare_terms` (the compiled
+#: counterpart of :class:`~redundancy.laws.algebra.TaskAlgebra`):
+#:
+#: - ``H, b, J, Jd, qd, xd``: the dynamics terms (task rows of J, Jd; ``xd = J qd``);
+#: - ``x0dd``: ``xdd - Jd qd`` (eq. 1); ``H_inv``; ``JJt_inv``: ``(J J^T)^-1``;
+#: - ``Jt``: ``J H^-1`` (eq. 4); ``JtJtt_inv``: ``(Jt Jt^T)^-1``; ``rhs``: ``x0dd + Jt b``;
+#: - ``points``: joint origins and frame position [m] (n + 1, 3) from the chain's kinematics;
+#: - ``chain``: the robot's row (planar flag, axis, MIN_LINK_LENGTH, ...), ``params``: the
+#:   law's :meth:`~redundancy.laws.base.Law.compiled_parameters`;
+#: - ``scratch``: rows 0-1 (m entries) and 2-3 (n entries) are the helpers' temporaries
+#:   (clobbered by every helper), rows 4-7 (n entries) are the law's own.
+CompiledTerms = namedtuple(
+    "CompiledTerms",
+    "H b J Jd qd xd x0dd H_inv JJt_inv Jt JtJtt_inv rhs points chain params scratch",
+)
+
+# Entries of a chain row (the robot's constants, see redundancy.simulation.compiled_step).
+CHAIN_N, CHAIN_M, CHAIN_PLANAR, CHAIN_AXIS, CHAIN_MIN_LINK = 0, 1, 2, 3, 6
+CHAIN_DEFER_RATIO, CHAIN_MAX_TORQUE, CHAIN_KP, CHAIN_KV, CHAIN_ROWS = 7, 8, 9, 10, 11
+CHAIN_SIZE = CHAIN_ROWS + 6
+
+
+@njit(cache=True)
+def take(work, start, rows, cols):
+    """The (rows, cols) block of ``work`` from row ``start``, and the next free row."""
+    return work[start : start + rows, :cols], start + rows
+
+
+@njit(cache=True)
+def spd_inverse(A, out, L, Li):
+    """``A^-1 = L^-T L^-1`` of a symmetric positive-definite A (its lower triangle); else False.
+
+    ``L`` and ``Li`` are scratch matrices of A's shape.
+    """
+    n = A.shape[0]
+    for j in range(n):
+        s = A[j, j]
+        for k in range(j):
+            s -= L[j, k] * L[j, k]
+        if not s > 0.0:
+            return False
+        d = math.sqrt(s)
+        L[j, j] = d
+        for i in range(j + 1, n):
+            s = A[i, j]
+            for k in range(j):
+                s -= L[i, k] * L[j, k]
+            L[i, j] = s / d
+    for c in range(n):
+        Li[c, c] = 1.0 / L[c, c]
+        for i in range(c + 1, n):
+            s = 0.0
+            for k in range(c, i):
+                s -= L[i, k] * Li[k, c]
+            Li[i, c] = s / L[i, i]
+    for i in range(n):
+        for j in range(i + 1):
+            s = 0.0
+            for k in range(i, n):
+                s += Li[k, i] * Li[k, j]
+            out[i, j] = s
+            out[j, i] = s
+    return True
+
+
+@njit(cache=True)
+def frobenius(A):
+    """The Frobenius norm of A."""
+    s = 0.0
+    for i in range(A.shape[0]):
+        for j in range(A.shape[1]):
+            s += A[i, j] * A[i, j]
+    return math.sqrt(s)
+
+
+@njit(cache=True)
+def matvec(A, x, out):
+    """``out = A x``."""
+    for i in range(A.shape[0]):
+        s = 0.0
+        for j in range(A.shape[1]):
+            s += A[i, j] * x[j]
+        out[i] = s
+
+
+@njit(cache=True)
+def matvec_t(A, x, out):
+    """``out = A^T x``."""
+    for j in range(A.shape[1]):
+        s = 0.0
+        for i in range(A.shape[0]):
+            s += A[i, j] * x[i]
+        out[j] = s
+
+
+@njit(cache=True)
+def gram(A, B, out):
+    """``out = A B^T``."""
+    for i in range(A.shape[0]):
+        for j in range(B.shape[0]):
+            s = 0.0
+            for k in range(A.shape[1]):
+                s += A[i, k] * B[j, k]
+            out[i, j] = s
+
+
+@njit(cache=True)
+def matmul(A, B, out):
+    """``out = A B``."""
+    for i in range(A.shape[0]):
+        for j in range(B.shape[1]):
+            s = 0.0
+            for k in range(A.shape[1]):
+                s += A[i, k] * B[k, j]
+            out[i, j] = s
+
+
+@njit(cache=True)
+def determinant_alpha(smallest, k):
+    """Eq. (11): ``alpha = clip(1 - k min |d_ij|, 0, 1)`` from the smallest ``|d_ij|`` [m^2].
+
+    The one implementation of the rule: the plain policies of
+    :mod:`redundancy.laws.alpha` call it too.
+    """
+    return min(max(1.0 - k * smallest, 0.0), 1.0)
+
+
+@njit(cache=True)
+def smallest_determinant(points, chain):
+    """``min |d_ij|`` over the virtual 2-DOF manipulators (docs/math.md, eq. 11); -1 if none.
+
+    ``d_ij = a . (r_i x r_j)`` on a planar chain, ``|r_i x r_j|`` over the
+    links longer than MIN_LINK_LENGTH on a spatial one, as
+    :func:`redundancy.model.dynamics.virtual_determinants`.
+    """
+    n = points.shape[0] - 1
+    planar = chain[CHAIN_PLANAR] != 0.0
+    ax, ay, az = chain[CHAIN_AXIS], chain[CHAIN_AXIS + 1], chain[CHAIN_AXIS + 2]
+    min_link = chain[CHAIN_MIN_LINK]
+    smallest = math.inf
+    found = False
+    for i in range(n):
+        rx = points[i + 1, 0] - points[i, 0]
+        ry = points[i + 1, 1] - points[i, 1]
+        rz = points[i + 1, 2] - points[i, 2]
+        if not planar and math.sqrt(rx * rx + ry * ry + rz * rz) <= min_link:
+            continue
+        for j in range(i + 1, n):
+            sx = points[j + 1, 0] - points[j, 0]
+            sy = points[j + 1, 1] - points[j, 1]
+            sz = points[j + 1, 2] - points[j, 2]
+            if not planar and math.sqrt(sx * sx + sy * sy + sz * sz) <= min_link:
+                continue
+            cx = ry * sz - rz * sy
+            cy = rz * sx - rx * sz
+            cz = rx * sy - ry * sx
+            if planar:
+                d = abs(ax * cx + ay * cy + az * cz)
+            else:
+                d = math.sqrt(cx * cx + cy * cy + cz * cz)
+            smallest = min(smallest, d)
+            found = True
+    return smallest if found else -1.0
+
+
+def terms_rows(n, m):
+    """Rows of the workspace :func:`prepare_terms` carves (columns: ``max(n, m)``)."""
+    return 3 * n + 7 * m + 3 + 8
+
+
+@njit(cache=True)
+def prepare_terms(H, b, J, Jd, qd, xd, xdd, points, chain, params, work):
+    """The :class:`CompiledTerms` at one state, and a status.
+
+    Defers (docs/math.md, "the compiled path") when an input is not finite,
+    when H or a Gram matrix is not positive definite, or when J is near
+    singular: ``1 / (|G|_F |G^-1|_F)`` with ``G = J J^T`` lies between
+    ``ratio^2 / m`` and ``ratio^2`` (``ratio`` the inverse condition number of
+    J that the plain path tests), and a state defers when it is below
+    ``chain[CHAIN_DEFER_RATIO]^2`` (twice the threshold): the plain path's SVD
+    alone decides near the threshold.
+    """
+    n = H.shape[0]
+    m = J.shape[0]
+    H_inv, o = take(work, 0, n, n)
+    Ln, o = take(work, o, n, n)
+    Lin, o = take(work, o, n, n)
+    G, o = take(work, o, m, m)
+    JJt_inv, o = take(work, o, m, m)
+    Lm, o = take(work, o, m, m)
+    Lim, o = take(work, o, m, m)
+    Jt, o = take(work, o, m, n)
+    Gt, o = take(work, o, m, m)
+    JtJtt_inv, o = take(work, o, m, m)
+    x0dd, rhs, o = work[o, :m], work[o + 1, :m], o + 2
+    o += 1
+    scratch = work[o : o + 8, :]
+    t = CompiledTerms(
+        H,
+        b,
+        J,
+        Jd,
+        qd,
+        xd,
+        x0dd,
+        H_inv,
+        JJt_inv,
+        Jt,
+        JtJtt_inv,
+        rhs,
+        points,
+        chain,
+        params,
+        scratch,
+    )
+    for i in range(m):
+        if not math.isfinite(xdd[i]):
+            return t, DEFER
+    gram(J, J, G)
+    if not (spd_inverse(H, H_inv, Ln, Lin) and spd_inverse(G, JJt_inv, Lm, Lim)):
+        return t, DEFER
+    limit = chain[CHAIN_DEFER_RATIO]
+    if not frobenius(G) * frobenius(JJt_inv) * limit * limit <= 1.0:
+        return t, DEFER
+    matvec(Jd, qd, x0dd)  # eq. (1): x0dd = xdd - Jd qd
+    for i in range(m):
+        x0dd[i] = xdd[i] - x0dd[i]
+    matmul(J, H_inv, Jt)  # eq. (4)
+    gram(Jt, Jt, Gt)
+    if not spd_inverse(Gt, JtJtt_inv, Lm, Lim):
+        return t, DEFER
+    matvec(Jt, b, rhs)
+    for i in range(m):
+        rhs[i] += x0dd[i]
+    return t, OK
+
+
+@njit(cache=True)
+def tau_torque_min(t, out):
+    """Law 1: ``tau_T = Jt+ (x0dd + Jt b)``, eq. (5) with psi = 0."""
+    w = t.scratch[0, : t.J.shape[0]]
+    matvec(t.JtJtt_inv, t.rhs, w)
+    matvec_t(t.Jt, w, out)
+
+
+@njit(cache=True)
+def qdd_accel_min(t, out):
+    """Law 2: ``qdd = J+ x0dd``."""
+    w = t.scratch[0, : t.J.shape[0]]
+    matvec(t.JJt_inv, t.x0dd, w)
+    matvec_t(t.J, w, out)
+
+
+@njit(cache=True)
+def null_project(t, v, out):
+    """``out = N v = v - J+ J v`` (``out`` may not be ``v``)."""
+    m = t.J.shape[0]
+    w, z = t.scratch[0, :m], t.scratch[1, :m]
+    matvec(t.J, v, w)
+    matvec(t.JJt_inv, w, z)
+    matvec_t(t.J, z, out)
+    for i in range(out.shape[0]):
+        out[i] = v[i] - out[i]
+
+
+@njit(cache=True)
+def null_project_t(t, v, out):
+    """``out = (I - Jt+ Jt) v``: the torque part with no task effect (``out`` may not be ``v``)."""
+    m = t.J.shape[0]
+    w, z = t.scratch[0, :m], t.scratch[1, :m]
+    matvec(t.Jt, v, w)
+    matvec(t.JtJtt_inv, w, z)
+    matvec_t(t.Jt, z, out)
+    for i in range(out.shape[0]):
+        out[i] = v[i] - out[i]
+
+
+@njit(cache=True)
+def qdd_velocity_min(t, out):
+    """Law 3, eq. (6): ``qdd = J+ x0dd + N Jd^T (J J^T)^-1 xd``."""
+    n, m = t.H.shape[0], t.J.shape[0]
+    qdd_accel_min(t, out)
+    w = t.scratch[0, :m]
+    y, ny = t.scratch[2, :n], t.scratch[3, :n]
+    matvec(t.JJt_inv, t.xd, w)
+    matvec_t(t.Jd, w, y)
+    null_project(t, y, ny)
+    for i in range(n):
+        out[i] += ny[i]
+
+
+@njit(cache=True)
+def add_null_damping(t, gain, qdd):
+    """``qdd -= gain N qd``: null-space velocity damping [1/s] (docs/math.md)."""
+    if gain == 0.0:
+        return
+    n = t.H.shape[0]
+    nqd = t.scratch[3, :n]
+    null_project(t, t.qd, nqd)
+    for i in range(n):
+        qdd[i] -= gain * nqd[i]
+
+
+@njit(cache=True)
+def inverse_dynamics(t, qdd, out):
+    """``out = H qdd + b``, eq. (3)."""
+    matvec(t.H, qdd, out)
+    for i in range(out.shape[0]):
+        out[i] += t.b[i]
+
+
+@njit(cache=True)
+def finish(t, tau, qdd):
+    """``qdd = H^-1 (tau - b)``; DEFER if tau or qdd is not finite."""
+    n = t.H.shape[0]
+    w = t.scratch[2, :n]
+    for i in range(n):
+        w[i] = tau[i] - t.b[i]
+    matvec(t.H_inv, w, qdd)
+    for i in range(n):
+        if not (math.isfinite(tau[i]) and math.isfinite(qdd[i])):
+            return DEFER
+    return OK

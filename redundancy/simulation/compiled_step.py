@@ -1,0 +1,372 @@
+"""The compiled control step: Pinocchio's calls, then one numba kernel with the law's compiled form.
+
+The plain control step is :func:`redundancy.model.dynamics.compute_terms`, the
+controller, and a law's numpy form. The compiled step computes the same
+torque ``tau`` (and ``qdd = H^-1 (tau - b)``, and alpha) in two parts:
+
+1. Five Pinocchio calls from Python: ``crba``, ``nonLinearEffects``,
+   ``computeJointJacobiansTimeVariation`` (which fills ``data.J`` and
+   ``data.oMi`` too), ``getFrameJacobian`` and
+   ``getFrameJacobianTimeVariation``, both LOCAL_WORLD_ALIGNED.
+2. One compiled kernel: the task rows of J and Jd, the chain's forward
+   kinematics (joint positions for eq. 11 and the task position; checked
+   against Pinocchio's when the geometry is read), the controller's command
+   (:func:`redundancy.simulation.control.command_into`), the shared terms
+   (:func:`redundancy.laws.kernels.prepare_terms`) and the law's own compiled
+   form (``law.compiled_torque``), which the kernel receives as an argument.
+
+What compiles is declared before a run starts, never found by catching an
+error: :func:`compiled_support` says why a (robot, law, controller) cannot
+run compiled ("" when it can). A state whose compiled answer could differ
+from the plain one by more than rounding (J near singular, see
+:func:`~redundancy.laws.kernels.prepare_terms`; a non-finite value) returns
+the status DEFER, and the caller runs the plain step for that state alone.
+docs/math.md ("The compiled path") has the details; docs/benchmarks.md the
+measured costs.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+from numba import njit
+
+from ..exceptions import InvalidInput
+from ..laws import kernels
+from ..laws.base import Law, LawOutput
+from ..model.dynamics import MIN_LINK_LENGTH
+from ..model.robot import Robot
+from .control import ResolvedAcceleration, command_into
+from .settings import MAX_TORQUE
+
+#: A state defers to the plain path when J's inverse condition number is below
+#: this many times the singularity threshold (the plain path's SVD then decides).
+DEFER_FACTOR = 2.0
+
+#: Largest difference [m, rad] between the kernel's forward kinematics and
+#: Pinocchio's accepted when a geometry is read.
+FK_TOLERANCE = 1e-9
+
+#: Kernel status beyond the laws' OK and DEFER: a torque above MAX_TORQUE.
+TORQUE_LIMIT = 2
+
+LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+# Columns of a geometry row (one per joint, then the end-effector frame): the
+# placement in the parent joint's frame, rotation (row-major) and translation,
+# then the joint's axis in its own frame and its kind.
+_ROW = 16
+_REVOLUTE, _PRISMATIC = 0.0, 1.0
+
+# A step's state is one 2-D array (one argument to pass): row 0 the chain's
+# constants (kernels.CHAIN_*), row 1 the law's compiled parameters, then the
+# geometry, then the workspace.
+_CHAIN, _PARAMS, _GEOMETRY = 0, 1, 2
+_MAX_PARAMS = 8
+
+
+@njit(cache=True)
+def forward_kinematics(geom, q, points, rotation, work):
+    """Joint origins and the frame's position [m] into ``points`` (n + 1, 3), its rotation."""
+    n = q.shape[0]
+    R, o = kernels.take(work, 0, 3, 3)
+    Rn, o = kernels.take(work, o, 3, 3)
+    Rj, o = kernels.take(work, o, 3, 3)
+    p = work[o, :3]
+    for a in range(3):
+        p[a] = 0.0
+        for c in range(3):
+            R[a, c] = 1.0 if a == c else 0.0
+    for i in range(n + 1):
+        g = geom[i]
+        for a in range(3):
+            points[i, a] = p[a] + R[a, 0] * g[9] + R[a, 1] * g[10] + R[a, 2] * g[11]
+            for c in range(3):
+                Rn[a, c] = R[a, 0] * g[c] + R[a, 1] * g[3 + c] + R[a, 2] * g[6 + c]
+        if i == n:
+            for a in range(3):
+                for c in range(3):
+                    rotation[a, c] = Rn[a, c]
+            return
+        ux, uy, uz = g[12], g[13], g[14]
+        if g[15] == _REVOLUTE:
+            # Rodrigues: c I + s [u]x + (1 - c) u u^T.
+            s, c = math.sin(q[i]), math.cos(q[i])
+            v = 1.0 - c
+            Rj[0, 0], Rj[0, 1], Rj[0, 2] = (
+                c + v * ux * ux,
+                v * ux * uy - s * uz,
+                v * ux * uz + s * uy,
+            )
+            Rj[1, 0], Rj[1, 1], Rj[1, 2] = (
+                v * ux * uy + s * uz,
+                c + v * uy * uy,
+                v * uy * uz - s * ux,
+            )
+            Rj[2, 0], Rj[2, 1], Rj[2, 2] = (
+                v * ux * uz - s * uy,
+                v * uy * uz + s * ux,
+                c + v * uz * uz,
+            )
+            for a in range(3):
+                for b in range(3):
+                    R[a, b] = Rn[a, 0] * Rj[0, b] + Rn[a, 1] * Rj[1, b] + Rn[a, 2] * Rj[2, b]
+        else:
+            for a in range(3):
+                points[i, a] += q[i] * (Rn[a, 0] * ux + Rn[a, 1] * uy + Rn[a, 2] * uz)
+                for b in range(3):
+                    R[a, b] = Rn[a, b]
+        for a in range(3):
+            p[a] = points[i, a]
+
+
+def _state_shape(n: int, m: int) -> tuple[int, int]:
+    rows = _GEOMETRY + (n + 1) + 2 * m + 2 + (n + 1) + 3 + 10 + kernels.terms_rows(n, m)
+    return rows, max(kernels.CHAIN_SIZE, _ROW, _MAX_PARAMS, n + 1, m)
+
+
+@njit(cache=True)
+def _unpack(state, J6, Jd6, q, qd):
+    """Views of the state, J and Jd (task rows) filled, xd = J qd, the kinematics computed."""
+    chain = state[_CHAIN]
+    n = int(chain[kernels.CHAIN_N])
+    m = int(chain[kernels.CHAIN_M])
+    geom, o = kernels.take(state, _GEOMETRY, n + 1, _ROW)
+    J, o = kernels.take(state, o, m, n)
+    Jd, o = kernels.take(state, o, m, n)
+    for r in range(m):
+        row = int(chain[kernels.CHAIN_ROWS + r])
+        for j in range(n):
+            J[r, j] = J6[row, j]
+            Jd[r, j] = Jd6[row, j]
+    xd, xdd, o = state[o, :m], state[o + 1, :m], o + 2
+    kernels.matvec(J, qd, xd)
+    points, o = kernels.take(state, o, n + 1, 3)
+    rotation, o = kernels.take(state, o, 3, 3)
+    fk_work, o = kernels.take(state, o, 10, 3)
+    forward_kinematics(geom, q, points, rotation, fk_work)
+    return J, Jd, xd, xdd, points, state[o:]
+
+
+@njit(cache=True)
+def _law(torque, state, H, b, J, Jd, qd, xd, xdd, points, work, tau, qdd):
+    t, status = kernels.prepare_terms(
+        H, b, J, Jd, qd, xd, xdd, points, state[_CHAIN], state[_PARAMS], work
+    )
+    if status != kernels.OK:
+        return status, 0.0
+    status, alpha = torque(t, tau)
+    if status != kernels.OK:
+        return status, alpha
+    return kernels.finish(t, tau, qdd), alpha
+
+
+@njit(cache=True)
+def step_kernel(torque, state, H, b, J6, Jd6, q, qd, xdd, tau, qdd):
+    """One control step for a given ``xdd`` [m/s^2] into tau and qdd: (status, alpha)."""
+    for i in range(q.shape[0]):
+        if not (math.isfinite(q[i]) and math.isfinite(qd[i])):
+            return kernels.DEFER, 0.0
+    J, Jd, xd, _, points, work = _unpack(state, J6, Jd6, q, qd)
+    return _law(torque, state, H, b, J, Jd, qd, xd, xdd, points, work, tau, qdd)
+
+
+@njit(cache=True)
+def loop_kernel(torque, state, H, b, J6, Jd6, q, qd, ref, rotation_error, x, tau, qdd):
+    """One step of the loop: the command from ``ref`` (x_d, xd_d, xdd_d rows), then the law.
+
+    Writes the task position into ``x``; returns (status, alpha), TORQUE_LIMIT
+    for a torque above MAX_TORQUE.
+    """
+    chain = state[_CHAIN]
+    n = q.shape[0]
+    J, Jd, xd, xdd, points, work = _unpack(state, J6, Jd6, q, qd)
+    for i in range(x.shape[0]):
+        x[i] = points[n, int(chain[kernels.CHAIN_ROWS + i])]
+    kp, kv = chain[kernels.CHAIN_KP], chain[kernels.CHAIN_KV]
+    command_into(ref[0], ref[1], ref[2], x, xd, rotation_error, kp, kv, xdd)
+    status, alpha = _law(torque, state, H, b, J, Jd, qd, xd, xdd, points, work, tau, qdd)
+    if status != kernels.OK:
+        return status, alpha
+    for i in range(n):
+        if abs(tau[i]) > chain[kernels.CHAIN_MAX_TORQUE]:
+            return TORQUE_LIMIT, alpha
+    return kernels.OK, alpha
+
+
+#: Geometries read, by the identity of their model (a few robots per process).
+_GEOMETRIES: dict[int, tuple[pin.Model, int, np.ndarray | None, str]] = {}
+
+
+def chain_geometry(robot: Robot) -> tuple[np.ndarray | None, str]:
+    """The chain's geometry for the kernel's kinematics, or None and why the chain does not fit.
+
+    Cached per model and frame. Row i < n: joint i+1's placement in its
+    parent's frame (rotation row-major, translation [m]), its axis in its own
+    frame and its kind (0 revolute, 1 prismatic); row n: the frame's placement
+    in the last joint's frame. Only serial chains of one-degree revolute or
+    prismatic joints ending at the frame fit, and only if the kernel's
+    kinematics matches Pinocchio's.
+    """
+    cached = _GEOMETRIES.get(id(robot.model))
+    if cached is not None and cached[0] is robot.model and cached[1] == robot.frame_id:
+        return cached[2], cached[3]
+    geom, why = _read_geometry(robot)
+    if geom is not None:
+        why = _check_geometry(robot, geom)
+        geom = None if why else geom
+    if len(_GEOMETRIES) >= 16:
+        _GEOMETRIES.clear()
+    _GEOMETRIES[id(robot.model)] = (robot.model, robot.frame_id, geom, why)
+    return geom, why
+
+
+def _read_geometry(robot: Robot) -> tuple[np.ndarray | None, str]:
+    model, n = robot.model, robot.nv
+    frame = model.frames[robot.frame_id]
+    serial = model.njoints == n + 1 and all(model.parents[i] == i - 1 for i in range(1, n + 1))
+    if not serial or frame.parentJoint != n:
+        return None, f"not a serial chain whose last joint carries the frame {robot.frame!r}"
+    geom = np.zeros((n + 1, _ROW))
+    data = model.createData()
+    for i in range(1, n + 1):
+        placement = model.jointPlacements[i]
+        q = pin.neutral(model)
+        q[model.joints[i].idx_q] = 1.0
+        pin.forwardKinematics(model, data, q)
+        motion = placement.actInv(data.liMi[i])
+        w, t = pin.log3(motion.rotation), motion.translation
+        if np.linalg.norm(t) < 1e-12 and abs(np.linalg.norm(w) - 1.0) < 1e-12:
+            axis, kind = w, _REVOLUTE
+        elif np.linalg.norm(w) < 1e-12 and abs(np.linalg.norm(t) - 1.0) < 1e-12:
+            axis, kind = t, _PRISMATIC
+        else:
+            return None, f"joint {model.names[i]!r} is neither revolute nor prismatic"
+        geom[i - 1, :9] = placement.rotation.ravel()
+        geom[i - 1, 9:12] = placement.translation
+        geom[i - 1, 12:15] = axis
+        geom[i - 1, 15] = kind
+    geom[n, :9] = frame.placement.rotation.ravel()
+    geom[n, 9:12] = frame.placement.translation
+    return geom, ""
+
+
+def _check_geometry(robot: Robot, geom: np.ndarray) -> str:
+    n = robot.nv
+    rng = np.random.default_rng(0)
+    points, rotation, work = np.empty((n + 1, 3)), np.empty((3, 3)), np.empty((10, 3))
+    for q in (robot.q_home, rng.uniform(-np.pi, np.pi, n)):
+        forward_kinematics(geom, q, points, rotation, work)
+        expected = robot.joint_positions(q)
+        error = max(
+            np.abs(points - expected).max(),
+            np.abs(rotation - robot.data.oMf[robot.frame_id].rotation).max(),
+        )
+        if not error <= FK_TOLERANCE:
+            return f"the compiled kinematics differs from Pinocchio's by {error:.3g} m"
+    return ""
+
+
+def compiled_support(robot: Robot, law: Law, controller=None) -> str:
+    """Why ``law`` on ``robot`` under ``controller`` has no compiled step; "" if it has one.
+
+    Decided from what the law and the robot declare: the law's compiled form
+    and :meth:`~redundancy.laws.base.Law.compiled_parameters`, the chain's
+    geometry, and a controller that is :class:`ResolvedAcceleration` itself.
+    """
+    if law.compiled_torque is None:
+        return f"law {law.name!r} has no compiled form"
+    if law.compiled_parameters() is None:
+        return f"law {law.label!r}: these parameter values have no compiled form"
+    if controller is not None and type(controller) is not ResolvedAcceleration:
+        return f"controller {type(controller).__name__} is not ResolvedAcceleration"
+    return chain_geometry(robot)[1]
+
+
+def compiled_state(robot: Robot, law: Law, controller: ResolvedAcceleration) -> np.ndarray:
+    """The kernel's state for ``law`` on ``robot``: chain row, law parameters, geometry, work.
+
+    Raises:
+        InvalidInput: If the three have no compiled step (:func:`compiled_support`).
+    """
+    why = compiled_support(robot, law, controller)
+    if why:
+        raise InvalidInput(f"no compiled step for {law.label} on {robot.name!r}: {why}")
+    geom, _ = chain_geometry(robot)
+    n, m = robot.nv, robot.task_dim
+    state = np.zeros(_state_shape(n, m))
+    chain = state[_CHAIN]
+    chain[kernels.CHAIN_N], chain[kernels.CHAIN_M] = n, m
+    if robot.is_planar:
+        chain[kernels.CHAIN_PLANAR] = 1.0
+        chain[kernels.CHAIN_AXIS : kernels.CHAIN_AXIS + 3] = robot.planar_axis
+    chain[kernels.CHAIN_MIN_LINK] = MIN_LINK_LENGTH
+    chain[kernels.CHAIN_DEFER_RATIO] = DEFER_FACTOR * law.policy.threshold
+    chain[kernels.CHAIN_MAX_TORQUE] = MAX_TORQUE
+    chain[kernels.CHAIN_KP], chain[kernels.CHAIN_KV] = controller.kp, controller.kv
+    chain[kernels.CHAIN_ROWS : kernels.CHAIN_ROWS + m] = robot.task_rows
+    params = law.compiled_parameters()
+    state[_PARAMS, : len(params)] = params
+    state[_GEOMETRY : _GEOMETRY + n + 1, :_ROW] = geom
+    return state
+
+
+class CompiledStep:
+    """The compiled control step of a law: ``step(q, qd, xdd)`` is ``law(robot.terms(q, qd), xdd)``.
+
+    Equal to the plain step to rounding; a state the kernel defers runs the
+    plain step. A step owns a Pinocchio data and a workspace: one per thread.
+
+    Args:
+        robot: The robot.
+        law: A law instance (:func:`redundancy.laws.make_law`) with a compiled form.
+
+    Raises:
+        InvalidInput: If the law or the chain has no compiled step
+            (:func:`compiled_support` says why), or the law refuses the robot.
+    """
+
+    def __init__(self, robot: Robot, law: Law):
+        law.check_robot(robot)
+        self.robot, self.law = robot, law
+        self.state = compiled_state(robot, law, ResolvedAcceleration())
+        self.torque = type(law).compiled_torque
+        self.data = robot.model.createData()
+        self.has_alpha = law.has_alpha
+
+    def __call__(self, q, qd, xdd) -> LawOutput:
+        """Joint torque realizing ``xdd`` [m/s^2] at (q [rad], qd [rad/s]), as the plain step.
+
+        Raises:
+            InvalidInput, SingularJacobian, RedundancyError: As the plain step does.
+        """
+        n, m = self.robot.nv, self.robot.task_dim
+        arrays = [np.asarray(v) for v in (q, qd, xdd)]
+        if not (
+            all(a.dtype == np.float64 and a.ndim == 1 for a in arrays)
+            and arrays[0].shape == arrays[1].shape == (n,)
+            and arrays[2].shape == (m,)
+        ):
+            return self.plain(q, qd, xdd)
+        q, qd, xdd = arrays
+        robot, data = self.robot, self.data
+        model, fid = robot.model, robot.frame_id
+        H = pin.crba(model, data, q)
+        b = pin.nonLinearEffects(model, data, q, qd)
+        pin.computeJointJacobiansTimeVariation(model, data, q, qd)
+        J6 = pin.getFrameJacobian(model, data, fid, LWA)
+        Jd6 = pin.getFrameJacobianTimeVariation(model, data, fid, LWA)
+        tau, qdd = np.empty(n), np.empty(n)
+        status, alpha = step_kernel(self.torque, self.state, H, b, J6, Jd6, q, qd, xdd, tau, qdd)
+        if status != kernels.OK:
+            return self.plain(q, qd, xdd)
+        return LawOutput(tau=tau, qdd=qdd, alpha=alpha if self.has_alpha else None)
+
+    def plain(self, q, qd, xdd) -> LawOutput:
+        """The plain step, ``law(robot.terms(q, qd), xdd)``: where the compiled one defers."""
+        return self.law(self.robot.terms(q, qd), xdd)
+
+    def __repr__(self) -> str:
+        return f"CompiledStep({self.robot.name!r}, {self.law!r})"

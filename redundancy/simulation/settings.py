@@ -1,0 +1,81 @@
+"""The settings of a simulation, defined once: step, gains, integrator, hold, limits.
+
+:func:`redundancy.simulation.simulate.simulate`, the studies, the sweeps and
+the CLI all take a :class:`SimulationSettings`; its defaults are the
+toolkit's defaults (the paper's 5 ms step and gains).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..exceptions import InvalidInput
+from .control import DEFAULT_KP, DEFAULT_KV, ResolvedAcceleration
+from .integrators import INTEGRATORS
+
+#: The default step [s] (the paper's 5 ms).
+DEFAULT_DT = 0.005
+
+#: Joint speed [rad/s] beyond which a run counts as diverged.
+MAX_SPEED = 100.0
+
+#: Joint torque [N m] beyond which a run counts as diverged: far above any
+#: physical arm, low enough that squares and time integrals of torques stay
+#: finite (no overflow, so no inf or NaN reaches the metrics).
+MAX_TORQUE = 1e100
+
+
+def _number(name: str, value, unit: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise InvalidInput(f"{name} must be a real number [{unit}]; got {value!r}")
+    return float(value)
+
+
+@dataclass(frozen=True)
+class SimulationSettings:
+    """How a run is simulated.
+
+    Attributes:
+        dt: Step [s], default 0.005.
+        kp: Position gain of resolved acceleration control [1/s^2], default 200.
+        kv: Its velocity gain [1/s], default 30.
+        integrator: ``"rk4"`` (default) or ``"semi_implicit_euler"``.
+        hold: Time [s] simulated at the goal after the end of motion, default 0.
+        max_speed: Joint speed [rad/s] beyond which the run counts as diverged, default 100.
+        fast: Run the compiled control step where the law declares one
+            (:meth:`~redundancy.laws.base.Law.compiled_parameters`); the same result to
+            rounding. Default False.
+
+    Raises:
+        InvalidInput: On a setting that is not a number, not finite or out of range.
+    """
+
+    dt: float = DEFAULT_DT
+    kp: float = DEFAULT_KP
+    kv: float = DEFAULT_KV
+    integrator: str = "rk4"
+    hold: float = 0.0
+    max_speed: float = MAX_SPEED
+    fast: bool = False
+
+    def __post_init__(self) -> None:
+        dt = _number("dt", self.dt, "s")
+        hold = _number("hold", self.hold, "s")
+        max_speed = _number("max_speed", self.max_speed, "rad/s")
+        if not (np.isfinite(dt) and dt > 0):
+            raise InvalidInput(f"dt must be positive [s]; got {self.dt}")
+        if not (np.isfinite(hold) and hold >= 0):
+            raise InvalidInput(f"hold must be >= 0 [s]; got {self.hold}")
+        if self.integrator not in INTEGRATORS:
+            raise InvalidInput(
+                f"unknown integrator {self.integrator!r}; expected one of {INTEGRATORS}"
+            )
+        if not (max_speed > 0):
+            raise InvalidInput(f"max_speed must be positive [rad/s]; got {self.max_speed}")
+        self.controller()  # checks kp and kv
+
+    def controller(self) -> ResolvedAcceleration:
+        """The resolved acceleration controller with these gains."""
+        return ResolvedAcceleration(self.kp, self.kv)
