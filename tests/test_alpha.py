@@ -14,7 +14,7 @@ import pytest
 from conftest import assert_close
 
 from redundancy.exceptions import InvalidInput
-from redundancy.laws import LAWS, BalancedAccel, BalancedVelocity, TorqueMin, VelocityMin, make_law
+from redundancy.laws import LAWS, BalancedAccel, BalancedVelocity, VelocityMin, make_law
 from redundancy.laws.alpha import (
     PAPER_K,
     ConstantAlpha,
@@ -175,8 +175,16 @@ def test_the_gain_k_of_a_balanced_law_reaches_its_alpha(arm, rng):
         xdd = rng.normal(size=2)
         out = law(terms, xdd)
         assert out.alpha == DeterminantAlpha(0.5)(terms)
-        tau_v, tau_t = VelocityMin()(terms, xdd).tau, TorqueMin()(terms, xdd).tau
-        assert_close(out.tau, out.alpha * tau_v + (1 - out.alpha) * tau_t, tol=1e-12)
+        alpha = paper_alpha(terms.q, 0.5)  # the closed form l_i l_j sin(...)
+        assert_close(out.alpha, alpha, tol=1e-12)
+        # tau_V (eq. 6) and tau_T (eq. 5) from numpy's inverses, not the laws' algebra.
+        H, J, Jd, b, qd = terms.H, terms.J, terms.Jd, terms.b, terms.qd
+        J_pinv, H_inv = np.linalg.pinv(J), np.linalg.inv(H)
+        x0dd = xdd - Jd @ qd
+        N = np.eye(3) - J_pinv @ J
+        tau_v = H @ (J_pinv @ x0dd + N @ Jd.T @ np.linalg.inv(J @ J.T) @ J @ qd) + b
+        tau_t = np.linalg.pinv(J @ H_inv) @ (x0dd + J @ H_inv @ b)
+        assert_close(out.tau, alpha * tau_v + (1 - alpha) * tau_t, tol=1e-9)
 
 
 def test_law_output_alpha_is_none_for_the_unbalanced_laws(arm, rng):

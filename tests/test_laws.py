@@ -58,6 +58,8 @@ LAW_VARIANTS: dict[str, Callable[[], Law]] = {
     "balanced_velocity(alpha=0.3)": lambda: make_law("balanced_velocity", alpha=0.3),
     "balanced_accel(alpha=0.7)": lambda: make_law("balanced_accel", alpha=0.7),
     "torque_min_damped(kN=20)": lambda: make_law("torque_min_damped", kN=20.0),
+    "velocity_min(KN=5)": lambda: make_law("velocity_min", null_damping=5.0),
+    "balanced_velocity(KN=5)": lambda: make_law("balanced_velocity", null_damping=5.0),
 }
 
 
@@ -377,13 +379,55 @@ def test_balanced_laws_at_alpha_0_and_1_are_their_pure_laws(cases):
             assert np.array_equal(a.qdd, b.qdd)
 
 
-def test_balanced_law_is_the_alpha_blend_of_its_parts(cases):
+def _tau_velocity_min(case: Case, null_damping: float = 0.0) -> np.ndarray:
+    """``H (J+ x0dd + N Jd^T (J J^T)^-1 xd - KN N qd) + b`` from numpy pieces (pinv, inv)."""
+    t = case.terms
+    qdd = case.J_pinv @ case.x0dd + case.N @ t.Jd.T @ np.linalg.inv(t.J @ t.J.T) @ t.xd
+    return t.H @ (qdd - null_damping * case.N @ t.qd) + t.b
+
+
+def _alpha_from_positions(robot: Robot, q: np.ndarray, k: float) -> float:
+    """Eq. (11) from Pinocchio's joint positions and numpy cross products (not terms.d)."""
+    r = np.diff(robot.joint_positions(q), axis=0)
+    if robot.is_planar:
+        d = [robot.planar_axis @ np.cross(a, b) for i, a in enumerate(r) for b in r[i + 1 :]]
+    else:
+        long = [a for a in r if np.linalg.norm(a) > 1e-6]
+        d = [np.linalg.norm(np.cross(a, b)) for i, a in enumerate(long) for b in long[i + 1 :]]
+    return float(np.clip(1.0 - k * min(abs(v) for v in d), 0.0, 1.0))
+
+
+@pytest.mark.parametrize("params", [{}, {"k": 0.4}, {"alpha": 0.3}, {"null_damping": 5.0}])
+def test_balanced_velocity_is_the_blend_of_eq6_and_eq5_computed_from_numpy(robot, cases, params):
+    """Eq. (9) against tau_V, tau_T from numpy's pinv and alpha from the joint positions."""
+    law = make_law("balanced_velocity", **params)
+    for case in cases[:50]:
+        out = law(case.terms, case.xdd)
+        if "alpha" in params:
+            alpha = params["alpha"]
+        else:
+            alpha = _alpha_from_positions(robot, case.terms.q, params.get("k", 0.002))
+        assert_close(out.alpha, alpha, tol=1e-12, what="alpha, eq. (11)")
+        tau_v = _tau_velocity_min(case, params.get("null_damping", 0.0))
+        tau_t = case.Jt_pinv @ case.rhs
+        scale = np.linalg.norm(tau_v) + np.linalg.norm(tau_t)
+        expected = alpha * tau_v + (1 - alpha) * tau_t
+        assert relative_error(out.tau, expected, scale) <= 1e-9, case.terms.q
+
+
+@pytest.mark.parametrize("name", ["velocity_min", "balanced_velocity"])
+def test_null_damping_adds_a_null_space_term_and_keeps_the_task(cases, name):
+    """``null_damping`` KN adds ``-KN N qd`` to the velocity part; eq. (1) still holds."""
+    # balanced_velocity at a constant alpha = 0.4 takes 0.4 of the velocity part's qdd.
+    options, weight = ({}, 1.0) if name == "velocity_min" else ({"alpha": 0.4}, 0.4)
+    plain, damped = make_law(name, **options), make_law(name, null_damping=5.0, **options)
     for case in cases:
-        out = BalancedVelocity()(case.terms, case.xdd)
-        tau_v = VelocityMin()(case.terms, case.xdd).tau
-        tau_t = TorqueMin()(case.terms, case.xdd).tau
-        assert 0.0 <= out.alpha <= 1.0
-        assert_close(out.tau, out.alpha * tau_v + (1 - out.alpha) * tau_t, tol=1e-12)
+        t = case.terms
+        a, b = plain(t, case.xdd), damped(t, case.xdd)
+        # The difference is weight * (-5 N qd) in qdd (the torque part: H times it).
+        assert_close(b.qdd - a.qdd, -5.0 * weight * case.N @ t.qd, tol=1e-8, what="-KN N qd")
+        assert_close(t.J @ (b.qdd - a.qdd), np.zeros(len(case.xdd)), tol=1e-9, what="J N qd")
+        assert_close(t.J @ b.qdd + t.Jd @ t.qd, case.xdd, tol=1e-8, what="task (eq. 1)")
 
 
 def test_torque_min_damped_adds_a_null_space_damping_torque(cases):

@@ -20,6 +20,7 @@ from redundancy.simulation.metrics import WHIP_THRESHOLD, Metrics
 from redundancy.simulation.simulate import MAX_TORQUE, simulate
 from redundancy.simulation.trajectories import StraightLine, line_from
 from redundancy.studies.suites import get_suite
+from redundancy.studies.suites_spatial import PANDA_SUITE
 
 #: A state with motion on every joint, away from singularities.
 Q0 = np.array([0.3, 0.8, -0.5])
@@ -351,3 +352,39 @@ def test_raise_if_diverged_turns_a_divergence_into_the_toolkits_exception():
         SimulationDiverged, match=r"simulation diverged at step \d+ \(t = 2\.3\d\d s\)"
     ):
         whip.raise_if_diverged()
+
+
+# --- Null-space velocity damping on Panda with gravity --------------------------------------
+
+#: The suite's one path where KN = 5 [1/s] leaves end_qd2 above 1e-3 at dt = 5 ms (1.75e-3
+#: measured: its leak outpaces the damping); KN = 10 brings it below 1e-3.
+PANDA_SLOW_TO_SETTLE = "diagonal"
+
+
+@pytest.fixture(scope="module")
+def panda_with_gravity():
+    robot = load_robot("panda")
+    assert robot.model.gravity.linear[2] == pytest.approx(-9.81)
+    return robot
+
+
+def _end_qd2(robot, spec, name: str, null_damping: float) -> float:
+    law = make_law(name, null_damping=null_damping)
+    result = simulate(robot, law, spec.line(robot), np.array(spec.q0), fast=True)
+    assert not result.diverged and result.metrics.max_err < 1e-3, result.reason
+    return result.metrics.end_qd2
+
+
+@pytest.mark.parametrize("spec", PANDA_SUITE, ids=lambda spec: spec.name)
+@pytest.mark.parametrize("name", ["velocity_min", "balanced_velocity"])
+def test_null_damping_brings_panda_to_rest_at_the_end_of_every_suite_path(
+    panda_with_gravity, spec, name
+):
+    free = _end_qd2(panda_with_gravity, spec, name, 0.0)
+    damped = _end_qd2(panda_with_gravity, spec, name, 5.0)
+    assert damped < free / 5, (free, damped)
+    if spec.name == PANDA_SLOW_TO_SETTLE:
+        assert 1e-3 < damped < 2e-3, damped
+        assert _end_qd2(panda_with_gravity, spec, name, 10.0) < 1e-3
+    else:
+        assert damped < 1e-3, damped

@@ -66,6 +66,8 @@ class SimulationResult:
         diverged_at: The time [s] it stopped, else None.
         reason: Why it stopped, else "".
         metrics: The run's metrics.
+        law_label: What ran, :attr:`~redundancy.laws.base.Law.label` (e.g.
+            ``velocity_min (KN=5)``).
     """
 
     law: str
@@ -83,6 +85,7 @@ class SimulationResult:
     diverged_at: float | None = None
     reason: str = ""
     metrics: Metrics = field(default=None)
+    law_label: str = ""
 
     def raise_if_diverged(self) -> SimulationResult:
         """Return the result, or raise if the run diverged (for code that wants an exception).
@@ -341,6 +344,7 @@ def simulate(
         diverged=diverged_at is not None,
         diverged_at=diverged_at,
         reason=reason,
+        law_label=law.label,
     )
     result.metrics = compute_metrics(result, end_step)
     return result
