@@ -54,6 +54,8 @@ def make_law(name: str, **params) -> Law:
     Raises:
         InvalidInput: On an unknown name or a parameter the law does not take.
     """
+    if not isinstance(name, str):
+        raise InvalidInput(f"a law name must be a string (one of {', '.join(LAWS)}); got {name!r}")
     if name not in LAWS:
         raise InvalidInput(f"unknown law {name!r}; available: {', '.join(LAWS)}")
     try:

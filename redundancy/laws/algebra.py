@@ -30,6 +30,17 @@ from ..model.dynamics import DynamicsTerms
 SINGULARITY_MODES = ("raise", "damped")
 
 
+def real_number(value, what: str) -> float:
+    """``value`` as a float if it is a real number (not a bool, string or complex).
+
+    Raises:
+        InvalidInput: Naming ``what`` and the value.
+    """
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise InvalidInput(f"{what} must be a real number; got {value!r}")
+    return float(value)
+
+
 @dataclass(frozen=True)
 class SingularityPolicy:
     """How the laws treat a (near) singular task Jacobian.

@@ -25,14 +25,15 @@ import numpy as np
 
 from ..exceptions import InvalidInput
 from ..model.dynamics import DynamicsTerms
+from .algebra import real_number
 from .kernels import determinant_alpha
 
 #: The paper's gain k of eq. (11) [1/m^2].
 PAPER_K = 0.002
 
 
-def _check_k(k: float) -> float:
-    k = float(k)
+def _check_k(k) -> float:
+    k = real_number(k, "the alpha gain k [1/m^2]")
     if not (np.isfinite(k) and k >= 0):
         raise InvalidInput(f"the alpha gain k must be finite and >= 0 [1/m^2]; got {k}")
     return k
@@ -58,7 +59,7 @@ class DeterminantAlpha:
     name = "determinant"
 
     def __post_init__(self) -> None:
-        _check_k(self.k)
+        object.__setattr__(self, "k", _check_k(self.k))
 
     def __call__(self, terms: DynamicsTerms) -> float:
         if not terms.planar:
@@ -82,7 +83,7 @@ class SpatialDeterminantAlpha:
     name = "spatial_determinant"
 
     def __post_init__(self) -> None:
-        _check_k(self.k)
+        object.__setattr__(self, "k", _check_k(self.k))
 
     def __call__(self, terms: DynamicsTerms) -> float:
         if terms.planar:
@@ -101,6 +102,7 @@ class ConstantAlpha:
     name = "constant"
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "value", real_number(self.value, "a constant alpha"))
         if not (np.isfinite(self.value) and 0.0 <= self.value <= 1.0):
             raise InvalidInput(f"a constant alpha must lie in [0, 1]; got {self.value}")
 
@@ -125,4 +127,4 @@ def make_alpha_policy(alpha=None, k: float = PAPER_K, planar: bool = True):
         return default_alpha_policy(planar, k)
     if callable(alpha):
         return alpha
-    return ConstantAlpha(float(alpha))
+    return ConstantAlpha(alpha)

@@ -62,7 +62,7 @@ class BalancedLaw(Law):
             True: default_alpha_policy(True, k),
             False: default_alpha_policy(False, k),
         }
-        self.k = self._defaults[True].k
+        self.k = self._defaults[True].k  # checked and made a float by the rule
         self.alpha_policy = None if alpha is None else make_alpha_policy(alpha, self.k)
 
     def parameters(self) -> dict[str, object]:

@@ -7,7 +7,7 @@ from numba import njit
 
 from ..exceptions import InvalidInput
 from . import kernels
-from .algebra import TaskAlgebra
+from .algebra import TaskAlgebra, real_number
 from .base import Law
 
 #: Default null-space damping gain [1/s].
@@ -45,6 +45,7 @@ class TorqueMinDamped(Law):
 
     def __init__(self, kN: float = DEFAULT_KN, **kwargs):
         super().__init__(**kwargs)
+        kN = real_number(kN, "the damping gain kN [1/s]")
         if not (np.isfinite(kN) and kN >= 0):
             raise InvalidInput(f"the damping gain kN must be finite and >= 0 [1/s]; got {kN}")
         self.kN = float(kN)

@@ -16,7 +16,7 @@ from numba import njit
 
 from ..exceptions import InvalidInput
 from . import kernels
-from .algebra import TaskAlgebra
+from .algebra import TaskAlgebra, real_number
 from .base import Law
 
 
@@ -26,8 +26,7 @@ def check_null_damping(value) -> float:
     Raises:
         InvalidInput: Unless it is a finite real number >= 0.
     """
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise InvalidInput(f"null_damping must be a number >= 0 [1/s]; got {value!r}")
+    value = real_number(value, "null_damping [1/s]")
     if not (np.isfinite(value) and value >= 0):
         raise InvalidInput(f"null_damping must be finite and >= 0 [1/s]; got {value}")
     return float(value)

@@ -7,8 +7,11 @@ from numba import njit
 
 from ..exceptions import InvalidInput
 from . import kernels
-from .algebra import TaskAlgebra
+from .algebra import TaskAlgebra, real_number
 from .base import Law
+
+#: Largest |k| of the weight H^-k.
+MAX_EXPONENT = 4.0
 
 
 @njit(cache=True)
@@ -39,7 +42,7 @@ class WeightedTorqueMin(Law):
     Suh also found unstable on long paths; ``k = 2`` minimizes ``||qdd + H^-1 b||``.
 
     Args:
-        k: Exponent of the weight ``W = H^-k`` (any real).
+        k: Exponent of the weight ``W = H^-k``, in [-4, 4].
         **kwargs: Singularity options of :class:`~redundancy.laws.base.Law`.
     """
 
@@ -49,9 +52,16 @@ class WeightedTorqueMin(Law):
 
     def __init__(self, k: float = 1.0, **kwargs):
         super().__init__(**kwargs)
+        k = real_number(k, "the exponent k")
         if not np.isfinite(k):
             raise InvalidInput(f"the exponent k must be finite; got {k}")
-        self.k = float(k)
+        if not abs(k) <= MAX_EXPONENT:
+            raise InvalidInput(
+                f"the exponent k must lie in [-{MAX_EXPONENT:g}, {MAX_EXPONENT:g}]; got {k:g}: "
+                "beyond, J H^(k-2) J^T has the condition number of H to the power |k - 2| "
+                "and cannot be inverted in double precision"
+            )
+        self.k = k
 
     def parameters(self) -> dict[str, object]:
         return {} if self.k == 1.0 else {"k": self.k}

@@ -14,6 +14,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pinocchio as pin
 
+from ..exceptions import InvalidInput
+
 if TYPE_CHECKING:  # typing only: robot.py imports this module
     from .robot import Robot
 
@@ -65,6 +67,20 @@ class DynamicsTerms:
         return self.Jd @ self.qd
 
 
+def refuse_complex(value, name: str) -> None:
+    """Refuse a complex vector (numpy would silently keep its real part).
+
+    Raises:
+        InvalidInput: Naming the vector.
+    """
+    try:
+        kind = np.asarray(value).dtype.kind
+    except (TypeError, ValueError):  # ragged or odd input: the shape check names it
+        return
+    if kind == "c":
+        raise InvalidInput(f"{name} must be real; got the complex vector {value!r}")
+
+
 def compute_terms(robot: Robot, q, qd=None) -> DynamicsTerms:
     """Evaluate H (CRBA), c and g (RNEA), J and Jd of the end-effector frame, x and xd.
 
@@ -77,8 +93,10 @@ def compute_terms(robot: Robot, q, qd=None) -> DynamicsTerms:
         The terms at (q, qd).
 
     Raises:
-        InvalidInput: On a wrong length or a non-finite entry.
+        InvalidInput: On a wrong length, a complex or a non-finite entry.
     """
+    refuse_complex(q, "q")
+    refuse_complex(qd, "qd")
     q, qd = robot.check_state(q, qd)
     model, data, fid = robot.model, robot.data, robot.frame_id
     H = pin.crba(model, data, q)

@@ -18,6 +18,7 @@ import pinocchio as pin
 from numba import njit
 
 from ..exceptions import InvalidInput
+from ..laws.algebra import real_number
 from ..model.dynamics import DynamicsTerms
 
 #: The paper's gains: position [1/s^2] and velocity [1/s].
@@ -50,9 +51,7 @@ class ResolvedAcceleration:
 
     def __post_init__(self) -> None:
         for name in ("kp", "kv"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float, np.number)):
-                raise InvalidInput(f"{name} must be a number >= 0; got {value!r}")
+            object.__setattr__(self, name, real_number(getattr(self, name), f"the gain {name}"))
         if not (np.isfinite(self.kp) and np.isfinite(self.kv) and self.kp >= 0 and self.kv >= 0):
             raise InvalidInput(f"gains must be finite and >= 0; got kp={self.kp}, kv={self.kv}")
 

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..exceptions import InvalidInput
+from ..laws.algebra import real_number
 from .control import DEFAULT_KP, DEFAULT_KV, ResolvedAcceleration
 from .integrators import INTEGRATORS
 
@@ -28,9 +29,7 @@ MAX_TORQUE = 1e100
 
 
 def _number(name: str, value, unit: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise InvalidInput(f"{name} must be a real number [{unit}]; got {value!r}")
-    return float(value)
+    return real_number(value, f"{name} [{unit}]")
 
 
 @dataclass(frozen=True)

@@ -33,6 +33,7 @@ import pinocchio as pin
 from ..exceptions import InvalidInput, RedundancyError, SimulationDiverged, SingularJacobian
 from ..laws import kernels
 from ..laws.base import Law
+from ..model.dynamics import refuse_complex
 from ..model.robot import Robot
 from .compiled_step import LWA, TORQUE_LIMIT, compiled_state, compiled_support, loop_kernel
 from .control import ResolvedAcceleration
@@ -235,10 +236,11 @@ def check_run(robot: Robot, law, path, q: np.ndarray, settings: SimulationSettin
             f"path must be a StraightLine (line_from(robot, q0, goal)); got {path!r}"
         )
     p = len(path.start)
-    if not (p == robot.task_dim or (p == 3 and robot.task_dim == 6)):
+    expected = 3 if robot.task_dim == 6 else robot.task_dim  # the pose task tracks a position
+    if p != expected:
         raise InvalidInput(
-            f"the path has {p} coordinates; robot {robot.name!r} has a {robot.task_dim}-D task"
-            f" ({robot.task_dim} coordinates of position)"
+            f"the path has {p} coordinates; robot {robot.name!r} tracks {expected} "
+            f"(its task has {robot.task_dim} rows): give a path of {expected} coordinates"
         )
     x0 = robot.terms(q).x[:p]
     gap = float(np.linalg.norm(x0 - path.start))
@@ -296,6 +298,7 @@ def simulate(
     elif not isinstance(controller, ResolvedAcceleration):
         raise InvalidInput(f"controller must be a ResolvedAcceleration; got {controller!r}")
     dt = settings.dt
+    refuse_complex(q0, "q0")
     q, qd = robot.check_state(q0)
     check_run(robot, law, path, q, settings)
     p = len(path.start)
