@@ -1,6 +1,6 @@
 """``redundancy compare``: the paper's claims on the ``paper`` suite, and the command line.
 
-The claims (MATH.md, "What the paper claims") are checked on the rows that
+The claims (docs/math.md, "What the paper claims") are checked on the rows that
 ``redundancy compare --json`` prints with no other option: the built-in arm,
 the whole suite, every law, the paper's settings.
 """

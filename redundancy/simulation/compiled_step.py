@@ -308,6 +308,8 @@ def compiled_state(robot: Robot, law: Law, controller: ResolvedAcceleration) -> 
     chain[kernels.CHAIN_KP], chain[kernels.CHAIN_KV] = controller.kp, controller.kv
     chain[kernels.CHAIN_ROWS : kernels.CHAIN_ROWS + m] = robot.task_rows
     params = law.compiled_parameters()
+    if params is None:  # compiled_support said yes: a law whose answer changed meanwhile
+        raise InvalidInput(f"no compiled step for {law.label}: its parameters do not compile")
     state[_PARAMS, : len(params)] = params
     state[_GEOMETRY : _GEOMETRY + n + 1, :_ROW] = geom
     return state

@@ -85,7 +85,7 @@ class SimulationResult:
     diverged: bool = False
     diverged_at: float | None = None
     reason: str = ""
-    metrics: Metrics = field(default=None)
+    metrics: Metrics = field(default=None)  # type: ignore[assignment]  # set by simulate
     law_label: str = ""
 
     def raise_if_diverged(self) -> SimulationResult:
@@ -99,7 +99,8 @@ class SimulationResult:
         # The last finite state; empty for a run that stopped before its first sample.
         q = self.q[-1] if len(self.q) else np.empty(0)
         qd = self.qd[-1] if len(self.qd) else np.empty(0)
-        raise SimulationDiverged(len(self.t), self.diverged_at, q, qd, self.reason)
+        at = self.diverged_at if self.diverged_at is not None else 0.0
+        raise SimulationDiverged(len(self.t), at, q, qd, self.reason)
 
 
 def singular_reason(error: SingularJacobian) -> str:
@@ -310,9 +311,10 @@ def simulate(
     ref = np.array([path.sample(k * dt) for k in range(steps + 1)])
     log = Log(steps + 1, robot.nv, p)
     log.x_d[:] = ref[:, 0]
-    control = PlainControl(robot, law, controller, ref, rotation_d, log)
+    plain = PlainControl(robot, law, controller, ref, rotation_d, log)
+    control: PlainControl | CompiledControl = plain
     if settings.fast and not compiled_support(robot, law, controller):
-        control = CompiledControl(robot, law, controller, ref, rotation_d, log, control)
+        control = CompiledControl(robot, law, controller, ref, rotation_d, log, plain)
     integrate = Integrator(robot.model, settings.integrator)
     diverged_at, reason = None, ""
     k = 0

@@ -1,7 +1,7 @@
 """Named suites of straight-line paths.
 
 The paper does not give its start configurations and line directions, so the
-toolkit defines its own (MATH.md). Start configurations are in radians; each
+toolkit defines its own (docs/math.md). Start configurations are in radians; each
 path is written below as a start posture [deg], a direction and a length, and
 its goal is computed from them (:func:`ahead`), so the lengths are exact.
 
