@@ -9,7 +9,7 @@ from .algebra import TaskAlgebra
 from .base import Law
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def compiled_torque(t, tau):
     """The compiled form: ``qdd = J+ x0dd``, ``tau = H qdd + b``."""
     qdd = t.scratch[4, : t.H.shape[0]]

@@ -24,7 +24,7 @@ ALPHA_MODE, ALPHA_VALUE, ALPHA_K, BALANCED_OWN = 0, 1, 2, 3
 _CONSTANT, _DETERMINANT = 1.0, 2.0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def compiled_alpha(t):
     """The weight at this state from ``t.params``; -1 if the chain has no determinants."""
     if t.params[ALPHA_MODE] == _CONSTANT:
@@ -35,7 +35,7 @@ def compiled_alpha(t):
     return kernels.determinant_alpha(smallest, t.params[ALPHA_K])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def blend(t, alpha, tau_other, tau):
     """``tau = alpha tau_other + (1 - alpha) tau_T`` (eq. 9), tau_T computed into tau."""
     kernels.tau_torque_min(t, tau)

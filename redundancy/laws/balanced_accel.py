@@ -17,7 +17,7 @@ from .algebra import TaskAlgebra
 from .balanced import BalancedLaw, blend, compiled_alpha
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def compiled_torque(t, tau):
     """The compiled form."""
     alpha = compiled_alpha(t)

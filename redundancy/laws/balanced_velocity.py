@@ -12,7 +12,7 @@ from .balanced import BALANCED_OWN, BalancedLaw, blend, compiled_alpha
 from .velocity_min import check_null_damping, compiled_qdd, qdd_velocity_min
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def compiled_torque(t, tau):
     """The compiled form; ``t.params[BALANCED_OWN]`` is KN of the velocity part."""
     alpha = compiled_alpha(t)

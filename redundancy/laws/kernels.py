@@ -53,13 +53,13 @@ CHAIN_DEFER_RATIO, CHAIN_MAX_TORQUE, CHAIN_KP, CHAIN_KV, CHAIN_ROWS = 7, 8, 9, 1
 CHAIN_SIZE = CHAIN_ROWS + 6
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def take(work, start, rows, cols):
     """The (rows, cols) block of ``work`` from row ``start``, and the next free row."""
     return work[start : start + rows, :cols], start + rows
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def spd_inverse(A, out, L, Li):
     """``A^-1 = L^-T L^-1`` of a symmetric positive-definite A (its lower triangle); else False.
 
@@ -96,7 +96,7 @@ def spd_inverse(A, out, L, Li):
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def frobenius(A):
     """The Frobenius norm of A."""
     s = 0.0
@@ -106,7 +106,7 @@ def frobenius(A):
     return math.sqrt(s)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def matvec(A, x, out):
     """``out = A x``."""
     for i in range(A.shape[0]):
@@ -116,7 +116,7 @@ def matvec(A, x, out):
         out[i] = s
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def matvec_t(A, x, out):
     """``out = A^T x``."""
     for j in range(A.shape[1]):
@@ -126,7 +126,7 @@ def matvec_t(A, x, out):
         out[j] = s
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def gram(A, B, out):
     """``out = A B^T``."""
     for i in range(A.shape[0]):
@@ -137,7 +137,7 @@ def gram(A, B, out):
             out[i, j] = s
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def matmul(A, B, out):
     """``out = A B``."""
     for i in range(A.shape[0]):
@@ -148,7 +148,7 @@ def matmul(A, B, out):
             out[i, j] = s
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def determinant_alpha(smallest, k):
     """Eq. (11): ``alpha = clip(1 - k min |d_ij|, 0, 1)`` from the smallest ``|d_ij|`` [m^2].
 
@@ -158,7 +158,7 @@ def determinant_alpha(smallest, k):
     return min(max(1.0 - k * smallest, 0.0), 1.0)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def smallest_determinant(points, chain):
     """``min |d_ij|`` over the virtual 2-DOF manipulators (docs/math.md, eq. 11); -1 if none.
 
@@ -201,7 +201,7 @@ def terms_rows(n, m):
     return 3 * n + 7 * m + 3 + 8
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def prepare_terms(H, b, J, Jd, qd, xd, xdd, points, chain, params, work):
     """The :class:`CompiledTerms` at one state, and a status.
 
@@ -268,7 +268,7 @@ def prepare_terms(H, b, J, Jd, qd, xd, xdd, points, chain, params, work):
     return t, OK
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def tau_torque_min(t, out):
     """Law 1: ``tau_T = Jt+ (x0dd + Jt b)``, eq. (5) with psi = 0."""
     w = t.scratch[0, : t.J.shape[0]]
@@ -276,7 +276,7 @@ def tau_torque_min(t, out):
     matvec_t(t.Jt, w, out)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def qdd_accel_min(t, out):
     """Law 2: ``qdd = J+ x0dd``."""
     w = t.scratch[0, : t.J.shape[0]]
@@ -284,7 +284,7 @@ def qdd_accel_min(t, out):
     matvec_t(t.J, w, out)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def null_project(t, v, out):
     """``out = N v = v - J+ J v`` (``out`` may not be ``v``)."""
     m = t.J.shape[0]
@@ -296,7 +296,7 @@ def null_project(t, v, out):
         out[i] = v[i] - out[i]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def null_project_t(t, v, out):
     """``out = (I - Jt+ Jt) v``: the torque part with no task effect (``out`` may not be ``v``)."""
     m = t.J.shape[0]
@@ -308,7 +308,7 @@ def null_project_t(t, v, out):
         out[i] = v[i] - out[i]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def qdd_velocity_min(t, out):
     """Law 3, eq. (6): ``qdd = J+ x0dd + N Jd^T (J J^T)^-1 xd``."""
     n, m = t.H.shape[0], t.J.shape[0]
@@ -322,7 +322,7 @@ def qdd_velocity_min(t, out):
         out[i] += ny[i]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def add_null_damping(t, gain, qdd):
     """``qdd -= gain N qd``: null-space velocity damping [1/s] (docs/math.md)."""
     if gain == 0.0:
@@ -334,7 +334,7 @@ def add_null_damping(t, gain, qdd):
         qdd[i] -= gain * nqd[i]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def inverse_dynamics(t, qdd, out):
     """``out = H qdd + b``, eq. (3)."""
     matvec(t.H, qdd, out)
@@ -342,7 +342,7 @@ def inverse_dynamics(t, qdd, out):
         out[i] += t.b[i]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def finish(t, tau, qdd):
     """``qdd = H^-1 (tau - b)``; DEFER if tau or qdd is not finite."""
     n = t.H.shape[0]

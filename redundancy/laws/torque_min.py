@@ -9,7 +9,7 @@ from .algebra import TaskAlgebra
 from .base import Law
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def compiled_torque(t, tau):
     """The compiled form: ``tau = Jt+ (x0dd + Jt b)``."""
     kernels.tau_torque_min(t, tau)

@@ -14,7 +14,7 @@ from .base import Law
 DEFAULT_KN = 5.0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def compiled_torque(t, tau):
     """The compiled form: ``tau_T - kN (I - Jt+ Jt) H qd``; ``t.params[0]`` is kN."""
     n = t.H.shape[0]

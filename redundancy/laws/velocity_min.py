@@ -40,14 +40,14 @@ def qdd_velocity_min(algebra: TaskAlgebra, null_damping: float) -> np.ndarray:
     return qdd - null_damping * (algebra.N @ algebra.terms.qd)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def compiled_qdd(t, null_damping, qdd):
     """The compiled :func:`qdd_velocity_min` into ``qdd``."""
     kernels.qdd_velocity_min(t, qdd)
     kernels.add_null_damping(t, null_damping, qdd)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def compiled_torque(t, tau):
     """The compiled form; ``t.params[0]`` is KN."""
     qdd = t.scratch[4, : t.H.shape[0]]

@@ -14,7 +14,7 @@ from .base import Law
 MAX_EXPONENT = 4.0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def compiled_torque(t, tau):
     """The compiled form at k = 1: ``tau = J^T (J H^-1 J^T)^-1 (x0dd + J H^-1 b)``."""
     m = t.J.shape[0]

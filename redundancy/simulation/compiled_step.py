@@ -28,6 +28,8 @@ measured costs.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -67,7 +69,7 @@ _CHAIN, _PARAMS, _GEOMETRY = 0, 1, 2
 _MAX_PARAMS = 8
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def forward_kinematics(geom, q, points, rotation, work):
     """Joint origins and the frame's position [m] into ``points`` (n + 1, 3), its rotation."""
     n = q.shape[0]
@@ -127,7 +129,7 @@ def _state_shape(n: int, m: int) -> tuple[int, int]:
     return rows, max(kernels.CHAIN_SIZE, _ROW, _MAX_PARAMS, n + 1, m)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _unpack(state, J6, Jd6, q, qd):
     """Views of the state, J and Jd (task rows) filled, xd = J qd, the kinematics computed."""
     chain = state[_CHAIN]
@@ -150,7 +152,7 @@ def _unpack(state, J6, Jd6, q, qd):
     return J, Jd, xd, xdd, points, state[o:]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _law(torque, state, H, b, J, Jd, qd, xd, xdd, points, work, tau, qdd):
     t, status = kernels.prepare_terms(
         H, b, J, Jd, qd, xd, xdd, points, state[_CHAIN], state[_PARAMS], work
@@ -174,26 +176,45 @@ def step_kernel(torque, state, H, b, J6, Jd6, q, qd, xdd, tau, qdd):
 
 
 @njit(cache=True)
-def loop_kernel(torque, state, H, b, J6, Jd6, q, qd, ref, rotation_error, x, tau, qdd):
-    """One step of the loop: the command from ``ref`` (x_d, xd_d, xdd_d rows), then the law.
+def loop_kernel(torque, state, H, b, J6, Jd6, q, qd, ref, rotation_error, log, k, x, alpha):
+    """Step k of the loop: the command from ``ref`` (x_d, xd_d, xdd_d rows), then the law.
 
-    Writes the task position into ``x``; returns (status, alpha), TORQUE_LIMIT
-    for a torque above MAX_TORQUE.
+    ``log`` holds q, qd, qdd, tau (4, K, n); writes row k of it, of ``x``
+    (task positions, (K, p)) and of ``alpha``. Returns a status: OK, DEFER, or
+    TORQUE_LIMIT for a torque above MAX_TORQUE.
     """
     chain = state[_CHAIN]
     n = q.shape[0]
     J, Jd, xd, xdd, points, work = _unpack(state, J6, Jd6, q, qd)
-    for i in range(x.shape[0]):
-        x[i] = points[n, int(chain[kernels.CHAIN_ROWS + i])]
+    x_k, tau, qdd = x[k], log[3, k], log[2, k]
+    for i in range(x_k.shape[0]):
+        x_k[i] = points[n, int(chain[kernels.CHAIN_ROWS + i])]
     kp, kv = chain[kernels.CHAIN_KP], chain[kernels.CHAIN_KV]
-    command_into(ref[0], ref[1], ref[2], x, xd, rotation_error, kp, kv, xdd)
-    status, alpha = _law(torque, state, H, b, J, Jd, qd, xd, xdd, points, work, tau, qdd)
+    command_into(ref[k, 0], ref[k, 1], ref[k, 2], x_k, xd, rotation_error, kp, kv, xdd)
+    status, alpha[k] = _law(torque, state, H, b, J, Jd, qd, xd, xdd, points, work, tau, qdd)
     if status != kernels.OK:
-        return status, alpha
+        return status
     for i in range(n):
         if abs(tau[i]) > chain[kernels.CHAIN_MAX_TORQUE]:
-            return TORQUE_LIMIT, alpha
-    return kernels.OK, alpha
+            return TORQUE_LIMIT
+        log[0, k, i] = q[i]
+        log[1, k, i] = qd[i]
+    return kernels.OK
+
+
+def entry_point(kernel, *example):
+    """``kernel``'s compiled entry for the types of ``example``: numba's type dispatch done once.
+
+    Numba types a call's arguments in Python when one is a compiled function
+    (the law's form: about 12 us a call) and a call of many arguments costs
+    about a microsecond even without; the entry point of the specialization
+    skips that. Every call through it must pass arguments of exactly the
+    example's types (array dtype, dimensions and layout), as the callers in
+    this package do.
+    """
+    kernel(*example)  # compiles, or loads from the cache, the specialization
+    signature = tuple(kernel.typeof_pyval(value) for value in example)
+    return kernel.overloads[signature].entry_point
 
 
 #: Geometries read, by the identity of their model (a few robots per process).
@@ -337,6 +358,8 @@ class CompiledStep:
         self.torque = type(law).compiled_torque
         self.data = robot.model.createData()
         self.has_alpha = law.has_alpha
+        self._kernel: Callable[..., Any] | None = None
+        self._shapes = ((robot.nv,), (robot.nv,), (robot.task_dim,))
 
     def __call__(self, q, qd, xdd) -> LawOutput:
         """Joint torque realizing ``xdd`` [m/s^2] at (q [rad], qd [rad/s]), as the plain step.
@@ -344,15 +367,13 @@ class CompiledStep:
         Raises:
             InvalidInput, SingularJacobian, RedundancyError: As the plain step does.
         """
-        n, m = self.robot.nv, self.robot.task_dim
-        arrays = [np.asarray(v) for v in (q, qd, xdd)]
-        if not (
-            all(a.dtype == np.float64 and a.ndim == 1 for a in arrays)
-            and arrays[0].shape == arrays[1].shape == (n,)
-            and arrays[2].shape == (m,)
-        ):
+        contiguous = np.ascontiguousarray
+        try:
+            q, qd, xdd = contiguous(q, float), contiguous(qd, float), contiguous(xdd, float)
+        except (TypeError, ValueError):
+            return self.plain(q, qd, xdd)  # the plain step names what is wrong
+        if (q.shape, qd.shape, xdd.shape) != self._shapes:
             return self.plain(q, qd, xdd)
-        q, qd, xdd = arrays
         robot, data = self.robot, self.data
         model, fid = robot.model, robot.frame_id
         H = pin.crba(model, data, q)
@@ -360,8 +381,11 @@ class CompiledStep:
         pin.computeJointJacobiansTimeVariation(model, data, q, qd)
         J6 = pin.getFrameJacobian(model, data, fid, LWA)
         Jd6 = pin.getFrameJacobianTimeVariation(model, data, fid, LWA)
-        tau, qdd = np.empty(n), np.empty(n)
-        status, alpha = step_kernel(self.torque, self.state, H, b, J6, Jd6, q, qd, xdd, tau, qdd)
+        tau, qdd = np.empty(robot.nv), np.empty(robot.nv)
+        args = (self.torque, self.state, H, b, J6, Jd6, q, qd, xdd, tau, qdd)
+        if self._kernel is None:
+            self._kernel = entry_point(step_kernel, *args)
+        status, alpha = self._kernel(*args)
         if status != kernels.OK:
             return self.plain(q, qd, xdd)
         return LawOutput(tau=tau, qdd=qdd, alpha=alpha if self.has_alpha else None)

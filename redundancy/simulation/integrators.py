@@ -22,29 +22,6 @@ INTEGRATORS = ("rk4", "semi_implicit_euler")
 
 
 @njit(cache=True)
-def _stage(q, v_for_q, qd, a, h, q_out, v_out):
-    """``q_out = q + h v_for_q``, ``v_out = qd + h a`` (the argument of the next ABA)."""
-    for i in range(q.shape[0]):
-        q_out[i] = q[i] + h * v_for_q[i]
-        v_out[i] = qd[i] + h * a[i]
-
-
-@njit(cache=True)
-def _rk4_final(q, qd, v2, v3, v4, a1, a2, a3, a4, dt, q_new, qd_new):
-    h = dt / 6.0
-    for i in range(q.shape[0]):
-        q_new[i] = q[i] + h * (qd[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i])
-        qd_new[i] = qd[i] + h * (a1[i] + 2.0 * a2[i] + 2.0 * a3[i] + a4[i])
-
-
-@njit(cache=True)
-def _euler_final(q, qd, a, dt, q_new, qd_new):
-    for i in range(q.shape[0]):
-        qd_new[i] = qd[i] + dt * a[i]
-        q_new[i] = q[i] + dt * qd_new[i]
-
-
-@njit(cache=True)
 def state_health(q, qd):
     """``(finite, fastest)``: whether (q, qd) is finite, and the index of the fastest joint."""
     fastest = 0
@@ -54,6 +31,33 @@ def state_health(q, qd):
         if abs(qd[i]) > abs(qd[fastest]):
             fastest = i
     return True, fastest
+
+
+@njit(cache=True)
+def _stage(q, v_for_q, qd, a, h, q_out, v_out):
+    """``q_out = q + h v_for_q``, ``v_out = qd + h a`` (the argument of the next ABA)."""
+    for i in range(q.shape[0]):
+        q_out[i] = q[i] + h * v_for_q[i]
+        v_out[i] = qd[i] + h * a[i]
+
+
+@njit(cache=True)
+def _rk4_final(q, qd, v2, v3, v4, a1, a2, a3, a4, dt, q_new, qd_new):
+    """The RK4 update, and :func:`state_health` of the new state."""
+    h = dt / 6.0
+    for i in range(q.shape[0]):
+        q_new[i] = q[i] + h * (qd[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i])
+        qd_new[i] = qd[i] + h * (a1[i] + 2.0 * a2[i] + 2.0 * a3[i] + a4[i])
+    return state_health(q_new, qd_new)
+
+
+@njit(cache=True)
+def _euler_final(q, qd, a, dt, q_new, qd_new):
+    """Semi-implicit Euler, and :func:`state_health` of the new state."""
+    for i in range(q.shape[0]):
+        qd_new[i] = qd[i] + dt * a[i]
+        q_new[i] = q[i] + dt * qd_new[i]
+    return state_health(q_new, qd_new)
 
 
 class Integrator:
@@ -72,26 +76,39 @@ class Integrator:
             raise InvalidInput(f"unknown integrator {method!r}; expected one of {INTEGRATORS}")
         self.model, self.data = model, model.createData()
         self.rk4 = method == "rk4"
-        self._buffers = [np.empty(model.nv) for _ in range(8)]
+        self._buffers = [np.empty(model.nv) for _ in range(6)]
+        self._entries: dict = {}
+
+    def _compiled(self, kernel, *args):
+        """``kernel(*args)`` through its entry point for these argument types (bound once)."""
+        entry = self._entries.get(kernel)
+        if entry is None:
+            signature = tuple(kernel.typeof_pyval(value) for value in args)
+            kernel(*args)
+            entry = self._entries[kernel] = kernel.overloads[signature].entry_point
+        return entry(*args)
 
     def __call__(self, q: np.ndarray, qd: np.ndarray, tau: np.ndarray, dt: float):
-        """The new (q [rad], qd [rad/s]) after dt [s] under tau [N m]: two fresh arrays."""
-        model, data, aba = self.model, self.data, pin.aba
-        q2, v2, q3, v3, q4, v4, q_new, qd_new = self._buffers
-        q_new, qd_new = np.empty_like(q_new), np.empty_like(qd_new)
+        """``(q, qd, health)`` after dt [s] under tau [N m]: fresh arrays [rad, rad/s] and
+        :func:`state_health` of them."""
+        model, data, aba = self.model, self.data, pin.aba  # aba returns a fresh array
+        q2, v2, q3, v3, q4, v4 = self._buffers
+        q_new, qd_new = np.empty(model.nv), np.empty(model.nv)
+        run, dt = self._compiled, float(dt)  # the entry points are bound to a float dt
         if self.rk4:
             half = 0.5 * dt
-            a1 = aba(model, data, q, qd, tau).copy()
-            _stage(q, qd, qd, a1, half, q2, v2)
-            a2 = aba(model, data, q2, v2, tau).copy()
-            _stage(q, v2, qd, a2, half, q3, v3)
-            a3 = aba(model, data, q3, v3, tau).copy()
-            _stage(q, v3, qd, a3, dt, q4, v4)
+            a1 = aba(model, data, q, qd, tau)
+            run(_stage, q, qd, qd, a1, half, q2, v2)
+            a2 = aba(model, data, q2, v2, tau)
+            run(_stage, q, v2, qd, a2, half, q3, v3)
+            a3 = aba(model, data, q3, v3, tau)
+            run(_stage, q, v3, qd, a3, dt, q4, v4)
             a4 = aba(model, data, q4, v4, tau)
-            _rk4_final(q, qd, v2, v3, v4, a1, a2, a3, a4, dt, q_new, qd_new)
+            health = run(_rk4_final, q, qd, v2, v3, v4, a1, a2, a3, a4, dt, q_new, qd_new)
         else:
-            _euler_final(q, qd, aba(model, data, q, qd, tau), dt, q_new, qd_new)
-        return q_new, qd_new
+            a1 = aba(model, data, q, qd, tau)
+            health = run(_euler_final, q, qd, a1, dt, q_new, qd_new)
+        return q_new, qd_new, health
 
 
 def step(
@@ -110,6 +127,6 @@ def step(
         The new (q, qd).
     """
     as_float = np.ascontiguousarray
-    return Integrator(model, method)(
-        as_float(q, dtype=float), as_float(qd, dtype=float), as_float(tau, dtype=float), dt
-    )
+    q, qd, tau = as_float(q, dtype=float), as_float(qd, dtype=float), as_float(tau, dtype=float)
+    q_new, qd_new, _ = Integrator(model, method)(q, qd, tau, dt)
+    return q_new, qd_new

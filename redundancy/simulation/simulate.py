@@ -25,7 +25,9 @@ those before the failure, so every metric stays finite.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -35,7 +37,14 @@ from ..laws import kernels
 from ..laws.base import Law
 from ..model.dynamics import refuse_complex
 from ..model.robot import Robot
-from .compiled_step import LWA, TORQUE_LIMIT, compiled_state, compiled_support, loop_kernel
+from .compiled_step import (
+    LWA,
+    TORQUE_LIMIT,
+    compiled_state,
+    compiled_support,
+    entry_point,
+    loop_kernel,
+)
 from .control import ResolvedAcceleration
 from .integrators import Integrator, state_health
 from .metrics import Metrics, compute_metrics
@@ -114,12 +123,13 @@ def torque_reason(tau: np.ndarray) -> str:
     return f"joint {i + 1} torque {abs(tau[i]):.3g} N m > MAX_TORQUE {MAX_TORQUE:g} N m"
 
 
-def state_reason(q: np.ndarray, qd: np.ndarray, max_speed: float) -> str:
+def state_reason(q: np.ndarray, qd: np.ndarray, max_speed: float, health=None) -> str:
     """Why a state ends a run, or "".
 
     ``non-finite state``, or ``joint 7 at 134 rad/s > 100 rad/s`` (joints numbered from 1).
+    ``health`` is :func:`~redundancy.simulation.integrators.state_health` of (q, qd) if known.
     """
-    finite, i = state_health(q, qd)
+    finite, i = state_health(q, qd) if health is None else health
     if not finite:
         return "non-finite state"
     if abs(qd[i]) > max_speed:
@@ -128,10 +138,14 @@ def state_reason(q: np.ndarray, qd: np.ndarray, max_speed: float) -> str:
 
 
 class Log:
-    """The series of a run, row k written by the control step at step k."""
+    """The series of a run, row k written by the control step at step k.
+
+    ``series`` holds q, qd, qdd, tau, shape (4, K, n); ``q``, ``qd``, ``qdd``, ``tau`` are views.
+    """
 
     def __init__(self, samples: int, n: int, p: int):
-        self.q, self.qd, self.qdd, self.tau = (np.zeros((samples, n)) for _ in range(4))
+        self.series = np.zeros((4, samples, n))
+        self.q, self.qd, self.qdd, self.tau = self.series
         self.x, self.x_d = np.zeros((samples, p)), np.zeros((samples, p))
         self.alpha = np.zeros(samples)
         self.has_alpha = False
@@ -184,6 +198,7 @@ class CompiledControl:
         self.torque = type(law).compiled_torque
         self.data = robot.model.createData()
         self.rotation_error = np.zeros(3)
+        self.kernel: Callable[..., Any] | None = None
         log.has_alpha = law.has_alpha
 
     def __call__(self, k: int, q: np.ndarray, qd: np.ndarray) -> str:
@@ -196,12 +211,11 @@ class CompiledControl:
         error = self.rotation_error
         if self.rotation_d is not None:
             error = pin.log3(self.rotation_d @ data.oMf[fid].rotation.T)
-        status, alpha = loop_kernel(
-            self.torque, self.state, H, b, J6, Jd6, q, qd, self.ref[k], error,
-            log.x[k], log.tau[k], log.qdd[k],
-        )  # fmt: skip
+        args = (self.torque, self.state, H, b, J6, Jd6, q, qd, self.ref, error)
+        if self.kernel is None:
+            self.kernel = entry_point(loop_kernel, *args, log.series, k, log.x, log.alpha)
+        status = self.kernel(*args, log.series, k, log.x, log.alpha)
         if status == kernels.OK:
-            log.q[k], log.qd[k], log.alpha[k] = q, qd, alpha
             return ""
         if status == TORQUE_LIMIT:
             return torque_reason(log.tau[k])
@@ -301,6 +315,7 @@ def simulate(
     dt = settings.dt
     refuse_complex(q0, "q0")
     q, qd = robot.check_state(q0)
+    q = np.ascontiguousarray(q)  # the compiled step's kernel is bound to contiguous vectors
     check_run(robot, law, path, q, settings)
     p = len(path.start)
     rotation_d = robot.terms(q).rotation if robot.task_dim > p else None
@@ -326,8 +341,8 @@ def simulate(
             break
         if k == steps:
             break
-        q_next, qd_next = integrate(q, qd, log.tau[k], dt)
-        reason = state_reason(q_next, qd_next, settings.max_speed)
+        q_next, qd_next, health = integrate(q, qd, log.tau[k], dt)
+        reason = state_reason(q_next, qd_next, settings.max_speed, health)
         if reason:
             diverged_at = t + dt
             k += 1
