@@ -416,6 +416,7 @@ from numba import njit
 
 from redundancy.laws import kernels
 from redundancy.laws.base import Law
+from redundancy.laws.control_kernel import control_kernel
 
 
 @njit(cache=True)
@@ -430,9 +431,14 @@ def compiled_torque(t, tau):
     return kernels.OK, 0.0
 
 
+@njit(cache=True)
+def compiled_kernel(inputs, outputs, k, command):
+    return control_kernel(compiled_torque, inputs, outputs, k, command)
+
+
 class HalfAndHalf(Law):
     name = "half_and_half"
-    compiled_torque = staticmethod(compiled_torque)
+    compiled_kernel = staticmethod(compiled_kernel)
 
     def torque(self, algebra):
         tau_a = algebra.inverse_dynamics(algebra.qdd_accel_min)

@@ -7,6 +7,7 @@ from numba import njit
 from . import kernels
 from .algebra import TaskAlgebra
 from .base import Law
+from .control_kernel import control_kernel
 
 
 @njit(cache=True, inline="always")
@@ -18,12 +19,18 @@ def compiled_torque(t, tau):
     return kernels.OK, 0.0
 
 
+@njit(cache=True)
+def compiled_kernel(inputs, outputs, k, command):
+    """The compiled control step of this law (see redundancy.laws.control_kernel)."""
+    return control_kernel(compiled_torque, inputs, outputs, k, command)
+
+
 class AccelMin(Law):
     """``qdd = J+ x0dd`` (least ||qdd|| satisfying eq. 1), ``tau = H qdd + b``."""
 
     name = "accel_min"
     summary = "least ||qdd||"
-    compiled_torque = staticmethod(compiled_torque)
+    compiled_kernel = staticmethod(compiled_kernel)
 
     def torque(self, algebra: TaskAlgebra):
         return algebra.inverse_dynamics(algebra.qdd_accel_min), None

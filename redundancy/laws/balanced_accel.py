@@ -15,6 +15,7 @@ from numba import njit
 from . import kernels
 from .algebra import TaskAlgebra
 from .balanced import BalancedLaw, blend, compiled_alpha
+from .control_kernel import control_kernel
 
 
 @njit(cache=True, inline="always")
@@ -31,12 +32,18 @@ def compiled_torque(t, tau):
     return kernels.OK, alpha
 
 
+@njit(cache=True)
+def compiled_kernel(inputs, outputs, k, command):
+    """The compiled control step of this law (see redundancy.laws.control_kernel)."""
+    return control_kernel(compiled_torque, inputs, outputs, k, command)
+
+
 class BalancedAccel(BalancedLaw):
     """``tau = alpha tau_A + (1 - alpha) tau_T`` (the paper's ref. 7, as docs/math.md reads it)."""
 
     name = "balanced_accel"
     summary = "ref. 7: alpha tau_A + (1 - alpha) tau_T"
-    compiled_torque = staticmethod(compiled_torque)
+    compiled_kernel = staticmethod(compiled_kernel)
 
     def other_torque(self, algebra: TaskAlgebra) -> np.ndarray:
         return algebra.inverse_dynamics(algebra.qdd_accel_min)

@@ -9,6 +9,7 @@ from . import kernels
 from .algebra import TaskAlgebra
 from .alpha import PAPER_K
 from .balanced import BALANCED_OWN, BalancedLaw, blend, compiled_alpha
+from .control_kernel import control_kernel
 from .velocity_min import check_null_damping, compiled_qdd, qdd_velocity_min
 
 
@@ -26,6 +27,12 @@ def compiled_torque(t, tau):
     return kernels.OK, alpha
 
 
+@njit(cache=True)
+def compiled_kernel(inputs, outputs, k, command):
+    """The compiled control step of this law (see redundancy.laws.control_kernel)."""
+    return control_kernel(compiled_torque, inputs, outputs, k, command)
+
+
 class BalancedVelocity(BalancedLaw):
     """``tau = alpha tau_V + (1 - alpha) tau_T``, eq. (9), alpha from eq. (11) by default.
 
@@ -41,7 +48,7 @@ class BalancedVelocity(BalancedLaw):
 
     name = "balanced_velocity"
     summary = "Ma 1996: alpha tau_V + (1 - alpha) tau_T (eq. 9)"
-    compiled_torque = staticmethod(compiled_torque)
+    compiled_kernel = staticmethod(compiled_kernel)
 
     def __init__(self, alpha=None, k: float = PAPER_K, null_damping: float = 0.0, **kwargs):
         super().__init__(alpha, k, **kwargs)

@@ -7,8 +7,8 @@ acceleration is realized exactly (to rounding) away from singularities.
 
 A law has two forms in its one module: the readable numpy form
 (:meth:`Law.torque` on a :class:`~redundancy.laws.algebra.TaskAlgebra`) and,
-where it has one, the compiled form (:attr:`Law.compiled_torque`, a numba
-function on :class:`~redundancy.laws.kernels.CompiledTerms`) that the
+where it has one, the compiled form (``compiled_torque``, a numba function on
+:class:`~redundancy.laws.kernels.CompiledTerms`, bound as :attr:`Law.compiled_kernel`) that the
 compiled control step runs. What compiles is declared as data:
 :meth:`Law.compiled_parameters` returns the compiled form's parameter vector,
 or None for parameter values that only the numpy form computes.
@@ -59,10 +59,13 @@ class Law:
     summary: ClassVar[str] = ""
     #: Whether the law returns an alpha (the balanced laws).
     has_alpha: ClassVar[bool] = False
-    #: The compiled form, a numba function ``torque(t, tau) -> (status, alpha)`` on
-    #: :class:`~redundancy.laws.kernels.CompiledTerms` (``t.params`` holding
-    #: :meth:`compiled_parameters`), wrapped in ``staticmethod``; None if the law has none.
-    compiled_torque: ClassVar[Any] = None
+    #: The compiled form: the law's module writes a numba ``compiled_torque(t, tau) ->
+    #: (status, alpha)`` on :class:`~redundancy.laws.kernels.CompiledTerms` (``t.params``
+    #: holding :meth:`compiled_parameters`) and binds it in one line,
+    #: ``compiled_kernel(*args) = control_kernel(compiled_torque, *args)``
+    #: (:mod:`redundancy.laws.control_kernel`); this is that kernel, wrapped in
+    #: ``staticmethod``, or None if the law has no compiled form.
+    compiled_kernel: ClassVar[Any] = None
 
     def __init__(self, singularity: str = "raise", threshold: float = 1e-3, damping: float = 0.05):
         self.policy = SingularityPolicy(singularity, threshold, damping)
@@ -89,7 +92,7 @@ class Law:
 
         The default: an empty vector for a law with a compiled form, else None.
         """
-        return np.zeros(0) if self.compiled_torque is not None else None
+        return np.zeros(0) if self.compiled_kernel is not None else None
 
     def check_robot(self, robot: Robot) -> None:
         """Refuse a robot the law cannot run on (before a simulation starts).

@@ -7,6 +7,7 @@ from numba import njit
 from . import kernels
 from .algebra import TaskAlgebra
 from .base import Law
+from .control_kernel import control_kernel
 
 
 @njit(cache=True, inline="always")
@@ -14,6 +15,12 @@ def compiled_torque(t, tau):
     """The compiled form: ``tau = Jt+ (x0dd + Jt b)``."""
     kernels.tau_torque_min(t, tau)
     return kernels.OK, 0.0
+
+
+@njit(cache=True)
+def compiled_kernel(inputs, outputs, k, command):
+    """The compiled control step of this law (see redundancy.laws.control_kernel)."""
+    return control_kernel(compiled_torque, inputs, outputs, k, command)
 
 
 class TorqueMin(Law):
@@ -24,7 +31,7 @@ class TorqueMin(Law):
 
     name = "torque_min"
     summary = "least ||tau|| (eq. 5, psi = 0)"
-    compiled_torque = staticmethod(compiled_torque)
+    compiled_kernel = staticmethod(compiled_kernel)
 
     def torque(self, algebra: TaskAlgebra):
         return algebra.tau_torque_min, None

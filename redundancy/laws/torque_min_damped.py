@@ -9,6 +9,7 @@ from ..exceptions import InvalidInput
 from . import kernels
 from .algebra import TaskAlgebra, real_number
 from .base import Law
+from .control_kernel import control_kernel
 
 #: Default null-space damping gain [1/s].
 DEFAULT_KN = 5.0
@@ -28,6 +29,12 @@ def compiled_torque(t, tau):
     return kernels.OK, 0.0
 
 
+@njit(cache=True)
+def compiled_kernel(inputs, outputs, k, command):
+    """The compiled control step of this law (see redundancy.laws.control_kernel)."""
+    return control_kernel(compiled_torque, inputs, outputs, k, command)
+
+
 class TorqueMinDamped(Law):
     """Eq. (5) with ``psi = -kN H qd``: ``tau = tau_T - kN (I - Jt+ Jt) H qd``.
 
@@ -41,7 +48,7 @@ class TorqueMinDamped(Law):
 
     name = "torque_min_damped"
     summary = "least ||tau|| + null-space damping -kN H qd"
-    compiled_torque = staticmethod(compiled_torque)
+    compiled_kernel = staticmethod(compiled_kernel)
 
     def __init__(self, kN: float = DEFAULT_KN, **kwargs):
         super().__init__(**kwargs)

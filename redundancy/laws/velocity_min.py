@@ -18,6 +18,7 @@ from ..exceptions import InvalidInput
 from . import kernels
 from .algebra import TaskAlgebra, real_number
 from .base import Law
+from .control_kernel import control_kernel
 
 
 def check_null_damping(value) -> float:
@@ -56,6 +57,12 @@ def compiled_torque(t, tau):
     return kernels.OK, 0.0
 
 
+@njit(cache=True)
+def compiled_kernel(inputs, outputs, k, command):
+    """The compiled control step of this law (see redundancy.laws.control_kernel)."""
+    return control_kernel(compiled_torque, inputs, outputs, k, command)
+
+
 class VelocityMin(Law):
     """``qdd = J+ x0dd + N Jd+ xd`` with ``xd = J qd``, ``tau = H qdd + b``, eq. (6).
 
@@ -70,7 +77,7 @@ class VelocityMin(Law):
 
     name = "velocity_min"
     summary = "least ||qd|| at the acceleration level (eq. 6)"
-    compiled_torque = staticmethod(compiled_torque)
+    compiled_kernel = staticmethod(compiled_kernel)
 
     def __init__(self, null_damping: float = 0.0, **kwargs):
         super().__init__(**kwargs)

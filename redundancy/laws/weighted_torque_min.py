@@ -9,6 +9,7 @@ from ..exceptions import InvalidInput
 from . import kernels
 from .algebra import TaskAlgebra, real_number
 from .base import Law
+from .control_kernel import control_kernel
 
 #: Largest |k| of the weight H^-k.
 MAX_EXPONENT = 4.0
@@ -34,6 +35,12 @@ def _matrix_power(H: np.ndarray, p: float) -> np.ndarray:
     return (V * w**p) @ V.T
 
 
+@njit(cache=True)
+def compiled_kernel(inputs, outputs, k, command):
+    """The compiled control step of this law (see redundancy.laws.control_kernel)."""
+    return control_kernel(compiled_torque, inputs, outputs, k, command)
+
+
 class WeightedTorqueMin(Law):
     """``tau = H^(k-1) J^T (J H^(k-2) J^T)^-1 (x0dd + Jt b)`` (docs/math.md, law 6).
 
@@ -48,7 +55,7 @@ class WeightedTorqueMin(Law):
 
     name = "weighted_torque_min"
     summary = "least tau^T H^-k tau (k = 1: inverse-inertia weighted)"
-    compiled_torque = staticmethod(compiled_torque)
+    compiled_kernel = staticmethod(compiled_kernel)
 
     def __init__(self, k: float = 1.0, **kwargs):
         super().__init__(**kwargs)

@@ -8,12 +8,10 @@ torque ``tau`` (and ``qdd = H^-1 (tau - b)``, and alpha) in two parts:
    ``computeJointJacobiansTimeVariation`` (which fills ``data.J`` and
    ``data.oMi`` too), ``getFrameJacobian`` and
    ``getFrameJacobianTimeVariation``, both LOCAL_WORLD_ALIGNED.
-2. One compiled kernel: the task rows of J and Jd, the chain's forward
-   kinematics (joint positions for eq. 11 and the task position; checked
-   against Pinocchio's when the geometry is read), the controller's command
-   (:func:`redundancy.simulation.control.command_into`), the shared terms
-   (:func:`redundancy.laws.kernels.prepare_terms`) and the law's own compiled
-   form (``law.compiled_torque``), which the kernel receives as an argument.
+2. The law's compiled kernel (``law.compiled_kernel``):
+   :func:`redundancy.laws.control_kernel.control_kernel` bound to the law's
+   compiled torque, the chain's kinematics checked here against Pinocchio's
+   when the geometry is read.
 
 What compiles is declared before a run starts, never found by catching an
 error: :func:`compiled_support` says why a (robot, law, controller) cannot
@@ -27,20 +25,28 @@ measured costs.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 import pinocchio as pin
-from numba import njit
 
 from ..exceptions import InvalidInput
 from ..laws import kernels
 from ..laws.base import Law, LawOutput
+from ..laws.control_kernel import (
+    CHAIN,
+    GEOMETRY,
+    GEOMETRY_ROW,
+    PARAMS,
+    PRISMATIC,
+    REVOLUTE,
+    forward_kinematics,
+    state_shape,
+)
 from ..model.dynamics import MIN_LINK_LENGTH
 from ..model.robot import Robot
-from .control import ResolvedAcceleration, command_into
+from .control import ResolvedAcceleration
 from .settings import MAX_TORQUE
 
 #: A state defers to the plain path when J's inverse condition number is below
@@ -51,155 +57,7 @@ DEFER_FACTOR = 2.0
 #: Pinocchio's accepted when a geometry is read.
 FK_TOLERANCE = 1e-9
 
-#: Kernel status beyond the laws' OK and DEFER: a torque above MAX_TORQUE.
-TORQUE_LIMIT = 2
-
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-
-# Columns of a geometry row (one per joint, then the end-effector frame): the
-# placement in the parent joint's frame, rotation (row-major) and translation,
-# then the joint's axis in its own frame and its kind.
-_ROW = 16
-_REVOLUTE, _PRISMATIC = 0.0, 1.0
-
-# A step's state is one 2-D array (one argument to pass): row 0 the chain's
-# constants (kernels.CHAIN_*), row 1 the law's compiled parameters, then the
-# geometry, then the workspace.
-_CHAIN, _PARAMS, _GEOMETRY = 0, 1, 2
-_MAX_PARAMS = 8
-
-
-@njit(cache=True, inline="always")
-def forward_kinematics(geom, q, points, rotation, work):
-    """Joint origins and the frame's position [m] into ``points`` (n + 1, 3), its rotation."""
-    n = q.shape[0]
-    R, o = kernels.take(work, 0, 3, 3)
-    Rn, o = kernels.take(work, o, 3, 3)
-    Rj, o = kernels.take(work, o, 3, 3)
-    p = work[o, :3]
-    for a in range(3):
-        p[a] = 0.0
-        for c in range(3):
-            R[a, c] = 1.0 if a == c else 0.0
-    for i in range(n + 1):
-        g = geom[i]
-        for a in range(3):
-            points[i, a] = p[a] + R[a, 0] * g[9] + R[a, 1] * g[10] + R[a, 2] * g[11]
-            for c in range(3):
-                Rn[a, c] = R[a, 0] * g[c] + R[a, 1] * g[3 + c] + R[a, 2] * g[6 + c]
-        if i == n:
-            for a in range(3):
-                for c in range(3):
-                    rotation[a, c] = Rn[a, c]
-            return
-        ux, uy, uz = g[12], g[13], g[14]
-        if g[15] == _REVOLUTE:
-            # Rodrigues: c I + s [u]x + (1 - c) u u^T.
-            s, c = math.sin(q[i]), math.cos(q[i])
-            v = 1.0 - c
-            Rj[0, 0], Rj[0, 1], Rj[0, 2] = (
-                c + v * ux * ux,
-                v * ux * uy - s * uz,
-                v * ux * uz + s * uy,
-            )
-            Rj[1, 0], Rj[1, 1], Rj[1, 2] = (
-                v * ux * uy + s * uz,
-                c + v * uy * uy,
-                v * uy * uz - s * ux,
-            )
-            Rj[2, 0], Rj[2, 1], Rj[2, 2] = (
-                v * ux * uz - s * uy,
-                v * uy * uz + s * ux,
-                c + v * uz * uz,
-            )
-            for a in range(3):
-                for b in range(3):
-                    R[a, b] = Rn[a, 0] * Rj[0, b] + Rn[a, 1] * Rj[1, b] + Rn[a, 2] * Rj[2, b]
-        else:
-            for a in range(3):
-                points[i, a] += q[i] * (Rn[a, 0] * ux + Rn[a, 1] * uy + Rn[a, 2] * uz)
-                for b in range(3):
-                    R[a, b] = Rn[a, b]
-        for a in range(3):
-            p[a] = points[i, a]
-
-
-def _state_shape(n: int, m: int) -> tuple[int, int]:
-    rows = _GEOMETRY + (n + 1) + 2 * m + 2 + (n + 1) + 3 + 10 + kernels.terms_rows(n, m)
-    return rows, max(kernels.CHAIN_SIZE, _ROW, _MAX_PARAMS, n + 1, m)
-
-
-@njit(cache=True, inline="always")
-def _unpack(state, J6, Jd6, q, qd):
-    """Views of the state, J and Jd (task rows) filled, xd = J qd, the kinematics computed."""
-    chain = state[_CHAIN]
-    n = int(chain[kernels.CHAIN_N])
-    m = int(chain[kernels.CHAIN_M])
-    geom, o = kernels.take(state, _GEOMETRY, n + 1, _ROW)
-    J, o = kernels.take(state, o, m, n)
-    Jd, o = kernels.take(state, o, m, n)
-    for r in range(m):
-        row = int(chain[kernels.CHAIN_ROWS + r])
-        for j in range(n):
-            J[r, j] = J6[row, j]
-            Jd[r, j] = Jd6[row, j]
-    xd, xdd, o = state[o, :m], state[o + 1, :m], o + 2
-    kernels.matvec(J, qd, xd)
-    points, o = kernels.take(state, o, n + 1, 3)
-    rotation, o = kernels.take(state, o, 3, 3)
-    fk_work, o = kernels.take(state, o, 10, 3)
-    forward_kinematics(geom, q, points, rotation, fk_work)
-    return J, Jd, xd, xdd, points, state[o:]
-
-
-@njit(cache=True, inline="always")
-def _law(torque, state, H, b, J, Jd, qd, xd, xdd, points, work, tau, qdd):
-    t, status = kernels.prepare_terms(
-        H, b, J, Jd, qd, xd, xdd, points, state[_CHAIN], state[_PARAMS], work
-    )
-    if status != kernels.OK:
-        return status, 0.0
-    status, alpha = torque(t, tau)
-    if status != kernels.OK:
-        return status, alpha
-    return kernels.finish(t, tau, qdd), alpha
-
-
-@njit(cache=True)
-def step_kernel(torque, state, H, b, J6, Jd6, q, qd, xdd, tau, qdd):
-    """One control step for a given ``xdd`` [m/s^2] into tau and qdd: (status, alpha)."""
-    for i in range(q.shape[0]):
-        if not (math.isfinite(q[i]) and math.isfinite(qd[i])):
-            return kernels.DEFER, 0.0
-    J, Jd, xd, _, points, work = _unpack(state, J6, Jd6, q, qd)
-    return _law(torque, state, H, b, J, Jd, qd, xd, xdd, points, work, tau, qdd)
-
-
-@njit(cache=True)
-def loop_kernel(torque, state, H, b, J6, Jd6, q, qd, ref, rotation_error, log, k, x, alpha):
-    """Step k of the loop: the command from ``ref`` (x_d, xd_d, xdd_d rows), then the law.
-
-    ``log`` holds q, qd, qdd, tau (4, K, n); writes row k of it, of ``x``
-    (task positions, (K, p)) and of ``alpha``. Returns a status: OK, DEFER, or
-    TORQUE_LIMIT for a torque above MAX_TORQUE.
-    """
-    chain = state[_CHAIN]
-    n = q.shape[0]
-    J, Jd, xd, xdd, points, work = _unpack(state, J6, Jd6, q, qd)
-    x_k, tau, qdd = x[k], log[3, k], log[2, k]
-    for i in range(x_k.shape[0]):
-        x_k[i] = points[n, int(chain[kernels.CHAIN_ROWS + i])]
-    kp, kv = chain[kernels.CHAIN_KP], chain[kernels.CHAIN_KV]
-    command_into(ref[k, 0], ref[k, 1], ref[k, 2], x_k, xd, rotation_error, kp, kv, xdd)
-    status, alpha[k] = _law(torque, state, H, b, J, Jd, qd, xd, xdd, points, work, tau, qdd)
-    if status != kernels.OK:
-        return status
-    for i in range(n):
-        if abs(tau[i]) > chain[kernels.CHAIN_MAX_TORQUE]:
-            return TORQUE_LIMIT
-        log[0, k, i] = q[i]
-        log[1, k, i] = qd[i]
-    return kernels.OK
 
 
 def entry_point(kernel, *example):
@@ -214,7 +72,8 @@ def entry_point(kernel, *example):
     """
     kernel(*example)  # compiles, or loads from the cache, the specialization
     signature = tuple(kernel.typeof_pyval(value) for value in example)
-    return kernel.overloads[signature].entry_point
+    compiled = kernel.overloads.get(signature)
+    return kernel if compiled is None else compiled.entry_point
 
 
 #: Geometries read, by the identity of their model (a few robots per process).
@@ -250,7 +109,7 @@ def _read_geometry(robot: Robot) -> tuple[np.ndarray | None, str]:
     serial = model.njoints == n + 1 and all(model.parents[i] == i - 1 for i in range(1, n + 1))
     if not serial or frame.parentJoint != n:
         return None, f"not a serial chain whose last joint carries the frame {robot.frame!r}"
-    geom = np.zeros((n + 1, _ROW))
+    geom = np.zeros((n + 1, GEOMETRY_ROW))
     data = model.createData()
     for i in range(1, n + 1):
         placement = model.jointPlacements[i]
@@ -260,9 +119,9 @@ def _read_geometry(robot: Robot) -> tuple[np.ndarray | None, str]:
         motion = placement.actInv(data.liMi[i])
         w, t = pin.log3(motion.rotation), motion.translation
         if np.linalg.norm(t) < 1e-12 and abs(np.linalg.norm(w) - 1.0) < 1e-12:
-            axis, kind = w, _REVOLUTE
+            axis, kind = w, REVOLUTE
         elif np.linalg.norm(w) < 1e-12 and abs(np.linalg.norm(t) - 1.0) < 1e-12:
-            axis, kind = t, _PRISMATIC
+            axis, kind = t, PRISMATIC
         else:
             return None, f"joint {model.names[i]!r} is neither revolute nor prismatic"
         geom[i - 1, :9] = placement.rotation.ravel()
@@ -297,7 +156,7 @@ def compiled_support(robot: Robot, law: Law, controller=None) -> str:
     and :meth:`~redundancy.laws.base.Law.compiled_parameters`, the chain's
     geometry, and a controller that is :class:`ResolvedAcceleration` itself.
     """
-    if law.compiled_torque is None:
+    if law.compiled_kernel is None:
         return f"law {law.name!r} has no compiled form"
     if law.compiled_parameters() is None:
         return f"law {law.label!r}: these parameter values have no compiled form"
@@ -317,8 +176,8 @@ def compiled_state(robot: Robot, law: Law, controller: ResolvedAcceleration) -> 
         raise InvalidInput(f"no compiled step for {law.label} on {robot.name!r}: {why}")
     geom, _ = chain_geometry(robot)
     n, m = robot.nv, robot.task_dim
-    state = np.zeros(_state_shape(n, m))
-    chain = state[_CHAIN]
+    state = np.zeros(state_shape(n, m))
+    chain = state[CHAIN]
     chain[kernels.CHAIN_N], chain[kernels.CHAIN_M] = n, m
     if robot.is_planar:
         chain[kernels.CHAIN_PLANAR] = 1.0
@@ -331,8 +190,8 @@ def compiled_state(robot: Robot, law: Law, controller: ResolvedAcceleration) -> 
     params = law.compiled_parameters()
     if params is None:  # compiled_support said yes: a law whose answer changed meanwhile
         raise InvalidInput(f"no compiled step for {law.label}: its parameters do not compile")
-    state[_PARAMS, : len(params)] = params
-    state[_GEOMETRY : _GEOMETRY + n + 1, :_ROW] = geom
+    state[PARAMS, : len(params)] = params
+    state[GEOMETRY : GEOMETRY + n + 1, :GEOMETRY_ROW] = geom
     return state
 
 
@@ -355,11 +214,14 @@ class CompiledStep:
         law.check_robot(robot)
         self.robot, self.law = robot, law
         self.state = compiled_state(robot, law, ResolvedAcceleration())
-        self.torque = type(law).compiled_torque
         self.data = robot.model.createData()
         self.has_alpha = law.has_alpha
         self._kernel: Callable[..., Any] | None = None
         self._shapes = ((robot.nv,), (robot.nv,), (robot.task_dim,))
+        n, m = robot.nv, robot.task_dim
+        # One step of the kernel's loop layout: ref[0, 2] holds xdd, log[:, 0] the results.
+        self._ref, self._log = np.zeros((1, 3, m)), np.zeros((4, 1, n))
+        self._x, self._alpha, self._no_rotation = np.zeros((1, 0)), np.zeros(1), np.zeros(3)
 
     def __call__(self, q, qd, xdd) -> LawOutput:
         """Joint torque realizing ``xdd`` [m/s^2] at (q [rad], qd [rad/s]), as the plain step.
@@ -381,14 +243,16 @@ class CompiledStep:
         pin.computeJointJacobiansTimeVariation(model, data, q, qd)
         J6 = pin.getFrameJacobian(model, data, fid, LWA)
         Jd6 = pin.getFrameJacobianTimeVariation(model, data, fid, LWA)
-        tau, qdd = np.empty(robot.nv), np.empty(robot.nv)
-        args = (self.torque, self.state, H, b, J6, Jd6, q, qd, xdd, tau, qdd)
+        self._ref[0, 2] = xdd
+        log = self._log
+        inputs = (self.state, H, b, J6, Jd6, q, qd, self._ref, self._no_rotation)
+        outputs = (log, self._x, self._alpha)
         if self._kernel is None:
-            self._kernel = entry_point(step_kernel, *args)
-        status, alpha = self._kernel(*args)
-        if status != kernels.OK:
+            self._kernel = entry_point(self.law.compiled_kernel, inputs, outputs, 0, 0)
+        if self._kernel(inputs, outputs, 0, 0) != kernels.OK:
             return self.plain(q, qd, xdd)
-        return LawOutput(tau=tau, qdd=qdd, alpha=alpha if self.has_alpha else None)
+        alpha = float(self._alpha[0]) if self.has_alpha else None
+        return LawOutput(tau=log[3, 0].copy(), qdd=log[2, 0].copy(), alpha=alpha)
 
     def plain(self, q, qd, xdd) -> LawOutput:
         """The plain step, ``law(robot.terms(q, qd), xdd)``: where the compiled one defers."""

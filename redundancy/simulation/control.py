@@ -5,8 +5,8 @@ For the ``pose`` task the orientation is held at its start value ``R_d``:
 the rotational rows command ``Kp log3(R_d R^T) - Kv w`` (the error in the
 world frame, as the Jacobian's rows are LOCAL_WORLD_ALIGNED).
 
-The arithmetic is :func:`command_into`, compiled, used by the plain
-controller and by the compiled control step alike.
+The arithmetic is :func:`redundancy.laws.control_kernel.command_into`,
+compiled, used by the plain controller and by the compiled control step alike.
 """
 
 from __future__ import annotations
@@ -15,26 +15,16 @@ from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
-from numba import njit
 
 from ..exceptions import InvalidInput
 from ..laws.algebra import real_number
+from ..laws.control_kernel import command_into
 from ..model.dynamics import DynamicsTerms
 
 #: The paper's gains: position [1/s^2] and velocity [1/s].
 DEFAULT_KP, DEFAULT_KV = 200.0, 30.0
 
 _NO_ROTATION = np.zeros(3)
-
-
-@njit(cache=True)
-def command_into(x_d, xd_d, xdd_d, x, xd, rotation_error, kp, kv, out):
-    """``out = xdd_d + kv (xd_d - xd) + kp (x_d - x)``; rotational rows ``kp e - kv w``."""
-    p = x_d.shape[0]
-    for i in range(p):
-        out[i] = xdd_d[i] + kv * (xd_d[i] - xd[i]) + kp * (x_d[i] - x[i])
-    for i in range(p, out.shape[0]):
-        out[i] = kp * rotation_error[i - p] - kv * xd[i]
 
 
 @dataclass(frozen=True)

@@ -35,16 +35,10 @@ import pinocchio as pin
 from ..exceptions import InvalidInput, RedundancyError, SimulationDiverged, SingularJacobian
 from ..laws import kernels
 from ..laws.base import Law
+from ..laws.control_kernel import TORQUE_LIMIT
 from ..model.dynamics import refuse_complex
 from ..model.robot import Robot
-from .compiled_step import (
-    LWA,
-    TORQUE_LIMIT,
-    compiled_state,
-    compiled_support,
-    entry_point,
-    loop_kernel,
-)
+from .compiled_step import LWA, compiled_state, compiled_support, entry_point
 from .control import ResolvedAcceleration
 from .integrators import Integrator, state_health
 from .metrics import Metrics, compute_metrics
@@ -195,9 +189,10 @@ class CompiledControl:
             plain,
         )
         self.state = compiled_state(robot, law, controller)
-        self.torque = type(law).compiled_torque
+        self.compiled_kernel = law.compiled_kernel
         self.data = robot.model.createData()
         self.rotation_error = np.zeros(3)
+        self.outputs = (log.series, log.x, log.alpha)
         self.kernel: Callable[..., Any] | None = None
         log.has_alpha = law.has_alpha
 
@@ -211,10 +206,10 @@ class CompiledControl:
         error = self.rotation_error
         if self.rotation_d is not None:
             error = pin.log3(self.rotation_d @ data.oMf[fid].rotation.T)
-        args = (self.torque, self.state, H, b, J6, Jd6, q, qd, self.ref, error)
+        inputs = (self.state, H, b, J6, Jd6, q, qd, self.ref, error)
         if self.kernel is None:
-            self.kernel = entry_point(loop_kernel, *args, log.series, k, log.x, log.alpha)
-        status = self.kernel(*args, log.series, k, log.x, log.alpha)
+            self.kernel = entry_point(self.compiled_kernel, inputs, self.outputs, k, 1)
+        status = self.kernel(inputs, self.outputs, k, 1)
         if status == kernels.OK:
             return ""
         if status == TORQUE_LIMIT:
