@@ -509,9 +509,9 @@ def tradeoff_data(
     ks: Sequence[float] = DEFAULT_KS,
     *,
     law: str = "balanced_velocity",
-    dt: float = 0.005,
+    dt: float | None = None,
     controller: ResolvedAcceleration | None = None,
-    integrator: str = "rk4",
+    integrator: str | None = None,
 ) -> list[TradeoffPoint]:
     """Simulate a balanced law on one path over constant alphas and over gains k of eq. (11).
 
@@ -526,7 +526,8 @@ def tradeoff_data(
         alphas: Constant alphas in [0, 1].
         ks: Gains k [1/m^2] of eq. (11), each >= 0.
         law: A balanced law's registry name (one that takes ``alpha`` and ``k``).
-        dt, controller, integrator: Simulation settings (:func:`~redundancy.simulate`).
+        dt, controller, integrator: Simulation settings (:func:`~redundancy.simulate`; None:
+            the defaults of :class:`~redundancy.SimulationSettings`).
 
     Returns:
         The points, the constant alphas first (in the order given), then the ks.
