@@ -19,6 +19,11 @@ argument is typed in Python at every call (about 12 us) and is never found
 in the cache by another process (numba keys it by the function object).
 :mod:`redundancy.simulation.compiled_step` builds the state the kernel
 reads and calls it.
+
+Numba's disk cache follows each function's own source file only: after
+editing this module or :mod:`redundancy.laws.kernels`, the laws' cached
+kernels (``redundancy/laws/__pycache__/*.nbi``, ``*.nbc``) still hold the old
+code until they are deleted (or ``NUMBA_CACHE_DIR`` points to a fresh folder).
 """
 
 from __future__ import annotations
