@@ -63,12 +63,13 @@ LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 def entry_point(kernel, *example):
     """``kernel``'s compiled entry for the types of ``example``: numba's type dispatch done once.
 
-    Numba types a call's arguments in Python when one is a compiled function
-    (the law's form: about 12 us a call) and a call of many arguments costs
-    about a microsecond even without; the entry point of the specialization
-    skips that. Every call through it must pass arguments of exactly the
-    example's types (array dtype, dimensions and layout), as the callers in
-    this package do.
+    Numba's dispatcher types every argument of every call (about a
+    microsecond for a dozen arrays and tuples); the entry point of the
+    specialization skips that. Every call through it must pass arguments of
+    exactly the example's types (array dtype, dimensions and layout, as the
+    callers in this package do: their own contiguous float64 arrays and
+    Pinocchio's outputs). If numba keyed the specialization otherwise, the
+    dispatcher itself is returned.
     """
     kernel(*example)  # compiles, or loads from the cache, the specialization
     signature = tuple(kernel.typeof_pyval(value) for value in example)
