@@ -9,15 +9,30 @@ LOCAL_WORLD_ALIGNED so that ``Jd qd`` is the classical drift acceleration.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
 import pinocchio as pin
 
 from ..exceptions import InvalidInput
 
-if TYPE_CHECKING:  # typing only: robot.py imports this module
-    from .robot import Robot
+
+class RobotLike(Protocol):
+    """What the terms read of a :class:`redundancy.model.robot.Robot` (robot.py imports us)."""
+
+    model: pin.Model
+    data: pin.Data
+    frame_id: int
+    task_rows: np.ndarray
+    planar_axis: np.ndarray | None
+
+    @property
+    def is_planar(self) -> bool: ...
+
+    def check_state(self, q, qd=None) -> tuple[np.ndarray, np.ndarray]: ...
+
+    def link_vectors(self, q) -> np.ndarray: ...
+
 
 #: Links shorter than this [m] count as zero length (no virtual determinant).
 MIN_LINK_LENGTH = 1e-6
@@ -81,7 +96,7 @@ def refuse_complex(value, name: str) -> None:
         raise InvalidInput(f"{name} must be real; got the complex vector {value!r}")
 
 
-def compute_terms(robot: Robot, q, qd=None) -> DynamicsTerms:
+def compute_terms(robot: RobotLike, q, qd=None) -> DynamicsTerms:
     """Evaluate H (CRBA), c and g (RNEA), J and Jd of the end-effector frame, x and xd.
 
     Args:
@@ -128,7 +143,7 @@ def compute_terms(robot: Robot, q, qd=None) -> DynamicsTerms:
     )
 
 
-def virtual_determinants(robot: Robot, q) -> dict[tuple[int, int], float]:
+def virtual_determinants(robot: RobotLike, q) -> dict[tuple[int, int], float]:
     """Determinants of the virtual 2-DOF manipulators (Ma 1996, before eq. 11).
 
     For a planar chain, ``d_ij = a . (r_i x r_j)`` for every pair ``i < j`` of
