@@ -499,6 +499,13 @@ def test_make_law_rejects_a_wrong_parameter(name, params, message):
         ("weighted_torque_min", {"k": 1.0}, "weighted_torque_min"),
         ("torque_min_damped", {"kN": 2.0}, "torque_min_damped (kN=2)"),
         ("torque_min", {}, "torque_min"),
+        ("velocity_min", {"null_damping": 5}, "velocity_min (KN=5)"),
+        ("velocity_min", {"null_damping": 0.0}, "velocity_min"),
+        (
+            "balanced_velocity",
+            {"alpha": 0.5, "null_damping": 2.5},
+            "balanced_velocity (alpha=0.5, KN=2.5)",
+        ),
     ],
 )
 def test_label_names_every_non_default_parameter(name, params, label):
