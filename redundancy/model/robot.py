@@ -17,6 +17,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..exceptions import FrameNotFound, InvalidInput, RobotLoadError, UnknownRobot
+from .dynamics import MIN_LINK_LENGTH as MIN_LINK_LENGTH  # re-exported: its old home
 from .dynamics import DynamicsTerms, compute_terms
 from .urdf_checks import CONTINUOUS_LIMIT, CheckedUrdf, check_urdf
 
