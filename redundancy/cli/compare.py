@@ -58,8 +58,8 @@ from ..laws.algebra import SingularityPolicy, inverse_condition
 from ..model.limits import format_limit_violations
 from ..model.robot import Robot
 from ..output.finite import to_json
-from ..simulation.control import ResolvedAcceleration
 from ..simulation.integrators import INTEGRATORS
+from ..simulation.settings import SimulationSettings
 from ..simulation.trajectories import TIMINGS, line_from, position_rows
 from ..studies.budget import add_budget_options, check_run_samples
 from ..studies.start_posture import StartChoice, choose_start
@@ -262,10 +262,34 @@ def add_study_options(parser: argparse.ArgumentParser) -> None:
         default="raise",
         help="at a singular J: stop the run (default) or use damped least squares",
     )
+    laws.add_argument(
+        "--null-damping",
+        type=float,
+        default=0.0,
+        metavar="KN",
+        help="null-space velocity damping of velocity_min and balanced_velocity [1/s] "
+        "(default 0: the paper's laws)",
+    )
     sim = parser.add_argument_group("simulation")
-    sim.add_argument("--dt", type=float, default=0.005, help="integration step [s] (default 0.005)")
-    sim.add_argument("--kp", type=float, default=200.0, help="position gain [1/s^2] (default 200)")
-    sim.add_argument("--kv", type=float, default=30.0, help="velocity gain [1/s] (default 30)")
+    defaults = SimulationSettings()
+    sim.add_argument(
+        "--dt",
+        type=float,
+        default=defaults.dt,
+        help=f"integration step [s] (default {defaults.dt})",
+    )
+    sim.add_argument(
+        "--kp",
+        type=float,
+        default=defaults.kp,
+        help=f"position gain [1/s^2] (default {defaults.kp:g})",
+    )
+    sim.add_argument(
+        "--kv",
+        type=float,
+        default=defaults.kv,
+        help=f"velocity gain [1/s] (default {defaults.kv:g})",
+    )
     sim.add_argument(
         "--hold",
         type=float,
@@ -348,10 +372,9 @@ def study_from_args(
         robot,
         paths,
         laws,
-        dt=args.dt,
-        controller=ResolvedAcceleration(kp=args.kp, kv=args.kv),
-        integrator=args.integrator,
-        hold=args.hold,
+        SimulationSettings(
+            dt=args.dt, kp=args.kp, kv=args.kv, integrator=args.integrator, hold=args.hold
+        ),
         progress=not args.no_progress,
     )
 
@@ -456,7 +479,7 @@ def laws_from_args(args: argparse.Namespace) -> dict[str, Law]:
             f"unknown law{'s' if len(unknown) > 1 else ''} {', '.join(map(repr, unknown))}; "
             f"available: {', '.join(LAWS)}"
         )
-    given = {"k": args.k, "alpha": args.alpha}
+    given = {"k": args.k, "alpha": args.alpha, "null_damping": args.null_damping or None}
     given = {key: value for key, value in given.items() if value is not None}
     singularity = getattr(args, "singularity", "raise")
     return {

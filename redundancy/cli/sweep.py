@@ -30,6 +30,7 @@ from ..laws import LAWS
 from ..model.robot import Robot, warn
 from ..output.finite import to_json
 from ..simulation.metrics import WHIP_THRESHOLD
+from ..simulation.settings import SimulationSettings
 from ..simulation.trajectories import TIMINGS, StraightLine, position_rows
 from ..studies.budget import MAX_JOBS, add_budget_options, check_job_count, check_run_samples
 from ..studies.executors import make_executor
@@ -134,8 +135,23 @@ def add_parser(subparsers, name: str = "sweep") -> argparse.ArgumentParser:
     for option, text in SWEPT_PARAMETERS.items():
         swept.add_argument(f"--{option}", metavar="LIST", help=f"comma-separated {text}")
 
+    study.add_argument(
+        "--null-damping",
+        type=float,
+        default=0.0,
+        metavar="KN",
+        help="null-space velocity damping of velocity_min and balanced_velocity [1/s] "
+        "(default 0: the paper's laws)",
+    )
+
     sim = parser.add_argument_group("simulation")
-    sim.add_argument("--dt", type=float, default=0.005, help="integration step [s] (default 0.005)")
+    defaults = SimulationSettings()
+    sim.add_argument(
+        "--dt",
+        type=float,
+        default=defaults.dt,
+        help=f"integration step [s] (default {defaults.dt})",
+    )
     sim.add_argument(
         "--singularity",
         choices=("raise", "damped"),
@@ -152,8 +168,18 @@ def add_parser(subparsers, name: str = "sweep") -> argparse.ArgumentParser:
     sim.add_argument(
         "--hold", type=float, default=0.0, help="time simulated at the goal after the motion [s]"
     )
-    sim.add_argument("--kp", type=float, default=200.0, help="position gain [1/s^2] (default 200)")
-    sim.add_argument("--kv", type=float, default=30.0, help="velocity gain [1/s] (default 30)")
+    sim.add_argument(
+        "--kp",
+        type=float,
+        default=defaults.kp,
+        help=f"position gain [1/s^2] (default {defaults.kp:g})",
+    )
+    sim.add_argument(
+        "--kv",
+        type=float,
+        default=defaults.kv,
+        help=f"velocity gain [1/s] (default {defaults.kv:g})",
+    )
     sim.add_argument(
         "--whip-threshold",
         type=float,
@@ -230,6 +256,7 @@ def run(args: argparse.Namespace) -> int:
         whip_threshold=args.whip_threshold,
         ends_moving=args.ends_moving,
         singularity=args.singularity,
+        null_damping=args.null_damping,
     )
     grid.check(robot)
     check_longest_run(grid, settings, robot, args.max_samples)

@@ -2,8 +2,27 @@
 
 from __future__ import annotations
 
+from numba import njit
+
+from . import kernels
 from .algebra import TaskAlgebra
 from .base import Law
+from .control_kernel import control_kernel
+
+
+@njit(cache=True, inline="always")
+def compiled_torque(t, tau):
+    """The compiled form: ``qdd = J+ x0dd``, ``tau = H qdd + b``."""
+    qdd = t.scratch[4, : t.H.shape[0]]
+    kernels.qdd_accel_min(t, qdd)
+    kernels.inverse_dynamics(t, qdd, tau)
+    return kernels.OK, 0.0
+
+
+@njit(cache=True)
+def compiled_kernel(inputs, outputs, k, command):
+    """The compiled control step of this law (see redundancy.laws.control_kernel)."""
+    return control_kernel(compiled_torque, inputs, outputs, k, command)
 
 
 class AccelMin(Law):
@@ -11,6 +30,7 @@ class AccelMin(Law):
 
     name = "accel_min"
     summary = "least ||qdd||"
+    compiled_kernel = staticmethod(compiled_kernel)
 
     def torque(self, algebra: TaskAlgebra):
         return algebra.inverse_dynamics(algebra.qdd_accel_min), None

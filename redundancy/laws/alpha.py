@@ -8,7 +8,7 @@ acceleration) minimization.
   the virtual 2-DOF manipulators of a planar chain (all pairs of link
   vectors). The paper prints ``min(d12, d23, d13)``; signed values would give
   ``alpha > 1`` for some elbow postures, against its own ``0 <= alpha <= 1``,
-  so absolute values are used (MATH.md). ``k = 0.002`` as in the paper.
+  so absolute values are used (docs/math.md). ``k = 0.002`` as in the paper.
 - :class:`SpatialDeterminantAlpha`: the toolkit's own generalization to
   non-planar arms, NOT in the paper: the same formula over
   ``d_ij = |r_i x r_j|``, the norms of the cross products of the link vectors
@@ -25,13 +25,15 @@ import numpy as np
 
 from ..exceptions import InvalidInput
 from ..model.dynamics import DynamicsTerms
+from .algebra import real_number
+from .kernels import determinant_alpha
 
 #: The paper's gain k of eq. (11) [1/m^2].
 PAPER_K = 0.002
 
 
-def _check_k(k: float) -> float:
-    k = float(k)
+def _check_k(k) -> float:
+    k = real_number(k, "the alpha gain k [1/m^2]")
     if not (np.isfinite(k) and k >= 0):
         raise InvalidInput(f"the alpha gain k must be finite and >= 0 [1/m^2]; got {k}")
     return k
@@ -42,7 +44,7 @@ def _determinant_rule(d: dict, k: float) -> float:
         raise InvalidInput(
             "no virtual 2-DOF determinants: the chain has fewer than two links of non-zero length"
         )
-    return float(np.clip(1.0 - k * min(abs(v) for v in d.values()), 0.0, 1.0))
+    return float(determinant_alpha(min(abs(v) for v in d.values()), k))
 
 
 @dataclass(frozen=True)
@@ -57,7 +59,7 @@ class DeterminantAlpha:
     name = "determinant"
 
     def __post_init__(self) -> None:
-        _check_k(self.k)
+        object.__setattr__(self, "k", _check_k(self.k))
 
     def __call__(self, terms: DynamicsTerms) -> float:
         if not terms.planar:
@@ -81,7 +83,7 @@ class SpatialDeterminantAlpha:
     name = "spatial_determinant"
 
     def __post_init__(self) -> None:
-        _check_k(self.k)
+        object.__setattr__(self, "k", _check_k(self.k))
 
     def __call__(self, terms: DynamicsTerms) -> float:
         if terms.planar:
@@ -100,6 +102,7 @@ class ConstantAlpha:
     name = "constant"
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "value", real_number(self.value, "a constant alpha"))
         if not (np.isfinite(self.value) and 0.0 <= self.value <= 1.0):
             raise InvalidInput(f"a constant alpha must lie in [0, 1]; got {self.value}")
 
@@ -124,4 +127,4 @@ def make_alpha_policy(alpha=None, k: float = PAPER_K, planar: bool = True):
         return default_alpha_policy(planar, k)
     if callable(alpha):
         return alpha
-    return ConstantAlpha(float(alpha))
+    return ConstantAlpha(alpha)

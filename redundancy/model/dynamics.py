@@ -9,11 +9,33 @@ LOCAL_WORLD_ALIGNED so that ``Jd qd`` is the classical drift acceleration.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 import pinocchio as pin
 
-from .robot import MIN_LINK_LENGTH, Robot
+from ..exceptions import InvalidInput
+
+
+class RobotLike(Protocol):
+    """What the terms read of a :class:`redundancy.model.robot.Robot` (robot.py imports us)."""
+
+    model: pin.Model
+    data: pin.Data
+    frame_id: int
+    task_rows: np.ndarray
+    planar_axis: np.ndarray | None
+
+    @property
+    def is_planar(self) -> bool: ...
+
+    def check_state(self, q, qd=None) -> tuple[np.ndarray, np.ndarray]: ...
+
+    def link_vectors(self, q) -> np.ndarray: ...
+
+
+#: Links shorter than this [m] count as zero length (no virtual determinant).
+MIN_LINK_LENGTH = 1e-6
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -60,7 +82,21 @@ class DynamicsTerms:
         return self.Jd @ self.qd
 
 
-def compute_terms(robot: Robot, q, qd=None) -> DynamicsTerms:
+def refuse_complex(value, name: str) -> None:
+    """Refuse a complex vector (numpy would silently keep its real part).
+
+    Raises:
+        InvalidInput: Naming the vector.
+    """
+    try:
+        kind = np.asarray(value).dtype.kind
+    except (TypeError, ValueError):  # ragged or odd input: the shape check names it
+        return
+    if kind == "c":
+        raise InvalidInput(f"{name} must be real; got the complex vector {value!r}")
+
+
+def compute_terms(robot: RobotLike, q, qd=None) -> DynamicsTerms:
     """Evaluate H (CRBA), c and g (RNEA), J and Jd of the end-effector frame, x and xd.
 
     Args:
@@ -72,8 +108,10 @@ def compute_terms(robot: Robot, q, qd=None) -> DynamicsTerms:
         The terms at (q, qd).
 
     Raises:
-        InvalidInput: On a wrong length or a non-finite entry.
+        InvalidInput: On a wrong length, a complex or a non-finite entry.
     """
+    refuse_complex(q, "q")
+    refuse_complex(qd, "qd")
     q, qd = robot.check_state(q, qd)
     model, data, fid = robot.model, robot.data, robot.frame_id
     H = pin.crba(model, data, q)
@@ -105,7 +143,7 @@ def compute_terms(robot: Robot, q, qd=None) -> DynamicsTerms:
     )
 
 
-def virtual_determinants(robot: Robot, q) -> dict[tuple[int, int], float]:
+def virtual_determinants(robot: RobotLike, q) -> dict[tuple[int, int], float]:
     """Determinants of the virtual 2-DOF manipulators (Ma 1996, before eq. 11).
 
     For a planar chain, ``d_ij = a . (r_i x r_j)`` for every pair ``i < j`` of

@@ -17,6 +17,8 @@ import numpy as np
 import pinocchio as pin
 
 from ..exceptions import FrameNotFound, InvalidInput, RobotLoadError, UnknownRobot
+from .dynamics import MIN_LINK_LENGTH as MIN_LINK_LENGTH  # re-exported: its old home
+from .dynamics import DynamicsTerms, compute_terms
 from .frames import frame_index, infer_frame
 from .mesh_paths import RefusedMesh, allowed_mesh_roots, confine_meshes, mesh_notes
 from .urdf_checks import CONTINUOUS_LIMIT, CheckedUrdf, check_urdf
@@ -58,9 +60,6 @@ PLANAR_TOLERANCE = 1e-9
 #: Relative slack of the triangle inequality on principal moments of inertia (rounding in
 #: URDF files written to a few digits).
 TRIANGLE_TOLERANCE = 1e-3
-
-#: Minimal length [m] of a link vector taken into the virtual 2-DOF determinants.
-MIN_LINK_LENGTH = 1e-6
 
 
 @dataclass
@@ -138,10 +137,8 @@ class Robot:
         qd = np.zeros(self.nv) if qd is None else _as_vector(qd, "qd", self.joint_names)
         return q, qd
 
-    def terms(self, q, qd=None):
+    def terms(self, q, qd=None) -> DynamicsTerms:
         """The dynamics terms at (q, qd): see :func:`redundancy.model.dynamics.compute_terms`."""
-        from .dynamics import compute_terms
-
         return compute_terms(self, q, qd)
 
     def joint_positions(self, q) -> np.ndarray:

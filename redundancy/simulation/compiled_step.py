@@ -1,0 +1,263 @@
+"""The compiled control step: Pinocchio's calls, then one numba kernel with the law's compiled form.
+
+The plain control step is :func:`redundancy.model.dynamics.compute_terms`, the
+controller, and a law's numpy form. The compiled step computes the same
+torque ``tau`` (and ``qdd = H^-1 (tau - b)``, and alpha) in two parts:
+
+1. Five Pinocchio calls from Python: ``crba``, ``nonLinearEffects``,
+   ``computeJointJacobiansTimeVariation`` (which fills ``data.J`` and
+   ``data.oMi`` too), ``getFrameJacobian`` and
+   ``getFrameJacobianTimeVariation``, both LOCAL_WORLD_ALIGNED.
+2. The law's compiled kernel (``law.compiled_kernel``):
+   :func:`redundancy.laws.control_kernel.control_kernel` bound to the law's
+   compiled torque, the chain's kinematics checked here against Pinocchio's
+   when the geometry is read.
+
+What compiles is declared before a run starts, never found by catching an
+error: :func:`compiled_support` says why a (robot, law, controller) cannot
+run compiled ("" when it can). A state whose compiled answer could differ
+from the plain one by more than rounding (J near singular, see
+:func:`~redundancy.laws.kernels.prepare_terms`; a non-finite value) returns
+the status DEFER, and the caller runs the plain step for that state alone.
+docs/math.md ("The compiled path") has the details; docs/benchmarks.md the
+measured costs.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from ..exceptions import InvalidInput
+from ..laws import kernels
+from ..laws.base import Law, LawOutput
+from ..laws.control_kernel import (
+    CHAIN,
+    GEOMETRY,
+    GEOMETRY_ROW,
+    PARAMS,
+    PRISMATIC,
+    REVOLUTE,
+    forward_kinematics,
+    state_shape,
+)
+from ..model.dynamics import MIN_LINK_LENGTH
+from ..model.robot import Robot
+from .control import ResolvedAcceleration
+from .settings import MAX_TORQUE
+
+#: A state defers to the plain path when J's inverse condition number is below
+#: this many times the singularity threshold (the plain path's SVD then decides).
+DEFER_FACTOR = 2.0
+
+#: Largest difference [m, rad] between the kernel's forward kinematics and
+#: Pinocchio's accepted when a geometry is read.
+FK_TOLERANCE = 1e-9
+
+LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+def entry_point(kernel, *example):
+    """``kernel``'s compiled entry for the types of ``example``: numba's type dispatch done once.
+
+    Numba's dispatcher types every argument of every call (about a
+    microsecond for a dozen arrays and tuples); the entry point of the
+    specialization skips that. Every call through it must pass arguments of
+    exactly the example's types (array dtype, dimensions and layout, as the
+    callers in this package do: their own contiguous float64 arrays and
+    Pinocchio's outputs). If numba keyed the specialization otherwise, the
+    dispatcher itself is returned.
+    """
+    kernel(*example)  # compiles, or loads from the cache, the specialization
+    signature = tuple(kernel.typeof_pyval(value) for value in example)
+    compiled = kernel.overloads.get(signature)
+    return kernel if compiled is None else compiled.entry_point
+
+
+#: Geometries read, by the identity of their model (a few robots per process).
+_GEOMETRIES: dict[int, tuple[pin.Model, int, np.ndarray | None, str]] = {}
+
+
+def chain_geometry(robot: Robot) -> tuple[np.ndarray | None, str]:
+    """The chain's geometry for the kernel's kinematics, or None and why the chain does not fit.
+
+    Cached per model and frame. Row i < n: joint i+1's placement in its
+    parent's frame (rotation row-major, translation [m]), its axis in its own
+    frame and its kind (0 revolute, 1 prismatic); row n: the frame's placement
+    in the last joint's frame. Only serial chains of one-degree revolute or
+    prismatic joints ending at the frame fit, and only if the kernel's
+    kinematics matches Pinocchio's.
+    """
+    cached = _GEOMETRIES.get(id(robot.model))
+    if cached is not None and cached[0] is robot.model and cached[1] == robot.frame_id:
+        return cached[2], cached[3]
+    geom, why = _read_geometry(robot)
+    if geom is not None:
+        why = _check_geometry(robot, geom)
+        geom = None if why else geom
+    if len(_GEOMETRIES) >= 16:
+        _GEOMETRIES.clear()
+    _GEOMETRIES[id(robot.model)] = (robot.model, robot.frame_id, geom, why)
+    return geom, why
+
+
+def _read_geometry(robot: Robot) -> tuple[np.ndarray | None, str]:
+    model, n = robot.model, robot.nv
+    frame = model.frames[robot.frame_id]
+    serial = model.njoints == n + 1 and all(model.parents[i] == i - 1 for i in range(1, n + 1))
+    if not serial or frame.parentJoint != n:
+        return None, f"not a serial chain whose last joint carries the frame {robot.frame!r}"
+    geom = np.zeros((n + 1, GEOMETRY_ROW))
+    data = model.createData()
+    for i in range(1, n + 1):
+        placement = model.jointPlacements[i]
+        q = pin.neutral(model)
+        q[model.joints[i].idx_q] = 1.0
+        pin.forwardKinematics(model, data, q)
+        motion = placement.actInv(data.liMi[i])
+        w, t = pin.log3(motion.rotation), motion.translation
+        if np.linalg.norm(t) < 1e-12 and abs(np.linalg.norm(w) - 1.0) < 1e-12:
+            axis, kind = w, REVOLUTE
+        elif np.linalg.norm(w) < 1e-12 and abs(np.linalg.norm(t) - 1.0) < 1e-12:
+            axis, kind = t, PRISMATIC
+        else:
+            return None, f"joint {model.names[i]!r} is neither revolute nor prismatic"
+        geom[i - 1, :9] = placement.rotation.ravel()
+        geom[i - 1, 9:12] = placement.translation
+        geom[i - 1, 12:15] = axis
+        geom[i - 1, 15] = kind
+    geom[n, :9] = frame.placement.rotation.ravel()
+    geom[n, 9:12] = frame.placement.translation
+    return geom, ""
+
+
+def _check_geometry(robot: Robot, geom: np.ndarray) -> str:
+    n = robot.nv
+    rng = np.random.default_rng(0)
+    points, rotation, work = np.empty((n + 1, 3)), np.empty((3, 3)), np.empty((10, 3))
+    for q in (robot.q_home, rng.uniform(-np.pi, np.pi, n)):
+        forward_kinematics(geom, q, points, rotation, work)
+        expected = robot.joint_positions(q)
+        error = max(
+            np.abs(points - expected).max(),
+            np.abs(rotation - robot.data.oMf[robot.frame_id].rotation).max(),
+        )
+        if not error <= FK_TOLERANCE:
+            return f"the compiled kinematics differs from Pinocchio's by {error:.3g} m"
+    return ""
+
+
+def compiled_support(robot: Robot, law: Law, controller=None) -> str:
+    """Why ``law`` on ``robot`` under ``controller`` has no compiled step; "" if it has one.
+
+    Decided from what the law and the robot declare: the law's compiled form
+    and :meth:`~redundancy.laws.base.Law.compiled_parameters`, the chain's
+    geometry, and a controller that is :class:`ResolvedAcceleration` itself.
+    """
+    if law.compiled_kernel is None:
+        return f"law {law.name!r} has no compiled form"
+    if law.compiled_parameters() is None:
+        return f"law {law.label!r}: these parameter values have no compiled form"
+    if controller is not None and type(controller) is not ResolvedAcceleration:
+        return f"controller {type(controller).__name__} is not ResolvedAcceleration"
+    return chain_geometry(robot)[1]
+
+
+def compiled_state(robot: Robot, law: Law, controller: ResolvedAcceleration) -> np.ndarray:
+    """The kernel's state for ``law`` on ``robot``: chain row, law parameters, geometry, work.
+
+    Raises:
+        InvalidInput: If the three have no compiled step (:func:`compiled_support`).
+    """
+    why = compiled_support(robot, law, controller)
+    if why:
+        raise InvalidInput(f"no compiled step for {law.label} on {robot.name!r}: {why}")
+    geom, _ = chain_geometry(robot)
+    n, m = robot.nv, robot.task_dim
+    state = np.zeros(state_shape(n, m))
+    chain = state[CHAIN]
+    chain[kernels.CHAIN_N], chain[kernels.CHAIN_M] = n, m
+    if robot.is_planar:
+        chain[kernels.CHAIN_PLANAR] = 1.0
+        chain[kernels.CHAIN_AXIS : kernels.CHAIN_AXIS + 3] = robot.planar_axis
+    chain[kernels.CHAIN_MIN_LINK] = MIN_LINK_LENGTH
+    chain[kernels.CHAIN_DEFER_RATIO] = DEFER_FACTOR * law.policy.threshold
+    chain[kernels.CHAIN_MAX_TORQUE] = MAX_TORQUE
+    chain[kernels.CHAIN_KP], chain[kernels.CHAIN_KV] = controller.kp, controller.kv
+    chain[kernels.CHAIN_ROWS : kernels.CHAIN_ROWS + m] = robot.task_rows
+    params = law.compiled_parameters()
+    if params is None:  # compiled_support said yes: a law whose answer changed meanwhile
+        raise InvalidInput(f"no compiled step for {law.label}: its parameters do not compile")
+    state[PARAMS, : len(params)] = params
+    state[GEOMETRY : GEOMETRY + n + 1, :GEOMETRY_ROW] = geom
+    return state
+
+
+class CompiledStep:
+    """The compiled control step of a law: ``step(q, qd, xdd)`` is ``law(robot.terms(q, qd), xdd)``.
+
+    Equal to the plain step to rounding; a state the kernel defers runs the
+    plain step. A step owns a Pinocchio data and a workspace: one per thread.
+
+    Args:
+        robot: The robot.
+        law: A law instance (:func:`redundancy.laws.make_law`) with a compiled form.
+
+    Raises:
+        InvalidInput: If the law or the chain has no compiled step
+            (:func:`compiled_support` says why), or the law refuses the robot.
+    """
+
+    def __init__(self, robot: Robot, law: Law):
+        law.check_robot(robot)
+        self.robot, self.law = robot, law
+        self.state = compiled_state(robot, law, ResolvedAcceleration())
+        self.data = robot.model.createData()
+        self.has_alpha = law.has_alpha
+        self._kernel: Callable[..., Any] | None = None
+        self._shapes = ((robot.nv,), (robot.nv,), (robot.task_dim,))
+        n, m = robot.nv, robot.task_dim
+        # One step of the kernel's loop layout: ref[0, 2] holds xdd, log[:, 0] the results.
+        self._ref, self._log = np.zeros((1, 3, m)), np.zeros((4, 1, n))
+        self._x, self._alpha, self._no_rotation = np.zeros((1, 0)), np.zeros(1), np.zeros(3)
+
+    def __call__(self, q, qd, xdd) -> LawOutput:
+        """Joint torque realizing ``xdd`` [m/s^2] at (q [rad], qd [rad/s]), as the plain step.
+
+        Raises:
+            InvalidInput, SingularJacobian, RedundancyError: As the plain step does.
+        """
+        contiguous = np.ascontiguousarray
+        try:
+            q, qd, xdd = contiguous(q, float), contiguous(qd, float), contiguous(xdd, float)
+        except (TypeError, ValueError):
+            return self.plain(q, qd, xdd)  # the plain step names what is wrong
+        if (q.shape, qd.shape, xdd.shape) != self._shapes:
+            return self.plain(q, qd, xdd)
+        robot, data = self.robot, self.data
+        model, fid = robot.model, robot.frame_id
+        H = pin.crba(model, data, q)
+        b = pin.nonLinearEffects(model, data, q, qd)
+        pin.computeJointJacobiansTimeVariation(model, data, q, qd)
+        J6 = pin.getFrameJacobian(model, data, fid, LWA)
+        Jd6 = pin.getFrameJacobianTimeVariation(model, data, fid, LWA)
+        self._ref[0, 2] = xdd
+        log = self._log
+        inputs = (self.state, H, b, J6, Jd6, q, qd, self._ref, self._no_rotation)
+        outputs = (log, self._x, self._alpha)
+        if self._kernel is None:
+            self._kernel = entry_point(self.law.compiled_kernel, inputs, outputs, 0, 0)
+        if self._kernel(inputs, outputs, 0, 0) != kernels.OK:
+            return self.plain(q, qd, xdd)
+        alpha = float(self._alpha[0]) if self.has_alpha else None
+        return LawOutput(tau=log[3, 0].copy(), qdd=log[2, 0].copy(), alpha=alpha)
+
+    def plain(self, q, qd, xdd) -> LawOutput:
+        """The plain step, ``law(robot.terms(q, qd), xdd)``: where the compiled one defers."""
+        return self.law(self.robot.terms(q, qd), xdd)
+
+    def __repr__(self) -> str:
+        return f"CompiledStep({self.robot.name!r}, {self.law!r})"
