@@ -563,3 +563,11 @@ def test_a_link_and_a_joint_of_the_same_name_do_not_stop_the_loader():
     robot = load_robot(urdf=text, frame="tip")
     assert robot.model.frames[robot.frame_id].name == "tip"
     assert str(robot.model.frames[robot.frame_id].type) == "BODY"
+
+
+def test_a_complex_configuration_is_refused_not_cut_to_its_real_part():
+    robot = load_robot()
+    with pytest.raises(InvalidInput, match=re.escape("q must be real; got the complex vector")):
+        robot.joint_positions(np.array([1 + 1j, 0.0, 0.0]))
+    with pytest.raises(InvalidInput, match=re.escape("q must be real; got the complex vector")):
+        robot.joint_positions([0.5, 2j, 0.0])

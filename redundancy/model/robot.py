@@ -168,6 +168,8 @@ class Robot:
 
 
 def _as_vector(value, name: str, joint_names: list[str]) -> np.ndarray:
+    if np.iscomplexobj(value) or any(isinstance(v, complex) for v in np.ravel(value)):
+        raise InvalidInput(f"{name} must be real; got the complex vector {value!r}")
     try:
         array = np.asarray(value, dtype=float)
     except (TypeError, ValueError) as err:
