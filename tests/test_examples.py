@@ -16,8 +16,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import read_png
 
-EXAMPLES = sorted((Path(__file__).resolve().parents[1] / "examples").glob("*.py"))
+EXAMPLES_DIR = Path(__file__).resolve().parents[1] / "examples"
+EXAMPLES = sorted(EXAMPLES_DIR.glob("*.py"))
 
 #: Extensions of the files examples write.
 OUTPUT_EXTENSIONS = ("png", "html", "csv", "json", "urdf", "svg", "txt", "npz")
@@ -38,8 +40,11 @@ def test_files_named():
     assert files_named(output) == ["/tmp/a/grid_x.png", "report/index.html", "metrics.csv"]
 
 
-def test_there_are_examples():
-    assert any(path.name == "reproduce_paper.py" for path in EXAMPLES)
+def test_the_readme_names_every_example_and_only_examples_that_exist():
+    readme = (EXAMPLES_DIR.parent / "README.md").read_text(encoding="utf-8")
+    named = set(re.findall(r"examples/([\w.-]+\.(?:py|ipynb))", readme))
+    shipped = {path.name for path in EXAMPLES_DIR.iterdir() if path.suffix in (".py", ".ipynb")}
+    assert named == shipped, f"README names {sorted(named)}; examples/ holds {sorted(shipped)}"
 
 
 @pytest.mark.parametrize("example", EXAMPLES, ids=[path.name for path in EXAMPLES])
@@ -59,6 +64,9 @@ def test_example_runs(example: Path, tmp_path: Path):
         assert file.is_file() and file.stat().st_size > 0, (
             f"{example.name} says it wrote {name}, which is missing or empty"
         )
+        if file.suffix == ".png":  # a figure, not a blank canvas
+            image = read_png(file)
+            assert np.ptp(image) > 0.5 and np.mean(image < 0.9) > 0.005, f"{name} is blank"
     if example.name == "reproduce_paper.py":
         written = files_named(done.stdout)
         assert any(Path(name).name.startswith("tradeoff_") for name in written)
