@@ -26,6 +26,7 @@ from redundancy.output.figures import (
 )
 from redundancy.output.report import file_stem, tradeoff_path, whips, write_report
 from redundancy.simulation.simulate import simulate
+from redundancy.simulation.trajectories import StraightLine
 from redundancy.studies.study import PathSpec, Run, run_study
 
 #: Low resolution keeps the tests fast; sizes are checked against it.
@@ -151,11 +152,15 @@ def test_diverged_runs_are_drawn_with_their_stop(robot, runs, tmp_path):
     cut = simulate(robot, make_law("torque_min"), line, np.array(LONG.q0), max_speed=2.0)
     assert cut.diverged and 0 < cut.diverged_at < cut.duration
     # Fully stretched: J is singular at once, so the run keeps no sample at all.
-    empty = simulate(robot, make_law("torque_min"), line, np.zeros(3))
+    stretched = np.zeros(3)
+    from_stretched = StraightLine(np.array([3.0, 0.0]), np.array([2.0, 0.5]))  # at the reach
+    empty = simulate(robot, make_law("torque_min"), from_stretched, stretched)
     assert empty.diverged and empty.diverged_at == 0.0 and len(empty.t) == 0
     for name, result in (("cut", cut), ("empty", empty)):
+        spec = LONG if name == "cut" else PathSpec("stretched", (0.0, 0.0, 0.0), (2.0, 0.5))
+        path = line if name == "cut" else from_stretched
         image = read_png(
-            run_figure(robot, Run(LONG, line, result), tmp_path / f"{name}.png", dpi=DPI)
+            run_figure(robot, Run(spec, path, result), tmp_path / f"{name}.png", dpi=DPI)
         )
         assert ink(image) > 0.02
     red = read_png(tmp_path / "cut.png")

@@ -381,7 +381,7 @@ def test_a_singular_start_is_a_failed_row_and_the_sweep_finishes_and_resumes(tmp
     rows = read_table(tmp_path / "sweep.csv")
     assert {row["status"] for row in rows} == {"failed"}
     assert {row["reason"] for row in rows} == {
-        "could not start: singular Jacobian (6.4e-17 < 0.001)"
+        "could not start: singular J (inverse condition 6.4e-17 < 0.001)"
     }
     assert all(row[name] is None for row in rows for name in METRIC_COLUMNS)
     assert main(argv) == 0  # resumed: kept, not run again
