@@ -23,6 +23,7 @@ Gravity is the model's.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -72,7 +73,7 @@ class PathProblem:
         dt: Node spacing [s].
     """
 
-    problem: object
+    problem: Any
     running_path_costs: list
     terminal_path_costs: list
     path_weight: float
@@ -193,7 +194,8 @@ def build_problem(
 
     on_line = ("path", "orientation") if rotation_0 is not None else ("path",)
     steps = end_step(path, dt)
-    running, running_costs = [], []
+    running: list[Any] = []
+    running_costs: list[Any] = []
     for k in range(steps):
         action, costs = node(k * dt, terminal=False)
         running.append(action)

@@ -26,6 +26,8 @@ from .solve import optimum
 class OptimumRun(Run):
     """The optimum on one path as a run of the study (``result`` is an :class:`OptimumResult`)."""
 
+    result: OptimumResult
+
     def as_row(self) -> dict:
         """A law's row (same keys, ``law = "optimum"``) plus :meth:`OptimumResult.as_dict`'s
         ``solve_s`` [s], ``converged``, ``iterations``, ``starts_agreeing``,
@@ -91,7 +93,7 @@ def with_optimum(
     out: list[Run] = []
     for group in by_path.values():
         best = optimum_run(robot, group, settings)
-        result: OptimumResult = best.result
+        result = best.result
         reference = result.metrics.int_tau2 if result.converged else None
         out += [
             RatedRun(run.path, run.line, run.result, run.limits, run.label, int_tau2_opt=reference)

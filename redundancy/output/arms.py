@@ -163,8 +163,8 @@ def shape_geometry(geometry_object: pin.GeometryObject) -> tuple[dict, np.ndarra
     if isinstance(shape, coal.BVHModelBase):
         if shape.num_tris == 0:
             return None
-        key = ("mesh", geometry_object.meshPath, shape.num_vertices, shape.num_tris)
-        key += (tuple(np.asarray(geometry_object.meshScale, dtype=float).ravel()),)
+        scale = tuple(np.asarray(geometry_object.meshScale, dtype=float).ravel())
+        key: tuple = ("mesh", geometry_object.meshPath, shape.num_vertices, shape.num_tris, scale)
         vertices, faces = _bvh_triangles(shape)
         size = float(np.linalg.norm(np.ptp(vertices, axis=0)))
         if MESH_DETAIL and size > 0:
@@ -215,7 +215,8 @@ def _tube(points: np.ndarray, radius: float, sides: int = 8) -> tuple[np.ndarray
     if not np.array_equal(knots[-1], points[-1]):
         knots = np.vstack([knots, points[-1]])
     angles = 2.0 * np.pi * np.arange(sides) / sides
-    vertices, faces = [], []
+    vertices: list[np.ndarray] = []
+    faces: list[tuple[int, int, int]] = []
     for a, b in zip(knots[:-1], knots[1:], strict=True):
         axis = b - a
         length = float(np.linalg.norm(axis))
@@ -326,7 +327,9 @@ def build_arms(
                 placement = geometry_data.oMg[geometry.getGeometryId(geometry_object.name)]
                 poses[c, k, s] = _pose(placement.rotation @ rotation, placement.translation)
 
-    arms, tracks, parts = [], [], {}
+    arms: list[dict] = []
+    tracks: list[dict] = []
+    parts: dict[str, list[str]] = {}
     times = _float32(np.arange(frames))
     for c, copy in enumerate(copies):
         material = mg.MeshPhongMaterial(

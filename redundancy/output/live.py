@@ -20,6 +20,7 @@ import tempfile
 import time
 from collections.abc import Callable, Mapping
 from pathlib import Path
+from typing import IO, cast
 
 import numpy as np
 
@@ -100,13 +101,14 @@ def start_server(host: str = LOOPBACK, *, death_signal: bool = True):
         bufsize=0,
         start_new_session=True,
     )
+    stdout = cast(IO[bytes], process.stdout)  # not None: stdout=subprocess.PIPE
     urls: dict[str, str] = {}
     deadline = time.monotonic() + SERVER_START_TIMEOUT
     try:
         while len(urls) < 2:
             wait = max(deadline - time.monotonic(), 0.0)
-            ready, _, _ = select.select([process.stdout], [], [], wait)
-            line = process.stdout.readline().decode("utf-8", "replace").strip() if ready else ""
+            ready, _, _ = select.select([stdout], [], [], wait)
+            line = stdout.readline().decode("utf-8", "replace").strip() if ready else ""
             if "=" in line:
                 key, value = line.split("=", 1)
                 urls[key] = value
@@ -119,7 +121,7 @@ def start_server(host: str = LOOPBACK, *, death_signal: bool = True):
             exited = None
         process.kill()
         process.wait()
-        process.stdout.close()
+        stdout.close()
         log.seek(0)
         tail = "\n".join(log.read().decode("utf-8", "replace").splitlines()[-10:])
         log.close()
@@ -240,27 +242,26 @@ class LiveViewer:
         origin, where meshcat's camera looks: objects added under it are placed
         in the robot's world frame.
         """
-        self._check_open()
-        return self._vis
+        return self._open_visualizer()
 
     @property
     def closed(self) -> bool:
         """True once the server is stopped."""
         return self._closed
 
-    def _check_open(self) -> None:
-        if self._closed:
+    def _open_visualizer(self):
+        """The ``meshcat.Visualizer``, once checked that the viewer is open."""
+        if self._closed or self._vis is None:
             raise RedundancyError("the viewer is closed; start a new LiveViewer")
+        return self._vis
 
     def replay(self) -> None:
         """Play the motions again from the start, in every connected browser."""
-        self._check_open()
-        self._vis.set_animation(self.scene.animation, play=True, repetitions=1)
+        self._open_visualizer().set_animation(self.scene.animation, play=True, repetitions=1)
 
     def static_html(self) -> str:
         """The scene as one self-contained page, as the browsers were sent it."""
-        self._check_open()
-        return self._vis.window.recorder.get_scene()
+        return self._open_visualizer().window.recorder.get_scene()
 
     def close(self) -> None:
         """Stop the server and wait for it to exit; closing twice does nothing."""

@@ -316,7 +316,7 @@ def _joint_cloud(robot: Robot, q: np.ndarray, stride: int) -> np.ndarray:
 def build_scene(
     vis,
     robot: Robot,
-    motions: dict[str, np.ndarray],
+    motions: Mapping[str, np.ndarray],
     dt: float,
     path_points: np.ndarray | None,
     layout: str,

@@ -40,10 +40,10 @@ def plain_tick_labels(values: Sequence[float]) -> list[str]:
     Returns:
         One label per value, in order.
     """
-    values = np.asarray(values, dtype=float).reshape(-1)
-    finite = values[np.isfinite(values)]
+    array = np.asarray(values, dtype=float).reshape(-1)
+    finite = array[np.isfinite(array)]
     if finite.size == 0:
-        return ["" for _ in values]
+        return ["" for _ in array]
     unique = np.unique(finite)
     size = float(np.max(np.abs(finite)))
     steps = np.diff(unique)
@@ -56,7 +56,7 @@ def plain_tick_labels(values: Sequence[float]) -> list[str]:
         if len(set(labels)) == len(unique) and error <= _LABEL_ERROR * step:
             break
     by_value = iter(labels)
-    return [next(by_value) if np.isfinite(v) else "" for v in values]
+    return [next(by_value) if np.isfinite(v) else "" for v in array]
 
 
 def _clean(label: str) -> str:

@@ -247,11 +247,13 @@ def choose_start(robot: Robot, length: float, reference=None) -> StartChoice:
     scores = np.array([condition(robot, q) for q in sample])
     refined = [_refine(robot, sample[i], box, rng) for i in np.argsort(-scores)[:REFINED]]
     refined.sort(key=lambda item: -item[1])
-    best = None
+    best: tuple[int, np.ndarray, float] | None = None
     for q, ratio in refined:
         failed = len(line_failures(robot, q, length))
         if failed == 0:
             return StartChoice(q, ratio, "search", prismatic)
         if best is None or failed < best[0]:
             best = (failed, q, ratio)
+    if best is None:
+        raise RuntimeError(f"no posture was refined (REFINED = {REFINED}, must be at least 1)")
     return StartChoice(best[1], best[2], "search", prismatic)
