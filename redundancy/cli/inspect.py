@@ -32,6 +32,7 @@ ever holds NaN or an infinity.
 from __future__ import annotations
 
 import argparse
+from typing import Any
 
 import numpy as np
 
@@ -162,7 +163,7 @@ def check_finite_report(report: dict, args: argparse.Namespace) -> None:
 
 def terms_report(robot: Robot, terms: DynamicsTerms) -> dict:
     """The terms as a JSON-ready dict (lists and floats); see the module docstring for keys."""
-    report = {"robot": robot.name, "frame": robot.frame, "task": robot.task}
+    report: dict[str, Any] = {"robot": robot.name, "frame": robot.frame, "task": robot.task}
     for key in ("q", "qd", "H", "c", "g", "b", "J", "Jd", "x", "xd"):
         report[key] = np.asarray(getattr(terms, key), dtype=float).tolist()
     report["d"] = {pair_key(i, j): float(value) for (i, j), value in sorted(terms.d.items())}

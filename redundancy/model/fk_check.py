@@ -20,7 +20,7 @@ import io
 import numpy as np
 import pinocchio as pin
 
-from ..exceptions import RobotLoadError
+from ..exceptions import InvalidInput, RobotLoadError
 from .frames import frame_index
 from .robot import Robot
 from .urdf_checks import CONTINUOUS_LIMIT
@@ -97,6 +97,7 @@ def check_forward_kinematics(
         RobotLoadError: If yourdfpy cannot read the URDF, a chain joint or the
             frame is unknown to it, or the discrepancy exceeds ``tol``
             (naming the frame and the configuration).
+        InvalidInput: If ``tol`` is negative and every pose agrees exactly.
     """
     urdf = _load_yourdfpy(robot)
     model, data = robot.model, robot.model.createData()
@@ -112,7 +113,8 @@ def check_forward_kinematics(
     compared[_link_of_frame(robot, urdf)] = robot.frame_id
     actuated = set(urdf.actuated_joint_names)
     cfg = {j: v for j, v in robot.locked_configuration.items() if j in actuated}
-    worst, where = 0.0, None
+    worst = 0.0
+    where: tuple[str, np.ndarray] | None = None  # the frame and q of the worst gap
     for q in sample_configurations(robot, samples, np.random.default_rng(seed)):
         cfg.update(zip(robot.joint_names, q, strict=True))
         urdf.update_cfg(cfg)
@@ -124,6 +126,8 @@ def check_forward_kinematics(
             if gap > worst:
                 worst, where = gap, (model.frames[fid].name, q)
     if worst > tol:
+        if where is None:  # no gap above 0: only a negative tol is exceeded
+            raise InvalidInput(f"tol must be at least 0; got {tol!r}")
         name, q = where
         raise RobotLoadError(
             f"robot {robot.name!r}: yourdfpy and Pinocchio disagree on the pose of {name!r} by "

@@ -36,6 +36,8 @@ limit, or the run has no sample; a ratio above 1 means the limit was exceeded.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from .robot import Robot
@@ -50,7 +52,7 @@ def _valid(limit: np.ndarray) -> np.ndarray:
     return np.isfinite(limit) & (limit > 0)
 
 
-def joint_limits(robot: Robot) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+def joint_limits(robot: Robot) -> dict[str, tuple[Any, np.ndarray]]:
     """The limits the run is checked against, with a mask of the joints that have each.
 
     Returns:
@@ -111,13 +113,13 @@ def limit_violations(robot: Robot, result) -> dict:
             return None
         return float(ratio[:, mask].max())
 
-    per_joint = {}
+    per_joint: dict[str, dict[str, float | None]] = {}
     for i, name in enumerate(robot.joint_names):
         only = np.arange(len(robot.joint_names)) == i
         per_joint[name] = {kind: _fraction(beyond[kind][:, i]) for kind in LIMIT_KINDS}
         per_joint[name]["velocity_ratio"] = largest(velocity_ratio, has_velocity & only)
         per_joint[name]["effort_ratio"] = largest(effort_ratio, has_effort & only)
-    report = {kind: _fraction(beyond[kind].any(axis=1)) for kind in LIMIT_KINDS}
+    report: dict[str, Any] = {kind: _fraction(beyond[kind].any(axis=1)) for kind in LIMIT_KINDS}
     report["max_velocity_ratio"] = largest(velocity_ratio, has_velocity)
     report["max_effort_ratio"] = largest(effort_ratio, has_effort)
     report["max_effort_joint"] = (

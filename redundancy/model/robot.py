@@ -158,7 +158,7 @@ class Robot:
         """A few lines saying what was loaded."""
         kind = (
             f"planar (joint axes along {np.round(self.planar_axis, 6).tolist()})"
-            if self.is_planar
+            if self.planar_axis is not None
             else "spatial"
         )
         return (
@@ -286,13 +286,16 @@ def load_robot(
     rows = _task_rows(task, axis, model.nv, source)
     q_home = _home(model, full_model, reference)
     joint_names = [model.names[j] for j in range(1, model.njoints)]
+    frame_id = frame_index(model, frame)
+    if frame_id is None:  # the chain's reduction keeps the frame: a bug if it did not
+        raise FrameNotFound(frame, [f.name for f in model.frames])
     return Robot(
         name=name,
         model=model,
         visual_model=visual,
         collision_model=collision,
         frame=frame,
-        frame_id=frame_index(model, frame),
+        frame_id=frame_id,
         task=task,
         task_rows=rows,
         joint_names=joint_names,

@@ -215,6 +215,7 @@ class DaskExecutor(Executor):
                 "dask[distributed]", "the Dask executor", extra="sweep"
             ) from err
         self._distributed = distributed
+        self.client: distributed.Client | None  # None once closed
         if isinstance(scheduler, distributed.Client):
             self.client, self._owns_client = scheduler, False
         else:
