@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+from typing import overload
 
 import numpy as np
 
@@ -56,6 +57,14 @@ def robot_from_args(args: argparse.Namespace) -> Robot:
     )
     warn(robot.notes)
     return robot
+
+
+@overload
+def parse_vector(text: str, name: str, degrees: bool = False) -> np.ndarray: ...
+
+
+@overload
+def parse_vector(text: None, name: str, degrees: bool = False) -> None: ...
 
 
 def parse_vector(text: str | None, name: str, degrees: bool = False) -> np.ndarray | None:

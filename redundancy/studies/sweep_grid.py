@@ -27,7 +27,7 @@ from __future__ import annotations
 import hashlib
 import inspect
 import itertools
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -98,10 +98,10 @@ def law_parameters(name: str) -> set[str]:
     """
     if name not in LAWS:
         raise InvalidInput(f"unknown law {name!r}; available: {', '.join(LAWS)}")
-    names = set()
+    names: set[str] = set()
     for cls in LAWS[name].__mro__:
         if "__init__" in vars(cls):
-            signature = inspect.signature(cls.__init__)
+            signature = inspect.signature(vars(cls)["__init__"])
             names.update(
                 p.name
                 for p in signature.parameters.values()
@@ -194,7 +194,7 @@ class SweepGrid:
     def law_variants(self) -> list[tuple[str, str, float | None]]:
         """(law, param, value) triples in table order: each value for laws taking it."""
         swept = self.swept_laws()
-        variants = []
+        variants: list[tuple[str, str, float | None]] = []
         for law in self.laws:
             if law in swept:
                 variants.extend((law, self.param, v) for v in self.values)
@@ -255,7 +255,7 @@ def _unit(u) -> tuple[float, ...]:
 
 
 def posture_grid(
-    base: Sequence[float], axes: dict[int, Sequence[float]]
+    base: Sequence[float] | np.ndarray, axes: Mapping[int, Sequence[float] | np.ndarray]
 ) -> tuple[list[tuple[float, ...]], tuple[int, ...]]:
     """Start postures over a grid of some joints, the others at ``base``.
 
@@ -270,15 +270,15 @@ def posture_grid(
     Raises:
         InvalidInput: On a joint index out of range or an empty axis.
     """
-    base = np.asarray(base, dtype=float)
+    fixed = np.asarray(base, dtype=float)
     for joint, values in axes.items():
-        if not 0 <= joint < len(base):
-            raise InvalidInput(f"joint {joint + 1} is not among the robot's {len(base)} joints")
+        if not 0 <= joint < len(fixed):
+            raise InvalidInput(f"joint {joint + 1} is not among the robot's {len(fixed)} joints")
         if len(values) == 0:
             raise InvalidInput(f"the grid of joint {joint + 1} is empty")
     postures = []
     for combo in itertools.product(*axes.values()):
-        q = base.copy()
+        q = fixed.copy()
         q[list(axes)] = combo
         postures.append(tuple(float(v) for v in q))
     return postures, tuple(axes)

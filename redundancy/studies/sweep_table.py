@@ -20,6 +20,7 @@ import io
 import os
 from collections.abc import Iterable, Sequence
 from pathlib import Path
+from typing import TextIO
 
 from ..exceptions import InvalidInput, MissingDependency
 from ..output.finite import require_finite
@@ -75,7 +76,7 @@ class SweepTable:
         self.path = Path(path)
         self.columns = list(columns)
         self.names = [name for name, _ in self.columns]
-        self._file = None
+        self._file: TextIO | None = None
 
     def load(self) -> tuple[dict[str, dict], int]:
         """The rows already in the file, by key, and the number of lines dropped.
@@ -211,8 +212,9 @@ def read_table(path: str | Path) -> list[dict]:
     with open(path, encoding="utf-8", newline="") as f:
         reader = csv.reader(f)
         next(reader)
-        rows = [table._parse(cells) for cells in reader]
-    if any(row is None for row in rows):
+        parsed = [table._parse(cells) for cells in reader]
+    rows = [row for row in parsed if row is not None]
+    if len(rows) < len(parsed):
         raise InvalidInput(f"{path} has malformed rows; resume the sweep to repair it")
     return rows
 
