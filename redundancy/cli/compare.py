@@ -46,7 +46,7 @@ import argparse
 import math
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -634,7 +634,7 @@ def suite_for(robot: Robot, name: str | None) -> list[PathSpec]:
     return list(suite)
 
 
-def json_report(robot: Robot, runs: list[Run], skipped: list[SkippedPath] = ()) -> dict:
+def json_report(robot: Robot, runs: list[Run], skipped: Sequence[SkippedPath] = ()) -> dict:
     """The ``--json`` object: ``{"robot": NAME, "runs": [Run.as_row(), ...], "skipped":
     [{"path": NAME, "reason": TEXT}, ...]}`` (``skipped`` empty when every path ran)."""
     return {
