@@ -421,6 +421,16 @@ def test_a_mimic_joint_on_the_chain_is_refused_not_taken_as_independent():
         load_robot(urdf=mimic_arm(branch=False), frame="c")
 
 
+def test_a_mimic_without_the_joint_it_mimics_is_refused():
+    text = mimic_arm(branch=True).replace("<mimic joint='j3'", "<mimic", 1)
+    message = (
+        "URDF string: joint 'j4' has a <mimic> without the joint it mimics; "
+        'give <mimic joint="NAME">'
+    )
+    with pytest.raises(RobotLoadError, match=f"^{re.escape(message)}$"):
+        load_robot(urdf=text, frame="b")
+
+
 def test_a_mimic_joint_off_the_chain_is_locked():
     robot = load_robot(urdf=mimic_arm(branch=True), frame="b")
     assert robot.joint_names == ["j1", "j2"]

@@ -101,17 +101,21 @@ def check_urdf(xml: str, source: str, keep: str | None = None) -> CheckedUrdf:
         raise RobotLoadError(f"{source}: malformed XML: {err}") from err
     if root.tag != "robot":
         raise RobotLoadError(f"{source}: the root element is <{root.tag}>, a URDF needs <robot>")
-    links = [link.get("name") for link in root.findall("link")]
-    if not links:
+    link_elements = root.findall("link")
+    names = [link.get("name") for link in link_elements]
+    if not names:
         raise RobotLoadError(f"{source}: the URDF has no <link>")
-    if None in links:
+    links = [name for name in names if name is not None]
+    if len(links) < len(names):
         raise RobotLoadError(f"{source}: a <link> has no name attribute")
-    for link in root.findall("link"):
+    for link in link_elements:
         _check_numbers(link, "link", source)
     children_of: dict[str, list[str]] = {link: [] for link in links}
     parent_of: dict[str, str] = {}
-    continuous = []
-    mimic = {}
+    joints: dict[str, ET.Element] = {}
+    parent_link: dict[str, str] = {}
+    continuous: list[str] = []
+    mimic: dict[str, str] = {}
     movable = [j for j in root.findall("joint") if j.get("type") != "fixed"]
     if len(movable) > MAX_MOVABLE_JOINTS:
         raise RobotLoadError(
@@ -121,18 +125,20 @@ def check_urdf(xml: str, source: str, keep: str | None = None) -> CheckedUrdf:
     for joint in root.findall("joint"):
         _check_numbers(joint, "joint", source)
         name, kind = joint.get("name"), joint.get("type")
-        parent, child = joint.find("parent"), joint.find("child")
-        if name is None or parent is None or child is None:
+        parent_element, child_element = joint.find("parent"), joint.find("child")
+        if name is None or parent_element is None or child_element is None:
             raise RobotLoadError(
                 f"{source}: joint {name!r} needs a name, a <parent link=...> and a <child link=...>"
             )
-        parent, child = parent.get("link"), child.get("link")
-        for end in (parent, child):
-            if end not in children_of:
+        ends = []
+        for end in (parent_element.get("link"), child_element.get("link")):
+            if end is None or end not in children_of:
                 raise RobotLoadError(
                     f"{source}: joint {name!r} names link {end!r}, which does not exist; "
                     f"links: {', '.join(links)}"
                 )
+            ends.append(end)
+        parent, child = ends
         if kind in ("floating", "planar"):
             raise RobotLoadError(
                 f"{source}: joint {name!r} is {kind}: a floating or mobile base is not supported; "
@@ -149,15 +155,25 @@ def check_urdf(xml: str, source: str, keep: str | None = None) -> CheckedUrdf:
                 "a closed kinematic loop, which URDF and this toolkit do not support"
             )
         axis = joint.find("axis")
-        if kind != "fixed" and axis is not None and axis.get("xyz") is not None:
-            if not any(float(v) for v in axis.get("xyz").split()):
+        xyz = axis.get("xyz") if axis is not None else None
+        if kind != "fixed" and xyz is not None:
+            if not any(float(v) for v in xyz.split()):
                 raise RobotLoadError(
-                    f'{source}: joint {name!r} has a zero axis (<axis xyz="{axis.get("xyz")}">); '
+                    f'{source}: joint {name!r} has a zero axis (<axis xyz="{xyz}">); '
                     'a revolute or prismatic joint needs a non-zero axis, e.g. xyz="0 0 1"'
                 )
-        if joint.find("mimic") is not None:
-            mimic[name] = joint.find("mimic").get("joint")
+        mimic_element = joint.find("mimic")
+        if mimic_element is not None:
+            mimicked = mimic_element.get("joint")
+            if mimicked is None:
+                raise RobotLoadError(
+                    f"{source}: joint {name!r} has a <mimic> without the joint it mimics; "
+                    'give <mimic joint="NAME">'
+                )
+            mimic[name] = mimicked
         parent_of[child] = name
+        joints[name] = joint
+        parent_link[name] = parent
         children_of[parent].append(name)
         if kind == "continuous":
             joint.set("type", "revolute")
@@ -179,7 +195,15 @@ def check_urdf(xml: str, source: str, keep: str | None = None) -> CheckedUrdf:
             f"{source}: the URDF is {depth} links deep (from the root {roots[0]!r}); the "
             f"toolkit reads at most {MAX_DEPTH} links on one path (merge fixed dummy links)"
         )
-    pruned = _prune_empty_leaves(root, parent_of, children_of, keep)
+    pruned = _prune_empty_leaves(
+        root,
+        list(zip(links, link_elements, strict=True)),
+        joints,
+        parent_link,
+        parent_of,
+        children_of,
+        keep,
+    )
     return CheckedUrdf(
         xml=ET.tostring(root, encoding="unicode"),
         name=root.get("name", "robot"),
@@ -193,7 +217,13 @@ def check_urdf(xml: str, source: str, keep: str | None = None) -> CheckedUrdf:
 
 
 def _prune_empty_leaves(
-    root: ET.Element, parent_of: dict[str, str], children_of: dict[str, list[str]], keep
+    root: ET.Element,
+    links: list[tuple[str, ET.Element]],
+    joints: dict[str, ET.Element],
+    parent_link: dict[str, str],
+    parent_of: dict[str, str],
+    children_of: dict[str, list[str]],
+    keep: str | None,
 ) -> list[str]:
     """Remove the fixed leaf links with no inertial, visual or collision that hang off a
     link with a movable joint below it (sensor or marker frames on the arm's inner links).
@@ -203,23 +233,29 @@ def _prune_empty_leaves(
     Pinocchio's URDF parser takes a time quadratic in the number of frames (16,000
     frames: 8 s), so 10,000 such links would otherwise take most of the loading time.
 
+    Args:
+        root: The URDF's ``<robot>`` element (the links and joints removed from it).
+        links: Every link, ``(name, element)``, in file order.
+        joints: Every joint by name.
+        parent_link: For each joint, its parent link.
+        parent_of: For each link, the joint whose child it is.
+        children_of: For each link, the joints whose parent it is.
+        keep: A link never left out.
+
     Returns:
         The names of the links removed (``parent_of`` and ``children_of`` updated).
     """
-    joints = {joint.get("name"): joint for joint in root.findall("joint")}
-    parent_link = {name: joint.find("parent").get("link") for name, joint in joints.items()}
     moving_below: set[str] = set()
-    for name, joint in joints.items():
-        if joint.get("type") != "fixed":
-            link = parent_link[name]
-            while link not in moving_below:
-                moving_below.add(link)
-                if link not in parent_of:
+    for name, element in joints.items():
+        if element.get("type") != "fixed":
+            above = parent_link[name]
+            while above not in moving_below:
+                moving_below.add(above)
+                if above not in parent_of:
                     break
-                link = parent_link[parent_of[link]]
+                above = parent_link[parent_of[above]]
     pruned = []
-    for link in root.findall("link"):
-        name = link.get("name")
+    for name, link in links:
         joint = parent_of.get(name)
         if (
             name == keep
