@@ -7,7 +7,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from redundancy.exceptions import RobotLoadError
+from redundancy.exceptions import InvalidInput, RobotLoadError
 from redundancy.model.fk_check import check_forward_kinematics, sample_configurations
 from redundancy.model.planar_arm import planar_arm_urdf
 from redundancy.model.robot import load_robot
@@ -95,6 +95,14 @@ def test_unreadable_text_is_a_load_error():
     robot = dataclasses.replace(load_robot(urdf=ARM), urdf_xml="<robot name='x'><link></robot>")
     with pytest.raises(RobotLoadError, match=r"yourdfpy could not read its URDF"):
         check_forward_kinematics(robot)
+
+
+@pytest.mark.parametrize("tol", [-1e-3, float("nan")])
+def test_a_negative_tolerance_is_refused_before_any_sample(tol):
+    # The text is unreadable: only a check before yourdfpy parses it can answer InvalidInput.
+    robot = dataclasses.replace(load_robot(urdf=ARM), urdf_xml="<robot name='x'><link></robot>")
+    with pytest.raises(InvalidInput, match=rf"^tol must be a discrepancy >= 0; got {tol!r}$"):
+        check_forward_kinematics(robot, tol=tol)
 
 
 def test_samples_lie_within_the_limits_and_continuous_joints_within_pi(robot_named):

@@ -97,8 +97,10 @@ def check_forward_kinematics(
         RobotLoadError: If yourdfpy cannot read the URDF, a chain joint or the
             frame is unknown to it, or the discrepancy exceeds ``tol``
             (naming the frame and the configuration).
-        InvalidInput: If ``tol`` is negative and every pose agrees exactly.
+        InvalidInput: If ``tol`` is negative (or NaN).
     """
+    if not tol >= 0:
+        raise InvalidInput(f"tol must be a discrepancy >= 0; got {tol!r}")
     urdf = _load_yourdfpy(robot)
     model, data = robot.model, robot.model.createData()
     missing = [j for j in robot.joint_names if j not in urdf.joint_map]
@@ -125,9 +127,7 @@ def check_forward_kinematics(
             )
             if gap > worst:
                 worst, where = gap, (model.frames[fid].name, q)
-    if worst > tol:
-        if where is None:  # no gap above 0: only a negative tol is exceeded
-            raise InvalidInput(f"tol must be at least 0; got {tol!r}")
+    if worst > tol and where is not None:  # where is set by any gap above tol >= 0
         name, q = where
         raise RobotLoadError(
             f"robot {robot.name!r}: yourdfpy and Pinocchio disagree on the pose of {name!r} by "
