@@ -20,7 +20,7 @@ import io
 import numpy as np
 import pinocchio as pin
 
-from ..exceptions import RobotLoadError
+from ..exceptions import InvalidInput, RobotLoadError
 from .frames import frame_index
 from .robot import Robot
 from .urdf_checks import CONTINUOUS_LIMIT
@@ -97,7 +97,10 @@ def check_forward_kinematics(
         RobotLoadError: If yourdfpy cannot read the URDF, a chain joint or the
             frame is unknown to it, or the discrepancy exceeds ``tol``
             (naming the frame and the configuration).
+        InvalidInput: If ``tol`` is negative (or NaN).
     """
+    if not tol >= 0:
+        raise InvalidInput(f"tol must be a discrepancy >= 0; got {tol!r}")
     urdf = _load_yourdfpy(robot)
     model, data = robot.model, robot.model.createData()
     missing = [j for j in robot.joint_names if j not in urdf.joint_map]
@@ -112,7 +115,8 @@ def check_forward_kinematics(
     compared[_link_of_frame(robot, urdf)] = robot.frame_id
     actuated = set(urdf.actuated_joint_names)
     cfg = {j: v for j, v in robot.locked_configuration.items() if j in actuated}
-    worst, where = 0.0, None
+    worst = 0.0
+    where: tuple[str, np.ndarray] | None = None  # the frame and q of the worst gap
     for q in sample_configurations(robot, samples, np.random.default_rng(seed)):
         cfg.update(zip(robot.joint_names, q, strict=True))
         urdf.update_cfg(cfg)
@@ -123,7 +127,7 @@ def check_forward_kinematics(
             )
             if gap > worst:
                 worst, where = gap, (model.frames[fid].name, q)
-    if worst > tol:
+    if worst > tol and where is not None:  # where is set by any gap above tol >= 0
         name, q = where
         raise RobotLoadError(
             f"robot {robot.name!r}: yourdfpy and Pinocchio disagree on the pose of {name!r} by "
