@@ -124,6 +124,8 @@ def test_a_second_sweep_into_the_same_folder_exits_2_naming_the_first(tmp_path):
     with reaped(start([*SWEEP_ARGS, "--out", str(out), "--workers", "1"], err)) as first:
         wait_for(lambda: table_rows(out / "sweep.csv") >= 1, first)
         assert (out / "sweep.lock").read_text() == f"{first.pid}\n"
+        # Paused, the first sweep still holds its lock however slow the second is to start.
+        os.kill(first.pid, signal.SIGSTOP)
         second = subprocess.run(
             [sys.executable, "-m", "redundancy", *SWEEP_ARGS, "--out", str(out), "--workers", "1"],
             capture_output=True,
@@ -132,6 +134,7 @@ def test_a_second_sweep_into_the_same_folder_exits_2_naming_the_first(tmp_path):
             env=dict(os.environ, PYTHONPATH=str(ROOT)),
         )
         assert first.poll() is None, "the first sweep ended before the second was refused"
+        os.kill(first.pid, signal.SIGCONT)
     assert second.returncode == 2
     assert second.stderr.splitlines()[-1] == (
         f"redundancy sweep: error: {out} is being written by another sweep (process "
