@@ -26,6 +26,7 @@ from redundancy.output.figures import (
 )
 from redundancy.output.report import file_stem, tradeoff_path, whips, write_report
 from redundancy.simulation.simulate import simulate
+from redundancy.simulation.trajectories import StraightLine
 from redundancy.studies.study import PathSpec, Run, run_study
 
 #: Low resolution keeps the tests fast; sizes are checked against it.
@@ -107,16 +108,16 @@ def test_law_grid_rows_follow_the_runs(robot, runs, tmp_path):
 
 def figure_texts(monkeypatch) -> list[str]:
     """The texts of the next figures saved (filled in as they are saved)."""
-    import redundancy.output.figures as figures
+    import redundancy.output.canvas as canvas
 
     texts: list[str] = []
-    save = figures._save
+    save = canvas.save
 
     def record_then_save(figure, file, dpi):
         texts.extend(text.get_text() for ax in figure.axes for text in ax.texts)
         return save(figure, file, dpi)
 
-    monkeypatch.setattr(figures, "_save", record_then_save)
+    monkeypatch.setattr(canvas, "save", record_then_save)
     return texts
 
 
@@ -150,13 +151,14 @@ def test_diverged_runs_are_drawn_with_their_stop(robot, runs, tmp_path):
     line = LONG.line(robot)
     cut = simulate(robot, make_law("torque_min"), line, np.array(LONG.q0), max_speed=2.0)
     assert cut.diverged and 0 < cut.diverged_at < cut.duration
-    # Fully stretched: J is singular at once, so the run keeps no sample at all.
-    empty = simulate(robot, make_law("torque_min"), line, np.zeros(3))
+    # Fully stretched: J is singular at once, so the run keeps no sample at all. The line
+    # starts where the stretched arm's end is (line_from would refuse it: out of reach).
+    stretched = np.zeros(3)
+    stretched_line = StraightLine(robot.joint_positions(stretched)[-1][:2], line.goal)
+    empty = simulate(robot, make_law("torque_min"), stretched_line, stretched)
     assert empty.diverged and empty.diverged_at == 0.0 and len(empty.t) == 0
-    for name, result in (("cut", cut), ("empty", empty)):
-        image = read_png(
-            run_figure(robot, Run(LONG, line, result), tmp_path / f"{name}.png", dpi=DPI)
-        )
+    for name, run in (("cut", Run(LONG, line, cut)), ("empty", Run(LONG, stretched_line, empty))):
+        image = read_png(run_figure(robot, run, tmp_path / f"{name}.png", dpi=DPI))
         assert ink(image) > 0.02
     red = read_png(tmp_path / "cut.png")
     assert colour_pixels(red, (0.85, 0.0, 0.0)) > 20, "no diverged marker"
@@ -249,10 +251,10 @@ PAPER_GAINS = (
 
 def test_tradeoff_labels_do_not_overlap(tmp_path, monkeypatch):
     """The k labels (ticks, alpha ranges, plane labels) as drawn: no two boxes overlap."""
-    import redundancy.output.figures as figures
+    import redundancy.output.canvas as canvas
 
     boxes: dict[int, list] = {}
-    save = figures._save
+    save = canvas.save
 
     def measure_then_save(figure, file, dpi):
         figure.canvas.draw()
@@ -263,7 +265,7 @@ def test_tradeoff_labels_do_not_overlap(tmp_path, monkeypatch):
             boxes[index] = [(t.get_text(), t.get_window_extent(renderer)) for t in texts]
         return save(figure, file, dpi)
 
-    monkeypatch.setattr(figures, "_save", measure_then_save)
+    monkeypatch.setattr(canvas, "save", measure_then_save)
     points = [
         TradeoffPoint("determinant", k, tau, end, 1.1, low, high, False, "long_left", "b")
         for k, tau, end, low, high in PAPER_GAINS

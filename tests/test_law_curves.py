@@ -49,17 +49,16 @@ def test_every_law_in_its_toolkit_colour_identical_curves_visible(runs, tmp_path
 
 
 def test_the_legend_names_the_identical_curves(runs, tmp_path, monkeypatch):
-    import redundancy.output.figures as figures
-    import redundancy.output.law_curves as law_curves
+    import redundancy.output.canvas as canvas
 
     legends = []
-    save = figures._save
+    save = canvas.save
 
     def record(figure, file, dpi):
         legends.extend(t.get_text() for ax in figure.axes for t in ax.get_legend().get_texts())
         return save(figure, file, dpi)
 
-    monkeypatch.setattr(law_curves, "_save", record)
+    monkeypatch.setattr(canvas, "save", record)
     law_curves_figure(runs, tmp_path / "qd2.png", dpi=40)
     assert "balanced_velocity (identical to velocity_min within 1 %)" in legends
     assert "torque_min" in legends

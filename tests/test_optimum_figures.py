@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from redundancy import load_robot, make_law
-from redundancy.output import figures
+from redundancy.output import canvas, figures
 from redundancy.studies.study import PathSpec, run_study
 
 pytest.importorskip("crocoddyl")
@@ -26,15 +26,15 @@ def study():
 
 @pytest.fixture
 def drawn(monkeypatch):
-    """The figures' matplotlib Figures, kept (``_save`` clears them after writing)."""
+    """The figures' matplotlib Figures, kept (``canvas.save`` clears them after writing)."""
     kept = []
-    save = figures._save
+    save = canvas.save
 
     def keep(figure, file, dpi):
         kept.append([[line for line in ax.get_lines()] for ax in figure.axes])
         return save(figure, file, dpi)
 
-    monkeypatch.setattr(figures, "_save", keep)
+    monkeypatch.setattr(canvas, "save", keep)
     return kept
 
 

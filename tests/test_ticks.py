@@ -73,10 +73,10 @@ def low_enough(ax, value: float) -> bool:
 
 def test_the_tradeoff_figure_has_plain_torque_axes_and_names_the_tiny_range(tmp_path, monkeypatch):
     """Torque integrals 0.05 % apart (as on Panda): no offset anywhere, the note on the k panel."""
-    import redundancy.output.figures as figures
+    import redundancy.output.canvas as canvas
 
     seen = []
-    save = figures._save
+    save = canvas.save
 
     def inspect_then_save(figure, file, dpi):
         figure.canvas.draw()
@@ -91,7 +91,7 @@ def test_the_tradeoff_figure_has_plain_torque_axes_and_names_the_tiny_range(tmp_
                 )
         return save(figure, file, dpi)
 
-    monkeypatch.setattr(figures, "_save", inspect_then_save)
+    monkeypatch.setattr(canvas, "save", inspect_then_save)
     points = [
         TradeoffPoint(
             "determinant",

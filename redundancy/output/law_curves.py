@@ -21,8 +21,9 @@ import numpy as np
 
 from ..exceptions import InvalidInput
 from ..studies.study import Run
+from . import canvas
+from .canvas import DPI
 from .colours import law_colours
-from .figures import DPI, _new_figure, _save
 
 #: Two curves are identical (drawn one over the other, to the line width) when they
 #: differ by at most this fraction of their peak.
@@ -102,7 +103,7 @@ def law_curves_figure(
     colours = law_colours(laws)
     curves = [qd2(run) for run in runs]
     same = identical_to(curves)
-    figure = _new_figure(7.5, 4.5)
+    figure = canvas.new_figure(7.5, 4.5)
     ax = figure.subplots()
     for index, (run, curve, first) in enumerate(zip(runs, curves, same, strict=True)):
         rank = sum(1 for j in range(index) if same[j] == first and first is not None) + 1
@@ -129,7 +130,7 @@ def law_curves_figure(
     ax.grid(True, which="major", lw=0.3, alpha=0.5)
     ax.set_title(title or f"{names[0]}: square sum of the joint velocities", fontsize=11)
     ax.legend(fontsize=7.5, loc="best")
-    return _save(figure, file, dpi)
+    return canvas.save(figure, file, dpi)
 
 
 __all__ = ["IDENTICAL_RTOL", "LOG_FLOOR", "identical_to", "law_curves_figure", "qd2"]

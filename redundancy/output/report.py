@@ -2,7 +2,7 @@
 
 :func:`write_report` writes into one folder:
 
-- ``suite.png``: the study's paths in the workspace (:func:`~.figures.suite_figure`);
+- ``suite.png``: the study's paths in the workspace (:func:`~.suite_paths.suite_figure`);
 - ``grid_<path>.png``: per path, every law's three panels, one row per law
   (:func:`~redundancy.output.figures.law_grid_figure`), the paper's figures 2-4;
 - ``runs/<path>_<law>.png``: per run, its three panels
@@ -11,7 +11,7 @@
   would triple the report's drawing time (about 0.4 s of CPU each against
   about 1 s per seven-row grid, measured on the paper's arm);
 - ``tradeoff_<path>.png``: the trade-off of ``balanced_velocity`` on one path
-  (:func:`~redundancy.output.figures.tradeoff_data`, 17 simulations by default): the
+  (:func:`~redundancy.output.tradeoff.tradeoff_data`, 17 simulations by default): the
   first path on which ``torque_min`` whips (:func:`whips`), else the first path;
 - ``metrics.csv``: one row per run (the metrics of :mod:`redundancy.simulation.metrics`);
 - ``index.html``: all of it, with relative links, so the folder can be moved
