@@ -265,19 +265,7 @@ def failed_row(robot: Robot, job: Job, reason: str) -> dict:
     """The row of a job that failed before it had metrics: its parameters, ``failed``, why."""
     axes = position_axis_names(robot)
     row = dict.fromkeys(name for name, _ in table_columns(robot.nv, axes))
-    row.update(
-        key=job.key,
-        law=job.law,
-        param=job.param,
-        value=job.value,
-        posture=job.posture,
-        direction=job.direction,
-        length=float(job.length),
-        status="failed",
-        reason=reason,
-        **{f"q0_{i + 1}": float(v) for i, v in enumerate(job.q0)},
-        **{f"dir_{a}": float(v) for a, v in zip(axes, job.u, strict=True)},
-    )
+    row.update(job.cells(axes), status="failed", reason=reason)
     return row
 
 
@@ -290,15 +278,7 @@ def _run_job(spec: RobotSpec, settings: SweepSettings, job: Job) -> dict:
         start, start + job.length * np.array(job.u), settings.accel, settings.timing
     )
     row = {
-        "key": job.key,
-        "law": job.law,
-        "param": job.param,
-        "value": job.value,
-        "posture": job.posture,
-        **{f"q0_{i + 1}": float(v) for i, v in enumerate(job.q0)},
-        "direction": job.direction,
-        **{f"dir_{a}": float(v) for a, v in zip(axes, job.u, strict=True)},
-        "length": float(job.length),
+        **job.cells(axes),
         **{f"start_{a}": float(v) for a, v in zip(axes, start, strict=True)},
         "duration": float(line.duration),
         "whip": None,
@@ -493,11 +473,12 @@ def _sweep_locked(spec, grid, robot, out, settings, executor, resume, progress, 
     done, dropped = table.load()
     jobs = grid.jobs()
     by_key = {job.key: job for job in jobs}
+    axes = position_axis_names(robot)
     thresholds = settings.whip_threshold, settings.ends_moving
     stray = [  # not this grid's, or not what a run writes (edited, damaged): run it again
         key
         for key, row in done.items()
-        if key not in by_key or row_problem(row, by_key[key], *thresholds)
+        if key not in by_key or row_problem(row, by_key[key], axes, *thresholds)
     ]
     for key in stray:
         del done[key]

@@ -26,6 +26,7 @@ A row passes when:
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 from .sweep_grid import Job
 from .sweep_table import METRIC_COLUMNS
@@ -37,30 +38,21 @@ NON_NEGATIVE = ("length", "duration", "qd2_ratio", *METRIC_COLUMNS)
 _ALWAYS = tuple(name for name in METRIC_COLUMNS if name != "diverged_at")
 
 
-def row_problem(row: dict, job: Job, whip_threshold: float, ends_moving: float) -> str | None:
+def row_problem(
+    row: dict, job: Job, axes: Sequence[str], whip_threshold: float, ends_moving: float
+) -> str | None:
     """What is wrong with a resumed row, or None if a run of ``job`` could have written it.
 
     Args:
         row: A row read back from the table (typed cells, None for empty ones).
         job: The job its key names.
+        axes: Names (``x``, ``y``, ``z``) of the task's position coordinates.
         whip_threshold: ``max_qd2`` [rad^2/s^2] from which a run whips.
         ends_moving: ``end_qd2`` [rad^2/s^2] above which a run ends moving.
     """
-    expected = {
-        "law": job.law,
-        "param": job.param,
-        "value": job.value,
-        "posture": job.posture,
-        "direction": job.direction,
-        "length": float(job.length),
-        **{f"q0_{i + 1}": float(v) for i, v in enumerate(job.q0)},
-    }
-    for name, value in expected.items():
+    for name, value in job.cells(axes).items():
         if row.get(name) != value:
             return f"{name} is {row.get(name)!r}, its job's is {value!r}"
-    directions = [row[name] for name in row if name.startswith("dir_")]
-    if directions != [float(v) for v in job.u]:
-        return f"direction is {directions}, its job's is {list(job.u)}"
     for name, value in row.items():
         if isinstance(value, float) and not math.isfinite(value):
             return f"{name} is {value!r}, not a finite number"

@@ -84,6 +84,25 @@ class Job:
         )
         return hashlib.sha1(text.encode()).hexdigest()[:16]
 
+    def cells(self, axes: Sequence[str]) -> dict[str, object]:
+        """The job's parameters as cells of its sweep row, in the table's column order.
+
+        Args:
+            axes: Names (``x``, ``y``, ``z``) of the task's position coordinates, one
+                per entry of ``u``.
+        """
+        return {
+            "key": self.key,
+            "law": self.law,
+            "param": self.param,
+            "value": self.value,
+            "posture": self.posture,
+            **{f"q0_{i + 1}": float(v) for i, v in enumerate(self.q0)},
+            "direction": self.direction,
+            **{f"dir_{a}": float(v) for a, v in zip(axes, self.u, strict=True)},
+            "length": float(self.length),
+        }
+
     def make_law(self, **options):
         """The law instance of this job (``options``: e.g. ``singularity="damped"``)."""
         params = {} if self.value is None else {self.param: self.value}
