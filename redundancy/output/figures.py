@@ -69,6 +69,25 @@ def _postures(robot: Robot, run: Run, interval: float) -> np.ndarray:
     return np.array([robot.joint_positions(q[i]) for i in _posture_indices(run.result.t, interval)])
 
 
+def one_path_runs(runs: Sequence[Run], figure: str) -> list[Run]:
+    """The runs a figure of one path draws, checked: at least one, all on the same path.
+
+    Args:
+        runs: The runs.
+        figure: The figure's function, named in the errors.
+
+    Raises:
+        InvalidInput: If ``runs`` is empty or mixes paths.
+    """
+    runs = list(runs)
+    if not runs:
+        raise InvalidInput(f"{figure} needs at least one run")
+    names = sorted({run.path.name for run in runs})
+    if len(names) != 1:
+        raise InvalidInput(f"{figure} draws one path; the runs are on {names}")
+    return runs
+
+
 # --------------------------------------------------------------------------- panels
 
 
@@ -296,12 +315,7 @@ def law_grid_figure(
     Raises:
         InvalidInput: If ``runs`` is empty or mixes paths.
     """
-    runs = list(runs)
-    if not runs:
-        raise InvalidInput("law_grid_figure needs at least one run")
-    names = {run.path.name for run in runs}
-    if len(names) != 1:
-        raise InvalidInput(f"law_grid_figure draws one path; the runs are on {sorted(names)}")
+    runs = one_path_runs(runs, "law_grid_figure")
     if not (np.isfinite(interval) and interval > 0):
         raise InvalidInput(f"interval must be positive [s]; got {interval}")
     laws = [run.result.law for run in runs]

@@ -19,11 +19,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ..exceptions import InvalidInput
 from ..studies.study import Run
 from . import canvas
 from .canvas import DPI
 from .colours import law_colours
+from .figures import one_path_runs
 
 #: Two curves are identical (drawn one over the other, to the line width) when they
 #: differ by at most this fraction of their peak.
@@ -93,12 +93,7 @@ def law_curves_figure(
     Raises:
         InvalidInput: If ``runs`` is empty or mixes paths.
     """
-    runs = list(runs)
-    if not runs:
-        raise InvalidInput("law_curves_figure needs at least one run")
-    names = sorted({run.path.name for run in runs})
-    if len(names) != 1:
-        raise InvalidInput(f"law_curves_figure draws one path; the runs are on {names}")
+    runs = one_path_runs(runs, "law_curves_figure")
     laws = [run.result.law for run in runs]
     colours = law_colours(laws)
     curves = [qd2(run) for run in runs]
@@ -128,7 +123,7 @@ def law_curves_figure(
     ax.set_xlabel("time [s]")
     ax.set_ylabel(r"$\Sigma_i\,\dot q_i^{\,2}$ [rad$^2$/s$^2$]")
     ax.grid(True, which="major", lw=0.3, alpha=0.5)
-    ax.set_title(title or f"{names[0]}: square sum of the joint velocities", fontsize=11)
+    ax.set_title(title or f"{runs[0].path.name}: square sum of the joint velocities", fontsize=11)
     ax.legend(fontsize=7.5, loc="best")
     return canvas.save(figure, file, dpi)
 
