@@ -6,7 +6,11 @@ assert_close, random_state``); the robots come as fixtures.
 
 from __future__ import annotations
 
+import contextlib
 import os
+import signal
+import subprocess
+import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
@@ -134,3 +138,56 @@ def make_arm() -> Callable[..., Robot]:
         return load_robot(urdf=planar_arm_urdf(lengths, masses, plane=plane), **load_kwargs)
 
     return make
+
+
+# --- commands run as real processes ----------------------------------------------------
+
+#: The repository's root, put on a child process's PYTHONPATH.
+ROOT = Path(__file__).resolve().parents[1]
+
+#: A sweep of 3 postures x 8 directions x 2 lengths x 2 laws = 96 runs: several seconds.
+SWEEP_96 = [
+    "--grid",
+    "2=50,90,130",
+    "--grid",
+    "3=60",
+    "--deg",
+    "--directions",
+    "8",
+    "--lengths",
+    "0.2,0.3",
+    "--laws",
+    "torque_min,balanced_velocity",
+    "--no-figure",
+]
+
+
+def start(argv: list[str], stderr: Path) -> subprocess.Popen:
+    """``redundancy ARGV`` as a real process in its own group (a terminal's foreground job)."""
+    with open(stderr, "wb") as err:
+        return subprocess.Popen(
+            [sys.executable, "-m", "redundancy", *argv],
+            stdout=subprocess.DEVNULL,
+            stderr=err,
+            start_new_session=True,
+            env=dict(os.environ, PYTHONPATH=str(ROOT)),
+        )
+
+
+@contextlib.contextmanager
+def reaped(process: subprocess.Popen):
+    """Kill the process group on the way out, whatever the test found."""
+    try:
+        yield process
+    finally:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(process.pid, signal.SIGKILL)
+        process.wait()
+
+
+def table_rows(path: Path) -> int:
+    """The rows of a sweep's CSV table so far (0 before it exists)."""
+    try:
+        return max(0, path.read_bytes().count(b"\n") - 1)
+    except FileNotFoundError:
+        return 0

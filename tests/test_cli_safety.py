@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import contextlib
 import os
 import signal
 import subprocess
@@ -12,41 +11,13 @@ import tracemalloc
 from pathlib import Path
 
 import pytest
+from conftest import ROOT, SWEEP_96, reaped, start, table_rows
 
 from redundancy.cli.main import main
 from redundancy.studies.sweep import read_table
 
-ROOT = Path(__file__).resolve().parents[1]
-
-#: 3 postures x 8 directions x 2 lengths x 2 laws = 96 runs: several seconds.
-SWEEP_ARGS = [
-    "sweep",
-    "--grid",
-    "2=50,90,130",
-    "--grid",
-    "3=60",
-    "--deg",
-    "--directions",
-    "8",
-    "--lengths",
-    "0.2,0.3",
-    "--laws",
-    "torque_min,balanced_velocity",
-    "--no-figure",
-    "--no-progress",
-]
-
-
-def start(argv: list[str], stderr: Path) -> subprocess.Popen:
-    """``redundancy ARGV`` as a real process in its own group (a terminal's foreground job)."""
-    with open(stderr, "wb") as err:
-        return subprocess.Popen(
-            [sys.executable, "-m", "redundancy", *argv],
-            stdout=subprocess.DEVNULL,
-            stderr=err,
-            start_new_session=True,
-            env=dict(os.environ, PYTHONPATH=str(ROOT)),
-        )
+#: 96 runs: several seconds.
+SWEEP_ARGS = ["sweep", *SWEEP_96, "--no-progress"]
 
 
 def wait_for(condition, process: subprocess.Popen, timeout: float = 120.0) -> None:
@@ -55,24 +26,6 @@ def wait_for(condition, process: subprocess.Popen, timeout: float = 120.0) -> No
         time.sleep(0.05)
     assert process.poll() is None, "the command ended before the test could act on it"
     assert condition(), "the command did not get there in time"
-
-
-def table_rows(path: Path) -> int:
-    try:
-        return max(0, path.read_bytes().count(b"\n") - 1)
-    except FileNotFoundError:
-        return 0
-
-
-@contextlib.contextmanager
-def reaped(process: subprocess.Popen):
-    """Kill the process group on the way out, whatever the test found."""
-    try:
-        yield process
-    finally:
-        with contextlib.suppress(ProcessLookupError):
-            os.killpg(process.pid, signal.SIGKILL)
-        process.wait()
 
 
 # --- Ctrl-C -------------------------------------------------------------------------------

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import contextlib
 import hashlib
 import json
 import operator
@@ -16,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import assert_close
+from conftest import ROOT, SWEEP_96, assert_close, reaped, start, table_rows
 
 from redundancy.cli.main import main
 from redundancy.exceptions import InvalidInput, MissingDependency
@@ -42,8 +41,6 @@ from redundancy.studies.sweep import (
     table_columns,
     task_directions,
 )
-
-ROOT = Path(__file__).resolve().parents[1]
 
 #: A small grid: 2 postures x 2 directions x 1 short length x 2 laws = 8 runs of ~0.1 s.
 SMALL_GRID = [
@@ -381,7 +378,7 @@ def test_a_singular_start_is_a_failed_row_and_the_sweep_finishes_and_resumes(tmp
     rows = read_table(tmp_path / "sweep.csv")
     assert {row["status"] for row in rows} == {"failed"}
     assert {row["reason"] for row in rows} == {
-        "could not start: singular Jacobian (6.4e-17 < 0.001)"
+        "could not start: singular J (inverse condition 6.4e-17 < 0.001)"
     }
     assert all(row[name] is None for row in rows for name in METRIC_COLUMNS)
     assert main(argv) == 0  # resumed: kept, not run again
@@ -481,13 +478,6 @@ def test_run_sweep_resumes_a_finished_study_and_refuses_another_one(tmp_path):
     assert (fresh.new, fresh.resumed) == (8, 0)
 
 
-def count_rows(path: Path) -> int:
-    try:
-        return max(0, path.read_bytes().count(b"\n") - 1)
-    except FileNotFoundError:
-        return 0
-
-
 def child_pids(pid: int) -> list[int]:
     """The pids of a process's children (from every thread's ``children`` list in /proc)."""
     pids = []
@@ -506,35 +496,12 @@ def is_alive(pid: int) -> bool:
 
 
 def test_a_killed_sweep_resumes_to_the_full_table_without_duplicates(tmp_path, capsys):
-    # 3 postures x 8 directions x 2 lengths x 2 laws = 96 runs: several seconds on 2 workers.
-    grid_args = [
-        "--grid",
-        "2=50,90,130",
-        "--grid",
-        "3=60",
-        "--deg",
-        "--directions",
-        "8",
-        "--lengths",
-        "0.2,0.3",
-        "--laws",
-        "torque_min,balanced_velocity",
-        "--no-figure",
-    ]
     out, reference = tmp_path / "killed", tmp_path / "reference"
     table = out / "sweep.csv"
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
-    process = subprocess.Popen(
-        [sys.executable, "-m", "redundancy", "sweep", *grid_args, "--out", str(out)]
-        + ["--workers", "2"],
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-        start_new_session=True,
-        env=env,
-    )
-    try:
+    argv = ["sweep", *SWEEP_96, "--out", str(out), "--workers", "2"]
+    with reaped(start(argv, tmp_path / "err.txt")) as process:
         deadline = time.monotonic() + 120
-        while count_rows(table) < 5 and process.poll() is None and time.monotonic() < deadline:
+        while table_rows(table) < 5 and process.poll() is None and time.monotonic() < deadline:
             time.sleep(0.05)
         workers = child_pids(process.pid)
         assert len(workers) >= 2, f"expected the pool's 2 workers, found {workers}"
@@ -545,20 +512,17 @@ def test_a_killed_sweep_resumes_to_the_full_table_without_duplicates(tmp_path, c
         while any(map(is_alive, workers)) and time.monotonic() < deadline:
             time.sleep(0.05)
         assert [pid for pid in workers if is_alive(pid)] == []
-    finally:
-        with contextlib.suppress(ProcessLookupError):
-            os.killpg(process.pid, signal.SIGKILL)  # whatever is left, if the test failed
-    kept = count_rows(table)
+    kept = table_rows(table)
     assert 5 <= kept < 96
     before = {line.split(",")[0]: line for line in table.read_text().splitlines()[1:]}
     # The workers are gone: nothing appends to the table any more.
     time.sleep(0.5)
-    assert count_rows(table) == kept
+    assert table_rows(table) == kept
     # A kill in the middle of a write leaves a cut line: add one, the resume must drop it.
     with open(table, "a") as f:
         f.write("ffffffffffffffff,torque_min,,,0,0.0,0.87")
 
-    argv = ["sweep", *grid_args, "--out", str(out), "--workers", "1", "--json"]
+    argv = ["sweep", *SWEEP_96, "--out", str(out), "--workers", "1", "--json"]
     capsys.readouterr()
     assert main(argv) == 0
     report = json.loads(capsys.readouterr().out)
@@ -566,7 +530,7 @@ def test_a_killed_sweep_resumes_to_the_full_table_without_duplicates(tmp_path, c
     rows = read_table(table)
     assert len(rows) == 96
     assert set(before) <= set(rows_by_key(rows))  # every row finished before the kill is kept
-    assert main(["sweep", *grid_args, "--out", str(reference), "--workers", "1"]) == 0
+    assert main(["sweep", *SWEEP_96, "--out", str(reference), "--workers", "1"]) == 0
     assert_same_rows(rows, read_table(reference / "sweep.csv"))
 
 
