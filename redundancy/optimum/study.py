@@ -94,7 +94,7 @@ def with_optimum(
         result: OptimumResult = best.result
         reference = result.metrics.int_tau2 if result.converged else None
         out += [
-            RatedRun(run.path, run.line, run.result, run.limits, run.label, int_tau2_opt=reference)
+            RatedRun(run.path, run.line, run.result, run.limits, int_tau2_opt=reference)
             for run in group
         ]
         out.append(best)

@@ -71,7 +71,7 @@ class SimulationResult:
         reason: Why it stopped, else "".
         metrics: The run's metrics.
         law_label: What ran, :attr:`~redundancy.laws.base.Law.label` (e.g.
-            ``velocity_min (KN=5)``).
+            ``velocity_min (KN=5)``); a result built without one takes ``law``.
     """
 
     law: str
@@ -90,6 +90,9 @@ class SimulationResult:
     reason: str = ""
     metrics: Metrics = field(default=None)  # type: ignore[assignment]  # set by simulate
     law_label: str = ""
+
+    def __post_init__(self) -> None:
+        self.law_label = self.law_label or self.law
 
     def raise_if_diverged(self) -> SimulationResult:
         """Return the result, or raise if the run diverged (for code that wants an exception).

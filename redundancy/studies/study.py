@@ -56,20 +56,17 @@ class Run:
         result: The simulation.
         limits: The run's joint-limit report (:func:`redundancy.model.limits.limit_violations`),
             or None if not computed.
-        label: What ran (:attr:`redundancy.laws.base.Law.label`, the law's name with its
-            non-default parameters); "" for the law's name.
     """
 
     path: PathSpec
     line: StraightLine
     result: SimulationResult
     limits: dict | None = None
-    label: str = ""
 
     @property
     def law_label(self) -> str:
-        """The law as it ran: its label, else its registry name."""
-        return self.label or self.result.law
+        """The law as it ran, e.g. ``velocity_min (KN=5)`` (the result's ``law_label``)."""
+        return self.result.law_label
 
     def motion(self) -> np.ndarray:
         """The joint trajectory to show (T, n); the start posture alone for a run that
@@ -144,7 +141,7 @@ def run_study(
             integrator=integrator,
             hold=hold,
         )
-        runs.append(Run(spec, line, result, limit_violations(robot, result), law.label))
+        runs.append(Run(spec, line, result, limit_violations(robot, result)))
         if bar is not None:
             bar.update()
     if bar is not None:
