@@ -58,7 +58,6 @@ from ..laws.algebra import SingularityPolicy, inverse_condition
 from ..model.limits import format_limit_violations
 from ..model.robot import Robot
 from ..output.finite import to_json
-from ..simulation.integrators import INTEGRATORS
 from ..simulation.settings import SimulationSettings
 from ..simulation.trajectories import TIMINGS, line_from, position_rows
 from ..studies.budget import add_budget_options, check_run_samples
@@ -72,7 +71,13 @@ from ..studies.suites_spatial import (
     plan_default_suite,
 )
 from ..studies.sweep_grid import law_parameters
-from .options import add_robot_options, parse_vector, robot_from_args
+from .options import (
+    add_law_settings,
+    add_robot_options,
+    add_simulation_options,
+    parse_vector,
+    robot_from_args,
+)
 from .paths import check_output_folder
 
 #: Default output folder, relative to the working directory.
@@ -256,49 +261,8 @@ def add_study_options(parser: argparse.ArgumentParser) -> None:
     balance.add_argument(
         "--alpha", type=float, help="a constant alpha in [0, 1] for the balanced laws"
     )
-    laws.add_argument(
-        "--singularity",
-        choices=SINGULARITY_MODES,
-        default="raise",
-        help="at a singular J: stop the run (default) or use damped least squares",
-    )
-    laws.add_argument(
-        "--null-damping",
-        type=float,
-        default=0.0,
-        metavar="KN",
-        help="null-space velocity damping of velocity_min and balanced_velocity [1/s] "
-        "(default 0: the paper's laws)",
-    )
-    sim = parser.add_argument_group("simulation")
-    defaults = SimulationSettings()
-    sim.add_argument(
-        "--dt",
-        type=float,
-        default=defaults.dt,
-        help=f"integration step [s] (default {defaults.dt})",
-    )
-    sim.add_argument(
-        "--kp",
-        type=float,
-        default=defaults.kp,
-        help=f"position gain [1/s^2] (default {defaults.kp:g})",
-    )
-    sim.add_argument(
-        "--kv",
-        type=float,
-        default=defaults.kv,
-        help=f"velocity gain [1/s] (default {defaults.kv:g})",
-    )
-    sim.add_argument(
-        "--hold",
-        type=float,
-        default=0.0,
-        help="time simulated at the goal after the motion [s] (default 0)",
-    )
-    sim.add_argument(
-        "--integrator", choices=INTEGRATORS, default="rk4", help="integrator (default rk4)"
-    )
+    add_law_settings(laws)
+    add_simulation_options(parser.add_argument_group("simulation"))
 
 
 def run(args: argparse.Namespace) -> int:

@@ -1,4 +1,4 @@
-"""Options shared by the subcommands: which robot, vectors on the command line."""
+"""Options shared by the subcommands: which robot, how a law runs and is simulated, vectors."""
 
 from __future__ import annotations
 
@@ -7,7 +7,10 @@ import argparse
 import numpy as np
 
 from ..exceptions import InvalidInput
+from ..laws.algebra import SINGULARITY_MODES
 from ..model.robot import TASKS, Robot, load_robot, warn
+from ..simulation.integrators import INTEGRATORS
+from ..simulation.settings import SimulationSettings
 
 
 def add_robot_options(parser: argparse.ArgumentParser) -> None:
@@ -40,6 +43,60 @@ def add_robot_options(parser: argparse.ArgumentParser) -> None:
         "--strict-meshes",
         action="store_true",
         help="refuse a URDF naming a mesh outside those folders (default: not read, a note)",
+    )
+
+
+def add_law_settings(group: argparse._ArgumentGroup) -> None:
+    """``--singularity`` and ``--null-damping``: how every law of the run behaves."""
+    group.add_argument(
+        "--singularity",
+        choices=SINGULARITY_MODES,
+        default="raise",
+        help="at a singular J: stop the run (default) or use damped least squares",
+    )
+    group.add_argument(
+        "--null-damping",
+        type=float,
+        default=0.0,
+        metavar="KN",
+        help="null-space velocity damping of velocity_min and balanced_velocity [1/s] "
+        "(default 0: the paper's laws)",
+    )
+
+
+def add_simulation_options(group: argparse._ArgumentGroup) -> None:
+    """``--dt``, ``--kp``, ``--kv``, ``--hold``, ``--integrator``, defaults of
+    :class:`~redundancy.simulation.settings.SimulationSettings`."""
+    defaults = SimulationSettings()
+    group.add_argument(
+        "--dt",
+        type=float,
+        default=defaults.dt,
+        help=f"integration step [s] (default {defaults.dt})",
+    )
+    group.add_argument(
+        "--kp",
+        type=float,
+        default=defaults.kp,
+        help=f"position gain [1/s^2] (default {defaults.kp:g})",
+    )
+    group.add_argument(
+        "--kv",
+        type=float,
+        default=defaults.kv,
+        help=f"velocity gain [1/s] (default {defaults.kv:g})",
+    )
+    group.add_argument(
+        "--hold",
+        type=float,
+        default=defaults.hold,
+        help=f"time simulated at the goal after the motion [s] (default {defaults.hold:g})",
+    )
+    group.add_argument(
+        "--integrator",
+        choices=INTEGRATORS,
+        default=defaults.integrator,
+        help=f"integrator (default {defaults.integrator})",
     )
 
 

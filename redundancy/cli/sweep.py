@@ -30,7 +30,6 @@ from ..laws import LAWS
 from ..model.robot import Robot, warn
 from ..output.finite import to_json
 from ..simulation.metrics import WHIP_THRESHOLD
-from ..simulation.settings import SimulationSettings
 from ..simulation.trajectories import TIMINGS, StraightLine, position_rows
 from ..studies.budget import MAX_JOBS, add_budget_options, check_job_count, check_run_samples
 from ..studies.executors import make_executor
@@ -43,7 +42,7 @@ from ..studies.sweep_grid import (
     random_postures,
     task_directions,
 )
-from .options import add_robot_options, parse_vector
+from .options import add_law_settings, add_robot_options, add_simulation_options, parse_vector
 from .paths import check_output_folder
 
 #: Law parameters that can be swept from the command line: option -> help.
@@ -135,51 +134,14 @@ def add_parser(subparsers, name: str = "sweep") -> argparse.ArgumentParser:
     for option, text in SWEPT_PARAMETERS.items():
         swept.add_argument(f"--{option}", metavar="LIST", help=f"comma-separated {text}")
 
-    study.add_argument(
-        "--null-damping",
-        type=float,
-        default=0.0,
-        metavar="KN",
-        help="null-space velocity damping of velocity_min and balanced_velocity [1/s] "
-        "(default 0: the paper's laws)",
-    )
+    add_law_settings(study)
 
     sim = parser.add_argument_group("simulation")
-    defaults = SimulationSettings()
-    sim.add_argument(
-        "--dt",
-        type=float,
-        default=defaults.dt,
-        help=f"integration step [s] (default {defaults.dt})",
-    )
-    sim.add_argument(
-        "--singularity",
-        choices=("raise", "damped"),
-        default="raise",
-        help="at a singular J: stop the run (default) or use damped least squares",
-    )
+    add_simulation_options(sim)
     sim.add_argument(
         "--accel", type=float, default=1.0, help="peak path acceleration [m/s^2] (default 1)"
     )
     sim.add_argument("--timing", choices=TIMINGS, default="bang_bang", help="path timing")
-    sim.add_argument(
-        "--integrator", choices=("rk4", "semi_implicit_euler"), default="rk4", help="integrator"
-    )
-    sim.add_argument(
-        "--hold", type=float, default=0.0, help="time simulated at the goal after the motion [s]"
-    )
-    sim.add_argument(
-        "--kp",
-        type=float,
-        default=defaults.kp,
-        help=f"position gain [1/s^2] (default {defaults.kp:g})",
-    )
-    sim.add_argument(
-        "--kv",
-        type=float,
-        default=defaults.kv,
-        help=f"velocity gain [1/s] (default {defaults.kv:g})",
-    )
     sim.add_argument(
         "--whip-threshold",
         type=float,
