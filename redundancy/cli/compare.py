@@ -86,9 +86,6 @@ DEFAULT_OUT = "redundancy-out"
 #: Name of the one path given by ``--q0`` and ``--goal``.
 CUSTOM_PATH = "custom"
 
-#: The laws' policies at a singular Jacobian (:class:`redundancy.laws.SingularityPolicy`).
-SINGULARITY_MODES = ("raise", "damped")
-
 
 @dataclass(frozen=True)
 class StudyPlan:

@@ -69,11 +69,11 @@ import numpy as np
 import pinocchio as pin
 
 from ..exceptions import InvalidInput, RedundancyError, RobotLoadError, Unreachable
+from ..laws.algebra import SINGULARITY_MODES
 from ..laws.velocity_min import check_null_damping
 from ..model.robot import Robot
 from ..output.finite import first_non_finite, to_json
-from ..simulation.control import DEFAULT_KP, DEFAULT_KV, ResolvedAcceleration
-from ..simulation.integrators import INTEGRATORS
+from ..simulation.control import DEFAULT_KP, DEFAULT_KV
 from ..simulation.metrics import WHIP_THRESHOLD
 from ..simulation.settings import DEFAULT_DT, SimulationSettings
 from ..simulation.simulate import simulate
@@ -168,8 +168,8 @@ class SweepSettings:
         return {}
 
     def __post_init__(self) -> None:
+        self.simulation()  # checks dt, hold, the integrator, kp and kv
         for name, unit in (
-            ("dt", "s"),
             ("accel", "m/s^2"),
             ("whip_threshold", "rad^2/s^2"),
             ("ends_moving", ""),
@@ -178,17 +178,10 @@ class SweepSettings:
             if not (np.isfinite(value) and value > 0):
                 unit = f" [{unit}]" if unit else ""
                 raise InvalidInput(f"{name} must be positive{unit}; got {value}")
-        if not (np.isfinite(self.hold) and self.hold >= 0):
-            raise InvalidInput(f"hold must be >= 0 [s]; got {self.hold}")
         if self.timing not in TIMINGS:
             raise InvalidInput(f"unknown timing {self.timing!r}; expected one of {TIMINGS}")
-        if self.singularity not in ("raise", "damped"):
+        if self.singularity not in SINGULARITY_MODES:
             raise InvalidInput(f"singularity must be 'raise' or 'damped'; got {self.singularity!r}")
-        if self.integrator not in INTEGRATORS:
-            raise InvalidInput(
-                f"unknown integrator {self.integrator!r}; expected one of {INTEGRATORS}"
-            )
-        ResolvedAcceleration(self.kp, self.kv)
         check_null_damping(self.null_damping)
 
 
