@@ -36,6 +36,7 @@ from pathlib import Path
 
 from ..exceptions import InvalidInput, RedundancyError
 from ..model.robot import Robot
+from ..optimum.result import OptimumResult
 from ..simulation.metrics import WHIP_THRESHOLD
 from ..studies.study import PathSpec, Run
 from .colours import hex_colour, law_colours
@@ -220,7 +221,7 @@ def write_report(
 def _optimum_metrics(path_runs: list[Run]):
     """The metrics of the path's converged whole-path optimum among its runs, else None."""
     for run in path_runs:
-        if run.result.law == "optimum" and getattr(run.result, "converged", False):
+        if isinstance(run.result, OptimumResult) and run.result.converged:
             return run.result.metrics
     return None
 
