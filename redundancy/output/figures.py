@@ -61,6 +61,12 @@ def _posture_indices(t: np.ndarray, interval: float) -> np.ndarray:
     return indices
 
 
+def _check_interval(interval: float) -> None:
+    """Refuse a time between drawn postures [s] that is not positive."""
+    if not (np.isfinite(interval) and interval > 0):
+        raise InvalidInput(f"interval must be positive [s]; got {interval}")
+
+
 def _postures(robot: Robot, run: Run, interval: float) -> np.ndarray:
     """World joint and frame positions [m] of the drawn postures, shape (P, n + 1, 3)."""
     q = run.result.q
@@ -253,8 +259,7 @@ def run_figure(
     Returns:
         The path written.
     """
-    if not (np.isfinite(interval) and interval > 0):
-        raise InvalidInput(f"interval must be positive [s]; got {interval}")
+    _check_interval(interval)
     colour = colour or law_colours([run.result.law])[run.result.law]
     postures = _postures(robot, run, interval)
     axes = drawing_axes(robot, postures, [run.line])
@@ -316,8 +321,7 @@ def law_grid_figure(
         InvalidInput: If ``runs`` is empty or mixes paths.
     """
     runs = one_path_runs(runs, "law_grid_figure")
-    if not (np.isfinite(interval) and interval > 0):
-        raise InvalidInput(f"interval must be positive [s]; got {interval}")
+    _check_interval(interval)
     laws = [run.result.law for run in runs]
     colours = dict(colours or law_colours(laws))
     # The whole-path optimum, if among the runs, is also drawn over every law's (b) and (c).
