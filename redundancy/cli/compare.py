@@ -54,14 +54,14 @@ import numpy as np
 
 from ..exceptions import InvalidInput, SingularJacobian
 from ..laws import LAWS, Law, make_law
-from ..laws.algebra import SingularityPolicy, inverse_condition
+from ..laws.algebra import SingularityPolicy
 from ..model.limits import format_limit_violations
 from ..model.robot import Robot
 from ..output.finite import to_json
 from ..simulation.settings import SimulationSettings
 from ..simulation.trajectories import TIMINGS, line_from, position_rows
 from ..studies.budget import add_budget_options, check_run_samples
-from ..studies.start_posture import StartChoice, choose_start
+from ..studies.start_posture import StartChoice, choose_start, condition
 from ..studies.study import PathSpec, Run, run_study
 from ..studies.suites import DEFAULT_SUITE, SUITES, get_suite
 from ..studies.suites_spatial import (
@@ -519,7 +519,7 @@ def singular_starts_left_out(
     threshold = SingularityPolicy().threshold
     kept, skipped = [], []
     for spec in paths:
-        ratio, _ = inverse_condition(robot.terms(np.array(spec.q0)).J)
+        ratio = condition(robot, spec.q0)
         if ratio < threshold:
             skipped.append(
                 SkippedPath(

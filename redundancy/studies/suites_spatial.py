@@ -24,9 +24,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..exceptions import InvalidInput, SingularJacobian, Unreachable
-from ..laws.algebra import SingularityPolicy, inverse_condition
+from ..laws.algebra import SingularityPolicy
 from ..model.robot import Robot
-from .start_posture import StartChoice, axis_goals, check_line, choose_start
+from .start_posture import StartChoice, axis_goals, check_line, choose_start, condition
 from .study import PathSpec
 
 #: Panda's ready posture (example-robot-data's SRDF), end-effector at (0.307, 0, 0.487) m.
@@ -202,7 +202,7 @@ def plan_default_suite(
     q0, _ = robot.check_state(q0)
     damped = singularity == "damped"
     if not damped:
-        ratio, _ = inverse_condition(robot.terms(q0).J)
+        ratio = condition(robot, q0)
         threshold = SingularityPolicy().threshold
         if ratio < threshold:
             raise SingularJacobian(q0, ratio, threshold)
