@@ -196,6 +196,24 @@ def compiled_state(robot: Robot, law: Law, controller: ResolvedAcceleration) -> 
     return state
 
 
+def pinocchio_inputs(
+    robot: Robot, data: Any, q: np.ndarray, qd: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Part 1 of the compiled step, the five Pinocchio calls: ``H``, ``b``, ``J6``, ``Jd6``.
+
+    ``H`` [kg m^2] holds its upper triangle only (CRBA's), ``b = c + g`` [N m];
+    ``J6`` and ``Jd6`` are the frame's 6-row Jacobian and its time derivative,
+    LOCAL_WORLD_ALIGNED. ``data.oMf`` holds the frame's placement afterwards.
+    """
+    model, fid = robot.model, robot.frame_id
+    H = pin.crba(model, data, q)
+    b = pin.nonLinearEffects(model, data, q, qd)
+    pin.computeJointJacobiansTimeVariation(model, data, q, qd)
+    J6 = pin.getFrameJacobian(model, data, fid, LWA)
+    Jd6 = pin.getFrameJacobianTimeVariation(model, data, fid, LWA)
+    return H, b, J6, Jd6
+
+
 class CompiledStep:
     """The compiled control step of a law: ``step(q, qd, xdd)`` is ``law(robot.terms(q, qd), xdd)``.
 
@@ -237,13 +255,7 @@ class CompiledStep:
             return self.plain(q, qd, xdd)  # the plain step names what is wrong
         if (q.shape, qd.shape, xdd.shape) != self._shapes:
             return self.plain(q, qd, xdd)
-        robot, data = self.robot, self.data
-        model, fid = robot.model, robot.frame_id
-        H = pin.crba(model, data, q)
-        b = pin.nonLinearEffects(model, data, q, qd)
-        pin.computeJointJacobiansTimeVariation(model, data, q, qd)
-        J6 = pin.getFrameJacobian(model, data, fid, LWA)
-        Jd6 = pin.getFrameJacobianTimeVariation(model, data, fid, LWA)
+        H, b, J6, Jd6 = pinocchio_inputs(self.robot, self.data, q, qd)
         self._ref[0, 2] = xdd
         log = self._log
         inputs = (self.state, H, b, J6, Jd6, q, qd, self._ref, self._no_rotation)

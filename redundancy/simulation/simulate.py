@@ -38,7 +38,7 @@ from ..laws.base import Law
 from ..laws.control_kernel import TORQUE_LIMIT
 from ..model.dynamics import refuse_complex
 from ..model.robot import Robot
-from .compiled_step import LWA, compiled_state, compiled_support, entry_point
+from .compiled_step import compiled_state, compiled_support, entry_point, pinocchio_inputs
 from .control import ResolvedAcceleration
 from .integrators import Integrator, state_health
 from .metrics import Metrics, compute_metrics
@@ -200,15 +200,11 @@ class CompiledControl:
         log.has_alpha = law.has_alpha
 
     def __call__(self, k: int, q: np.ndarray, qd: np.ndarray) -> str:
-        model, data, fid, log = self.robot.model, self.data, self.robot.frame_id, self.log
-        H = pin.crba(model, data, q)
-        b = pin.nonLinearEffects(model, data, q, qd)
-        pin.computeJointJacobiansTimeVariation(model, data, q, qd)
-        J6 = pin.getFrameJacobian(model, data, fid, LWA)
-        Jd6 = pin.getFrameJacobianTimeVariation(model, data, fid, LWA)
+        data, log = self.data, self.log
+        H, b, J6, Jd6 = pinocchio_inputs(self.robot, data, q, qd)
         error = self.rotation_error
         if self.rotation_d is not None:
-            error = pin.log3(self.rotation_d @ data.oMf[fid].rotation.T)
+            error = pin.log3(self.rotation_d @ data.oMf[self.robot.frame_id].rotation.T)
         inputs = (self.state, H, b, J6, Jd6, q, qd, self.ref, error)
         if self.kernel is None:
             self.kernel = entry_point(self.compiled_kernel, inputs, self.outputs, k, 1)
