@@ -19,10 +19,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ..exceptions import InvalidInput
 from ..studies.study import Run
+from . import canvas
+from .canvas import DPI
 from .colours import law_colours
-from .figures import DPI, _new_figure, _save
+from .figures import one_path_runs
 
 #: Two curves are identical (drawn one over the other, to the line width) when they
 #: differ by at most this fraction of their peak.
@@ -92,17 +93,12 @@ def law_curves_figure(
     Raises:
         InvalidInput: If ``runs`` is empty or mixes paths.
     """
-    runs = list(runs)
-    if not runs:
-        raise InvalidInput("law_curves_figure needs at least one run")
-    names = sorted({run.path.name for run in runs})
-    if len(names) != 1:
-        raise InvalidInput(f"law_curves_figure draws one path; the runs are on {names}")
+    runs = one_path_runs(runs, "law_curves_figure")
     laws = [run.result.law for run in runs]
     colours = law_colours(laws)
     curves = [qd2(run) for run in runs]
     same = identical_to(curves)
-    figure = _new_figure(7.5, 4.5)
+    figure = canvas.new_figure(7.5, 4.5)
     ax = figure.subplots()
     for index, (run, curve, first) in enumerate(zip(runs, curves, same, strict=True)):
         rank = sum(1 for j in range(index) if same[j] == first and first is not None) + 1
@@ -127,9 +123,9 @@ def law_curves_figure(
     ax.set_xlabel("time [s]")
     ax.set_ylabel(r"$\Sigma_i\,\dot q_i^{\,2}$ [rad$^2$/s$^2$]")
     ax.grid(True, which="major", lw=0.3, alpha=0.5)
-    ax.set_title(title or f"{names[0]}: square sum of the joint velocities", fontsize=11)
+    ax.set_title(title or f"{runs[0].path.name}: square sum of the joint velocities", fontsize=11)
     ax.legend(fontsize=7.5, loc="best")
-    return _save(figure, file, dpi)
+    return canvas.save(figure, file, dpi)
 
 
 __all__ = ["IDENTICAL_RTOL", "LOG_FLOOR", "identical_to", "law_curves_figure", "qd2"]

@@ -69,11 +69,11 @@ import numpy as np
 import pinocchio as pin
 
 from ..exceptions import InvalidInput, RedundancyError, RobotLoadError, Unreachable
+from ..laws.algebra import SINGULARITY_MODES
 from ..laws.velocity_min import check_null_damping
 from ..model.robot import Robot
 from ..output.finite import first_non_finite, to_json
-from ..simulation.control import DEFAULT_KP, DEFAULT_KV, ResolvedAcceleration
-from ..simulation.integrators import INTEGRATORS
+from ..simulation.control import DEFAULT_KP, DEFAULT_KV
 from ..simulation.metrics import WHIP_THRESHOLD
 from ..simulation.settings import DEFAULT_DT, SimulationSettings
 from ..simulation.simulate import simulate
@@ -168,8 +168,8 @@ class SweepSettings:
         return {}
 
     def __post_init__(self) -> None:
+        self.simulation()  # checks dt, hold, the integrator, kp and kv
         for name, unit in (
-            ("dt", "s"),
             ("accel", "m/s^2"),
             ("whip_threshold", "rad^2/s^2"),
             ("ends_moving", ""),
@@ -178,17 +178,10 @@ class SweepSettings:
             if not (np.isfinite(value) and value > 0):
                 unit = f" [{unit}]" if unit else ""
                 raise InvalidInput(f"{name} must be positive{unit}; got {value}")
-        if not (np.isfinite(self.hold) and self.hold >= 0):
-            raise InvalidInput(f"hold must be >= 0 [s]; got {self.hold}")
         if self.timing not in TIMINGS:
             raise InvalidInput(f"unknown timing {self.timing!r}; expected one of {TIMINGS}")
-        if self.singularity not in ("raise", "damped"):
+        if self.singularity not in SINGULARITY_MODES:
             raise InvalidInput(f"singularity must be 'raise' or 'damped'; got {self.singularity!r}")
-        if self.integrator not in INTEGRATORS:
-            raise InvalidInput(
-                f"unknown integrator {self.integrator!r}; expected one of {INTEGRATORS}"
-            )
-        ResolvedAcceleration(self.kp, self.kv)
         check_null_damping(self.null_damping)
 
 
@@ -265,19 +258,7 @@ def failed_row(robot: Robot, job: Job, reason: str) -> dict:
     """The row of a job that failed before it had metrics: its parameters, ``failed``, why."""
     axes = position_axis_names(robot)
     row = dict.fromkeys(name for name, _ in table_columns(robot.nv, axes))
-    row.update(
-        key=job.key,
-        law=job.law,
-        param=job.param,
-        value=job.value,
-        posture=job.posture,
-        direction=job.direction,
-        length=float(job.length),
-        status="failed",
-        reason=reason,
-        **{f"q0_{i + 1}": float(v) for i, v in enumerate(job.q0)},
-        **{f"dir_{a}": float(v) for a, v in zip(axes, job.u, strict=True)},
-    )
+    row.update(job.cells(axes), status="failed", reason=reason)
     return row
 
 
@@ -290,15 +271,7 @@ def _run_job(spec: RobotSpec, settings: SweepSettings, job: Job) -> dict:
         start, start + job.length * np.array(job.u), settings.accel, settings.timing
     )
     row = {
-        "key": job.key,
-        "law": job.law,
-        "param": job.param,
-        "value": job.value,
-        "posture": job.posture,
-        **{f"q0_{i + 1}": float(v) for i, v in enumerate(job.q0)},
-        "direction": job.direction,
-        **{f"dir_{a}": float(v) for a, v in zip(axes, job.u, strict=True)},
-        "length": float(job.length),
+        **job.cells(axes),
         **{f"start_{a}": float(v) for a, v in zip(axes, start, strict=True)},
         "duration": float(line.duration),
         "whip": None,
@@ -493,11 +466,12 @@ def _sweep_locked(spec, grid, robot, out, settings, executor, resume, progress, 
     done, dropped = table.load()
     jobs = grid.jobs()
     by_key = {job.key: job for job in jobs}
+    axes = position_axis_names(robot)
     thresholds = settings.whip_threshold, settings.ends_moving
     stray = [  # not this grid's, or not what a run writes (edited, damaged): run it again
         key
         for key, row in done.items()
-        if key not in by_key or row_problem(row, by_key[key], *thresholds)
+        if key not in by_key or row_problem(row, by_key[key], axes, *thresholds)
     ]
     for key in stray:
         del done[key]
