@@ -268,3 +268,13 @@ def test_strict_meshes_refuses_a_mesh_from_outside(tmp_path, capsys):
     assert f"{tmp_path / 'secret' / 'secret.stl'} is outside the allowed folders (" in err
     assert err.rstrip().endswith("(--strict-meshes)")
     assert not page.exists()
+
+
+def test_sweep_honours_strict_meshes_too(tmp_path, capsys):
+    urdf = hostile_urdf(tmp_path, "../../secret/secret.stl")
+    out = tmp_path / "sweep"
+    argv = ["sweep", "--urdf", str(urdf), "--q0=0.3,1.2,0.8", "--directions", "2"]
+    argv += ["--lengths", "0.1", "--laws", "velocity_min", "--out", str(out), "--workers", "1"]
+    assert main([*argv, "--strict-meshes"]) == 2
+    assert capsys.readouterr().err.rstrip().endswith("(--strict-meshes)")
+    assert not (out / "sweep.csv").exists()

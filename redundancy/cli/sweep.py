@@ -203,6 +203,7 @@ def run(args: argparse.Namespace) -> int:
         task=args.task,
         gravity=not args.no_gravity,
         package_dirs=args.package_dir,
+        strict_meshes=args.strict_meshes,
     )
     robot = spec.load()
     warn(robot.notes)

@@ -54,13 +54,16 @@ class RobotSpec:
         task: str | None = None,
         gravity: bool = True,
         package_dirs: Sequence[str] = (),
+        strict_meshes: bool = False,
     ) -> RobotSpec:
         """Load the robot with ``load_robot``'s options and keep what a worker needs.
 
         A URDF file is read by ``load_robot``; the spec keeps the text it
         loaded and every folder it searched for meshes (the file's folder and
         those above it, as ``load_robot`` chooses them). The loaded robot is
-        cached, so :meth:`load` in this thread costs nothing.
+        cached, so :meth:`load` in this thread costs nothing. With
+        ``strict_meshes`` a mesh outside the allowed folders is an error here,
+        before any worker starts.
 
         Raises:
             RobotLoadError, UnknownRobot, FrameNotFound, InvalidInput: As ``load_robot``.
@@ -72,6 +75,7 @@ class RobotSpec:
             task=task,
             gravity=gravity,
             package_dirs=list(package_dirs),
+            strict_meshes=strict_meshes,
         )
         if urdf is None:
             spec = cls(robot, None, frame, task, bool(gravity), tuple(package_dirs))
