@@ -144,24 +144,18 @@ def test_live_server_dies_with_its_killed_parent(sig):
             server.kill()
 
 
-def test_view_on_another_host_warns_and_names_an_address_it_cannot_serve(capsys):
-    # 192.0.2.1 (TEST-NET-1, RFC 5737) is no address of this machine: the
-    # warning is printed, then the server says why it cannot serve; nothing
+def test_view_refuses_an_address_of_another_machine_before_simulating(capsys, monkeypatch):
+    # 192.0.2.1 (TEST-NET-1, RFC 5737) is no address of this machine; nothing
     # ever listens off loopback in this test.
+    def simulated(*args, **kwargs):
+        raise AssertionError("simulated before the host was checked")
+
+    monkeypatch.setattr("redundancy.cli.view.study_from_args", simulated)
     assert main([*LIVE_VIEW, "--host", "192.0.2.1"]) == 2
-    err = capsys.readouterr().err.splitlines()
-    assert err[0] == (
-        "warning: the viewer is served on 192.0.2.1, not only on this machine: anyone who can "
-        "reach this address can load the scene"
-    )
-    assert err[1] == (
-        "redundancy view: error: the meshcat server exited (status 1) before serving; its last "
-        "messages:"
-    )
-    assert err[-1] == (
-        "cannot serve the viewer on 192.0.2.1: Cannot assign requested address (not an address "
-        "of this machine)"
-    )
+    assert capsys.readouterr().err.splitlines() == [
+        "redundancy view: error: cannot serve the viewer on 192.0.2.1: Cannot assign requested "
+        "address (not an address of this machine)"
+    ]
 
 
 def test_view_refuses_a_host_that_is_not_an_address(capsys):

@@ -14,6 +14,7 @@ import io
 import ipaddress
 import os
 import select
+import socket
 import subprocess
 import sys
 import tempfile
@@ -43,15 +44,26 @@ def check_host(host: str) -> str:
     """The address to serve the page on, checked: an IP address (``127.0.0.1``, ``::1``, ...).
 
     Raises:
-        InvalidInput: If ``host`` is not an IP address.
+        InvalidInput: If ``host`` is not an IP address, or not one of this machine's
+            (checked by binding a socket to it, before any simulation).
     """
     try:
-        return str(ipaddress.ip_address(str(host).strip("[]")))
+        address = ipaddress.ip_address(str(host).strip("[]"))
     except ValueError as err:
         raise InvalidInput(
             f"the viewer's host must be an IP address such as 127.0.0.1 (this machine only, "
             f"the default), ::1 or 0.0.0.0 (every interface); got {host!r}"
         ) from err
+    family = socket.AF_INET6 if address.version == 6 else socket.AF_INET
+    with socket.socket(family, socket.SOCK_STREAM) as probe:
+        try:
+            probe.bind((str(address), 0))  # bound, never listening: nothing is served here
+        except OSError as err:
+            raise InvalidInput(
+                f"cannot serve the viewer on {address}: {err.strerror} (not an address of "
+                "this machine)"
+            ) from err
+    return str(address)
 
 
 def is_loopback(host: str) -> bool:
