@@ -10,9 +10,12 @@ scipy minimizes the torque integral over the curve's knots.
 
 from __future__ import annotations
 
+import crocoddyl  # noqa: F401 - a test dependency: missing, it fails the tests, never skips them
 import numpy as np
 import pinocchio as pin
 import pytest
+import scipy.interpolate as scipy_interpolate
+import scipy.optimize as scipy_optimize
 
 from redundancy import InvalidInput, MissingDependency, load_robot, make_law, simulate
 from redundancy.model.limits import limit_violations
@@ -22,10 +25,6 @@ from redundancy.optimum.result import replay
 from redundancy.optimum.starts import is_stable, simulate_laws
 from redundancy.studies.suites import get_suite
 from redundancy.studies.suites_spatial import PANDA_SUITE
-
-scipy_optimize = pytest.importorskip("scipy.optimize")
-scipy_interpolate = pytest.importorskip("scipy.interpolate")
-pytest.importorskip("crocoddyl")
 
 #: The paper's arm: uniform beams of 1 m and 10 kg, joints about z, no in-plane gravity.
 LENGTHS = np.ones(3)

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import csv
 import json
 
+import crocoddyl  # noqa: F401 - a test dependency: missing, it fails the tests, never skips them
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -12,8 +14,6 @@ from redundancy import load_robot, simulate
 from redundancy.cli.main import main
 from redundancy.laws import make_law
 from redundancy.simulation.trajectories import line_from
-
-pytest.importorskip("crocoddyl")
 
 #: A short line of the paper's arm (0.72 m up-left from the zig-zag posture).
 ONE_LINE = ("--q0=0,90,-90", "--deg", "--goal=1.42,1.42", "--no-progress")
@@ -105,7 +105,12 @@ def test_the_report_and_the_3d_page_show_the_optimum(tmp_path, capsys):
     assert ">optimum</td>" in page
     # the 3D page's legend lists one arm per entry of its trajectories
     assert "</span>optimum</div>" in (tmp_path / "custom_3d.html").read_text(encoding="utf-8")
-    with (tmp_path / "metrics.csv").open(encoding="utf-8") as handle:
-        rows = handle.read().splitlines()
-    assert rows[0].split(",")[-1] == "tau_ratio"
-    assert rows[-1].startswith("custom,optimum,")
+    with (tmp_path / "metrics.csv").open(encoding="utf-8", newline="") as handle:
+        rows = list(csv.DictReader(handle))
+    assert [row["law"] for row in rows] == ["torque_min", "balanced_velocity", "optimum"]
+    best = rows[-1]
+    # the optimum's own columns reach the CSV (not its trajectory)
+    assert best["converged"] == "True" and float(best["solve_s"]) > 0
+    assert int(best["starts_agreeing"]) >= 1 and 0 < float(best["replay_drift"]) < 0.05
+    assert float(best["tau_ratio"]) == 1.0 and float(rows[0]["tau_ratio"]) > 1.0
+    assert not {"t", "q", "qd", "tau"} & set(best)

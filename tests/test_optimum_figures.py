@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
+import crocoddyl  # noqa: F401 - a test dependency: missing, it fails the tests, never skips them
 import numpy as np
 import pytest
 
 from redundancy import load_robot, make_law
 from redundancy.output import canvas, figures
 from redundancy.studies.study import PathSpec, run_study
-
-pytest.importorskip("crocoddyl")
 
 #: A short line of the paper's arm: (60, -90, -60) deg, 0.6 m to the left.
 PATH = PathSpec("nudge", tuple(np.deg2rad([60.0, -90.0, -60.0])), (0.5, -1.232))

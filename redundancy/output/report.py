@@ -241,12 +241,10 @@ def _tradeoff_reason(path_runs: list[Run], spec: PathSpec) -> str:
 
 def _write_metrics(file: Path, runs: Sequence[Run]) -> Path:
     rows = [run.as_row() for run in runs]
-    fields = [
-        "path",
-        "law",
-        "duration",
-        *[k for k in rows[0] if k not in ("path", "law", "duration", "q0", "goal")],
-    ]
+    # Every row's columns (the optimum's add solve_s, converged, ...), not its trajectory.
+    leave_out = {"path", "law", "duration", "q0", "goal", "t", "q", "qd", "tau"}
+    extra = dict.fromkeys(key for row in rows for key in row if key not in leave_out)
+    fields = ["path", "law", "duration", *extra]
     with file.open("w", newline="", encoding="utf-8") as handle:
         writer = csv.DictWriter(handle, fieldnames=fields, extrasaction="ignore")
         writer.writeheader()

@@ -44,7 +44,7 @@ from ..laws.control_kernel import (
     forward_kinematics,
     state_shape,
 )
-from ..model.dynamics import MIN_LINK_LENGTH
+from ..model.dynamics import MIN_LINK_LENGTH, refuse_complex
 from ..model.robot import Robot
 from .control import ResolvedAcceleration
 from .settings import MAX_TORQUE
@@ -248,6 +248,8 @@ class CompiledStep:
         Raises:
             InvalidInput, SingularJacobian, RedundancyError: As the plain step does.
         """
+        refuse_complex(q, "q")  # a cast to float would keep the real part
+        refuse_complex(qd, "qd")
         contiguous = np.ascontiguousarray
         try:
             q, qd, xdd = contiguous(q, float), contiguous(qd, float), contiguous(xdd, float)
