@@ -479,3 +479,12 @@ def test_a_law_from_its_own_module_runs_on_both_paths_after_one_registration(
             register_law(module.HalfAndHalf)
     finally:
         LAWS.pop("half_and_half", None)
+
+
+def test_the_compiled_step_refuses_a_complex_state_as_the_plain_step_does(paper_arm):
+    step = CompiledStep(paper_arm, make_law("balanced_velocity"))
+    q, qd = np.array([0.3 + 0.5j, 1.2, 0.8]), np.zeros(3)
+    with pytest.raises(InvalidInput, match="q must be real; got the complex vector"):
+        step(q, qd, np.zeros(2))
+    with pytest.raises(InvalidInput, match="qd must be real; got the complex vector"):
+        step(q.real, qd + 1j, np.zeros(2))
