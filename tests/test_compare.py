@@ -403,3 +403,24 @@ def test_a_singular_start_is_reported_and_still_drawn(tmp_path, capsys):
     text = capsys.readouterr().out
     assert text.count("at 0.000 s") == 2
     assert (out / "custom_3d.html").is_file() and (out / "grid_custom.png").is_file()
+
+
+@pytest.mark.parametrize(
+    ("option", "laws", "takers"),
+    [
+        ("--alpha=0.5", "torque_min", "balanced_velocity, balanced_accel"),
+        ("--null-damping=5", "torque_min,accel_min", "velocity_min, balanced_velocity"),
+        (
+            "--k=2",
+            "torque_min,velocity_min",
+            "balanced_velocity, balanced_accel, weighted_torque_min",
+        ),
+    ],
+)
+def test_a_law_option_that_no_law_run_takes_is_refused_not_ignored(option, laws, takers, capsys):
+    assert main(["compare", "--laws", laws, option, "--no-figures"]) == 2
+    name = option.split("=")[0]
+    assert capsys.readouterr().err.strip() == (
+        f"redundancy compare: error: {name} reaches none of the laws run "
+        f"({laws.replace(',', ', ')}); it applies to {takers}"
+    )

@@ -422,7 +422,8 @@ def laws_from_args(args: argparse.Namespace) -> dict[str, Law]:
     """The laws of ``--laws`` (default all), ``--k``/``--alpha`` given to the balanced ones.
 
     Raises:
-        InvalidInput: On an unknown or empty law name, or a bad k or alpha.
+        InvalidInput: On an unknown or empty law name, a bad k or alpha, or a ``--k``,
+            ``--alpha`` or ``--null-damping`` that none of the laws takes (never ignored).
     """
     if args.laws is None:
         names = list(LAWS)
@@ -442,6 +443,14 @@ def laws_from_args(args: argparse.Namespace) -> dict[str, Law]:
         )
     given = {"k": args.k, "alpha": args.alpha, "null_damping": args.null_damping or None}
     given = {key: value for key, value in given.items() if value is not None}
+    option = {"k": "--k", "alpha": "--alpha", "null_damping": "--null-damping"}
+    for key in given:
+        if not any(key in law_parameters(name) for name in names):
+            takers = [name for name in LAWS if key in law_parameters(name)]
+            raise InvalidInput(
+                f"{option[key]} reaches none of the laws run ({', '.join(names)}); it applies "
+                f"to {', '.join(takers)}"
+            )
     singularity = getattr(args, "singularity", "raise")
     return {
         name: make_law(
