@@ -10,6 +10,9 @@ scipy minimizes the torque integral over the curve's knots.
 
 from __future__ import annotations
 
+import dataclasses
+import json
+
 import crocoddyl  # noqa: F401 - a test dependency: missing, it fails the tests, never skips them
 import numpy as np
 import pinocchio as pin
@@ -21,7 +24,7 @@ from redundancy import InvalidInput, MissingDependency, load_robot, make_law, si
 from redundancy.model.limits import limit_violations
 from redundancy.optimum import OPTIMUM, OptimumSettings, optimum
 from redundancy.optimum.problem import import_crocoddyl
-from redundancy.optimum.result import replay
+from redundancy.optimum.result import replay, replay_drift
 from redundancy.optimum.starts import is_stable, simulate_laws
 from redundancy.studies.suites import get_suite
 from redundancy.studies.suites_spatial import PANDA_SUITE
@@ -154,6 +157,19 @@ def test_the_optimum_is_the_euler_transcription_of_its_torques(arm):
     assert 1e-6 < best.replay_drift < 0.05
     # qdd is the forward dynamics the Euler step integrates
     assert np.allclose(np.diff(best.qd, axis=0) / DT, best.qdd[:-1], atol=1e-6)
+
+
+def test_a_replay_that_leaves_the_finite_states_has_no_drift_not_a_nan(arm):
+    """Torques that spin the arm past the speed bound open-loop: no distance, never inf/NaN."""
+    spec = next(spec for spec in get_suite("paper") if spec.name == "nudge_left")
+    best = optimum(arm, spec.line(arm), np.array(spec.q0), runs={})
+    wild = dataclasses.replace(best, tau=best.tau * 1e4)
+    replayed = replay(arm, wild)
+    assert 1 < len(replayed) < len(best.q) and np.all(np.isfinite(replayed))
+    assert replay_drift(arm, wild) is None
+    assert replay_drift(arm, best) == pytest.approx(best.replay_drift)
+    wild.replay_drift = None
+    assert json.loads(json.dumps(wild.as_dict(), allow_nan=False))["replay_drift"] is None
 
 
 def test_a_run_that_does_not_converge_is_not_an_optimum(arm):

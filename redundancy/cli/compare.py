@@ -386,8 +386,8 @@ COLUMNS.update(
         "solve_s": Column("solve", "[s]"),
         "replay_drift": Column(
             "RK4 drift",
-            "[mm]",
-            lambda row: "-" if row["replay_drift"] is None else f"{row['replay_drift'] * 1e3:.3g}",
+            "[m]",  # metres, as max_err: one unit per quantity everywhere
+            lambda row: "-" if row["replay_drift"] is None else f"{row['replay_drift']:.3g}",
         ),
         "starts_agreeing": Column("starts", "agreeing"),
     }

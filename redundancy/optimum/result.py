@@ -17,6 +17,7 @@ import pinocchio as pin
 from ..model.robot import Robot
 from ..simulation.integrators import step
 from ..simulation.metrics import compute_metrics
+from ..simulation.settings import MAX_SPEED
 from ..simulation.simulate import SimulationResult
 from ..simulation.trajectories import StraightLine, position_rows
 
@@ -60,7 +61,8 @@ class OptimumResult(SimulationResult):
         starts_agreeing: Converged starts whose ``int_tau2`` lies within the agreement
             tolerance of the best one's (the best one included).
         replay_drift: Largest task-position distance [m] between this trajectory and its
-            torques replayed open-loop through the RK4 integrator (the Euler transcription's error).
+            torques replayed open-loop through the RK4 integrator (the Euler transcription's error);
+            None if that replay leaves the finite states or the speed bound (no distance to give).
         path_weight: The path weight of the last solve.
         starts: Each start's outcome at the first path weight.
     """
@@ -69,7 +71,7 @@ class OptimumResult(SimulationResult):
     converged: bool = False
     iterations: int = 0
     starts_agreeing: int = 0
-    replay_drift: float = 0.0
+    replay_drift: float | None = 0.0
     path_weight: float = 0.0
     starts: list[StartOutcome] = field(default_factory=list)
 
@@ -87,7 +89,7 @@ class OptimumResult(SimulationResult):
             "converged": bool(self.converged),
             "iterations": int(self.iterations),
             "starts_agreeing": int(self.starts_agreeing),
-            "replay_drift": float(self.replay_drift),
+            "replay_drift": None if self.replay_drift is None else float(self.replay_drift),
             "reason": self.reason,
             "t": self.t.tolist(),
             "q": self.q.tolist(),
@@ -146,18 +148,28 @@ def replay(robot: Robot, result: SimulationResult, integrator: str = "rk4") -> n
     """The joint positions [rad] reached by replaying ``result.tau`` open-loop from its start.
 
     Each torque is held over its step of ``result.dt`` (as the optimum's transcription
-    holds it) and integrated by the project's ``integrator``.
+    holds it) and integrated by the project's ``integrator``. The replay stops before the
+    first state that is not finite or exceeds the simulation's speed bound
+    (:data:`~redundancy.simulation.settings.MAX_SPEED`), so fewer rows than ``result.q``
+    mean it left them.
     """
     model, data = robot.model, robot.model.createData()
     q, qd = result.q[0].copy(), result.qd[0].copy()
     positions = [q]
-    for tau in result.tau[:-1]:
-        q, qd = step(model, data, q, qd, tau, result.dt, integrator)
-        positions.append(q)
+    with np.errstate(all="ignore"):  # an overflow is caught below, as a non-finite state
+        for tau in result.tau[:-1]:
+            q, qd = step(model, data, q, qd, tau, result.dt, integrator)
+            if not (np.all(np.isfinite(q)) and np.all(np.abs(qd) <= MAX_SPEED)):
+                break
+            positions.append(q)
     return np.array(positions)
 
 
-def replay_drift(robot: Robot, result: SimulationResult) -> float:
-    """Largest task-position distance [m] between ``result`` and its open-loop RK4 replay."""
-    replayed = task_positions(robot, replay(robot, result))
-    return float(np.linalg.norm(replayed - result.x, axis=1).max())
+def replay_drift(robot: Robot, result: SimulationResult) -> float | None:
+    """Largest task-position distance [m] between ``result`` and its open-loop RK4 replay;
+    None if the replay leaves the finite states or the speed bound before the end."""
+    replayed = replay(robot, result)
+    if len(replayed) < len(result.q):
+        return None
+    distance = np.linalg.norm(task_positions(robot, replayed) - result.x, axis=1)
+    return float(distance.max())
