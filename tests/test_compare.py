@@ -15,8 +15,9 @@ import re
 import numpy as np
 import pytest
 
-from redundancy.cli.compare import DEFAULT_OUT, format_table
+from redundancy.cli.compare import DEFAULT_OUT
 from redundancy.cli.main import build_parser, main
+from redundancy.cli.table import format_table
 from redundancy.laws import LAWS
 from redundancy.model.planar_arm import planar_arm_urdf
 from redundancy.model.robot import load_robot

@@ -11,6 +11,7 @@ import pytest
 
 import redundancy.cli.compare as compare
 from redundancy.cli.main import main
+from redundancy.cli.table import COLUMNS
 from redundancy.output.report import COLUMNS as REPORT_COLUMNS
 
 #: A 0.35 m line of the paper's arm.
@@ -34,7 +35,7 @@ def test_every_header_and_the_json_documentation_give_the_same_unit():
     report = {key: ascii_unit(unit) for key, unit, _ in REPORT_COLUMNS}
     docstring = compare.__doc__
     for key, unit in UNITS.items():
-        assert compare.COLUMNS[key].unit == unit, f"table: {key}"
+        assert COLUMNS[key].unit == unit, f"table: {key}"
         assert report[key] == unit, f"report: {key}"
         documented = re.search(rf"^    {key} .*$", docstring, re.M)
         assert documented and documented.group(0).endswith(unit), key
