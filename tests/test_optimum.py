@@ -228,9 +228,10 @@ def test_a_path_that_does_not_start_at_the_frame_is_refused(arm):
     line = spec.line(arm)
     with pytest.raises(InvalidInput) as err:
         optimum(arm, line, np.zeros(3), runs={})
-    assert str(err.value) == (
-        "the path must start at the frame's position at q0, [3.0, 0.0] m; it starts at "
-        f"{np.round(line.start, 6).tolist()} m (use line_from(robot, q0, goal))"
+    gap = np.linalg.norm(line.start - [3.0, 0.0])
+    assert str(err.value) == (  # the simulation's own check, written once
+        f"the path starts {gap:.3g} m from the task position of q0 ([3.0, 0.0] m); "
+        "start it there (line_from(robot, q0, goal))"
     )
 
 

@@ -316,6 +316,19 @@ def test_table_rows_read_back_bit_for_bit(tmp_path):
     assert read_table(tmp_path / "t.csv") == rows
 
 
+def test_a_reason_with_unicode_line_separators_reads_back_whole(tmp_path):
+    """A cell may hold \x0b, \x85 or \u2028 (an error message does): rows end at \n only."""
+    rows = some_rows(2)
+    rows[0] = {**rows[0], "reason": "line\x0bbreak \x85 next \u2028 para"}
+    table = SweepTable(tmp_path / "t.csv", table_columns(3, "xy"))
+    for row in rows:
+        table.append(row)
+    table.close()
+    loaded, dropped = SweepTable(tmp_path / "t.csv", table_columns(3, "xy")).load()
+    assert dropped == 0
+    assert list(loaded.values()) == rows
+
+
 def test_a_cut_last_line_is_dropped_and_the_file_repaired(tmp_path):
     rows = some_rows()
     path = tmp_path / "t.csv"

@@ -23,19 +23,14 @@ COMMANDS = {
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The argument parser with every subcommand whose module is present."""
+    """The argument parser with every subcommand of :data:`COMMANDS`."""
     parser = argparse.ArgumentParser(
         prog="redundancy",
         description="Dynamic redundancy resolution of robot manipulators (Ma 1996 and peers).",
     )
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name, module_name in COMMANDS.items():
-        try:
-            module = importlib.import_module(f"redundancy.cli.{module_name}")
-        except ModuleNotFoundError as err:
-            if err.name != f"redundancy.cli.{module_name}":
-                raise
-            continue
+        module = importlib.import_module(f"redundancy.cli.{module_name}")
         module.add_parser(subparsers, name)
     return parser
 

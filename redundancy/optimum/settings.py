@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..exceptions import InvalidInput
+from ..simulation.settings import DEFAULT_DT
 
 
 @dataclass(frozen=True)
@@ -36,7 +37,7 @@ class OptimumSettings:
         cold_start: Also solve from rest at the start posture (no law's help).
     """
 
-    dt: float = 0.005
+    dt: float = DEFAULT_DT
     max_err: float = 1e-3
     end_qd2: float = 1e-6
     path_weight: float = 1e8

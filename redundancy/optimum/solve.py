@@ -23,15 +23,12 @@ from ..laws.base import Law
 from ..model.limits import LIMIT_KINDS, limit_violations
 from ..model.robot import Robot
 from ..simulation.control import ResolvedAcceleration
-from ..simulation.simulate import SimulationResult
+from ..simulation.simulate import SimulationResult, check_path_start
 from ..simulation.trajectories import StraightLine
 from .problem import PathProblem, build_problem, end_step, import_crocoddyl
-from .result import OptimumResult, StartOutcome, node_series, replay_drift, task_positions
+from .result import OptimumResult, StartOutcome, node_series, replay_drift
 from .settings import OptimumSettings
 from .starts import Start, simulate_laws, starts_from
-
-#: Largest distance [m] between the path's start and the frame at q0.
-START_TOLERANCE = 1e-6
 
 
 def optimum(
@@ -118,16 +115,6 @@ def optimum(
             break
     reason = unmet_bounds(robot, result, settings, solved)
     return described(robot, result, clock, iterations, agreeing, outcomes, problem, reason)
-
-
-def check_path_start(robot: Robot, path: StraightLine, q0: np.ndarray) -> None:
-    """Raises InvalidInput unless the path starts at the frame's task position at q0."""
-    frame = task_positions(robot, q0[None])[0]
-    if frame.shape != path.start.shape or np.linalg.norm(frame - path.start) > START_TOLERANCE:
-        raise InvalidInput(
-            f"the path must start at the frame's position at q0, {np.round(frame, 6).tolist()} m; "
-            f"it starts at {np.round(path.start, 6).tolist()} m (use line_from(robot, q0, goal))"
-        )
 
 
 def solve_from(crocoddyl, problem: PathProblem, start: Start, robot, path, settings):

@@ -244,6 +244,22 @@ def check_run(robot: Robot, law, path, q: np.ndarray, settings: SimulationSettin
         raise InvalidInput(
             f"path must be a StraightLine (line_from(robot, q0, goal)); got {path!r}"
         )
+    check_path_start(robot, path, q)
+    if path.duration < MIN_STEPS * settings.dt:
+        raise InvalidInput(
+            f"dt = {settings.dt:g} s does not fit the path's {path.duration:.3g} s "
+            f"{MIN_STEPS} times; use dt <= {path.duration / MIN_STEPS:.3g} s"
+        )
+    law.check_robot(robot)
+
+
+def check_path_start(robot: Robot, path: StraightLine, q: np.ndarray) -> None:
+    """Refuse a path of the wrong dimension or that does not start at the task position of
+    ``q`` (1e-6 m): the simulation and the optimum both start there.
+
+    Raises:
+        InvalidInput: Naming the path's and the task's dimensions, or the gap [m].
+    """
     p = len(path.start)
     expected = 3 if robot.task_dim == 6 else robot.task_dim  # the pose task tracks a position
     if p != expected:
@@ -258,12 +274,6 @@ def check_run(robot: Robot, law, path, q: np.ndarray, settings: SimulationSettin
             f"the path starts {gap:.3g} m from the task position of q0 "
             f"({np.round(x0, 6).tolist()} m); start it there (line_from(robot, q0, goal))"
         )
-    if path.duration < MIN_STEPS * settings.dt:
-        raise InvalidInput(
-            f"dt = {settings.dt:g} s does not fit the path's {path.duration:.3g} s "
-            f"{MIN_STEPS} times; use dt <= {path.duration / MIN_STEPS:.3g} s"
-        )
-    law.check_robot(robot)
 
 
 def simulate(

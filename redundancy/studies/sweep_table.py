@@ -94,7 +94,9 @@ class SweepTable:
         data = self.path.read_bytes()
         cut = data.rfind(b"\n") + 1
         dropped = 1 if cut < len(data) else 0
-        lines = data[:cut].decode("utf-8", errors="replace").splitlines()
+        # Rows end at "\n" alone (str.splitlines would also split a cell at \x0b, \x85, ...).
+        text = data[:cut].decode("utf-8", errors="replace")
+        lines = [line.removesuffix("\r") for line in text.split("\n")[:-1]]
         if not lines:
             self.path.unlink()
             return {}, dropped
