@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import operator
@@ -721,3 +722,38 @@ def test_a_resumed_row_whose_flags_contradict_its_metrics_is_dropped(tmp_path, c
     report = json.loads(capsys.readouterr().out)
     assert (report["dropped"], report["new"]) == (2, 2)
     assert read_table(table) == rows
+
+
+def test_a_law_registered_in_this_process_only_is_refused_for_worker_processes(tmp_path):
+    from redundancy.laws import LAWS, register_law
+    from redundancy.laws.base import Law
+
+    class ScriptLaw(Law):  # what a user's script registers (its module is not redundancy's)
+        name = "script_torque_min"
+        summary = "torque_min, registered from a script"
+
+        def torque(self, algebra):
+            return algebra.tau_torque_min, None
+
+    register_law(ScriptLaw)
+    try:
+        grid = dataclasses.replace(small_grid(), laws=("script_torque_min",))
+        with pytest.raises(InvalidInput, match=r"law 'script_torque_min' is registered in this"):
+            run_sweep(RobotSpec(), grid, tmp_path / "two", executor=LocalExecutor(2))
+        assert not (tmp_path / "two" / "sweep.csv").exists()  # refused before any work
+        done = run_sweep(RobotSpec(), grid, tmp_path / "one", executor=LocalExecutor(1))
+        assert {row["law"] for row in done.rows} == {"script_torque_min"}
+    finally:
+        LAWS.pop("script_torque_min")
+
+
+def test_a_table_without_its_manifest_is_not_resumed(tmp_path):
+    out = tmp_path / "s"
+    run_sweep(RobotSpec(), small_grid(), out, executor=LocalExecutor(1), figure=False)
+    (out / "sweep.json").unlink()  # the settings the rows were run with are gone
+    with pytest.raises(InvalidInput, match=r"holds a sweep.csv without its sweep.json"):
+        run_sweep(RobotSpec(), small_grid(), out, executor=LocalExecutor(1), figure=False)
+    again = run_sweep(
+        RobotSpec(), small_grid(), out, executor=LocalExecutor(1), figure=False, resume=False
+    )
+    assert len(again.rows) == len(small_grid().jobs())

@@ -69,6 +69,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..exceptions import InvalidInput, RedundancyError, RobotLoadError, Unreachable
+from ..laws import LAWS
 from ..laws.algebra import SINGULARITY_MODES
 from ..laws.velocity_min import check_null_damping
 from ..model.robot import Robot
@@ -442,11 +443,31 @@ def run_sweep(
         _require_pyarrow()
     robot = spec.load()
     grid.check(robot)
+    check_laws_reach_workers(grid.laws, executor)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     with SweepLock(out):  # one sweep per folder: a second one stops here, naming the first
         return _sweep_locked(
             spec, grid, robot, out, settings, executor, resume, progress, figure, parquet
+        )
+
+
+def check_laws_reach_workers(laws: Iterable[str], executor: Executor | None) -> None:
+    """Refuse a law registered in this process alone (``register_law`` from a script) when
+    the jobs run in other processes: a worker starts a fresh interpreter, whose registry
+    holds the laws of :mod:`redundancy.laws` only.
+
+    Raises:
+        InvalidInput: Naming the laws and what would run them.
+    """
+    in_process = isinstance(executor, LocalExecutor) and executor.workers == 1
+    local_only = [name for name in laws if not LAWS[name].__module__.startswith("redundancy.")]
+    if local_only and not in_process:
+        raise InvalidInput(
+            f"law {', '.join(map(repr, local_only))} is registered in this process only "
+            "(register_law): the sweep's worker processes do not know it; run the sweep in "
+            "this process (executor=LocalExecutor(1), --workers 1) or add the law to "
+            "redundancy/laws"
         )
 
 
@@ -457,6 +478,11 @@ def _sweep_locked(spec, grid, robot, out, settings, executor, resume, progress, 
     paths = {name: out / name for name in (TABLE_NAME, MANIFEST_NAME, PARQUET_NAME, FIGURE_NAME)}
     if resume and paths[MANIFEST_NAME].exists():
         _check_manifest(paths[MANIFEST_NAME], manifest)
+    elif resume and paths[TABLE_NAME].exists():  # rows of unknown settings: not ours to keep
+        raise InvalidInput(
+            f"{out} holds a {TABLE_NAME} without its {MANIFEST_NAME}, so the settings its rows "
+            "were run with are unknown; use --no-resume to overwrite it, or another --out folder"
+        )
     elif not resume:
         for path in paths.values():
             path.unlink(missing_ok=True)
