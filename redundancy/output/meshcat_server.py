@@ -24,40 +24,15 @@ server does, then serves until it is killed or its parent is gone.
 from __future__ import annotations
 
 import argparse
-import ctypes
-import ctypes.util
 import errno
 import os
-import signal
 import sys
 import warnings
 
+from ..processes import parent_is_gone, set_parent_death_signal
+
 #: Seconds between two checks that the parent process is still alive.
 PARENT_POLL = 0.2
-
-#: prctl's option number that sets the signal sent on the parent's death (linux/prctl.h).
-PR_SET_PDEATHSIG = 1
-
-
-def set_parent_death_signal(sig: int = signal.SIGTERM) -> bool:
-    """Ask the kernel to send ``sig`` to this process when its parent dies (Linux only).
-
-    Returns:
-        True if the kernel accepted it, False where prctl is unavailable
-        (then only the parent-watching timer ends the server).
-    """
-    if not sys.platform.startswith("linux"):
-        return False
-    try:
-        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
-        return libc.prctl(PR_SET_PDEATHSIG, int(sig), 0, 0, 0) == 0
-    except (OSError, AttributeError):
-        return False
-
-
-def parent_is_gone(parent_pid: int) -> bool:
-    """True once this process is no longer the child of ``parent_pid`` (it was re-parented)."""
-    return os.getppid() != parent_pid
 
 
 def make_bridge(host: str):

@@ -22,12 +22,9 @@ midway has submitted little more than it finished.
 
 from __future__ import annotations
 
-import ctypes
-import ctypes.util
 import multiprocessing
 import os
 import signal
-import sys
 import threading
 import time
 from abc import ABC, abstractmethod
@@ -37,6 +34,7 @@ from itertools import islice
 from typing import Any, ClassVar
 
 from ..exceptions import InvalidInput, MissingDependency
+from ..processes import parent_is_gone, set_parent_death_signal
 
 #: Jobs kept in flight per worker.
 JOBS_PER_WORKER = 4
@@ -46,8 +44,6 @@ DASK_CONNECT_TIMEOUT = 10.0
 
 #: Seconds between two looks of a worker's watch thread at its parent.
 PARENT_POLL_SECONDS = 0.5
-
-_PR_SET_PDEATHSIG = 1  # from <linux/prctl.h>
 
 
 def local_cores() -> int:
@@ -73,14 +69,13 @@ def end_with_parent(parent_pid: int, kernel_signal: bool = True) -> None:
             that started the worker ends, so it is asked only by pools
             started from the main thread.
     """
-    if kernel_signal and sys.platform.startswith("linux"):
-        libc = ctypes.CDLL(ctypes.util.find_library("c"), use_errno=True)
-        libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
-    if os.getppid() != parent_pid:
+    if kernel_signal:
+        set_parent_death_signal(signal.SIGKILL)
+    if parent_is_gone(parent_pid):
         os._exit(1)
 
     def watch() -> None:
-        while os.getppid() == parent_pid:
+        while not parent_is_gone(parent_pid):
             time.sleep(PARENT_POLL_SECONDS)
         os._exit(1)
 
