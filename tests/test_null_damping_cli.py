@@ -5,13 +5,11 @@
 
 from __future__ import annotations
 
-import argparse
 import csv
 import json
 
 import numpy as np
 
-from redundancy.cli import view
 from redundancy.cli.main import main
 
 
@@ -55,8 +53,11 @@ def test_sweep_null_damping_reaches_its_runs(tmp_path, capsys):
     assert manifest["settings"]["null_damping"] == 5.0
 
 
-def test_view_takes_the_option():
-    parser = argparse.ArgumentParser()
-    view.add_parser(parser.add_subparsers())
-    args = parser.parse_args(["view", "--null-damping", "2.5"])
-    assert args.null_damping == 2.5
+def test_view_gives_the_gain_to_its_laws(tmp_path):
+    """The gain reaches the laws view simulates: the page's legend names them with it."""
+    page = tmp_path / "page.html"
+    argv = ["view", "--laws", "velocity_min,torque_min", "--null-damping", "2.5"]
+    assert main([*argv, "--html", str(page), "--no-progress"]) == 0
+    html = page.read_text(encoding="utf-8")
+    assert "velocity_min (KN=2.5)" in html  # damped, and labelled so
+    assert "torque_min (KN" not in html  # a law without the option runs as printed
