@@ -31,4 +31,4 @@ def test_view_help_gives_one_default_for_the_laws_and_view_runs_those(capsys, tm
 
 
 def test_compare_help_still_defaults_to_every_law(capsys):
-    assert "(default: all: torque_min," in help_text(capsys, "compare")
+    assert "(default: all; available: torque_min," in help_text(capsys, "compare")

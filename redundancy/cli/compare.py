@@ -150,8 +150,13 @@ def add_parser(subparsers, name: str = "compare") -> argparse.ArgumentParser:
     return parser
 
 
-def add_study_options(parser: argparse.ArgumentParser) -> None:
-    """The robot, path, law and simulation options shared by ``compare`` and ``view``."""
+def add_study_options(parser: argparse.ArgumentParser, laws_default: str | None = None) -> None:
+    """The robot, path, law and simulation options shared by ``compare`` and ``view``.
+
+    Args:
+        parser: The subcommand's parser.
+        laws_default: Comma-separated laws run without ``--laws`` (None: every law).
+    """
     add_robot_options(parser)
     paths = parser.add_argument_group("paths (a suite, or one line by --q0 and --goal)")
     paths.add_argument(
@@ -185,7 +190,9 @@ def add_study_options(parser: argparse.ArgumentParser) -> None:
     laws.add_argument(
         "--laws",
         metavar="LIST",
-        help=f"comma-separated laws (default: all: {','.join(LAWS)})",
+        default=laws_default,
+        help=f"comma-separated laws (default: {laws_default or 'all'}; available: "
+        f"{','.join(LAWS)})",
     )
     balance = laws.add_mutually_exclusive_group()
     balance.add_argument(

@@ -20,7 +20,6 @@ from __future__ import annotations
 import argparse
 
 from ..exceptions import InvalidInput
-from ..laws import LAWS
 from ..output.live import LOOPBACK, check_host
 from .compare import add_study_options, laws_from_args, paths_from_args, study_from_args
 from .options import robot_from_args
@@ -41,11 +40,7 @@ def add_parser(subparsers, name: str = "view") -> argparse.ArgumentParser:
             f"with --html. Default laws: {DEFAULT_VIEW_LAWS}."
         ),
     )
-    add_study_options(parser)
-    parser.set_defaults(laws=DEFAULT_VIEW_LAWS)
-    parser._option_string_actions["--laws"].help = (  # compare's help says "default: all"
-        f"comma-separated laws (default: {DEFAULT_VIEW_LAWS}; available: {', '.join(LAWS)})"
-    )
+    add_study_options(parser, laws_default=DEFAULT_VIEW_LAWS)
     view = parser.add_argument_group("viewer")
     view.add_argument("--path", metavar="NAME", help="which path of the suite (default: its first)")
     view.add_argument(
