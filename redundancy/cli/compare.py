@@ -192,7 +192,7 @@ def add_study_options(parser: argparse.ArgumentParser, laws_default: str | None 
         metavar="LIST",
         default=laws_default,
         help=f"comma-separated laws (default: {laws_default or 'all'}; available: "
-        f"{','.join(LAWS)})",
+        f"{', '.join(LAWS)})",
     )
     balance = laws.add_mutually_exclusive_group()
     balance.add_argument(
