@@ -1,7 +1,8 @@
 """example-robot-data's arms as a corpus: each loads, gets a start, and the stable laws track.
 
 The corpus is every example-robot-data name the loader accepts with its
-defaults (:data:`CORPUS`, the installed ones among them): the fixed-base arms,
+defaults (:data:`CORPUS`, the installed ones among them; a test checks that
+every other installed name is refused): the fixed-base arms,
 and the arms of floating-base robots studied with their base fixed in the
 world. The other names are refused by the loader's checks, for reasons listed
 in :data:`REFUSED` (a tree with several end-effectors and no arm frame known,
@@ -18,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from redundancy.exceptions import InvalidInput, RobotLoadError
+from redundancy.exceptions import InvalidInput, RedundancyError, RobotLoadError
 from redundancy.laws import make_law
 from redundancy.model.limits import limit_violations
 from redundancy.model.robot import available_robots, load_robot
@@ -96,6 +97,19 @@ def test_every_arm_of_the_corpus_runs_with_the_stable_laws_stable(name):
             assert metrics.max_err < 1e-3, f"{where}: max_err {metrics.max_err:.3g} m"
             assert metrics.max_qd2 < 100.0, f"{where}: max_qd2 {metrics.max_qd2:.3g}"
             assert limit_violations(robot, result)["position"] == 0.0, where
+
+
+def test_the_corpus_is_every_installed_name_the_loader_accepts():
+    """Every other name example-robot-data offers is refused with a clear error, so a name
+    that starts to load (a new release) fails here until it joins the corpus."""
+    accepted = []
+    for name in sorted(INSTALLED - set(CORPUS) - {"planar_rrr"}):  # planar_rrr: the toolkit's
+        try:
+            load_robot(name)
+        except RedundancyError:
+            continue
+        accepted.append(name)
+    assert accepted == [], f"these load and belong in the corpus: {accepted}"
 
 
 @pytest.mark.parametrize("name", [n for n in REFUSED if n in INSTALLED])
