@@ -101,17 +101,22 @@ def add_simulation_options(group: argparse._ArgumentGroup) -> None:
     )
 
 
+def robot_options(args: argparse.Namespace) -> dict:
+    """The robot options as the keyword arguments of ``load_robot`` (and ``RobotSpec``)."""
+    return {
+        "robot": args.robot,
+        "urdf": args.urdf,
+        "frame": args.frame,
+        "task": args.task,
+        "gravity": not args.no_gravity,
+        "package_dirs": args.package_dir,
+        "strict_meshes": args.strict_meshes,
+    }
+
+
 def robot_from_args(args: argparse.Namespace) -> Robot:
     """Load the robot the options name; print the loader's notes on stderr."""
-    robot = load_robot(
-        args.robot,
-        urdf=args.urdf,
-        frame=args.frame,
-        task=args.task,
-        gravity=not args.no_gravity,
-        package_dirs=args.package_dir,
-        strict_meshes=args.strict_meshes,
-    )
+    robot = load_robot(**robot_options(args))
     warn(robot.notes)
     return robot
 

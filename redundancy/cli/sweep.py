@@ -42,7 +42,13 @@ from ..studies.sweep_grid import (
     random_postures,
     task_directions,
 )
-from .options import add_law_settings, add_robot_options, add_simulation_options, parse_vector
+from .options import (
+    add_law_settings,
+    add_robot_options,
+    add_simulation_options,
+    parse_vector,
+    robot_options,
+)
 from .paths import check_output_folder
 
 #: Law parameters that can be swept from the command line: option -> help.
@@ -196,15 +202,7 @@ def run(args: argparse.Namespace) -> int:
     if args.workers is not None and args.scheduler is not None:
         raise InvalidInput("give --workers or --scheduler, not both")
     check_output_folder(args.out, "--out")
-    spec = RobotSpec.from_options(
-        args.robot,
-        urdf=args.urdf,
-        frame=args.frame,
-        task=args.task,
-        gravity=not args.no_gravity,
-        package_dirs=args.package_dir,
-        strict_meshes=args.strict_meshes,
-    )
+    spec = RobotSpec.from_options(**robot_options(args))
     robot = spec.load()
     warn(robot.notes)
     grid = grid_from_args(args, robot)
