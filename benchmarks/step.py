@@ -40,7 +40,9 @@ For the paper's arm (``planar_rrr``) and Panda, it measures:
   sweep run by :func:`redundancy.studies.sweep.run_sweep` with
   :class:`redundancy.studies.executors.LocalExecutor` (its rows, a CSV table, each
   run's least joint speed; ``workers=1`` runs in this process, ``workers=2``
-  spawns two processes, whose start-up is counted), and
+  starts two processes, forked or spawned as
+  :func:`redundancy.studies.executors.start_method` decides, whose start-up
+  is counted), and
   ``speedup_1_to_2``, the ratio of their wall times.
 
 The benchmark state is the path's start posture with every joint moving at

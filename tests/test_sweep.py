@@ -23,7 +23,7 @@ from redundancy.exceptions import InvalidInput, MissingDependency
 from redundancy.model.planar_arm import planar_arm_urdf
 from redundancy.model.robot import load_robot
 from redundancy.simulation.metrics import WHIP_THRESHOLD
-from redundancy.studies.executors import DaskExecutor, LocalExecutor, make_executor
+from redundancy.studies.executors import DaskExecutor, LocalExecutor, make_executor, start_method
 from redundancy.studies.suites import PAPER_SUITE
 from redundancy.studies.sweep import (
     METRIC_COLUMNS,
@@ -429,6 +429,52 @@ def test_local_executor_maps_in_this_process_and_in_a_pool():
     with pytest.raises(InvalidInput, match="the number of workers must be a positive integer"):
         LocalExecutor(0)
     assert make_executor().workers == len(os.sched_getaffinity(0))
+
+
+#: A module global the forked workers inherit and the spawned ones do not (see below).
+FORK_SCRIPT = """
+import os
+from redundancy.studies.executors import LocalExecutor, start_method
+MARK = "unset"
+def mark(_):
+    return os.getpid(), MARK
+if __name__ == "__main__":
+    MARK = "set in the parent"
+    with LocalExecutor(2) as executor:
+        results = list(executor.imap_unordered(mark, range(4)))
+    print(start_method(), os.getpid() in {pid for pid, _ in results}, {m for _, m in results})
+"""
+
+#: Set by the test below in this process only.
+PARENT_MARK = "unset"
+
+
+def worker_mark(_) -> tuple[int, str]:
+    return os.getpid(), PARENT_MARK
+
+
+def test_local_workers_are_forked_warm_unless_a_thread_runs(tmp_path, monkeypatch):
+    # A single-threaded process (a fresh one: earlier tests may leave threads in this one).
+    script = tmp_path / "fork.py"
+    script.write_text(FORK_SCRIPT)
+    done = subprocess.run(
+        [sys.executable, str(script)], capture_output=True, text=True, timeout=120, check=True
+    )
+    assert done.stdout.split("\n")[0] == "fork False {'set in the parent'}"  # copies of it
+
+    monkeypatch.setattr(sys.modules[__name__], "PARENT_MARK", "set in the parent")
+    release = threading.Event()
+    other = threading.Thread(target=release.wait)
+    other.start()
+    try:
+        assert start_method() == "spawn"  # forking beside a thread can deadlock the child
+        with LocalExecutor(2) as executor:
+            results = list(executor.imap_unordered(worker_mark, range(4)))
+    finally:
+        release.set()
+        other.join()
+    assert os.getpid() not in {pid for pid, _ in results}
+    assert {mark for _, mark in results} == {"unset"}  # fresh interpreters
 
 
 def test_dask_executor_without_dask_says_how_to_install_it(monkeypatch):

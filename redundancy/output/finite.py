@@ -48,22 +48,39 @@ def first_non_finite(data: Any, where: str = "") -> tuple[str, float] | None:
     Returns:
         ``(place, value)``, e.g. ``("c[0]", inf)``, or None if every number is finite.
     """
+    found = _first_non_finite(data)
+    if found is None:
+        return None
+    steps, value = found
+    place = where + "".join(f"[{step}]" if isinstance(step, int) else f".{step}" for step in steps)
+    return (place[1:] if place.startswith(".") and not where else place), value
+
+
+def _first_non_finite(data: Any) -> tuple[list, float] | None:
+    """The path to the first non-finite number (keys and indices, outermost first) and it.
+
+    The place's text is built only for the number found: a sweep checks every
+    row it writes, and naming each cell on the way costs more than the check.
+    """
     if isinstance(data, bool | str) or data is None:
         return None
-    if isinstance(data, float | np.floating | int | np.integer):
+    if isinstance(data, float | int):
+        return None if math.isfinite(data) else ([], float(data))
+    if isinstance(data, np.floating | np.integer):
         value = float(data)
-        return None if math.isfinite(value) else (where, value)
+        return None if math.isfinite(value) else ([], value)
     if isinstance(data, np.ndarray):
         data = data.tolist()
     if isinstance(data, Mapping):
-        items = ((f"{where}.{key}" if where else str(key), value) for key, value in data.items())
+        items: Iterable = ((str(key), value) for key, value in data.items())
     elif isinstance(data, list | tuple):
-        items = ((f"{where}[{i}]", value) for i, value in enumerate(data))
+        items = enumerate(data)
     else:
         return None
-    for place, value in items:
-        found = first_non_finite(value, place)
+    for step, value in items:
+        found = _first_non_finite(value)
         if found is not None:
+            found[0].insert(0, step)
             return found
     return None
 

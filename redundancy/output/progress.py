@@ -72,6 +72,10 @@ def progress_bar(
         """tqdm with :data:`UNSETTLED_FORMAT` until the rate has settled."""
 
         _first_done: float | None = None
+        #: No monitor thread: a sweep forks its workers from this process,
+        #: and :func:`redundancy.studies.executors.start_method` forks only a
+        #: process that runs one thread (the bar refreshes on each update).
+        monitor_interval = 0
 
         def update(self, n: float = 1):
             if self._first_done is None and n > 0:

@@ -22,9 +22,11 @@ midway has submitted little more than it finished.
 
 from __future__ import annotations
 
+import gc
 import multiprocessing
 import os
 import signal
+import sys
 import threading
 import time
 from abc import ABC, abstractmethod
@@ -51,6 +53,23 @@ def local_cores() -> int:
     if hasattr(os, "sched_getaffinity"):
         return len(os.sched_getaffinity(0))
     return os.cpu_count() or 1  # pragma: no cover - platforms without sched_getaffinity
+
+
+def start_method() -> str:
+    """How :class:`LocalExecutor` starts its workers: ``fork`` where it is safe, else ``spawn``.
+
+    A forked worker begins as a copy of this process: the modules it imported
+    and the numba kernels it has loaded from the cache are there at once,
+    where a spawned worker imports the toolkit and loads the kernels again
+    before its first job (docs/benchmarks.md has the costs). Forking is safe
+    only on Linux (macOS's system libraries
+    are not fork-safe) and only from a process that runs one thread: a lock
+    held by another thread at the fork stays locked in the child for ever.
+    Anywhere else the workers are spawned, fresh interpreters.
+    """
+    if sys.platform == "linux" and threading.active_count() == 1:
+        return "fork"
+    return "spawn"
 
 
 def end_with_parent(parent_pid: int, kernel_signal: bool = True) -> None:
@@ -131,11 +150,12 @@ class Executor(ABC):
 
 
 class LocalExecutor(Executor):
-    """A pool of local worker processes (``spawn`` start method, portable and fork-safe).
+    """A pool of local worker processes, forked or spawned (:func:`start_method`).
 
-    Workers start fresh interpreters, so a script that runs a sweep on a pool
-    needs the usual ``if __name__ == "__main__":`` guard around its top-level
-    code (the ``redundancy`` command needs nothing). Workers end with this
+    Where workers are spawned (macOS, Windows, a process running threads) they
+    start fresh interpreters, so a script that runs a sweep on a pool needs
+    the usual ``if __name__ == "__main__":`` guard around its top-level code
+    (the ``redundancy`` command needs nothing). Workers end with this
     process, even when it is killed with SIGKILL (:func:`end_with_parent`).
 
     Args:
@@ -158,18 +178,31 @@ class LocalExecutor(Executor):
             for item in items:
                 yield fn(item)
             return
+        forking = False
         if self._pool is None:
+            method = start_method()
             self._pool = ProcessPoolExecutor(
                 max_workers=self.workers,
-                mp_context=multiprocessing.get_context("spawn"),
+                mp_context=multiprocessing.get_context(method),
                 initializer=_start_worker,
                 initargs=(os.getpid(), threading.current_thread() is threading.main_thread()),
             )
+            forking = method == "fork"
         pending = set()
         iterator = iter(items)
         window = JOBS_PER_WORKER * self.workers
         try:
-            pending.update(self._pool.submit(fn, item) for item in islice(iterator, window))
+            # A fork pool forks every worker at its first submit. Objects frozen at that
+            # moment are left alone by the workers' garbage collector, which would
+            # otherwise walk, and so copy page by page, the whole inherited heap.
+            if forking:
+                gc.freeze()
+            try:
+                pending.update(self._pool.submit(fn, item) for item in islice(iterator, 1))
+            finally:
+                if forking:
+                    gc.unfreeze()
+            pending.update(self._pool.submit(fn, item) for item in islice(iterator, window - 1))
             while pending:
                 done, pending = wait(pending, return_when=FIRST_COMPLETED)
                 for future in done:

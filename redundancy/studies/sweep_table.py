@@ -77,6 +77,8 @@ class SweepTable:
         self.columns = list(columns)
         self.names = [name for name, _ in self.columns]
         self._file: TextIO | None = None
+        self._buffer = io.StringIO()
+        self._writer = csv.writer(self._buffer, lineterminator="\n")
 
     def load(self) -> tuple[dict[str, dict], int]:
         """The rows already in the file, by key, and the number of lines dropped.
@@ -134,17 +136,13 @@ class SweepTable:
         return self._line(dict(zip(self.names, self.names, strict=True)), header=True)
 
     def _line(self, row: dict, header: bool = False) -> str:
-        buffer = io.StringIO()
-        writer = csv.writer(buffer, lineterminator="\n")
         require_finite(row, f"{self.path}, row {row.get('key')!r}")  # no nan or inf cell, ever
-        kinds = [str if header else kind for _, kind in self.columns]
-        writer.writerow(
-            [
-                _format_cell(row.get(name), kind)
-                for (name, _), kind in zip(self.columns, kinds, strict=True)
-            ]
+        self._buffer.seek(0)
+        self._buffer.truncate()
+        self._writer.writerow(
+            [_format_cell(row.get(name), str if header else kind) for name, kind in self.columns]
         )
-        return buffer.getvalue()
+        return self._buffer.getvalue()
 
     def append(self, row: dict) -> None:
         """Append one row and flush it to the operating system."""
