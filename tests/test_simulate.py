@@ -388,3 +388,19 @@ def test_null_damping_brings_panda_to_rest_at_the_end_of_every_suite_path(
         assert _end_qd2(panda_with_gravity, spec, name, 10.0) < 1e-3
     else:
         assert damped < 1e-3, damped
+
+
+def test_what_is_left_on_the_slow_path_is_the_torque_held_under_gravity(panda_with_gravity):
+    """The rest of ``diagonal`` at KN = 5 is the zero-order hold: it goes with gravity or dt."""
+    spec = next(spec for spec in PANDA_SUITE if spec.name == PANDA_SLOW_TO_SETTLE)
+    law, q0 = make_law("velocity_min", null_damping=5.0), np.array(spec.q0)
+
+    def end_qd2(robot, dt):
+        result = simulate(robot, law, spec.line(robot), q0, dt=dt, fast=True)
+        assert not result.diverged and result.metrics.max_err < 1e-3, result.reason
+        return result.metrics.end_qd2
+
+    held = end_qd2(panda_with_gravity, 0.005)
+    assert held > 1e-3  # 1.75e-3 measured
+    assert end_qd2(panda_with_gravity, 0.001) < held / 10  # 7.7e-5: the leak shrinks with dt
+    assert end_qd2(load_robot("panda", gravity=False), 0.005) < held / 10  # 1.0e-4: no gravity
