@@ -15,7 +15,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..model.robot import Robot
-from ..simulation.integrators import step
+from ..simulation.integrators import Integrator
 from ..simulation.metrics import compute_metrics
 from ..simulation.settings import MAX_SPEED
 from ..simulation.simulate import SimulationResult
@@ -153,12 +153,13 @@ def replay(robot: Robot, result: SimulationResult, integrator: str = "rk4") -> n
     (:data:`~redundancy.simulation.settings.MAX_SPEED`), so fewer rows than ``result.q``
     mean it left them.
     """
-    model, data = robot.model, robot.model.createData()
+    advance = Integrator(robot.model, integrator)  # one integrator: its kernels bound once
     q, qd = result.q[0].copy(), result.qd[0].copy()
+    torques = np.ascontiguousarray(result.tau[:-1], dtype=float)
     positions = [q]
     with np.errstate(all="ignore"):  # an overflow is caught below, as a non-finite state
-        for tau in result.tau[:-1]:
-            q, qd = step(model, data, q, qd, tau, result.dt, integrator)
+        for tau in torques:
+            q, qd, _ = advance(q, qd, tau, result.dt)
             if not (np.all(np.isfinite(q)) and np.all(np.abs(qd) <= MAX_SPEED)):
                 break
             positions.append(q)

@@ -26,15 +26,19 @@ class OptimumSettings:
         max_path_weight: Largest path weight tried before giving up.
         weight_factor: Factor by which the path weight grows between solves.
         end_weight: Weight of the terminal velocity cost ``|qd(T)|^2``.
-        limit_weight: Weight of the joint-limit barriers (position, velocity, effort).
+        limit_weight: Weight of the joint-limit barriers (position, velocity, effort). Stiff
+            enough to keep the answer within the limits, and no stiffer: a stiffer barrier
+            makes FDDP creep and end in a worse local minimum (docs/benchmarks.md).
         limit_margin: Distance [rad or m] inside each position limit where the barrier starts.
         max_iterations: Iteration cap of one FDDP solve.
         stop_threshold: FDDP's stopping threshold (``th_stop``, on its stopping criterion, a
             squared gradient norm in the cost's units); crocoddyl's default 1e-9 is below
-            what the kinks of the limit barriers let it reach on Panda, where 1e-3 stops
-            within 0.1 % of the cost it creeps to.
+            what the kinks of the limit barriers let it reach on Panda, where 0.1 stops
+            within 0.5 % of the cost that 1e-3 creeps to in three times the iterations.
         agree: Relative tolerance on ``int_tau2`` under which two starts agree (1 %).
         cold_start: Also solve from rest at the start posture (no law's help).
+        workers: Processes that solve the starts side by side; None for every core this
+            process may use, 1 for this process alone (:mod:`redundancy.optimum.parallel`).
     """
 
     dt: float = DEFAULT_DT
@@ -44,12 +48,13 @@ class OptimumSettings:
     max_path_weight: float = 1e13
     weight_factor: float = 10.0
     end_weight: float = 1e8
-    limit_weight: float = 1e8
+    limit_weight: float = 1e6
     limit_margin: float = 0.01
     max_iterations: int = 1000
-    stop_threshold: float = 1e-3
+    stop_threshold: float = 0.1
     agree: float = 0.01
     cold_start: bool = True
+    workers: int | None = None
 
     def __post_init__(self) -> None:
         positive = {
@@ -79,6 +84,13 @@ class OptimumSettings:
         if not (np.isfinite(self.limit_margin) and self.limit_margin >= 0):
             raise InvalidInput(
                 f"OptimumSettings.limit_margin must be >= 0 [rad or m]; got {self.limit_margin}"
+            )
+        if self.workers is not None and (
+            isinstance(self.workers, bool) or not isinstance(self.workers, int) or self.workers < 1
+        ):
+            raise InvalidInput(
+                "OptimumSettings.workers must be a positive integer or None (every core); "
+                f"got {self.workers!r}"
             )
         if not (isinstance(self.max_iterations, int) and self.max_iterations > 0):
             raise InvalidInput(

@@ -3,7 +3,8 @@ until the error bound holds.
 
 1. Build the problem (:mod:`redundancy.optimum.problem`) at the first path weight.
 2. Solve it with FDDP from every start (:mod:`redundancy.optimum.starts`): at rest,
-   and from each stable law's trajectory. Keep the converged start of lowest cost;
+   and from each stable law's trajectory, side by side on the machine's cores
+   (:mod:`redundancy.optimum.parallel`). Keep the converged start of lowest cost;
    count the converged starts whose torque integral lies within ``agree`` of its.
 3. While its path error exceeds ``max_err``, multiply the path weight by
    ``weight_factor`` and solve again from the last solution.
@@ -25,10 +26,11 @@ from ..model.robot import Robot
 from ..simulation.control import ResolvedAcceleration
 from ..simulation.simulate import SimulationResult, check_path_start
 from ..simulation.trajectories import StraightLine
+from .parallel import solve_starts
 from .problem import PathProblem, build_problem, end_step, import_crocoddyl
 from .result import OptimumResult, StartOutcome, node_series, replay_drift
 from .settings import OptimumSettings
-from .starts import Start, simulate_laws, starts_from
+from .starts import simulate_laws, starts_from
 
 
 def optimum(
@@ -81,16 +83,13 @@ def optimum(
     problem = build_problem(robot, path, q0, settings)
 
     clock = time.perf_counter()
-    outcomes, solutions = [], []
-    for start in starts:
-        solver, outcome = solve_from(crocoddyl, problem, start, robot, path, settings)
-        outcomes.append(outcome)
-        solutions.append(solver)
+    solved = solve_starts(problem, starts, robot, path, settings)
+    outcomes = [one.outcome for one in solved]
     converged = [i for i, outcome in enumerate(outcomes) if outcome.converged]
     iterations = sum(outcome.iterations for outcome in outcomes)
     if not converged:
         best = int(np.argmin([outcome.cost for outcome in outcomes]))
-        result = node_series(robot, path, solutions[best].xs, solutions[best].us, settings.dt)
+        result = node_series(robot, path, solved[best].xs, solved[best].us, settings.dt)
         return described(
             robot, result, clock, iterations, 0, outcomes, problem, "no start converged"
         )
@@ -100,42 +99,25 @@ def optimum(
         <= settings.agree * outcomes[best].int_tau2
         for i in converged
     )
-    solver = solutions[best]
-    result = node_series(robot, path, solver.xs, solver.us, settings.dt)
-    solved = True
+    xs, us = list(solved[best].xs), list(solved[best].us)
+    result = node_series(robot, path, xs, us, settings.dt)
+    solver, finished = None, True
     while result.metrics.max_err > settings.max_err:
         weight = problem.path_weight * settings.weight_factor
         if weight > settings.max_path_weight:
             break
         problem.set_path_weight(weight)
-        solved = solver.solve(list(solver.xs), list(solver.us), settings.max_iterations, False)
+        if solver is None:
+            solver = crocoddyl.SolverFDDP(problem.problem)
+            solver.th_stop = settings.stop_threshold
+        finished = solver.solve(xs, us, settings.max_iterations, False)
         iterations += solver.iter
-        result = node_series(robot, path, solver.xs, solver.us, settings.dt)
-        if not solved:
+        xs, us = list(solver.xs), list(solver.us)
+        result = node_series(robot, path, xs, us, settings.dt)
+        if not finished:
             break
-    reason = unmet_bounds(robot, result, settings, solved)
+    reason = unmet_bounds(robot, result, settings, finished)
     return described(robot, result, clock, iterations, agreeing, outcomes, problem, reason)
-
-
-def solve_from(crocoddyl, problem: PathProblem, start: Start, robot, path, settings):
-    """One FDDP solve from ``start``: the solver (holding the solution) and its outcome."""
-    solver = crocoddyl.SolverFDDP(problem.problem)
-    solver.th_stop = settings.stop_threshold
-    us = start.us if start.us is not None else problem.problem.quasiStatic(start.xs[:-1])
-    clock = time.perf_counter()
-    converged = solver.solve(start.xs, us, settings.max_iterations, False)
-    elapsed = time.perf_counter() - clock
-    series = node_series(robot, path, solver.xs, solver.us, settings.dt)
-    outcome = StartOutcome(
-        label=start.label,
-        converged=bool(converged),
-        iterations=int(solver.iter),
-        cost=float(solver.cost),
-        int_tau2=series.metrics.int_tau2,
-        max_err=series.metrics.max_err,
-        solve_s=elapsed,
-    )
-    return solver, outcome
 
 
 def unmet_bounds(

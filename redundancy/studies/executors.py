@@ -101,7 +101,7 @@ def end_with_parent(parent_pid: int, kernel_signal: bool = True) -> None:
     threading.Thread(target=watch, name="parent-watch", daemon=True).start()
 
 
-def _start_worker(parent_pid: int, kernel_signal: bool) -> None:
+def start_local_worker(parent_pid: int, kernel_signal: bool) -> None:
     """Initializer of a local worker: end with the parent; leave Ctrl-C to the parent.
 
     A Ctrl-C in a terminal reaches every process of the group; the parent
@@ -184,7 +184,7 @@ class LocalExecutor(Executor):
             self._pool = ProcessPoolExecutor(
                 max_workers=self.workers,
                 mp_context=multiprocessing.get_context(method),
-                initializer=_start_worker,
+                initializer=start_local_worker,
                 initargs=(os.getpid(), threading.current_thread() is threading.main_thread()),
             )
             forking = method == "fork"
