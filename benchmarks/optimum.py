@@ -11,9 +11,13 @@ it prints:
 - ``iters``, ``J`` (``int_tau2`` [N^2 m^2 s]), ``err_mm``, ``converged``.
 
 Each time is the best of ``--repeat`` calls (the machine may be shared: the load average
-is printed before and after). Run::
+is printed before and after). The starts are solved side by side on every core
+(:mod:`redundancy.optimum.parallel`); ``--workers 1`` solves them one after the other.
+crocoddyl is imported before the first timing: its import (which imports Pinocchio's
+viewers, about 0.8 s) is paid once per process, not per path. Run::
 
     .venv/bin/python benchmarks/optimum.py [--robots planar_rrr,panda] [--paths 3] [--repeat 1]
+        [--workers 1]
 """
 
 from __future__ import annotations
@@ -26,7 +30,8 @@ from functools import partial
 import numpy as np
 
 from redundancy import load_robot
-from redundancy.optimum import optimum
+from redundancy.optimum import OptimumSettings, optimum
+from redundancy.optimum.problem import import_crocoddyl
 from redundancy.optimum.starts import simulate_laws
 from redundancy.studies.suites import get_suite
 from redundancy.studies.suites_spatial import PANDA_SUITE
@@ -55,7 +60,10 @@ def main(argv=None) -> None:
     parser.add_argument("--robots", default="planar_rrr,panda")
     parser.add_argument("--paths", type=int, default=None, help="first N paths of each suite")
     parser.add_argument("--repeat", type=int, default=1)
+    parser.add_argument("--workers", type=int, default=None, help="processes (default: cores)")
     args = parser.parse_args(argv)
+    import_crocoddyl()
+    settings = OptimumSettings(workers=args.workers)
     print(load())
     header = (
         f"{'robot':<11} {'path':<11} {'nodes':>5} {'all_starts_s':>12} {'starts':>6} "
@@ -67,8 +75,9 @@ def main(argv=None) -> None:
         for spec in SUITES[name]()[: args.paths]:
             line, q0 = spec.line(robot), np.array(spec.q0)
             runs = simulate_laws(robot, line, q0, 0.005)
-            full_s, full = best_of(args.repeat, partial(optimum, robot, line, q0, runs=runs))
-            cold_s, _ = best_of(args.repeat, partial(optimum, robot, line, q0, runs={}))
+            solve = partial(optimum, robot, line, q0, settings)
+            full_s, full = best_of(args.repeat, partial(solve, runs=runs))
+            cold_s, _ = best_of(args.repeat, partial(solve, runs={}))
             print(
                 f"{name:<11} {spec.name:<11} {len(full.t) - 1:>5} {full_s:>12.2f} "
                 f"{len(full.starts):>6} {full.starts_agreeing:>5} {cold_s:>11.2f} "
