@@ -454,8 +454,9 @@ def run_sweep(
 
 def check_laws_reach_workers(laws: Iterable[str], executor: Executor | None) -> None:
     """Refuse a law registered in this process alone (``register_law`` from a script) when
-    the jobs run in other processes: a worker starts a fresh interpreter, whose registry
-    holds the laws of :mod:`redundancy.laws` only.
+    the jobs run in other processes: a spawned worker (where forking is not safe, see
+    :func:`~redundancy.studies.executors.start_method`) or a Dask worker starts a fresh
+    interpreter, whose registry holds the laws of :mod:`redundancy.laws` only.
 
     Raises:
         InvalidInput: Naming the laws and what would run them.
