@@ -41,7 +41,7 @@ For the paper's arm (``planar_rrr``) and Panda, it measures:
   :class:`redundancy.studies.executors.LocalExecutor` (its rows, a CSV table, each
   run's least joint speed; ``workers=1`` runs in this process, ``workers=2``
   starts two processes, forked or spawned as
-  :func:`redundancy.studies.executors.start_method` decides, whose start-up
+  :func:`redundancy.processes.start_method` decides, whose start-up
   is counted), and
   ``speedup_1_to_2``, the ratio of their wall times.
 

@@ -25,6 +25,9 @@ def test_the_first_non_finite_number_is_found_with_its_place():
     place, value = first_non_finite({"runs": [{"max_qd2": 1.0}, {"max_qd2": np.float64("nan")}]})
     assert place == "runs[1].max_qd2" and math.isnan(value)
     assert first_non_finite(np.array([[1.0, -np.inf]])) == ("[0][1]", -math.inf)
+    place, value = first_non_finite({"x": np.array(np.nan)})  # a 0-d array is a number
+    assert place == "x" and math.isnan(value)
+    assert first_non_finite([1.0, {"k": (2.0, np.inf)}], "row") == ("row[1].k[1]", math.inf)
 
 
 def test_to_json_refuses_what_json_dumps_would_write_as_nan_or_infinity():

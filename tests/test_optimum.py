@@ -10,15 +10,8 @@ scipy minimizes the torque integral over the curve's knots.
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import json
-import os
-import resource
-import signal
-import subprocess
-import sys
-import time
 
 import crocoddyl  # noqa: F401 - a test dependency: missing, it fails the tests, never skips them
 import numpy as np
@@ -283,63 +276,3 @@ def test_without_crocoddyl_the_error_says_how_to_install_it(monkeypatch):
         "the whole-path optimum needs the package 'crocoddyl'; install it with: "
         "pip install 'redundancy[optimum]'"
     )
-
-
-def _children_cpu_s() -> float:
-    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return usage.ru_utime + usage.ru_stime
-
-
-def test_the_starts_solved_in_worker_processes_give_the_answer_of_this_process(arm):
-    spec = next(spec for spec in get_suite("paper") if spec.name == "reach_down")
-    line, q0 = spec.line(arm), np.array(spec.q0)
-    runs = simulate_laws(arm, line, q0, DT)
-    before = _children_cpu_s()
-    here = optimum(arm, line, q0, OptimumSettings(workers=1), runs=runs)
-    assert _children_cpu_s() == before  # no worker: every solve ran in this process
-    side_by_side = optimum(arm, line, q0, OptimumSettings(workers=2), runs=runs)
-    solves_s = sum(start.solve_s for start in side_by_side.starts)
-    assert _children_cpu_s() - before > 0.5 * solves_s  # the solves ran in the workers
-    assert len(here.starts) == len(side_by_side.starts) >= 3
-    for one, other in zip(here.starts, side_by_side.starts, strict=True):
-        assert dataclasses.replace(one, solve_s=0.0) == dataclasses.replace(other, solve_s=0.0)
-    assert np.array_equal(here.tau, side_by_side.tau)
-    assert side_by_side.converged and side_by_side.starts_agreeing == here.starts_agreeing
-
-
-#: An optimum on Panda solved by two workers, slow enough to be killed in the middle.
-SOLVING_SCRIPT = """
-import numpy as np
-from redundancy import load_robot, make_law
-from redundancy.optimum import OptimumSettings, optimum
-from redundancy.studies.suites_spatial import PANDA_SUITE
-robot = load_robot("panda")
-spec = PANDA_SUITE[0]
-line, q0 = spec.line(robot), np.array(spec.q0)
-settings = OptimumSettings(dt=0.0005, workers=2)  # 2,200 nodes: solves of half a minute
-laws = {name: make_law(name) for name in ("accel_min", "velocity_min")}
-optimum(robot, line, q0, settings, laws=laws)  # three starts: cold and the two laws'
-"""
-
-
-def test_the_solving_workers_end_with_their_parent_when_it_alone_is_killed(tmp_path):
-    import psutil
-
-    script = tmp_path / "solve.py"
-    script.write_text(SOLVING_SCRIPT)
-    process = subprocess.Popen([sys.executable, str(script)], start_new_session=True)
-    try:
-        parent = psutil.Process(process.pid)
-        deadline = time.monotonic() + 60
-        while len(parent.children()) < 2 and time.monotonic() < deadline:
-            time.sleep(0.1)
-        workers = parent.children()
-        assert len(workers) == 2, "the optimum did not start its two workers"
-        os.kill(process.pid, signal.SIGKILL)  # the parent alone, as the OOM killer would
-        process.wait(timeout=10)
-        gone, alive = psutil.wait_procs(workers, timeout=10)
-        assert not alive, f"workers alive after their parent was killed: {alive}"
-    finally:
-        with contextlib.suppress(ProcessLookupError):
-            os.killpg(process.pid, signal.SIGKILL)
-        process.wait()

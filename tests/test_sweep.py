@@ -22,8 +22,9 @@ from redundancy.cli.main import main
 from redundancy.exceptions import InvalidInput, MissingDependency
 from redundancy.model.planar_arm import planar_arm_urdf
 from redundancy.model.robot import load_robot
+from redundancy.processes import start_method
 from redundancy.simulation.metrics import WHIP_THRESHOLD
-from redundancy.studies.executors import DaskExecutor, LocalExecutor, make_executor, start_method
+from redundancy.studies.executors import DaskExecutor, LocalExecutor, make_executor
 from redundancy.studies.suites import PAPER_SUITE
 from redundancy.studies.sweep import (
     METRIC_COLUMNS,
@@ -434,7 +435,8 @@ def test_local_executor_maps_in_this_process_and_in_a_pool():
 #: A module global the forked workers inherit and the spawned ones do not (see below).
 FORK_SCRIPT = """
 import os
-from redundancy.studies.executors import LocalExecutor, start_method
+from redundancy.processes import start_method
+from redundancy.studies.executors import LocalExecutor
 MARK = "unset"
 def mark(_):
     return os.getpid(), MARK

@@ -10,6 +10,7 @@ subpackage solves it with crocoddyl (an optional dependency, ``pip install
 - :mod:`~redundancy.optimum.starts`: cold and warm starts from the stable laws' runs;
 - :mod:`~redundancy.optimum.solve`: :func:`optimum`, the best converged start, the path
   weight raised until the error bound holds;
+- :mod:`~redundancy.optimum.parallel`: the starts solved side by side in forked workers;
 - :mod:`~redundancy.optimum.result`: :class:`OptimumResult`, a simulation result plus how it
   was solved, and the open-loop RK4 replay;
 - :mod:`~redundancy.optimum.study`: the optimum as one more run per path of a comparison

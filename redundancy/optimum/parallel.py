@@ -1,31 +1,34 @@
 """The starts solved side by side: forked worker processes, one per core.
 
 The starts of :func:`redundancy.optimum.solve.optimum` are independent FDDP solves of
-one problem. Where workers can be forked (:func:`redundancy.studies.executors.start_method`:
-Linux, a process running one thread, not itself a pool's daemon worker), up to
-``workers`` processes, copies of this one, each hold the problem already built
-here and solve the starts handed to them; each start's trajectory and outcome
-come back. Otherwise, or with one worker or one start, the starts are solved
-in this process one after the other. The answers are the same either way: a
-solve is deterministic, and each runs on the same problem from the same start.
+one problem. Where workers can be forked (:func:`redundancy.processes.start_method`:
+Linux, a process running one Python thread) and this process is not itself a
+pool's daemon worker, up to ``workers`` processes, copies of this one, hold
+the problem already built here and solve the starts handed to them; each
+start's trajectory and outcome come back. Otherwise (macOS, Windows, a
+process running threads such as a notebook's kernel, one worker or one
+start, a fork the system refuses) the starts are solved in this process one
+after the other. The answers are the same either way: a solve is
+deterministic, and each runs on the same problem from the same start.
 
 The workers end with this process, even when it is killed
-(:func:`redundancy.studies.executors.end_with_parent`), and are terminated when
-the call ends early (Ctrl-C, an error).
+(:func:`redundancy.processes.end_with_parent`), and are terminated when the
+call ends early (an error, a Ctrl-C); a worker that dies (killed, out of
+memory) stops the call with ``BrokenProcessPool`` rather than leaving it
+waiting.
 """
 
 from __future__ import annotations
 
 import multiprocessing
-import os
-import threading
 import time
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from ..studies.executors import local_cores, start_local_worker, start_method
+from ..processes import frozen_heap, local_cores, start_method, start_worker, worker_initargs
 from .problem import PathProblem, import_crocoddyl
 from .result import StartOutcome, node_series
 from .starts import Start
@@ -46,11 +49,16 @@ class Solved:
     outcome: StartOutcome
 
 
+def new_solver(problem: PathProblem, settings):
+    """An FDDP solver of ``problem`` stopping at ``settings.stop_threshold``."""
+    solver = import_crocoddyl().SolverFDDP(problem.problem)
+    solver.th_stop = settings.stop_threshold
+    return solver
+
+
 def solve_start(problem: PathProblem, start: Start, robot, path, settings) -> Solved:
     """One FDDP solve of ``problem`` from ``start``."""
-    crocoddyl = import_crocoddyl()
-    solver = crocoddyl.SolverFDDP(problem.problem)
-    solver.th_stop = settings.stop_threshold
+    solver = new_solver(problem, settings)
     us = start.us if start.us is not None else problem.problem.quasiStatic(start.xs[:-1])
     clock = time.perf_counter()
     converged = solver.solve(start.xs, us, settings.max_iterations, False)
@@ -79,19 +87,33 @@ def workers_for(starts: int, workers: int | None) -> int:
 def solve_starts(problem: PathProblem, starts: list[Start], robot, path, settings) -> list[Solved]:
     """Every start solved (in the order of ``starts``), on up to ``settings.workers`` cores."""
     workers = workers_for(len(starts), settings.workers)
-    if workers == 1:
-        return [solve_start(problem, start, robot, path, settings) for start in starts]
-    job = (problem, starts, robot, path, settings)
-    kernel_signal = threading.current_thread() is threading.main_thread()
-    pool = multiprocessing.get_context("fork").Pool(
-        workers, _start_solver, (os.getpid(), kernel_signal, job)
+    if workers > 1:
+        try:
+            return _solve_in_workers(workers, (problem, starts, robot, path, settings))
+        except OSError:  # the system refused a fork (no memory, too many processes)
+            pass
+    return [solve_start(problem, start, robot, path, settings) for start in starts]
+
+
+def _solve_in_workers(workers: int, job: tuple) -> list[Solved]:
+    others = set(multiprocessing.active_children())
+    pool = ProcessPoolExecutor(
+        workers,
+        mp_context=multiprocessing.get_context("fork"),
+        initializer=_start_solver,
+        initargs=(*worker_initargs(), job),  # inherited at the fork, never pickled
     )
     try:
-        solved = pool.map(_solve_indexed, range(len(starts)), chunksize=1)
-        pool.close()
-    finally:
-        pool.terminate()  # a Ctrl-C or an error here: the workers stop their solves too
-        pool.join()
+        with frozen_heap(forking=True):  # a fork pool forks every worker at its first submit
+            futures = [pool.submit(_solve_indexed, 0)]
+        futures += [pool.submit(_solve_indexed, index) for index in range(1, len(job[1]))]
+        solved = [future.result() for future in futures]
+    except BaseException:  # an error, a dead worker, a Ctrl-C: stop the solves still running
+        pool.shutdown(wait=False, cancel_futures=True)
+        for process in set(multiprocessing.active_children()) - others:
+            process.terminate()
+        raise
+    pool.shutdown(wait=True)
     return solved
 
 
@@ -101,7 +123,7 @@ _JOB: list[Any] = []
 
 def _start_solver(parent_pid: int, kernel_signal: bool, job: tuple) -> None:
     """Initializer of a forked worker: end with the parent; keep the job it inherited."""
-    start_local_worker(parent_pid, kernel_signal)
+    start_worker(parent_pid, kernel_signal)
     _JOB[:] = [job]
 
 

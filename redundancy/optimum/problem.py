@@ -203,7 +203,9 @@ def build_problem(
     terminal, costs = node(steps * dt, terminal=True)
     x0 = np.concatenate([q0, np.zeros(robot.nv)])
     problem = crocoddyl.ShootingProblem(x0, running, terminal)
-    problem.nthreads = 1  # OpenMP threads were several times slower on a loaded 2-core machine
+    # OpenMP threads were several times slower on a loaded 2-core machine; and with no
+    # OpenMP region run, forking the starts' workers (redundancy.optimum.parallel) is safe.
+    problem.nthreads = 1
     built = PathProblem(problem, running_costs, [costs.costs[name] for name in on_line], 0.0, dt)
     built.set_path_weight(weight)
     return built

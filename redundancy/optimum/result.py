@@ -154,7 +154,8 @@ def replay(robot: Robot, result: SimulationResult, integrator: str = "rk4") -> n
     mean it left them.
     """
     advance = Integrator(robot.model, integrator)  # one integrator: its kernels bound once
-    q, qd = result.q[0].copy(), result.qd[0].copy()
+    q = np.array(result.q[0], dtype=float)  # the integrator's kernels take float64 only
+    qd = np.array(result.qd[0], dtype=float)
     torques = np.ascontiguousarray(result.tau[:-1], dtype=float)
     positions = [q]
     with np.errstate(all="ignore"):  # an overflow is caught below, as a non-finite state

@@ -34,7 +34,8 @@ class OptimumSettings:
         stop_threshold: FDDP's stopping threshold (``th_stop``, on its stopping criterion, a
             squared gradient norm in the cost's units); crocoddyl's default 1e-9 is below
             what the kinks of the limit barriers let it reach on Panda, where 0.1 stops
-            within 0.5 % of the cost that 1e-3 creeps to in three times the iterations.
+            within 0.5 % of the cost that 1e-3 creeps to in 1.8 times the iterations
+            (docs/benchmarks.md).
         agree: Relative tolerance on ``int_tau2`` under which two starts agree (1 %).
         cold_start: Also solve from rest at the start posture (no law's help).
         workers: Processes that solve the starts side by side; None for every core this

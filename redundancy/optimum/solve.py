@@ -26,7 +26,7 @@ from ..model.robot import Robot
 from ..simulation.control import ResolvedAcceleration
 from ..simulation.simulate import SimulationResult, check_path_start
 from ..simulation.trajectories import StraightLine
-from .parallel import solve_starts
+from .parallel import new_solver, solve_starts
 from .problem import PathProblem, build_problem, end_step, import_crocoddyl
 from .result import OptimumResult, StartOutcome, node_series, replay_drift
 from .settings import OptimumSettings
@@ -71,7 +71,7 @@ def optimum(
     settings = settings or OptimumSettings()
     q0, _ = robot.check_state(q0)
     check_path_start(robot, path, q0)
-    crocoddyl = import_crocoddyl()
+    import_crocoddyl()  # before any work: without it, the error names the extra to install
     nodes = end_step(path, settings.dt)
     if runs is None:
         runs = simulate_laws(robot, path, q0, settings.dt, laws, controller)
@@ -108,8 +108,7 @@ def optimum(
             break
         problem.set_path_weight(weight)
         if solver is None:
-            solver = crocoddyl.SolverFDDP(problem.problem)
-            solver.th_stop = settings.stop_threshold
+            solver = new_solver(problem, settings)
         finished = solver.solve(xs, us, settings.max_iterations, False)
         iterations += solver.iter
         xs, us = list(solver.xs), list(solver.us)

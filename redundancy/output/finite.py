@@ -70,7 +70,7 @@ def _first_non_finite(data: Any) -> tuple[list, float] | None:
         value = float(data)
         return None if math.isfinite(value) else ([], value)
     if isinstance(data, np.ndarray):
-        data = data.tolist()
+        return _first_non_finite(data.tolist())  # a 0-d array's tolist() is a number
     if isinstance(data, Mapping):
         items: Iterable = ((str(key), value) for key, value in data.items())
     elif isinstance(data, list | tuple):

@@ -73,7 +73,7 @@ def progress_bar(
 
         _first_done: float | None = None
         #: No monitor thread: a sweep forks its workers from this process,
-        #: and :func:`redundancy.studies.executors.start_method` forks only a
+        #: and :func:`redundancy.processes.start_method` forks only a
         #: process that runs one thread (the bar refreshes on each update).
         monitor_interval = 0
 
@@ -99,6 +99,7 @@ def progress_bar(
                 values["bar_format"] = UNSETTLED_FORMAT
             return values
 
+    options.setdefault("miniters", 1)  # no monitor thread to lower tqdm's own when runs slow
     return SettlingBar(
         total=total,
         initial=initial,

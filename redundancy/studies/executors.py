@@ -22,13 +22,7 @@ midway has submitted little more than it finished.
 
 from __future__ import annotations
 
-import gc
 import multiprocessing
-import os
-import signal
-import sys
-import threading
-import time
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
@@ -36,80 +30,13 @@ from itertools import islice
 from typing import Any, ClassVar
 
 from ..exceptions import InvalidInput, MissingDependency
-from ..processes import parent_is_gone, set_parent_death_signal
+from ..processes import frozen_heap, local_cores, start_method, start_worker, worker_initargs
 
 #: Jobs kept in flight per worker.
 JOBS_PER_WORKER = 4
 
 #: Seconds to wait for a Dask scheduler to answer.
 DASK_CONNECT_TIMEOUT = 10.0
-
-#: Seconds between two looks of a worker's watch thread at its parent.
-PARENT_POLL_SECONDS = 0.5
-
-
-def local_cores() -> int:
-    """The number of cores this process may run on (its CPU affinity where the OS tells it)."""
-    if hasattr(os, "sched_getaffinity"):
-        return len(os.sched_getaffinity(0))
-    return os.cpu_count() or 1  # pragma: no cover - platforms without sched_getaffinity
-
-
-def start_method() -> str:
-    """How :class:`LocalExecutor` starts its workers: ``fork`` where it is safe, else ``spawn``.
-
-    A forked worker begins as a copy of this process: the modules it imported
-    and the numba kernels it has loaded from the cache are there at once,
-    where a spawned worker imports the toolkit and loads the kernels again
-    before its first job (docs/benchmarks.md has the costs). Forking is safe
-    only on Linux (macOS's system libraries
-    are not fork-safe) and only from a process that runs one thread: a lock
-    held by another thread at the fork stays locked in the child for ever.
-    Anywhere else the workers are spawned, fresh interpreters.
-    """
-    if sys.platform == "linux" and threading.active_count() == 1:
-        return "fork"
-    return "spawn"
-
-
-def end_with_parent(parent_pid: int, kernel_signal: bool = True) -> None:
-    """Make this worker process end when the process ``parent_pid`` dies, however it dies.
-
-    The initializer of :class:`LocalExecutor`'s workers. On Linux the kernel
-    sends SIGKILL at the parent's death (``prctl(PR_SET_PDEATHSIG)``); on every
-    platform a daemon thread also checks every :data:`PARENT_POLL_SECONDS`
-    that the parent is still the one this process started under and exits
-    when it is not (a worker re-parented to init). A parent that died before
-    this ran is caught by the first check.
-
-    Args:
-        parent_pid: The pid of the process that started the pool.
-        kernel_signal: Ask the kernel too. Linux sends it when the *thread*
-            that started the worker ends, so it is asked only by pools
-            started from the main thread.
-    """
-    if kernel_signal:
-        set_parent_death_signal(signal.SIGKILL)
-    if parent_is_gone(parent_pid):
-        os._exit(1)
-
-    def watch() -> None:
-        while not parent_is_gone(parent_pid):
-            time.sleep(PARENT_POLL_SECONDS)
-        os._exit(1)
-
-    threading.Thread(target=watch, name="parent-watch", daemon=True).start()
-
-
-def start_local_worker(parent_pid: int, kernel_signal: bool) -> None:
-    """Initializer of a local worker: end with the parent; leave Ctrl-C to the parent.
-
-    A Ctrl-C in a terminal reaches every process of the group; the parent
-    stops the sweep and says what was saved, the workers ignore it (no
-    traceback per worker) and end with the pool.
-    """
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    end_with_parent(parent_pid, kernel_signal)
 
 
 class Executor(ABC):
@@ -150,17 +77,19 @@ class Executor(ABC):
 
 
 class LocalExecutor(Executor):
-    """A pool of local worker processes, forked or spawned (:func:`start_method`).
+    """A pool of local worker processes, forked where it is safe, else spawned.
 
-    Where workers are spawned (macOS, Windows, a process running threads) they
-    start fresh interpreters, so a script that runs a sweep on a pool needs
-    the usual ``if __name__ == "__main__":`` guard around its top-level code
-    (the ``redundancy`` command needs nothing). Workers end with this
-    process, even when it is killed with SIGKILL (:func:`end_with_parent`).
+    :func:`~redundancy.processes.start_method` decides. Where workers are
+    spawned (macOS, Windows, a process running threads) they start fresh
+    interpreters, so a script that runs a sweep on a pool needs the usual
+    ``if __name__ == "__main__":`` guard around its top-level code (the
+    ``redundancy`` command needs nothing). Workers end with this
+    process, even when it is killed with SIGKILL
+    (:func:`~redundancy.processes.end_with_parent`).
 
     Args:
         workers: Number of processes; None for all cores available
-            (:func:`local_cores`). 1 runs every job in this process.
+            (:func:`~redundancy.processes.local_cores`). 1 runs every job in this process.
     """
 
     name = "local"
@@ -184,24 +113,16 @@ class LocalExecutor(Executor):
             self._pool = ProcessPoolExecutor(
                 max_workers=self.workers,
                 mp_context=multiprocessing.get_context(method),
-                initializer=start_local_worker,
-                initargs=(os.getpid(), threading.current_thread() is threading.main_thread()),
+                initializer=start_worker,
+                initargs=worker_initargs(),
             )
             forking = method == "fork"
         pending = set()
         iterator = iter(items)
         window = JOBS_PER_WORKER * self.workers
         try:
-            # A fork pool forks every worker at its first submit. Objects frozen at that
-            # moment are left alone by the workers' garbage collector, which would
-            # otherwise walk, and so copy page by page, the whole inherited heap.
-            if forking:
-                gc.freeze()
-            try:
+            with frozen_heap(forking):  # a fork pool forks every worker at its first submit
                 pending.update(self._pool.submit(fn, item) for item in islice(iterator, 1))
-            finally:
-                if forking:
-                    gc.unfreeze()
             pending.update(self._pool.submit(fn, item) for item in islice(iterator, window - 1))
             while pending:
                 done, pending = wait(pending, return_when=FIRST_COMPLETED)

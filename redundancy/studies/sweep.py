@@ -455,7 +455,7 @@ def run_sweep(
 def check_laws_reach_workers(laws: Iterable[str], executor: Executor | None) -> None:
     """Refuse a law registered in this process alone (``register_law`` from a script) when
     the jobs run in other processes: a spawned worker (where forking is not safe, see
-    :func:`~redundancy.studies.executors.start_method`) or a Dask worker starts a fresh
+    :func:`~redundancy.processes.start_method`) or a Dask worker starts a fresh
     interpreter, whose registry holds the laws of :mod:`redundancy.laws` only.
 
     Raises:
@@ -466,7 +466,8 @@ def check_laws_reach_workers(laws: Iterable[str], executor: Executor | None) -> 
     if local_only and not in_process:
         raise InvalidInput(
             f"law {', '.join(map(repr, local_only))} is registered in this process only "
-            "(register_law): the sweep's worker processes do not know it; run the sweep in "
+            "(register_law): a worker process started fresh (spawned, or on Dask) does not "
+            "know it, so a sweep on workers would depend on how they start; run the sweep in "
             "this process (executor=LocalExecutor(1), --workers 1) or add the law to "
             "redundancy/laws"
         )
