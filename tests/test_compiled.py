@@ -416,10 +416,10 @@ from numba import njit
 
 from redundancy.laws import kernels
 from redundancy.laws.base import Law
-from redundancy.laws.control_kernel import control_kernel
+from redundancy.laws.control_kernel import control_kernel, step_kernel
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def compiled_torque(t, tau):
     n = t.H.shape[0]
     qdd, tau_a = t.scratch[4, :n], t.scratch[5, :n]
@@ -431,7 +431,7 @@ def compiled_torque(t, tau):
     return kernels.OK, 0.0
 
 
-@njit(cache=True)
+@step_kernel
 def compiled_kernel(inputs, outputs, k, command):
     return control_kernel(compiled_torque, inputs, outputs, k, command)
 

@@ -9,7 +9,7 @@ from . import kernels
 from .algebra import TaskAlgebra
 from .alpha import PAPER_K
 from .balanced import BALANCED_OWN, BalancedLaw, blend, compiled_alpha
-from .control_kernel import control_kernel
+from .control_kernel import control_kernel, step_kernel
 from .velocity_min import check_null_damping, compiled_qdd, qdd_velocity_min
 
 
@@ -27,7 +27,7 @@ def compiled_torque(t, tau):
     return kernels.OK, alpha
 
 
-@njit(cache=True)
+@step_kernel
 def compiled_kernel(inputs, outputs, k, command):
     """The compiled control step of this law (see redundancy.laws.control_kernel)."""
     return control_kernel(compiled_torque, inputs, outputs, k, command)

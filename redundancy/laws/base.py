@@ -29,7 +29,7 @@ if TYPE_CHECKING:  # typing only: the model does not import the laws
     from ..model.robot import Robot
 
 
-@dataclass
+@dataclass(slots=True)
 class LawOutput:
     """What a law returns.
 

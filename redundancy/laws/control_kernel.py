@@ -9,7 +9,7 @@ terms (:func:`redundancy.laws.kernels.prepare_terms`), the law's compiled
 
 A law binds it to its compiled torque in two lines of its own module::
 
-    @njit(cache=True)
+    @step_kernel
     def compiled_kernel(inputs, outputs, k, command):
         return control_kernel(compiled_torque, inputs, outputs, k, command)
 
@@ -17,6 +17,7 @@ so that numba compiles, and caches on disk, one kernel per law whose
 signature holds arrays only: a kernel taking the torque from Python as an
 argument is typed in Python at every call (about 12 us) and is never found
 in the cache by another process (numba keys it by the function object).
+:data:`step_kernel` compiles it without numba's reference-counting runtime.
 :mod:`redundancy.simulation.compiled_step` builds the state the kernel
 reads and calls it.
 
@@ -29,10 +30,21 @@ code until they are deleted (or ``NUMBA_CACHE_DIR`` points to a fresh folder).
 from __future__ import annotations
 
 import math
+from typing import Any
 
 from numba import njit
 
 from . import kernels
+
+#: The decorator of a law's compiled kernel: numba, cached on disk, without the
+#: reference-counting runtime (NRT). The kernel allocates nothing (every array
+#: it touches is its arguments or a view of them, see :mod:`kernels`), so the
+#: runtime has nothing to manage; with it, numba increfs and decrefs every view
+#: the kernel takes (about 80 call sites, three quarters of the 3R arm's
+#: kernel time). A kernel that allocates an array does not compile under it.
+#: (``_nrt`` is numba's own switch for the runtime; its type stubs do not list it.)
+_NO_RUNTIME: dict[str, Any] = {"_nrt": False}
+step_kernel = njit(cache=True, **_NO_RUNTIME)
 
 #: Kernel status beyond the laws' OK and DEFER: a torque above MAX_TORQUE.
 TORQUE_LIMIT = 2

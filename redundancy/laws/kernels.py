@@ -41,11 +41,15 @@ OK, DEFER = 0, 1
 #: - ``chain``: the robot's row (planar flag, axis, MIN_LINK_LENGTH, ...), ``params``: the
 #:   law's :meth:`~redundancy.laws.base.Law.compiled_parameters`;
 #: - ``scratch``: rows 0-1 (m entries) and 2-3 (n entries) are the helpers' temporaries
-#:   (clobbered by every helper), rows 4-7 (n entries) are the law's own.
+#:   (clobbered by every helper), rows 4-7 (n entries) are the law's own, and so are
+#:   the rows from :data:`SCRATCH_BLOCKS` on: four (m, m) blocks (:func:`take` them).
 CompiledTerms = namedtuple(
     "CompiledTerms",
     "H b J Jd qd xd x0dd H_inv JJt_inv Jt JtJtt_inv rhs points chain params scratch",
 )
+
+#: The first row of the law's (m, m) blocks in ``scratch``.
+SCRATCH_BLOCKS = 8
 
 # Entries of a chain row (the robot's constants, see redundancy.simulation.compiled_step).
 CHAIN_N, CHAIN_M, CHAIN_PLANAR, CHAIN_AXIS, CHAIN_MIN_LINK = 0, 1, 2, 3, 6
@@ -198,7 +202,7 @@ def smallest_determinant(points, chain):
 
 def terms_rows(n, m):
     """Rows of the workspace :func:`prepare_terms` carves (columns: ``max(n, m)``)."""
-    return 3 * n + 7 * m + 3 + 8
+    return 3 * n + 7 * m + 3 + SCRATCH_BLOCKS + 4 * m
 
 
 @njit(cache=True, inline="always")
@@ -227,7 +231,7 @@ def prepare_terms(H, b, J, Jd, qd, xd, xdd, points, chain, params, work):
     JtJtt_inv, o = take(work, o, m, m)
     x0dd, rhs, o = work[o, :m], work[o + 1, :m], o + 2
     o += 1
-    scratch = work[o : o + 8, :]
+    scratch = work[o : o + SCRATCH_BLOCKS + 4 * m, :]
     t = CompiledTerms(
         H,
         b,

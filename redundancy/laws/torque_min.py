@@ -7,7 +7,7 @@ from numba import njit
 from . import kernels
 from .algebra import TaskAlgebra
 from .base import Law
-from .control_kernel import control_kernel
+from .control_kernel import control_kernel, step_kernel
 
 
 @njit(cache=True, inline="always")
@@ -17,7 +17,7 @@ def compiled_torque(t, tau):
     return kernels.OK, 0.0
 
 
-@njit(cache=True)
+@step_kernel
 def compiled_kernel(inputs, outputs, k, command):
     """The compiled control step of this law (see redundancy.laws.control_kernel)."""
     return control_kernel(compiled_torque, inputs, outputs, k, command)

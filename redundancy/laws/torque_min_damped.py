@@ -9,7 +9,7 @@ from ..exceptions import InvalidInput
 from . import kernels
 from .algebra import TaskAlgebra, real_number
 from .base import Law
-from .control_kernel import control_kernel
+from .control_kernel import control_kernel, step_kernel
 
 #: Default null-space damping gain [1/s].
 DEFAULT_KN = 5.0
@@ -29,7 +29,7 @@ def compiled_torque(t, tau):
     return kernels.OK, 0.0
 
 
-@njit(cache=True)
+@step_kernel
 def compiled_kernel(inputs, outputs, k, command):
     """The compiled control step of this law (see redundancy.laws.control_kernel)."""
     return control_kernel(compiled_torque, inputs, outputs, k, command)

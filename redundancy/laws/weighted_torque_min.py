@@ -9,7 +9,7 @@ from ..exceptions import InvalidInput
 from . import kernels
 from .algebra import TaskAlgebra, real_number
 from .base import Law
-from .control_kernel import control_kernel
+from .control_kernel import control_kernel, step_kernel
 
 #: Largest |k| of the weight H^-k.
 MAX_EXPONENT = 4.0
@@ -19,8 +19,10 @@ MAX_EXPONENT = 4.0
 def compiled_torque(t, tau):
     """The compiled form at k = 1: ``tau = J^T (J H^-1 J^T)^-1 (x0dd + J H^-1 b)``."""
     m = t.J.shape[0]
-    G, G_inv = np.empty((m, m)), np.empty((m, m))
-    L, L_inv = np.empty((m, m)), np.empty((m, m))
+    G, o = kernels.take(t.scratch, kernels.SCRATCH_BLOCKS, m, m)
+    G_inv, o = kernels.take(t.scratch, o, m, m)
+    L, o = kernels.take(t.scratch, o, m, m)
+    L_inv, o = kernels.take(t.scratch, o, m, m)
     kernels.gram(t.Jt, t.J, G)
     if not kernels.spd_inverse(G, G_inv, L, L_inv):
         return kernels.DEFER, 0.0
@@ -35,7 +37,7 @@ def _matrix_power(H: np.ndarray, p: float) -> np.ndarray:
     return (V * w**p) @ V.T
 
 
-@njit(cache=True)
+@step_kernel
 def compiled_kernel(inputs, outputs, k, command):
     """The compiled control step of this law (see redundancy.laws.control_kernel)."""
     return control_kernel(compiled_torque, inputs, outputs, k, command)

@@ -25,7 +25,6 @@ measured costs.
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -58,6 +57,11 @@ DEFER_FACTOR = 2.0
 FK_TOLERANCE = 1e-9
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+#: What the kernel's entry point takes without conversion: float64 vectors,
+#: contiguous (numba's entry point reinterprets any other array's memory).
+FLOAT = np.dtype(np.float64)
+CONTIGUOUS = ((FLOAT.itemsize,),) * 3
 
 
 def entry_point(kernel, *example):
@@ -235,12 +239,18 @@ class CompiledStep:
         self.state = compiled_state(robot, law, ResolvedAcceleration())
         self.data = robot.model.createData()
         self.has_alpha = law.has_alpha
-        self._kernel: Callable[..., Any] | None = None
-        self._shapes = ((robot.nv,), (robot.nv,), (robot.task_dim,))
         n, m = robot.nv, robot.task_dim
         # One step of the kernel's loop layout: ref[0, 2] holds xdd, log[:, 0] the results.
-        self._ref, self._log = np.zeros((1, 3, m)), np.zeros((4, 1, n))
-        self._x, self._alpha, self._no_rotation = np.zeros((1, 0)), np.zeros(1), np.zeros(3)
+        ref, log, x, alpha = np.zeros((1, 3, m)), np.zeros((4, 1, n)), np.zeros((1, 0)), np.zeros(1)
+        no_rotation = np.zeros(3)
+        q_home, rest = robot.q_home.astype(float), np.zeros(n)
+        H, b, J6, Jd6 = pinocchio_inputs(robot, self.data, q_home, rest)
+        inputs = (self.state, H, b, J6, Jd6, q_home, rest, ref, no_rotation)
+        kernel = entry_point(law.compiled_kernel, inputs, (log, x, alpha), 0, 0)
+        self._shapes = ((n,), (n,), (m,))
+        # What a call reads, in one tuple: one attribute load instead of ten.
+        self._bound = (robot, self.data, kernel, self.state, ref, no_rotation, x, alpha)
+        self._log_shape = log.shape
 
     def __call__(self, q, qd, xdd) -> LawOutput:
         """Joint torque realizing ``xdd`` [m/s^2] at (q [rad], qd [rad/s]), as the plain step.
@@ -248,6 +258,28 @@ class CompiledStep:
         Raises:
             InvalidInput, SingularJacobian, RedundancyError: As the plain step does.
         """
+        robot, data, kernel, state, ref, no_rotation, x, alpha = self._bound
+        if not (
+            type(q) is np.ndarray
+            and type(qd) is np.ndarray
+            and type(xdd) is np.ndarray
+            and q.dtype is FLOAT
+            and qd.dtype is FLOAT
+            and xdd.dtype is FLOAT
+            and (q.shape, qd.shape, xdd.shape) == self._shapes
+            and (q.strides, qd.strides, xdd.strides) == CONTIGUOUS
+        ):
+            return self._converted(q, qd, xdd)
+        H, b, J6, Jd6 = pinocchio_inputs(robot, data, q, qd)
+        ref[0, 2] = xdd
+        log = np.empty(self._log_shape)  # the results are views of it: no copies
+        inputs = (state, H, b, J6, Jd6, q, qd, ref, no_rotation)
+        if kernel(inputs, (log, x, alpha), 0, 0) != kernels.OK:
+            return self.plain(q, qd, xdd)
+        return LawOutput(log[3, 0], log[2, 0], alpha.item() if self.has_alpha else None)
+
+    def _converted(self, q, qd, xdd) -> LawOutput:
+        """The step on q, qd, xdd as contiguous float vectors; the plain step if they are not."""
         refuse_complex(q, "q")  # a cast to float would keep the real part
         refuse_complex(qd, "qd")
         contiguous = np.ascontiguousarray
@@ -257,17 +289,7 @@ class CompiledStep:
             return self.plain(q, qd, xdd)  # the plain step names what is wrong
         if (q.shape, qd.shape, xdd.shape) != self._shapes:
             return self.plain(q, qd, xdd)
-        H, b, J6, Jd6 = pinocchio_inputs(self.robot, self.data, q, qd)
-        self._ref[0, 2] = xdd
-        log = self._log
-        inputs = (self.state, H, b, J6, Jd6, q, qd, self._ref, self._no_rotation)
-        outputs = (log, self._x, self._alpha)
-        if self._kernel is None:
-            self._kernel = entry_point(self.law.compiled_kernel, inputs, outputs, 0, 0)
-        if self._kernel(inputs, outputs, 0, 0) != kernels.OK:
-            return self.plain(q, qd, xdd)
-        alpha = float(self._alpha[0]) if self.has_alpha else None
-        return LawOutput(tau=log[3, 0].copy(), qdd=log[2, 0].copy(), alpha=alpha)
+        return self(q, qd, xdd)
 
     def plain(self, q, qd, xdd) -> LawOutput:
         """The plain step, ``law(robot.terms(q, qd), xdd)``: where the compiled one defers."""
