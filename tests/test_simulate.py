@@ -356,8 +356,9 @@ def test_raise_if_diverged_turns_a_divergence_into_the_toolkits_exception():
 
 # --- Null-space velocity damping on Panda with gravity --------------------------------------
 
-#: The suite's one path where KN = 5 [1/s] leaves end_qd2 above 1e-3 at dt = 5 ms (1.75e-3
-#: measured: its leak outpaces the damping); KN = 10 brings it below 1e-3.
+#: The suite's one path where KN = 5 [1/s] leaves end_qd2 above 1e-3 at dt = 5 ms under the
+#: default gravity hold (1.75e-3 measured: its leak outpaces the damping); KN = 10 brings it
+#: below 1e-3, and so does gravity at the step's midpoint (tests/test_gravity_hold.py).
 PANDA_SLOW_TO_SETTLE = "diagonal"
 
 

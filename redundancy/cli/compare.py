@@ -281,7 +281,12 @@ def study_from_args(
         paths,
         laws,
         SimulationSettings(
-            dt=args.dt, kp=args.kp, kv=args.kv, integrator=args.integrator, hold=args.hold
+            dt=args.dt,
+            kp=args.kp,
+            kv=args.kv,
+            integrator=args.integrator,
+            hold=args.hold,
+            gravity_hold=args.gravity_hold,
         ),
         progress=not args.no_progress,
     )

@@ -10,6 +10,7 @@ import numpy as np
 from ..exceptions import InvalidInput
 from ..laws.algebra import SINGULARITY_MODES
 from ..model.robot import TASKS, Robot, load_robot, warn
+from ..simulation.gravity_hold import GRAVITY_HOLDS
 from ..simulation.integrators import INTEGRATORS
 from ..simulation.settings import SimulationSettings
 
@@ -66,7 +67,7 @@ def add_law_settings(group: argparse._ArgumentGroup) -> None:
 
 
 def add_simulation_options(group: argparse._ArgumentGroup) -> None:
-    """``--dt``, ``--kp``, ``--kv``, ``--hold``, ``--integrator``, defaults of
+    """``--dt``, ``--kp``, ``--kv``, ``--hold``, ``--gravity-hold``, ``--integrator``, defaults of
     :class:`~redundancy.simulation.settings.SimulationSettings`."""
     defaults = SimulationSettings()
     group.add_argument(
@@ -92,6 +93,14 @@ def add_simulation_options(group: argparse._ArgumentGroup) -> None:
         type=float,
         default=defaults.hold,
         help=f"time simulated at the goal after the motion [s] (default {defaults.hold:g})",
+    )
+    group.add_argument(
+        "--gravity-hold",
+        choices=GRAVITY_HOLDS,
+        default=defaults.gravity_hold,
+        help="where the gravity term of the torque held over a step is evaluated: at the "
+        "step's start, or at its midpoint q + dt/2 qd, which removes the null-space drift "
+        f"the held gravity torque causes (default {defaults.gravity_hold})",
     )
     group.add_argument(
         "--integrator",

@@ -212,6 +212,7 @@ def run(args: argparse.Namespace) -> int:
         timing=args.timing,
         integrator=args.integrator,
         hold=args.hold,
+        gravity_hold=args.gravity_hold,
         kp=args.kp,
         kv=args.kv,
         whip_threshold=args.whip_threshold,

@@ -1,4 +1,4 @@
-"""The settings of a simulation, defined once: step, gains, integrator, hold, limits.
+"""The settings of a simulation, defined once: step, gains, integrator, holds, limits.
 
 :func:`redundancy.simulation.simulate.simulate`, the studies, the sweeps and
 the CLI all take a :class:`SimulationSettings`; its defaults are the
@@ -14,6 +14,7 @@ import numpy as np
 from ..exceptions import InvalidInput
 from ..laws.algebra import real_number
 from .control import DEFAULT_KP, DEFAULT_KV, ResolvedAcceleration
+from .gravity_hold import GRAVITY_HOLDS
 from .integrators import INTEGRATORS
 
 #: The default step [s] (the paper's 5 ms).
@@ -42,6 +43,10 @@ class SimulationSettings:
         kv: Its velocity gain [1/s], default 30.
         integrator: ``"rk4"`` (default) or ``"semi_implicit_euler"``.
         hold: Time [s] simulated at the goal after the end of motion, default 0.
+        gravity_hold: Where the gravity term of the torque held over a step is
+            evaluated: ``"start"`` (default), at the step's start like every term, or
+            ``"midpoint"``, at ``q + (dt/2) qd``, which removes the null-space drift the
+            held gravity torque causes (:mod:`redundancy.simulation.gravity_hold`).
         max_speed: Joint speed [rad/s] beyond which the run counts as diverged, default 100.
         fast: Run the compiled control step where the law declares one
             (:meth:`~redundancy.laws.base.Law.compiled_parameters`); the same result to
@@ -56,6 +61,7 @@ class SimulationSettings:
     kv: float = DEFAULT_KV
     integrator: str = "rk4"
     hold: float = 0.0
+    gravity_hold: str = "start"
     max_speed: float = MAX_SPEED
     fast: bool = False
 
@@ -70,6 +76,10 @@ class SimulationSettings:
         if self.integrator not in INTEGRATORS:
             raise InvalidInput(
                 f"unknown integrator {self.integrator!r}; expected one of {INTEGRATORS}"
+            )
+        if self.gravity_hold not in GRAVITY_HOLDS:
+            raise InvalidInput(
+                f"unknown gravity_hold {self.gravity_hold!r}; expected one of {GRAVITY_HOLDS}"
             )
         if not (max_speed > 0):
             raise InvalidInput(f"max_speed must be positive [rad/s]; got {self.max_speed}")

@@ -2,7 +2,9 @@
 
 Each step of ``dt`` (5 ms by default): the dynamics terms at the current
 state, the commanded task acceleration (:mod:`redundancy.simulation.control`), the law's
-torque, held over the step (zero-order hold) while the forward dynamics is
+torque, held over the step (zero-order hold, its gravity term at the step's
+start or, with ``gravity_hold="midpoint"``, at its middle:
+:mod:`redundancy.simulation.gravity_hold`) while the forward dynamics is
 integrated (:mod:`redundancy.simulation.integrators`, RK4 by default). The run starts
 at rest and lasts the path's duration (the end of motion), then optionally
 ``hold`` seconds more at the goal. The settings are a
@@ -40,6 +42,7 @@ from ..model.dynamics import refuse_complex
 from ..model.robot import Robot
 from .compiled_step import compiled_state, compiled_support, entry_point, pinocchio_inputs
 from .control import ResolvedAcceleration
+from .gravity_hold import MidpointGravity, gravity_acts
 from .integrators import Integrator, state_health
 from .metrics import Metrics, compute_metrics
 from .settings import MAX_SPEED, MAX_TORQUE, SimulationSettings
@@ -152,16 +155,20 @@ class PlainControl:
     """The plain control step: terms, the controller's command, the law's numpy form.
 
     ``control(k, q, qd)`` writes row k of the log and returns "" or why the run stops.
+    With ``gravity``, the law is given the gravity term at the step's midpoint.
     """
 
-    def __init__(self, robot, law, controller, ref, rotation_d, log: Log):
+    def __init__(self, robot, law, controller, ref, rotation_d, log: Log, gravity=None):
         self.robot, self.law, self.controller = robot, law, controller
         self.ref, self.rotation_d, self.log = ref, rotation_d, log
+        self.gravity: MidpointGravity | None = gravity
 
     def __call__(self, k: int, q: np.ndarray, qd: np.ndarray) -> str:
         log = self.log
         try:
             terms = self.robot.terms(q, qd)
+            if self.gravity is not None:
+                terms = self.gravity.terms(terms)
             x_ref, xd_ref, xdd_ref = self.ref[k]
             xdd = self.controller.command(terms, x_ref, xd_ref, xdd_ref, self.rotation_d)
             out = self.law(terms, xdd)
@@ -197,11 +204,14 @@ class CompiledControl:
         self.rotation_error = np.zeros(3)
         self.outputs = (log.series, log.x, log.alpha)
         self.kernel: Callable[..., Any] | None = None
+        self.gravity = plain.gravity
         log.has_alpha = law.has_alpha
 
     def __call__(self, k: int, q: np.ndarray, qd: np.ndarray) -> str:
         data, log = self.data, self.log
         H, b, J6, Jd6 = pinocchio_inputs(self.robot, data, q, qd)
+        if self.gravity is not None:
+            b = b + self.gravity.change(q, qd)
         error = self.rotation_error
         if self.rotation_d is not None:
             error = pin.log3(self.rotation_d @ data.oMf[self.robot.frame_id].rotation.T)
@@ -287,6 +297,7 @@ def simulate(
     controller: ResolvedAcceleration | None = None,
     integrator: str | None = None,
     hold: float | None = None,
+    gravity_hold: str | None = None,
     max_speed: float | None = None,
     fast: bool | None = None,
 ) -> SimulationResult:
@@ -298,8 +309,8 @@ def simulate(
         path: The desired line; it must start at the frame position of q0 (1e-6 m).
         q0: Start configuration [rad].
         settings: The simulation settings (default :class:`SimulationSettings()`).
-        dt, integrator, hold, max_speed, fast: Override the field of ``settings``
-            of that name (dt [s], hold [s], max_speed [rad/s]).
+        dt, integrator, hold, gravity_hold, max_speed, fast: Override the field of
+            ``settings`` of that name (dt [s], hold [s], max_speed [rad/s]).
         controller: A controller object instead of ``settings``' gains: a
             :class:`ResolvedAcceleration`, or a subclass (which runs the plain step).
 
@@ -310,7 +321,13 @@ def simulate(
         InvalidInput: On invalid settings, law, path or start (see :func:`check_run`).
     """
     settings = resolve_settings(
-        settings, dt=dt, integrator=integrator, hold=hold, max_speed=max_speed, fast=fast
+        settings,
+        dt=dt,
+        integrator=integrator,
+        hold=hold,
+        gravity_hold=gravity_hold,
+        max_speed=max_speed,
+        fast=fast,
     )
     if controller is None:
         controller = settings.controller()
@@ -330,7 +347,10 @@ def simulate(
     ref = np.array([path.sample(k * dt) for k in range(steps + 1)])
     log = Log(steps + 1, robot.nv, p)
     log.x_d[:] = ref[:, 0]
-    plain = PlainControl(robot, law, controller, ref, rotation_d, log)
+    gravity = None
+    if settings.gravity_hold == "midpoint" and gravity_acts(robot.model, robot.q_home):
+        gravity = MidpointGravity(robot.model, dt)
+    plain = PlainControl(robot, law, controller, ref, rotation_d, log, gravity)
     control: PlainControl | CompiledControl = plain
     if settings.fast and not compiled_support(robot, law, controller):
         control = CompiledControl(robot, law, controller, ref, rotation_d, log, plain)

@@ -131,6 +131,7 @@ class SweepSettings:
         timing: ``bang_bang`` (the paper's) or ``quintic``.
         integrator: ``rk4`` or ``semi_implicit_euler``.
         hold: Time simulated at the goal after the end of motion [s].
+        gravity_hold: ``start`` or ``midpoint`` (:mod:`redundancy.simulation.gravity_hold`).
         kp: Position gain of resolved acceleration control [1/s^2].
         kv: Its velocity gain [1/s].
         whip_threshold: ``max_qd2`` [rad^2/s^2] from which a run whips.
@@ -144,6 +145,7 @@ class SweepSettings:
     timing: str = "bang_bang"
     integrator: str = "rk4"
     hold: float = 0.0
+    gravity_hold: str = "start"
     kp: float = DEFAULT_KP
     kv: float = DEFAULT_KV
     whip_threshold: float = WHIP_THRESHOLD
@@ -159,6 +161,7 @@ class SweepSettings:
             kv=self.kv,
             integrator=self.integrator,
             hold=self.hold,
+            gravity_hold=self.gravity_hold,
             fast=True,
         )
 
