@@ -18,8 +18,11 @@ For the paper's arm (``planar_rrr``) and Panda, it measures:
   themselves. ``fast_calls`` names them.
 - ``loop_floor_us``: the Pinocchio calls of one simulated RK4 step, the
   control step's five plus four ``aba`` (``aba_us``, timed as the others at
-  the benchmark state and torque), next to ``sim_step_us``, the measured
-  cost of one simulated step (``loop_ratio`` = ``sim_step_us / loop_floor_us``).
+  the benchmark state and torque), plus, on a robot gravity does work on,
+  the default gravity hold's two ``computeGeneralizedGravity``
+  (:mod:`redundancy.simulation.gravity_hold`; ``gravity_us``), next to
+  ``sim_step_us``, the measured cost of one simulated step (``loop_ratio`` =
+  ``sim_step_us / loop_floor_us``); ``loop_floor_calls`` names them.
 - For each law, ``step_us``: one control step, dynamics terms plus law, on
   the fast path (:class:`redundancy.simulation.compiled_step.CompiledStep`); ``ratio`` =
   ``step_us / floor_us``; ``plain_step_us`` and ``plain_ratio``: the plain
@@ -76,6 +79,7 @@ import pinocchio as pin
 from redundancy.laws import LAWS, make_law
 from redundancy.model.robot import Robot, load_robot
 from redundancy.simulation.compiled_step import CompiledStep
+from redundancy.simulation.gravity_hold import held_gravity
 from redundancy.simulation.settings import SimulationSettings
 from redundancy.simulation.simulate import simulate
 from redundancy.simulation.trajectories import line_from
@@ -209,6 +213,9 @@ def bench_robot(name: str, laws, loop_s: float, repeat: int, sim_repeat: int) ->
     items = {f"pin.{call}": fn for call, fn in floor_calls(robot, q, qd).items()}
     aba_data, tau = robot.model.createData(), robot.terms(q, qd).b.copy()
     items["pin.aba"] = lambda: pin.aba(robot.model, aba_data, q, qd, tau)
+    items["pin.computeGeneralizedGravity"] = lambda: pin.computeGeneralizedGravity(
+        robot.model, aba_data, q
+    )
     for law_name in laws:
         law = make_law(law_name)
         fast = CompiledStep(robot, law)
@@ -223,7 +230,12 @@ def bench_robot(name: str, laws, loop_s: float, repeat: int, sim_repeat: int) ->
     sim_plain = wall_time(lambda: simulate(robot, law, line, q0), max(1, sim_repeat // 2))
     steps = int(np.ceil(line.duration / SimulationSettings().dt - 1e-9)) + 1
     fast_calls = sum(best[f"pin.{call}"] for call in FAST_CALLS)
+    settings = SimulationSettings()
+    gravity = held_gravity(robot.model, robot.q_home, settings.gravity_hold, settings.dt)
+    gravity_calls = ["2 x computeGeneralizedGravity"] if gravity is not None else []
     loop_floor = fast_calls + 4 * best["pin.aba"]
+    if gravity is not None:
+        loop_floor += 2 * best["pin.computeGeneralizedGravity"]
     return {
         "joints": robot.nv,
         "task_dim": robot.task_dim,
@@ -232,7 +244,8 @@ def bench_robot(name: str, laws, loop_s: float, repeat: int, sim_repeat: int) ->
         "fast_calls": list(FAST_CALLS),
         "fast_calls_us": fast_calls,
         "aba_us": best["pin.aba"],
-        "loop_floor_calls": [*FAST_CALLS, "4 x aba"],
+        "gravity_us": best["pin.computeGeneralizedGravity"],
+        "loop_floor_calls": [*FAST_CALLS, *gravity_calls, "4 x aba"],
         "loop_floor_us": loop_floor,
         "laws": {
             law_name: {
@@ -333,6 +346,11 @@ def bench_sweep(paths: int) -> dict:
     return result
 
 
+def extra_calls(r: dict) -> str:
+    """The loop floor's calls beyond the control step's five, e.g. ``4 x aba``."""
+    return " + ".join(r["loop_floor_calls"][len(r["fast_calls"]) :])
+
+
 def table(report: dict) -> str:
     """The report as readable lines."""
     m = report["machine"]
@@ -347,7 +365,7 @@ def table(report: dict) -> str:
             f"{name} (n = {r['joints']}, m = {r['task_dim']}): floor {r['floor_us']:.2f} us "
             f"(the fast step's five calls: {r['fast_calls_us']:.2f} us)",
             "  " + ", ".join(f"{call} {t:.2f}" for call, t in r["floor_calls_us"].items()),
-            f"  loop floor (five calls + 4 aba): {r['loop_floor_us']:.2f} us",
+            f"  loop floor (the five calls + {extra_calls(r)}): {r['loop_floor_us']:.2f} us",
             f"  {'law':<22}{'fast us':>9}{'/calls':>8}{'plain us':>10}{'ratio':>8}",
         ]
         for law, t in r["laws"].items():

@@ -488,3 +488,54 @@ def test_the_compiled_step_refuses_a_complex_state_as_the_plain_step_does(paper_
         step(q, qd, np.zeros(2))
     with pytest.raises(InvalidInput, match="qd must be real; got the complex vector"):
         step(q.real, qd + 1j, np.zeros(2))
+    law = make_law("balanced_velocity")
+    for compute in (step, lambda q, qd, xdd: law(paper_arm.terms(q, qd), xdd)):
+        with pytest.raises(InvalidInput, match="xdd must be real; got the complex vector"):
+            compute(q.real, qd, np.array([0.5 + 1j, 0.2]))
+
+
+def test_the_compiled_step_reads_every_float_layout_as_the_plain_step(paper_arm):
+    """Arrays the kernel's entry point would misread go through a conversion first."""
+    law = make_law("balanced_velocity")
+    step = CompiledStep(paper_arm, law)
+    q, qd, xdd = np.deg2rad([-30.0, 90.0, 60.0]), np.array([0.1, 0.2, -0.3]), np.array([0.5, 0.2])
+    unaligned = np.ndarray((3,), float, buffer=np.zeros(4 * 8 + 1, np.uint8), offset=1)
+    unaligned[:] = q
+    assert not unaligned.flags.aligned
+    read_only = q.copy()
+    read_only.flags.writeable = False
+    layouts = {
+        "unaligned": unaligned,
+        "strided": np.repeat(q, 2)[::2],
+        "byte-swapped": q.astype(">f8"),
+        "float32": q.astype(np.float32),
+        "integer-valued list": [0, 1, 2],
+        "read-only": read_only,
+    }
+    for name, value in layouts.items():
+        as_float = np.asarray(value, float)
+        for given, plain in (((value, qd), (as_float, qd)), ((q, value), (q, as_float))):
+            want = law(paper_arm.terms(*plain), xdd).tau
+            np.testing.assert_allclose(step(*given, xdd).tau, want, rtol=1e-12, err_msg=name)
+
+
+def test_step_kernel_compiles_without_numba_runtime_so_an_allocating_kernel_is_refused():
+    """The laws' kernels are compiled by ``step_kernel`` without the reference-counting runtime
+    (the option is numba's own ``_nrt``): a kernel that allocates does not compile, one that
+    works on its arguments' memory does."""
+    import numba
+
+    from redundancy.laws.control_kernel import step_kernel
+
+    def allocating(x):
+        y = np.empty(3)
+        y[0] = x[0]
+        return y[0]
+
+    def in_place(x):
+        x[0] += 1.0
+        return x[0]
+
+    with pytest.raises(numba.core.errors.TypingError, match="empty"):
+        step_kernel(allocating)(np.zeros(3))
+    assert step_kernel(in_place)(np.zeros(3)) == 1.0

@@ -1,4 +1,4 @@
-"""The gravity term of the held torque at the step's midpoint (``gravity_hold="midpoint"``).
+"""The gravity term of the held torque at the step's midpoint (the default ``gravity_hold``).
 
 The null-space drift of the velocity laws on Panda with gravity is the
 zero-order hold of the gravity torque; evaluating gravity at
@@ -72,7 +72,7 @@ def test_compiled_and_plain_steps_agree_under_midpoint_gravity(panda):
     args = (panda, law, spec.line(panda), np.array(spec.q0))
     plain = simulate(*args, gravity_hold="midpoint")
     fast = simulate(*args, gravity_hold="midpoint", fast=True)
-    start = simulate(*args, fast=True)
+    start = simulate(*args, gravity_hold="start", fast=True)
     np.testing.assert_allclose(fast.tau, plain.tau, atol=1e-9)
     assert np.abs(fast.tau - start.tau).max() > 1e-3  # the option reached the compiled step
 
@@ -86,8 +86,10 @@ def test_a_chain_gravity_does_no_work_on_runs_the_same_bit_for_bit(paper_arm):
     spec = get_suite("paper")[0]
     law = make_law("balanced_velocity")
     args = (paper_arm, law, spec.line(paper_arm), np.array(spec.q0))
-    start, midpoint = simulate(*args), simulate(*args, gravity_hold="midpoint")
-    np.testing.assert_array_equal(midpoint.tau, start.tau)
+    for fast in (False, True):
+        start = simulate(*args, gravity_hold="start", fast=fast)
+        midpoint = simulate(*args, gravity_hold="midpoint", fast=fast)
+        np.testing.assert_array_equal(midpoint.tau, start.tau)
 
 
 def test_an_unknown_gravity_hold_is_refused_with_the_choices():
@@ -102,9 +104,10 @@ def test_compare_gravity_hold_reaches_its_runs(capsys):
         runs = json.loads(capsys.readouterr().out)["runs"]
         return next(run["end_qd2"] for run in runs if run["path"] == "diagonal")
 
-    held = end_qd2("--null-damping", "5")
-    midpoint = end_qd2("--null-damping", "5", "--gravity-hold", "midpoint")
-    assert held > 1e-3 > midpoint  # 1.75e-3 and 1.0e-4 measured
+    held = end_qd2("--null-damping", "5", "--gravity-hold", "start")
+    default = end_qd2("--null-damping", "5")
+    assert held > 1e-3 > default  # 1.75e-3 and 1.0e-4 measured: the default is the midpoint
+    assert end_qd2("--null-damping", "5", "--gravity-hold", "midpoint") == default
     with pytest.raises(SystemExit):
         main(["compare", "--gravity-hold", "middle", "--no-figures"])
     assert "invalid choice: 'middle'" in capsys.readouterr().err

@@ -15,6 +15,7 @@ from redundancy.cli.main import main
 
 def _compare_rows(capsys, *options) -> dict:
     argv = ["compare", "--robot", "panda", "--laws", "velocity_min,balanced_velocity,torque_min"]
+    argv += ["--gravity-hold", "start"]  # the plain hold: the leak the damping treats
     assert main([*argv, "--json", "--no-figures", "--no-progress", *options]) == 0
     runs = json.loads(capsys.readouterr().out)["runs"]
     return {(run["path"], run["law"]): run for run in runs}
@@ -37,6 +38,7 @@ def _sweep_end_qd2(tmp_path, name: str, *options) -> np.ndarray:
     out = tmp_path / name
     argv = ["sweep", "--out", str(out), "--robot", "panda", "--laws", "velocity_min"]
     argv += ["--directions", "6", "--lengths", "0.3", "--workers", "1", "--no-figure"]
+    argv += ["--gravity-hold", "start"]
     assert main([*argv, "--no-progress", "--json", *options]) == 0
     with open(out / "sweep.csv", newline="") as table:
         rows = [row for row in csv.DictReader(table) if row["status"] == "ok"]

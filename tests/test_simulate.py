@@ -357,8 +357,9 @@ def test_raise_if_diverged_turns_a_divergence_into_the_toolkits_exception():
 # --- Null-space velocity damping on Panda with gravity --------------------------------------
 
 #: The suite's one path where KN = 5 [1/s] leaves end_qd2 above 1e-3 at dt = 5 ms under the
-#: default gravity hold (1.75e-3 measured: its leak outpaces the damping); KN = 10 brings it
-#: below 1e-3, and so does gravity at the step's midpoint (tests/test_gravity_hold.py).
+#: plain gravity hold (1.75e-3 measured: its leak outpaces the damping); KN = 10 brings it
+#: below 1e-3, and so does the default hold, gravity at the step's midpoint
+#: (tests/test_gravity_hold.py). These tests run the plain hold: the leak damping treats.
 PANDA_SLOW_TO_SETTLE = "diagonal"
 
 
@@ -371,7 +372,8 @@ def panda_with_gravity():
 
 def _end_qd2(robot, spec, name: str, null_damping: float) -> float:
     law = make_law(name, null_damping=null_damping)
-    result = simulate(robot, law, spec.line(robot), np.array(spec.q0), fast=True)
+    line, q0 = spec.line(robot), np.array(spec.q0)
+    result = simulate(robot, law, line, q0, fast=True, gravity_hold="start")
     assert not result.diverged and result.metrics.max_err < 1e-3, result.reason
     return result.metrics.end_qd2
 
@@ -397,7 +399,7 @@ def test_what_is_left_on_the_slow_path_is_the_torque_held_under_gravity(panda_wi
     law, q0 = make_law("velocity_min", null_damping=5.0), np.array(spec.q0)
 
     def end_qd2(robot, dt):
-        result = simulate(robot, law, spec.line(robot), q0, dt=dt, fast=True)
+        result = simulate(robot, law, spec.line(robot), q0, dt=dt, fast=True, gravity_hold="start")
         assert not result.diverged and result.metrics.max_err < 1e-3, result.reason
         return result.metrics.end_qd2
 

@@ -191,14 +191,18 @@ def test_velocity_min_ends_at_rest_on_the_panda_suite_without_gravity():
 
 
 def test_velocity_min_end_velocity_under_gravity_is_a_zero_order_hold_effect(panda):
-    """With gravity the torque held over a 5 ms step leaks into the null space.
+    """With gravity the torque held over a 5 ms step (the plain hold) leaks into the null space.
 
     The leak is a discretization error: end_qd2 falls as dt^2, and at
-    dt = 1 ms it is under 1e-3 rad^2/s^2 on the forward line.
+    dt = 1 ms it is under 1e-3 rad^2/s^2 on the forward line. (The default
+    hold removes it: tests/test_gravity_hold.py.)
     """
     robot, line, q0 = _panda_case(panda, "position")
     law = make_law("velocity_min")
-    end = {dt: simulate(robot, law, line, q0, dt=dt).metrics.end_qd2 for dt in (0.005, 0.001)}
+    end = {
+        dt: simulate(robot, law, line, q0, dt=dt, gravity_hold="start").metrics.end_qd2
+        for dt in (0.005, 0.001)
+    }
     assert end[0.005] > 1e-3  # the default step leaves a visible end velocity ...
     assert end[0.001] < 1e-3  # ... that a finer step removes,
     assert 15 < end[0.005] / end[0.001] < 40  # at the rate (5 ms / 1 ms)^2 = 25.

@@ -531,13 +531,30 @@ def test_run_sweep_resumes_a_finished_study_and_refuses_another_one(tmp_path):
     assert again.rows == first.rows
     with pytest.raises(
         InvalidInput,
-        match=f"{tmp_path} holds a different sweep \\(its settings differ\\); use --no-resume",
+        match=f"{tmp_path} holds a different sweep \\(its settings: dt 0.005 there, 0.004 now "
+        "differ\\); resume it with the options it was started with, or use --no-resume",
     ):
         run_sweep(spec, grid, tmp_path, SweepSettings(dt=0.004), figure=False)
     manifest = json.loads((tmp_path / "sweep.json").read_text())
     assert manifest["settings"]["dt"] == 0.005 and manifest["grid"]["lengths"] == [0.25]
     fresh = run_sweep(spec, grid, tmp_path, executor=LocalExecutor(1), resume=False, figure=False)
     assert (fresh.new, fresh.resumed) == (8, 0)
+
+
+def test_a_sweep_written_before_the_gravity_hold_resumes_under_the_hold_it_ran(tmp_path):
+    """An old sweep.json has no gravity_hold: its runs held gravity at the step's start."""
+    grid, spec = small_grid(), RobotSpec()
+    start = SweepSettings(gravity_hold="start")
+    run_sweep(spec, grid, tmp_path, start, executor=LocalExecutor(1), figure=False)
+    manifest_path = tmp_path / "sweep.json"
+    manifest = json.loads(manifest_path.read_text())
+    del manifest["settings"]["gravity_hold"]
+    manifest_path.write_text(json.dumps(manifest))
+    again = run_sweep(spec, grid, tmp_path, start, executor=LocalExecutor(1), figure=False)
+    assert (again.new, again.resumed) == (0, 8)
+    manifest_path.write_text(json.dumps(manifest))
+    with pytest.raises(InvalidInput, match="gravity_hold 'start' there, 'midpoint' now differ"):
+        run_sweep(spec, grid, tmp_path, executor=LocalExecutor(1), figure=False)
 
 
 def child_pids(pid: int) -> list[int]:

@@ -76,6 +76,7 @@ from .options import (
     add_simulation_options,
     parse_vector,
     robot_from_args,
+    simulation_options,
 )
 from .paths import check_output_folder
 from .table import (
@@ -240,7 +241,13 @@ def run(args: argparse.Namespace) -> int:
         out.mkdir(parents=True, exist_ok=True)
         pages = [] if args.no_3d else write_path_pages(out, robot, runs)
         report = write_report(
-            out, robot, runs, per_run=args.per_run_figures, also_written=pages, skipped=plan.skipped
+            out,
+            robot,
+            runs,
+            per_run=args.per_run_figures,
+            also_written=pages,
+            skipped=plan.skipped,
+            settings=SimulationSettings(**simulation_options(args)),
         )
     if args.json:
         print(to_json(json_report(robot, runs, plan.skipped), "compare --json"))
@@ -276,20 +283,8 @@ def study_from_args(
             what=f"a run of path {spec.name!r}",
             max_samples=args.max_samples,
         )
-    return run_study(
-        robot,
-        paths,
-        laws,
-        SimulationSettings(
-            dt=args.dt,
-            kp=args.kp,
-            kv=args.kv,
-            integrator=args.integrator,
-            hold=args.hold,
-            gravity_hold=args.gravity_hold,
-        ),
-        progress=not args.no_progress,
-    )
+    settings = SimulationSettings(**simulation_options(args))
+    return run_study(robot, paths, laws, settings, progress=not args.no_progress)
 
 
 def write_path_pages(out: Path, robot: Robot, runs: list[Run]) -> list[Path]:

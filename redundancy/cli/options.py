@@ -110,6 +110,19 @@ def add_simulation_options(group: argparse._ArgumentGroup) -> None:
     )
 
 
+def simulation_options(args: argparse.Namespace) -> dict:
+    """The simulation options (:func:`add_simulation_options`) as keyword arguments of
+    :class:`~redundancy.simulation.settings.SimulationSettings` (and of the sweep's settings)."""
+    return {
+        "dt": args.dt,
+        "kp": args.kp,
+        "kv": args.kv,
+        "integrator": args.integrator,
+        "hold": args.hold,
+        "gravity_hold": args.gravity_hold,
+    }
+
+
 def robot_options(args: argparse.Namespace) -> dict:
     """The robot options as the keyword arguments of ``load_robot`` (and ``RobotSpec``)."""
     return {

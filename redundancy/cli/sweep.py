@@ -48,6 +48,7 @@ from .options import (
     add_simulation_options,
     parse_vector,
     robot_options,
+    simulation_options,
 )
 from .paths import check_output_folder
 
@@ -207,14 +208,9 @@ def run(args: argparse.Namespace) -> int:
     warn(robot.notes)
     grid = grid_from_args(args, robot)
     settings = SweepSettings(
-        dt=args.dt,
+        **simulation_options(args),
         accel=args.accel,
         timing=args.timing,
-        integrator=args.integrator,
-        hold=args.hold,
-        gravity_hold=args.gravity_hold,
-        kp=args.kp,
-        kv=args.kv,
         whip_threshold=args.whip_threshold,
         ends_moving=args.ends_moving,
         singularity=args.singularity,

@@ -25,7 +25,7 @@ from functools import cached_property
 import numpy as np
 
 from ..exceptions import InvalidInput, SingularJacobian
-from ..model.dynamics import DynamicsTerms
+from ..model.dynamics import DynamicsTerms, refuse_complex
 
 SINGULARITY_MODES = ("raise", "damped")
 
@@ -90,6 +90,7 @@ class TaskAlgebra:
 
     def __init__(self, terms: DynamicsTerms, xdd, policy: SingularityPolicy = SingularityPolicy()):
         m, n = terms.J.shape
+        refuse_complex(xdd, "xdd")  # a cast to float would keep the real part
         xdd = np.asarray(xdd, dtype=float)
         if xdd.shape != (m,):
             raise InvalidInput(

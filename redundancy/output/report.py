@@ -38,6 +38,7 @@ from ..exceptions import InvalidInput, RedundancyError
 from ..model.robot import Robot
 from ..optimum.result import OptimumResult
 from ..simulation.metrics import WHIP_THRESHOLD
+from ..simulation.settings import SimulationSettings
 from ..studies.study import PathSpec, Run
 from .colours import hex_colour, law_colours
 from .figures import (
@@ -118,6 +119,7 @@ def write_report(
     title: str | None = None,
     dpi: int = DPI,
     skipped: Sequence = (),
+    settings: SimulationSettings | None = None,
 ) -> Path:
     """Write the figures, the metrics table and ``index.html`` of a study into ``out_dir``.
 
@@ -138,6 +140,8 @@ def write_report(
         dpi: Resolution of the figures.
         skipped: The paths not simulated
             (:class:`redundancy.studies.suites_spatial.SkippedPath`), listed with their reasons.
+        settings: The simulation settings of the runs; the trade-off's runs use them too
+            (default ``SimulationSettings()``).
 
     Returns:
         The path of ``index.html``.
@@ -180,7 +184,7 @@ def write_report(
     spec = tradeoff_path(runs) if tradeoff else None
     if spec is not None:
         try:
-            points = tradeoff_data(robot, spec, alphas, ks, law=TRADEOFF_LAW)
+            points = tradeoff_data(robot, spec, alphas, ks, law=TRADEOFF_LAW, settings=settings)
         except RedundancyError as err:
             tradeoff_note = (
                 f"No trade-off figure: {TRADEOFF_LAW} could not be swept on this robot: {err}"

@@ -20,6 +20,7 @@ from ..laws import make_law
 from ..model.robot import Robot
 from ..simulation.control import ResolvedAcceleration
 from ..simulation.metrics import Metrics
+from ..simulation.settings import SimulationSettings
 from ..simulation.simulate import simulate
 from ..studies.study import PathSpec
 from . import canvas
@@ -74,6 +75,7 @@ def tradeoff_data(
     ks: Sequence[float] = DEFAULT_KS,
     *,
     law: str = "balanced_velocity",
+    settings: SimulationSettings | None = None,
     dt: float | None = None,
     controller: ResolvedAcceleration | None = None,
     integrator: str | None = None,
@@ -91,8 +93,8 @@ def tradeoff_data(
         alphas: Constant alphas in [0, 1].
         ks: Gains k [1/m^2] of eq. (11), each >= 0.
         law: A balanced law's registry name (one that takes ``alpha`` and ``k``).
-        dt, controller, integrator: Simulation settings (:func:`~redundancy.simulate`; None:
-            the defaults of :class:`~redundancy.SimulationSettings`).
+        settings: The simulation settings (default ``SimulationSettings()``).
+        dt, controller, integrator: Overrides of ``settings`` (:func:`~redundancy.simulate`).
 
     Returns:
         The points, the constant alphas first (in the order given), then the ks.
@@ -112,6 +114,7 @@ def tradeoff_data(
             make_law(law, **params),
             line,
             q0,
+            settings,
             dt=dt,
             controller=controller,
             integrator=integrator,

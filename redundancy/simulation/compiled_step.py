@@ -25,6 +25,7 @@ measured costs.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -59,9 +60,8 @@ FK_TOLERANCE = 1e-9
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 #: What the kernel's entry point takes without conversion: float64 vectors,
-#: contiguous (numba's entry point reinterprets any other array's memory).
+#: contiguous and aligned (numba's entry point reinterprets any other array's memory).
 FLOAT = np.dtype(np.float64)
-CONTIGUOUS = ((FLOAT.itemsize,),) * 3
 
 
 def entry_point(kernel, *example):
@@ -200,22 +200,29 @@ def compiled_state(robot: Robot, law: Law, controller: ResolvedAcceleration) -> 
     return state
 
 
-def pinocchio_inputs(
-    robot: Robot, data: Any, q: np.ndarray, qd: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Part 1 of the compiled step, the five Pinocchio calls: ``H``, ``b``, ``J6``, ``Jd6``.
+def pinocchio_calls(
+    robot: Robot, data: Any
+) -> Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
+    """Part 1 of the compiled step, the five Pinocchio calls: ``(q, qd) -> (H, b, J6, Jd6)``.
 
     ``H`` [kg m^2] holds its upper triangle only (CRBA's), ``b = c + g`` [N m];
     ``J6`` and ``Jd6`` are the frame's 6-row Jacobian and its time derivative,
     LOCAL_WORLD_ALIGNED. ``data.oMf`` holds the frame's placement afterwards.
+    The model, ``data`` and the functions are bound once (no lookups per call).
     """
     model, fid = robot.model, robot.frame_id
-    H = pin.crba(model, data, q)
-    b = pin.nonLinearEffects(model, data, q, qd)
-    pin.computeJointJacobiansTimeVariation(model, data, q, qd)
-    J6 = pin.getFrameJacobian(model, data, fid, LWA)
-    Jd6 = pin.getFrameJacobianTimeVariation(model, data, fid, LWA)
-    return H, b, J6, Jd6
+    crba, nle = pin.crba, pin.nonLinearEffects
+    jacobians, frame_jacobian = pin.computeJointJacobiansTimeVariation, pin.getFrameJacobian
+    frame_jacobian_rate, lwa = pin.getFrameJacobianTimeVariation, LWA
+
+    def calls(q: np.ndarray, qd: np.ndarray):
+        H = crba(model, data, q)
+        b = nle(model, data, q, qd)
+        jacobians(model, data, q, qd)
+        J6 = frame_jacobian(model, data, fid, lwa)
+        return H, b, J6, frame_jacobian_rate(model, data, fid, lwa)
+
+    return calls
 
 
 class CompiledStep:
@@ -244,12 +251,13 @@ class CompiledStep:
         ref, log, x, alpha = np.zeros((1, 3, m)), np.zeros((4, 1, n)), np.zeros((1, 0)), np.zeros(1)
         no_rotation = np.zeros(3)
         q_home, rest = robot.q_home.astype(float), np.zeros(n)
-        H, b, J6, Jd6 = pinocchio_inputs(robot, self.data, q_home, rest)
+        calls = pinocchio_calls(robot, self.data)
+        H, b, J6, Jd6 = calls(q_home, rest)
         inputs = (self.state, H, b, J6, Jd6, q_home, rest, ref, no_rotation)
         kernel = entry_point(law.compiled_kernel, inputs, (log, x, alpha), 0, 0)
         self._shapes = ((n,), (n,), (m,))
         # What a call reads, in one tuple: one attribute load instead of ten.
-        self._bound = (robot, self.data, kernel, self.state, ref, no_rotation, x, alpha)
+        self._bound = (calls, kernel, self.state, ref, no_rotation, x, alpha)
         self._log_shape = log.shape
 
     def __call__(self, q, qd, xdd) -> LawOutput:
@@ -258,19 +266,24 @@ class CompiledStep:
         Raises:
             InvalidInput, SingularJacobian, RedundancyError: As the plain step does.
         """
-        robot, data, kernel, state, ref, no_rotation, x, alpha = self._bound
-        if not (
+        if (
             type(q) is np.ndarray
             and type(qd) is np.ndarray
             and type(xdd) is np.ndarray
             and q.dtype is FLOAT
             and qd.dtype is FLOAT
-            and xdd.dtype is FLOAT
+            and xdd.dtype is FLOAT  # copied into the kernel's row: its layout does not matter
             and (q.shape, qd.shape, xdd.shape) == self._shapes
-            and (q.strides, qd.strides, xdd.strides) == CONTIGUOUS
+            and q.flags.carray  # C-contiguous, aligned (and writeable)
+            and qd.flags.carray
         ):
-            return self._converted(q, qd, xdd)
-        H, b, J6, Jd6 = pinocchio_inputs(robot, data, q, qd)
+            return self._compiled(q, qd, xdd)
+        return self._converted(q, qd, xdd)
+
+    def _compiled(self, q: np.ndarray, qd: np.ndarray, xdd: np.ndarray) -> LawOutput:
+        """The step on vectors the kernel's entry point takes as they are."""
+        calls, kernel, state, ref, no_rotation, x, alpha = self._bound
+        H, b, J6, Jd6 = calls(q, qd)
         ref[0, 2] = xdd
         log = np.empty(self._log_shape)  # the results are views of it: no copies
         inputs = (state, H, b, J6, Jd6, q, qd, ref, no_rotation)
@@ -279,17 +292,17 @@ class CompiledStep:
         return LawOutput(log[3, 0], log[2, 0], alpha.item() if self.has_alpha else None)
 
     def _converted(self, q, qd, xdd) -> LawOutput:
-        """The step on q, qd, xdd as contiguous float vectors; the plain step if they are not."""
+        """The step on q, qd, xdd as aligned contiguous float vectors; else the plain step."""
         refuse_complex(q, "q")  # a cast to float would keep the real part
         refuse_complex(qd, "qd")
-        contiguous = np.ascontiguousarray
+        refuse_complex(xdd, "xdd")
         try:
-            q, qd, xdd = contiguous(q, float), contiguous(qd, float), contiguous(xdd, float)
+            vectors = tuple(np.require(v, FLOAT, ["C", "A"]) for v in (q, qd, xdd))
         except (TypeError, ValueError):
             return self.plain(q, qd, xdd)  # the plain step names what is wrong
-        if (q.shape, qd.shape, xdd.shape) != self._shapes:
+        if tuple(v.shape for v in vectors) != self._shapes:
             return self.plain(q, qd, xdd)
-        return self(q, qd, xdd)
+        return self._compiled(*vectors)
 
     def plain(self, q, qd, xdd) -> LawOutput:
         """The plain step, ``law(robot.terms(q, qd), xdd)``: where the compiled one defers."""

@@ -3,23 +3,32 @@
 The control step computes the torque from the dynamics terms at the start of
 the step, (q, qd), and the torque is held for ``dt`` (zero-order hold) while
 the arm moves. Gravity changes under it: over the step the held torque lacks
-``g(q(t)) - g(q) ~ (t) dg/dq qd``, on average ``(dt/2) dg/dq qd``, an error
+``g(q(t)) - g(q) ~ (t - t_k) dg/dq qd``, on average ``(dt/2) dg/dq qd``, an error
 proportional to the joint speed. Its task part is corrected by the feedback
 of resolved acceleration control; its null-space part is not, and a law with
 no restoring term in the null space (velocity_min, balanced_velocity) drifts
-in its self-motion: on Panda at 5 ms it ends ``forward`` with
-``sum qd^2 = 0.017 rad^2/s^2`` (docs/math.md, "The held torque under gravity").
+in its self-motion: on Panda at 5 ms, under the plain hold, it ends
+``forward`` with ``sum qd^2 = 0.017 rad^2/s^2`` (docs/math.md, "The held
+torque under gravity").
 
 ``"midpoint"`` evaluates the gravity term at the posture predicted for the
 middle of the step, ``q + (dt/2) qd``: the law is given
 ``b = c(q, qd) + g(q + (dt/2) qd)`` and the rest of the terms at (q, qd).
 This cancels the leak to first order in dt (the torque a zero-order hold
-should hold is the step's mean gravity). ``"start"`` (the default) is the
-plain hold, every term at (q, qd), as the paper's simulation is described.
+should hold is the step's mean gravity); it is the default. ``"start"`` is
+the plain hold, every term at (q, qd).
 
 A chain on which gravity does no work (the paper's horizontal arm, a robot
 loaded without gravity) is the same under both: :func:`gravity_acts` decides
-once, before a run, and nothing is added.
+once, before a run, and nothing is added (:func:`held_gravity`).
+
+The chains the toolkit loads have one coordinate per degree of freedom
+(``nq == nv``, checked by the loader), so ``q + (dt/2) qd`` is a posture.
+
+The logged ``qdd`` of a step, ``H^-1 (tau - c - g(q + (dt/2) qd))``, is the
+acceleration the law meant over the step, not the arm's at its start (on
+Panda's ``forward`` the two differ by up to 0.19 rad/s^2, against 2.9 at
+most).
 """
 
 from __future__ import annotations
@@ -31,8 +40,9 @@ import pinocchio as pin
 
 from ..model.dynamics import DynamicsTerms
 
-#: The choices of ``SimulationSettings.gravity_hold``.
+#: The choices of ``SimulationSettings.gravity_hold``, and the default.
 GRAVITY_HOLDS = ("start", "midpoint")
+DEFAULT_GRAVITY_HOLD = "midpoint"
 
 
 def gravity_acts(model: pin.Model, q_home: np.ndarray) -> bool:
@@ -44,6 +54,16 @@ def gravity_acts(model: pin.Model, q_home: np.ndarray) -> bool:
         np.any(pin.computeGeneralizedGravity(model, data, np.asarray(q, float)) != 0.0)
         for q in postures
     )
+
+
+def held_gravity(model: pin.Model, q_home: np.ndarray, hold: str, dt: float):
+    """The :class:`MidpointGravity` of a run with ``gravity_hold`` ``hold``, or None.
+
+    None for ``"start"``, and for a chain gravity does no work on (:func:`gravity_acts`).
+    """
+    if hold == "midpoint" and gravity_acts(model, q_home):
+        return MidpointGravity(model, dt)
+    return None
 
 
 class MidpointGravity:

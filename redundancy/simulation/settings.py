@@ -14,7 +14,7 @@ import numpy as np
 from ..exceptions import InvalidInput
 from ..laws.algebra import real_number
 from .control import DEFAULT_KP, DEFAULT_KV, ResolvedAcceleration
-from .gravity_hold import GRAVITY_HOLDS
+from .gravity_hold import DEFAULT_GRAVITY_HOLD, GRAVITY_HOLDS
 from .integrators import INTEGRATORS
 
 #: The default step [s] (the paper's 5 ms).
@@ -43,14 +43,16 @@ class SimulationSettings:
         kv: Its velocity gain [1/s], default 30.
         integrator: ``"rk4"`` (default) or ``"semi_implicit_euler"``.
         hold: Time [s] simulated at the goal after the end of motion, default 0.
-        gravity_hold: Where the gravity term of the torque held over a step is
-            evaluated: ``"start"`` (default), at the step's start like every term, or
-            ``"midpoint"``, at ``q + (dt/2) qd``, which removes the null-space drift the
-            held gravity torque causes (:mod:`redundancy.simulation.gravity_hold`).
         max_speed: Joint speed [rad/s] beyond which the run counts as diverged, default 100.
         fast: Run the compiled control step where the law declares one
             (:meth:`~redundancy.laws.base.Law.compiled_parameters`); the same result to
             rounding. Default False.
+        gravity_hold: Where the gravity term of the torque held over a step is
+            evaluated: ``"midpoint"`` (default), at ``q + (dt/2) qd``, the posture
+            predicted for the middle of the step, which removes the null-space drift the
+            held gravity torque causes, or ``"start"``, at the step's start like every
+            term (:mod:`redundancy.simulation.gravity_hold`). The same on a chain gravity
+            does no work on, such as the paper's horizontal arm.
 
     Raises:
         InvalidInput: On a setting that is not a number, not finite or out of range.
@@ -61,9 +63,9 @@ class SimulationSettings:
     kv: float = DEFAULT_KV
     integrator: str = "rk4"
     hold: float = 0.0
-    gravity_hold: str = "start"
     max_speed: float = MAX_SPEED
     fast: bool = False
+    gravity_hold: str = DEFAULT_GRAVITY_HOLD
 
     def __post_init__(self) -> None:
         dt = _number("dt", self.dt, "s")

@@ -3,7 +3,7 @@
 Each step of ``dt`` (5 ms by default): the dynamics terms at the current
 state, the commanded task acceleration (:mod:`redundancy.simulation.control`), the law's
 torque, held over the step (zero-order hold, its gravity term at the step's
-start or, with ``gravity_hold="midpoint"``, at its middle:
+middle by default, at its start with ``gravity_hold="start"``:
 :mod:`redundancy.simulation.gravity_hold`) while the forward dynamics is
 integrated (:mod:`redundancy.simulation.integrators`, RK4 by default). The run starts
 at rest and lasts the path's duration (the end of motion), then optionally
@@ -40,9 +40,9 @@ from ..laws.base import Law
 from ..laws.control_kernel import TORQUE_LIMIT
 from ..model.dynamics import refuse_complex
 from ..model.robot import Robot
-from .compiled_step import compiled_state, compiled_support, entry_point, pinocchio_inputs
+from .compiled_step import compiled_state, compiled_support, entry_point, pinocchio_calls
 from .control import ResolvedAcceleration
-from .gravity_hold import MidpointGravity, gravity_acts
+from .gravity_hold import MidpointGravity, held_gravity
 from .integrators import Integrator, state_health
 from .metrics import Metrics, compute_metrics
 from .settings import MAX_SPEED, MAX_TORQUE, SimulationSettings
@@ -62,7 +62,9 @@ class SimulationResult:
     Attributes:
         law: The law's registry name.
         t: Sample times [s], shape (K,).
-        q, qd, qdd: Joint positions [rad], velocities [rad/s], accelerations [rad/s^2], (K, n).
+        q, qd, qdd: Joint positions [rad], velocities [rad/s], accelerations [rad/s^2], (K, n);
+            ``qdd`` is the law's, ``H^-1 (tau - b)`` with the ``b`` it was given (under the
+            midpoint gravity hold, the acceleration meant over the step).
         tau: Joint torques [N m] commanded at each sample (held until the next), (K, n).
         x: Task position of the end-effector [m], (K, p).
         x_d: Desired task position [m], (K, p).
@@ -201,6 +203,7 @@ class CompiledControl:
         self.state = compiled_state(robot, law, controller)
         self.compiled_kernel = law.compiled_kernel
         self.data = robot.model.createData()
+        self.pinocchio_calls = pinocchio_calls(robot, self.data)
         self.rotation_error = np.zeros(3)
         self.outputs = (log.series, log.x, log.alpha)
         self.kernel: Callable[..., Any] | None = None
@@ -209,7 +212,7 @@ class CompiledControl:
 
     def __call__(self, k: int, q: np.ndarray, qd: np.ndarray) -> str:
         data, log = self.data, self.log
-        H, b, J6, Jd6 = pinocchio_inputs(self.robot, data, q, qd)
+        H, b, J6, Jd6 = self.pinocchio_calls(q, qd)
         if self.gravity is not None:
             b = b + self.gravity.change(q, qd)
         error = self.rotation_error
@@ -347,9 +350,7 @@ def simulate(
     ref = np.array([path.sample(k * dt) for k in range(steps + 1)])
     log = Log(steps + 1, robot.nv, p)
     log.x_d[:] = ref[:, 0]
-    gravity = None
-    if settings.gravity_hold == "midpoint" and gravity_acts(robot.model, robot.q_home):
-        gravity = MidpointGravity(robot.model, dt)
+    gravity = held_gravity(robot.model, robot.q_home, settings.gravity_hold, dt)
     plain = PlainControl(robot, law, controller, ref, rotation_d, log, gravity)
     control: PlainControl | CompiledControl = plain
     if settings.fast and not compiled_support(robot, law, controller):

@@ -100,6 +100,7 @@ def run_study(
     controller: ResolvedAcceleration | None = None,
     integrator: str | None = None,
     hold: float | None = None,
+    gravity_hold: str | None = None,
     progress: bool = False,
 ) -> list[Run]:
     """Simulate every law on every path (paths checked for reach before any simulation).
@@ -109,7 +110,7 @@ def run_study(
         paths: The paths.
         laws: Law instances by name.
         settings: The simulation settings (default ``SimulationSettings()``).
-        dt, controller, integrator, hold: Overrides of ``settings``
+        dt, controller, integrator, hold, gravity_hold: Overrides of ``settings``
             (:func:`redundancy.simulation.simulate.simulate`).
         progress: Show a progress bar on stderr.
 
@@ -140,6 +141,7 @@ def run_study(
             controller=controller,
             integrator=integrator,
             hold=hold,
+            gravity_hold=gravity_hold,
         )
         runs.append(Run(spec, line, result, limit_violations(robot, result)))
         if bar is not None:

@@ -75,6 +75,7 @@ from ..laws.velocity_min import check_null_damping
 from ..model.robot import Robot
 from ..output.finite import first_non_finite, to_json
 from ..simulation.control import DEFAULT_KP, DEFAULT_KV
+from ..simulation.gravity_hold import DEFAULT_GRAVITY_HOLD
 from ..simulation.metrics import WHIP_THRESHOLD
 from ..simulation.settings import DEFAULT_DT, SimulationSettings
 from ..simulation.simulate import simulate
@@ -131,13 +132,13 @@ class SweepSettings:
         timing: ``bang_bang`` (the paper's) or ``quintic``.
         integrator: ``rk4`` or ``semi_implicit_euler``.
         hold: Time simulated at the goal after the end of motion [s].
-        gravity_hold: ``start`` or ``midpoint`` (:mod:`redundancy.simulation.gravity_hold`).
         kp: Position gain of resolved acceleration control [1/s^2].
         kv: Its velocity gain [1/s].
         whip_threshold: ``max_qd2`` [rad^2/s^2] from which a run whips.
         ends_moving: Threshold on ``end_qd2`` [rad^2/s^2].
         singularity: The laws at a singular J: ``raise`` (the run stops) or ``damped``.
         null_damping: KN [1/s] of the laws that take it (velocity_min, balanced_velocity).
+        gravity_hold: ``start`` or ``midpoint`` (:mod:`redundancy.simulation.gravity_hold`).
     """
 
     dt: float = DEFAULT_DT
@@ -145,13 +146,13 @@ class SweepSettings:
     timing: str = "bang_bang"
     integrator: str = "rk4"
     hold: float = 0.0
-    gravity_hold: str = "start"
     kp: float = DEFAULT_KP
     kv: float = DEFAULT_KV
     whip_threshold: float = WHIP_THRESHOLD
     ends_moving: float = ENDS_MOVING_QD2
     singularity: str = "raise"
     null_damping: float = 0.0
+    gravity_hold: str = DEFAULT_GRAVITY_HOLD
 
     def simulation(self) -> SimulationSettings:
         """The simulation settings of every run (the compiled step where the law has one)."""
@@ -391,11 +392,22 @@ def _check_manifest(path: Path, manifest: dict) -> None:
         raise InvalidInput(
             f"{path} is not a readable sweep manifest ({err}); use --no-resume to start over"
         ) from err
+    settings = old.get("settings")
+    if isinstance(settings, dict):
+        # Written before the gravity hold was a setting: those runs held gravity at the start.
+        settings.setdefault("gravity_hold", "start")
     if old != manifest:
         keys = sorted(k for k in set(old) | set(manifest) if old.get(k) != manifest.get(k))
+        if "settings" in keys and isinstance(settings, dict):
+            now = manifest["settings"]
+            changed = sorted(k for k in set(settings) | set(now) if settings.get(k) != now.get(k))
+            shown = [f"{k} {settings.get(k)!r} there, {now.get(k)!r} now" for k in changed]
+            keys[keys.index("settings")] = f"settings: {'; '.join(shown)}"
+        differ = ", ".join(keys)
         raise InvalidInput(
-            f"{path.parent} holds a different sweep (its {', '.join(keys)} differ); "
-            "use --no-resume to overwrite it, or another --out folder"
+            f"{path.parent} holds a different sweep (its {differ} differ); resume it with "
+            "the options it was started with, or use --no-resume to overwrite it, or another "
+            "--out folder"
         )
 
 
