@@ -76,8 +76,7 @@ def compare_json(name: str) -> dict:
     return json.loads(out.getvalue())
 
 
-def start_text(name: str, q0: list[float]) -> str:
-    robot = load_robot(name)
+def start_text(robot, q0: list[float]) -> str:
     kinds = [joint.shortname() for joint in robot.model.joints[1:]]
     prismatic = [kind.startswith("JointModelP") for kind in kinds]
     values = [
@@ -131,7 +130,7 @@ def row(name: str) -> str:
     cells = [
         LABELS.get(name, name),
         str(len(first["q0"])),
-        start_text(name, first["q0"]),
+        start_text(robot, first["q0"]),
         lines,
         f"{err_mm:.3f}",
         ", ".join(parts) or "none",

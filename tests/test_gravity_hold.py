@@ -62,8 +62,8 @@ def test_midpoint_gravity_ends_every_panda_path_at_rest(panda, spec, name):
     assert ends["midpoint", 5.0] < 1e-3, ends  # 3.1e-4 at most measured (down)
     assert ends["midpoint", 0.0] < 1e-3, ends  # 3.7e-4 at most measured (down)
     # The drift the start hold leaves without damping was the held gravity: 0.017 on forward,
-    # 0.037 on diagonal, 5e-4 on back_up; at the midpoint 1.6 to 200 times less.
-    assert ends["midpoint", 0.0] < ends["start", 0.0] / 1.5, ends
+    # 0.037 on diagonal, 5e-4 on back_up; at the midpoint 9.8 to 245 times less (measured).
+    assert ends["midpoint", 0.0] < ends["start", 0.0] / 5, ends
 
 
 def test_compiled_and_plain_steps_agree_under_midpoint_gravity(panda):

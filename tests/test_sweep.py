@@ -306,13 +306,18 @@ def some_rows(count: int = 3) -> list[dict]:
     return [run_job(RobotSpec(), SweepSettings(), job) for job in jobs]
 
 
-def test_table_rows_read_back_bit_for_bit(tmp_path):
-    rows = some_rows()
-    table = SweepTable(tmp_path / "t.csv", table_columns(3, "xy"))
+def written_and_loaded(path, rows: list[dict]) -> tuple[dict, int]:
+    """``rows`` appended to a new table at ``path``, then the table loaded: (rows, dropped)."""
+    table = SweepTable(path, table_columns(3, "xy"))
     for row in rows:
         table.append(row)
     table.close()
-    loaded, dropped = SweepTable(tmp_path / "t.csv", table_columns(3, "xy")).load()
+    return SweepTable(path, table_columns(3, "xy")).load()
+
+
+def test_table_rows_read_back_bit_for_bit(tmp_path):
+    rows = some_rows()
+    loaded, dropped = written_and_loaded(tmp_path / "t.csv", rows)
     assert dropped == 0
     assert list(loaded.values()) == rows  # exact float equality (repr round trip)
     assert read_table(tmp_path / "t.csv") == rows
@@ -322,11 +327,7 @@ def test_a_reason_with_unicode_line_separators_reads_back_whole(tmp_path):
     """A cell may hold \x0b, \x85 or \u2028 (an error message does): rows end at \n only."""
     rows = some_rows(2)
     rows[0] = {**rows[0], "reason": "line\x0bbreak \x85 next \u2028 para"}
-    table = SweepTable(tmp_path / "t.csv", table_columns(3, "xy"))
-    for row in rows:
-        table.append(row)
-    table.close()
-    loaded, dropped = SweepTable(tmp_path / "t.csv", table_columns(3, "xy")).load()
+    loaded, dropped = written_and_loaded(tmp_path / "t.csv", rows)
     assert dropped == 0
     assert list(loaded.values()) == rows
 

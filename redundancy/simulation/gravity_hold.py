@@ -56,7 +56,9 @@ def gravity_acts(model: pin.Model, q_home: np.ndarray) -> bool:
     )
 
 
-def held_gravity(model: pin.Model, q_home: np.ndarray, hold: str, dt: float):
+def held_gravity(
+    model: pin.Model, q_home: np.ndarray, hold: str, dt: float
+) -> MidpointGravity | None:
     """The :class:`MidpointGravity` of a run with ``gravity_hold`` ``hold``, or None.
 
     None for ``"start"``, and for a chain gravity does no work on (:func:`gravity_acts`).
