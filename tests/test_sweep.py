@@ -7,6 +7,7 @@ import hashlib
 import json
 import operator
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -393,9 +394,12 @@ def test_a_singular_start_is_a_failed_row_and_the_sweep_finishes_and_resumes(tmp
     assert [entry["failed"] for entry in report["summary"]] == [4, 4, 4]
     rows = read_table(tmp_path / "sweep.csv")
     assert {row["status"] for row in rows} == {"failed"}
-    assert {row["reason"] for row in rows} == {
-        "could not start: singular J (inverse condition 6.4e-17 < 0.001)"
-    }
+    # The measure at an exact singularity is rounding (6.4e-17 on one machine, 4.3e-17 on another).
+    for row in rows:
+        match = re.fullmatch(
+            r"could not start: singular J \(inverse condition (\S+) < 0.001\)", row["reason"]
+        )
+        assert match and float(match.group(1)) < 1e-12, row["reason"]
     assert all(row[name] is None for row in rows for name in METRIC_COLUMNS)
     assert main(argv) == 0  # resumed: kept, not run again
     again = json.loads(capsys.readouterr().out)
