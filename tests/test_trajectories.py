@@ -142,3 +142,18 @@ def test_check_reachable_accepts_the_inside(paper_arm):
     check_reachable(paper_arm, q0, path)
     with pytest.raises(Unreachable, match="less a 50% margin"):
         check_reachable(paper_arm, q0, path, margin=0.5)
+
+
+@pytest.mark.parametrize("timing", ["bang_bang", "quintic"])
+def test_samples_are_the_arc_scaled_along_the_line_at_every_time(timing):
+    """The simulation's reference rows, all times at once: position, velocity, acceleration."""
+    line = StraightLine(np.array([0.3, 1.2]), np.array([1.5, -0.4]), 1.3, timing)
+    t = np.linspace(-0.1, line.duration + 0.1, 57)
+    rows = line.samples(t)
+    assert rows.shape == (57, 3, 2)
+    for tk, (x, xd, xdd) in zip(t, rows, strict=True):
+        s, sd, sdd = line.arc(tk)
+        np.testing.assert_array_equal(x, line.start + s * line.direction)
+        np.testing.assert_array_equal(xd, sd * line.direction)
+        np.testing.assert_array_equal(xdd, sdd * line.direction)
+    assert line.samples([]).shape == (0, 3, 2)

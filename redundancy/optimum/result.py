@@ -135,7 +135,7 @@ def node_series(robot: Robot, path: StraightLine, xs, us, dt: float) -> OptimumR
         qdd=qdd,
         tau=tau,
         x=task_positions(robot, q),
-        x_d=np.array([path.sample(tk)[0] for tk in t]),
+        x_d=np.ascontiguousarray(path.samples(t)[:, 0]),
         alpha=None,
         duration=path.duration,
         dt=dt,

@@ -347,7 +347,7 @@ def simulate(
     # would still see the reference moving); 1e-9 absorbs rounding of T / dt.
     end_step = int(np.ceil(path.duration / dt - 1e-9))
     steps = max(end_step, int(np.ceil((path.duration + settings.hold) / dt - 1e-9)))
-    ref = np.array([path.sample(k * dt) for k in range(steps + 1)])
+    ref = path.samples(np.arange(steps + 1) * dt)
     log = Log(steps + 1, robot.nv, p)
     log.x_d[:] = ref[:, 0]
     gravity = held_gravity(robot.model, robot.q_home, settings.gravity_hold, dt)

@@ -104,9 +104,16 @@ class StraightLine:
 
     def sample(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Desired position [m], velocity [m/s] and acceleration [m/s^2] at time t [s]."""
-        s, sd, sdd = self.arc(t)
-        u = self.direction
-        return self.start + s * u, sd * u, sdd * u
+        x, xd, xdd = self.samples([t])[0]
+        return x, xd, xdd
+
+    def samples(self, t) -> np.ndarray:
+        """:meth:`sample` at every time of ``t`` [s], shape (len(t), 3, p): rows position [m],
+        velocity [m/s], acceleration [m/s^2] (the line's vectors scaled at once)."""
+        arcs = np.array([self.arc(float(tk)) for tk in np.asarray(t, dtype=float)])
+        out = arcs.reshape(-1, 3)[:, :, None] * self.direction
+        out[:, 0] += self.start
+        return out
 
     def points(self, count: int = 50) -> np.ndarray:
         """Points along the line, shape (count, p)."""

@@ -216,7 +216,7 @@ def least_qd2(robot: Robot, line: StraightLine, t: np.ndarray, q: np.ndarray) ->
     model, data = robot.model, robot.model.createData()
     p = len(line.start)
     velocities = np.zeros((len(t), robot.task_dim))
-    velocities[:, :p] = [line.sample(time)[1] for time in t]
+    velocities[:, :p] = line.samples(t)[:, 1]
     moving = np.flatnonzero(np.any(velocities != 0, axis=1))
     if moving.size == 0:
         return 0.0
