@@ -37,6 +37,7 @@ from redundancy.laws.alpha import DeterminantAlpha
 from redundancy.model.planar_arm import planar_arm_urdf
 from redundancy.model.robot import load_robot
 from redundancy.simulation.compiled_step import (
+    RESULTS,
     CompiledStep,
     chain_geometry,
     compiled_support,
@@ -494,29 +495,51 @@ def test_the_compiled_step_refuses_a_complex_state_as_the_plain_step_does(paper_
             compute(q.real, qd, np.array([0.5 + 1j, 0.2]))
 
 
+def test_every_result_of_a_compiled_step_stays_its_own_across_shared_blocks(paper_arm, rng):
+    """The results of consecutive steps are views of one block of memory: no later step,
+    in the same block or after a new one starts, changes an earlier step's result."""
+    law = make_law("balanced_velocity")
+    step = CompiledStep(paper_arm, law)
+    inputs = [s[:3] for s in states(paper_arm, rng, RESULTS + 5, lambda a, b: min(a, b) >= 0.05)]
+    outputs = [step(q, qd, xdd) for q, qd, xdd in inputs]
+    assert len({id(out.tau.base) for out in outputs}) == 2  # the steps filled two blocks
+    for (q, qd, xdd), out in zip(inputs, outputs, strict=True):
+        assert_same_step(out, law(paper_arm.terms(q, qd), xdd), 1e-12, f"at {q}")
+        assert isinstance(out.alpha, float)
+
+
+def float_layouts(v: np.ndarray) -> dict:
+    """``v`` in every layout the kernel's entry point would misread, by name."""
+    unaligned = np.ndarray(v.shape, float, buffer=np.zeros(v.size * 8 + 9, np.uint8), offset=1)
+    unaligned[:] = v
+    assert not unaligned.flags.aligned
+    read_only = v.copy()
+    read_only.flags.writeable = False
+    return {
+        "unaligned": unaligned,
+        "strided": np.repeat(v, 2)[::2],
+        "byte-swapped": v.astype(">f8"),
+        "float32": v.astype(np.float32),
+        "integer-valued list": list(range(v.size)),
+        "read-only": read_only,
+    }
+
+
 def test_the_compiled_step_reads_every_float_layout_as_the_plain_step(paper_arm):
-    """Arrays the kernel's entry point would misread go through a conversion first."""
+    """Arrays the kernel's entry point would misread go through a conversion first:
+    q and qd, and xdd, which the kernel reads in place."""
     law = make_law("balanced_velocity")
     step = CompiledStep(paper_arm, law)
     q, qd, xdd = np.deg2rad([-30.0, 90.0, 60.0]), np.array([0.1, 0.2, -0.3]), np.array([0.5, 0.2])
-    unaligned = np.ndarray((3,), float, buffer=np.zeros(4 * 8 + 1, np.uint8), offset=1)
-    unaligned[:] = q
-    assert not unaligned.flags.aligned
-    read_only = q.copy()
-    read_only.flags.writeable = False
-    layouts = {
-        "unaligned": unaligned,
-        "strided": np.repeat(q, 2)[::2],
-        "byte-swapped": q.astype(">f8"),
-        "float32": q.astype(np.float32),
-        "integer-valued list": [0, 1, 2],
-        "read-only": read_only,
-    }
-    for name, value in layouts.items():
-        as_float = np.asarray(value, float)
-        for given, plain in (((value, qd), (as_float, qd)), ((q, value), (q, as_float))):
-            want = law(paper_arm.terms(*plain), xdd).tau
-            np.testing.assert_allclose(step(*given, xdd).tau, want, rtol=1e-12, err_msg=name)
+    for at in range(3):
+        vectors = [q, qd, xdd]
+        for name, value in float_layouts(vectors[at]).items():
+            given = vectors[:at] + [value] + vectors[at + 1 :]
+            as_float = vectors[:at] + [np.asarray(value, float)] + vectors[at + 1 :]
+            want = law(paper_arm.terms(*as_float[:2]), as_float[2])
+            got = step(*given)
+            np.testing.assert_allclose(got.tau, want.tau, rtol=1e-12, err_msg=f"{name} at {at}")
+            np.testing.assert_allclose(got.qdd, want.qdd, rtol=1e-12, err_msg=f"{name} at {at}")
 
 
 def test_step_kernel_compiles_without_numba_runtime_so_an_allocating_kernel_is_refused():
@@ -539,3 +562,32 @@ def test_step_kernel_compiles_without_numba_runtime_so_an_allocating_kernel_is_r
     with pytest.raises(numba.core.errors.TypingError, match="empty"):
         step_kernel(allocating)(np.zeros(3))
     assert step_kernel(in_place)(np.zeros(3)) == 1.0
+
+
+def test_a_change_to_the_laws_sources_compiles_a_cached_kernel_again(tmp_path, monkeypatch):
+    """Numba keys a cached function by its own file; a law's kernel inlines the modules of
+    ``redundancy.laws``, so ``step_kernel`` adds their hash to the key: with the same hash
+    a new process loads the kernel from the cache, with another it compiles it again."""
+    import importlib.util
+
+    from redundancy.laws import control_kernel
+
+    path = tmp_path / "tiny_kernel.py"
+    path.write_text(
+        "from redundancy.laws.control_kernel import step_kernel\n\n\n"
+        "@step_kernel\ndef tiny(x):\n    x[0] += 1.0\n    return x[0]\n"
+    )
+
+    def cache_hits() -> int:
+        """Load the module afresh (as a new process would), call its kernel: cache hits."""
+        spec = importlib.util.spec_from_file_location("tiny_kernel", path)
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+        assert module.tiny(np.zeros(1)) == 1.0
+        return sum(module.tiny.stats.cache_hits.values())
+
+    assert cache_hits() == 0  # compiled, and saved
+    assert cache_hits() == 1  # loaded
+    monkeypatch.setattr(control_kernel, "LAWS_SOURCE_STAMP", "the laws' sources edited")
+    assert cache_hits() == 0  # compiled again
+    assert cache_hits() == 1

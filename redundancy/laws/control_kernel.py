@@ -21,15 +21,19 @@ in the cache by another process (numba keys it by the function object).
 :mod:`redundancy.simulation.compiled_step` builds the state the kernel
 reads and calls it.
 
-Numba's disk cache follows each function's own source file only: after
-editing this module or :mod:`redundancy.laws.kernels`, the laws' cached
-kernels (``redundancy/laws/__pycache__/*.nbi``, ``*.nbc``) still hold the old
-code until they are deleted (or ``NUMBA_CACHE_DIR`` points to a fresh folder).
+Numba keys a cached function by its own source file only, but a law's
+kernel inlines this module, :mod:`redundancy.laws.kernels` and helpers of
+other law modules: :func:`step_kernel` adds :data:`LAWS_SOURCE_STAMP`, a hash
+of every module of the package ``redundancy.laws``, to the key, so that a
+change to any of them compiles the kernels again instead of loading the old
+code from the cache.
 """
 
 from __future__ import annotations
 
+import hashlib
 import math
+from pathlib import Path
 from typing import Any
 
 from numba import njit
@@ -44,7 +48,25 @@ from . import kernels
 #: kernel time). A kernel that allocates an array does not compile under it.
 #: (``_nrt`` is numba's own switch for the runtime; its type stubs do not list it.)
 _NO_RUNTIME: dict[str, Any] = {"_nrt": False}
-step_kernel = njit(cache=True, **_NO_RUNTIME)
+
+#: A hash of the sources of every module of ``redundancy.laws`` (the kernels inline them).
+LAWS_SOURCE_STAMP = hashlib.sha256(
+    b"".join(path.read_bytes() for path in sorted(Path(__file__).parent.glob("*.py")))
+).hexdigest()
+
+
+def step_kernel(function):
+    """``function`` compiled by numba without the runtime, cached on disk under a key that
+    holds :data:`LAWS_SOURCE_STAMP` beside numba's hash of the function's own file.
+
+    (The key is the stamp numba's cache index compares, ``_source_stamp``: numba
+    has no public option for a source the function depends on.)
+    """
+    kernel = njit(cache=True, **_NO_RUNTIME)(function)
+    index = kernel._cache._cache_file
+    index._source_stamp = (index._source_stamp, LAWS_SOURCE_STAMP)
+    return kernel
+
 
 #: Kernel status beyond the laws' OK and DEFER: a torque above MAX_TORQUE.
 TORQUE_LIMIT = 2
@@ -173,16 +195,19 @@ def run_law(torque, state, H, b, J, Jd, qd, xd, xdd, points, work, tau, qdd):
 def control_kernel(torque, inputs, outputs, k, command):
     """Step k: the command (or a given xdd), then the law ``torque``; a status.
 
-    ``inputs`` is ``(state, H, b, J6, Jd6, q, qd, ref, rotation_error)``:
-    the state, Pinocchio's outputs, and ``ref`` holding rows (x_d, xd_d,
-    xdd_d) per step, (K, 3, p). ``outputs`` is ``(log, x, alpha)``. With
-    ``command`` 1 the task acceleration is resolved acceleration control's
-    (gains in the chain row) and the task position is written into ``x[k]``;
-    with 0 it is ``ref[k, 2]`` itself (m entries). Writes q, qd, qdd, tau into
-    ``log[:, k]`` ((4, K, n)) and alpha into ``alpha[k]``. Returns OK, DEFER,
-    or TORQUE_LIMIT for a torque above MAX_TORQUE.
+    ``inputs`` is ``(state, H, b, J6, Jd6, q, qd, ref, given)``: the state,
+    Pinocchio's outputs, ``ref`` holding rows (x_d, xd_d, xdd_d) per step,
+    (K, 3, p), and a vector whose meaning ``command`` sets. ``outputs`` is
+    ``(log, x, alpha)``. With ``command`` 1 the task acceleration is resolved
+    acceleration control's (gains in the chain row), ``given`` is the
+    rotation error e [rad] of the rotational rows, and the task position is
+    written into ``x[k]``; with 0 the task acceleration is ``given`` itself
+    (m entries [m/s^2], ``ref`` unread): a single step passes its xdd
+    without copying it into a row. Writes q, qd, qdd, tau into ``log[:, k]``
+    ((4, K, n)) and alpha into ``alpha[k]``. Returns OK, DEFER, or
+    TORQUE_LIMIT for a torque above MAX_TORQUE.
     """
-    state, H, b, J6, Jd6, q, qd, ref, rotation_error = inputs
+    state, H, b, J6, Jd6, q, qd, ref, given = inputs
     log, x, alpha = outputs
     chain = state[CHAIN]
     n = q.shape[0]
@@ -196,10 +221,10 @@ def control_kernel(torque, inputs, outputs, k, command):
         for i in range(x_k.shape[0]):
             x_k[i] = points[n, int(chain[kernels.CHAIN_ROWS + i])]
         kp, kv = chain[kernels.CHAIN_KP], chain[kernels.CHAIN_KV]
-        command_into(ref[k, 0], ref[k, 1], ref[k, 2], x_k, xd, rotation_error, kp, kv, xdd)
+        command_into(ref[k, 0], ref[k, 1], ref[k, 2], x_k, xd, given, kp, kv, xdd)
     else:
         for i in range(xdd.shape[0]):
-            xdd[i] = ref[k, 2, i]
+            xdd[i] = given[i]
     status, alpha[k] = run_law(torque, state, H, b, J, Jd, qd, xd, xdd, points, work, tau, qdd)
     if status != kernels.OK:
         return status

@@ -173,20 +173,20 @@ def smallest_determinant(points, chain):
     n = points.shape[0] - 1
     planar = chain[CHAIN_PLANAR] != 0.0
     ax, ay, az = chain[CHAIN_AXIS], chain[CHAIN_AXIS + 1], chain[CHAIN_AXIS + 2]
-    min_link = chain[CHAIN_MIN_LINK]
-    smallest = math.inf
+    shortest = chain[CHAIN_MIN_LINK] * chain[CHAIN_MIN_LINK]  # lengths compared squared
+    smallest = math.inf  # |d_ij| on a planar chain, |d_ij|^2 (one root at the end) otherwise
     found = False
     for i in range(n):
         rx = points[i + 1, 0] - points[i, 0]
         ry = points[i + 1, 1] - points[i, 1]
         rz = points[i + 1, 2] - points[i, 2]
-        if not planar and math.sqrt(rx * rx + ry * ry + rz * rz) <= min_link:
+        if not planar and rx * rx + ry * ry + rz * rz <= shortest:
             continue
         for j in range(i + 1, n):
             sx = points[j + 1, 0] - points[j, 0]
             sy = points[j + 1, 1] - points[j, 1]
             sz = points[j + 1, 2] - points[j, 2]
-            if not planar and math.sqrt(sx * sx + sy * sy + sz * sz) <= min_link:
+            if not planar and sx * sx + sy * sy + sz * sz <= shortest:
                 continue
             cx = ry * sz - rz * sy
             cy = rz * sx - rx * sz
@@ -194,10 +194,12 @@ def smallest_determinant(points, chain):
             if planar:
                 d = abs(ax * cx + ay * cy + az * cz)
             else:
-                d = math.sqrt(cx * cx + cy * cy + cz * cz)
+                d = cx * cx + cy * cy + cz * cz
             smallest = min(smallest, d)
             found = True
-    return smallest if found else -1.0
+    if not found:
+        return -1.0
+    return smallest if planar else math.sqrt(smallest)
 
 
 def terms_rows(n, m):

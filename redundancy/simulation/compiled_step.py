@@ -47,6 +47,7 @@ from ..laws.control_kernel import (
 from ..model.dynamics import MIN_LINK_LENGTH, refuse_complex
 from ..model.robot import Robot
 from .control import ResolvedAcceleration
+from .entry_points import entry_point
 from .settings import MAX_TORQUE
 
 #: A state defers to the plain path when J's inverse condition number is below
@@ -62,23 +63,11 @@ LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 #: What the kernel's entry point takes without conversion: float64 vectors,
 #: contiguous and aligned (numba's entry point reinterprets any other array's memory).
 FLOAT = np.dtype(np.float64)
+NDARRAY = np.ndarray
+OK = kernels.OK
 
-
-def entry_point(kernel, *example):
-    """``kernel``'s compiled entry for the types of ``example``: numba's type dispatch done once.
-
-    Numba's dispatcher types every argument of every call (about a
-    microsecond for a dozen arrays and tuples); the entry point of the
-    specialization skips that. Every call through it must pass arguments of
-    exactly the example's types (array dtype, dimensions and layout, as the
-    callers in this package do: their own contiguous float64 arrays and
-    Pinocchio's outputs). If numba keyed the specialization otherwise, the
-    dispatcher itself is returned.
-    """
-    kernel(*example)  # compiles, or loads from the cache, the specialization
-    signature = tuple(kernel.typeof_pyval(value) for value in example)
-    compiled = kernel.overloads.get(signature)
-    return kernel if compiled is None else compiled.entry_point
+#: Steps whose results share one block of memory (their LawOutputs are views of it).
+RESULTS = 64
 
 
 #: Geometries read, by the identity of their model (a few robots per process).
@@ -230,6 +219,10 @@ class CompiledStep:
 
     Equal to the plain step to rounding; a state the kernel defers runs the
     plain step. A step owns a Pinocchio data and a workspace: one per thread.
+    The kernel reads q, qd and xdd in place (other layouts and dtypes are
+    converted first) and writes ``tau`` and ``qdd`` into a block of memory
+    that :data:`RESULTS` consecutive steps share, so a result is two views,
+    no copies; each step's rows are its own.
 
     Args:
         robot: The robot.
@@ -247,18 +240,16 @@ class CompiledStep:
         self.data = robot.model.createData()
         self.has_alpha = law.has_alpha
         n, m = robot.nv, robot.task_dim
-        # One step of the kernel's loop layout: ref[0, 2] holds xdd, log[:, 0] the results.
-        ref, log, x, alpha = np.zeros((1, 3, m)), np.zeros((4, 1, n)), np.zeros((1, 0)), np.zeros(1)
-        no_rotation = np.zeros(3)
-        q_home, rest = robot.q_home.astype(float), np.zeros(n)
         calls = pinocchio_calls(robot, self.data)
+        q_home, rest, xdd = robot.q_home.astype(float), np.zeros(n), np.zeros(m)
         H, b, J6, Jd6 = calls(q_home, rest)
-        inputs = (self.state, H, b, J6, Jd6, q_home, rest, ref, no_rotation)
-        kernel = entry_point(law.compiled_kernel, inputs, (log, x, alpha), 0, 0)
-        self._shapes = ((n,), (n,), (m,))
-        # What a call reads, in one tuple: one attribute load instead of ten.
-        self._bound = (calls, kernel, self.state, ref, no_rotation, x, alpha)
-        self._log_shape = log.shape
+        inputs = (self.state, H, b, J6, Jd6, q_home, rest, np.zeros((1, 3, m)), xdd)
+        outputs = (np.zeros((4, RESULTS, n)), np.zeros((RESULTS, 0)), np.zeros(RESULTS))
+        kernel = entry_point(law.compiled_kernel, inputs, outputs, 0, 0)
+        # What a call reads, in one tuple: one attribute load instead of a dozen.
+        shapes = ((n,), (m,), outputs[0].shape)
+        self._bound = (calls, kernel, self.state, inputs[7], *shapes, law.has_alpha)
+        self._results, self._next = outputs, RESULTS  # a new block at the first call
 
     def __call__(self, q, qd, xdd) -> LawOutput:
         """Joint torque realizing ``xdd`` [m/s^2] at (q [rad], qd [rad/s]), as the plain step.
@@ -266,43 +257,44 @@ class CompiledStep:
         Raises:
             InvalidInput, SingularJacobian, RedundancyError: As the plain step does.
         """
-        if (
-            type(q) is np.ndarray
-            and type(qd) is np.ndarray
-            and type(xdd) is np.ndarray
-            and q.dtype is FLOAT
-            and qd.dtype is FLOAT
-            and xdd.dtype is FLOAT  # copied into the kernel's row: its layout does not matter
-            and (q.shape, qd.shape, xdd.shape) == self._shapes
-            and q.flags.carray  # C-contiguous, aligned (and writeable)
+        calls, kernel, state, ref, n_shape, m_shape, block_shape, has_alpha = self._bound
+        if not (
+            q.__class__ is qd.__class__ is xdd.__class__ is NDARRAY
+            and q.dtype is qd.dtype is xdd.dtype is FLOAT
+            and q.shape == qd.shape == n_shape
+            and xdd.shape == m_shape
+            and q.flags.carray  # C-contiguous and aligned (and writeable)
             and qd.flags.carray
+            and xdd.flags.carray
         ):
-            return self._compiled(q, qd, xdd)
-        return self._converted(q, qd, xdd)
-
-    def _compiled(self, q: np.ndarray, qd: np.ndarray, xdd: np.ndarray) -> LawOutput:
-        """The step on vectors the kernel's entry point takes as they are."""
-        calls, kernel, state, ref, no_rotation, x, alpha = self._bound
+            vectors = self._converted(q, qd, xdd)
+            if vectors is None:
+                return self.plain(q, qd, xdd)  # which names what is wrong
+            q, qd, xdd = vectors
+        k = self._next
+        if k == RESULTS:  # the results are views of a block of RESULTS steps: no copies
+            self._results = (np.empty(block_shape), self._results[1], np.empty(RESULTS))
+            k = 0
+        self._next = k + 1
+        log, _, alpha = outputs = self._results
         H, b, J6, Jd6 = calls(q, qd)
-        ref[0, 2] = xdd
-        log = np.empty(self._log_shape)  # the results are views of it: no copies
-        inputs = (state, H, b, J6, Jd6, q, qd, ref, no_rotation)
-        if kernel(inputs, (log, x, alpha), 0, 0) != kernels.OK:
+        if kernel((state, H, b, J6, Jd6, q, qd, ref, xdd), outputs, k, 0) != OK:
             return self.plain(q, qd, xdd)
-        return LawOutput(log[3, 0], log[2, 0], alpha.item() if self.has_alpha else None)
+        return LawOutput(log[3, k], log[2, k], alpha.item(k) if has_alpha else None)
 
-    def _converted(self, q, qd, xdd) -> LawOutput:
-        """The step on q, qd, xdd as aligned contiguous float vectors; else the plain step."""
+    def _converted(self, q, qd, xdd) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """q, qd, xdd as the kernel's entry point takes them; None if they do not convert."""
         refuse_complex(q, "q")  # a cast to float would keep the real part
         refuse_complex(qd, "qd")
         refuse_complex(xdd, "xdd")
         try:
-            vectors = tuple(np.require(v, FLOAT, ["C", "A"]) for v in (q, qd, xdd))
+            q, qd, xdd = (np.require(v, FLOAT, ["C", "A"]) for v in (q, qd, xdd))
         except (TypeError, ValueError):
-            return self.plain(q, qd, xdd)  # the plain step names what is wrong
-        if tuple(v.shape for v in vectors) != self._shapes:
-            return self.plain(q, qd, xdd)
-        return self._compiled(*vectors)
+            return None
+        n_shape, m_shape = self._bound[4:6]
+        if not (q.shape == qd.shape == n_shape and xdd.shape == m_shape):
+            return None
+        return q, qd, xdd
 
     def plain(self, q, qd, xdd) -> LawOutput:
         """The plain step, ``law(robot.terms(q, qd), xdd)``: where the compiled one defers."""

@@ -17,6 +17,7 @@ import pinocchio as pin
 from numba import njit
 
 from ..exceptions import InvalidInput
+from .entry_points import entry_point
 
 INTEGRATORS = ("rk4", "semi_implicit_euler")
 
@@ -77,37 +78,39 @@ class Integrator:
         self.model, self.data = model, model.createData()
         self.rk4 = method == "rk4"
         self._buffers = [np.empty(model.nv) for _ in range(6)]
-        self._entries: dict = {}
-
-    def _compiled(self, kernel, *args):
-        """``kernel(*args)`` through its entry point for these argument types (bound once)."""
-        entry = self._entries.get(kernel)
-        if entry is None:
-            signature = tuple(kernel.typeof_pyval(value) for value in args)
-            kernel(*args)
-            entry = self._entries[kernel] = kernel.overloads[signature].entry_point
-        return entry(*args)
+        # The kernels' entry points for contiguous float vectors and a float dt,
+        # bound once: numba's dispatcher would type every argument of every call.
+        v, dt = np.zeros(model.nv), 0.0
+        if self.rk4:
+            self._stage = entry_point(_stage, v, v, v, v, dt, v, v)
+            self._final = entry_point(_rk4_final, *[v] * 9, dt, v, v)
+        else:
+            self._stage = None
+            self._final = entry_point(_euler_final, v, v, v, dt, v, v)
 
     def __call__(self, q: np.ndarray, qd: np.ndarray, tau: np.ndarray, dt: float):
         """``(q, qd, health)`` after dt [s] under tau [N m]: fresh arrays [rad, rad/s] and
-        :func:`state_health` of them."""
+        :func:`state_health` of them.
+
+        q, qd and tau must be contiguous float64 vectors (the entry points read them as such).
+        """
         model, data, aba = self.model, self.data, pin.aba  # aba returns a fresh array
-        q2, v2, q3, v3, q4, v4 = self._buffers
         q_new, qd_new = np.empty(model.nv), np.empty(model.nv)
-        run, dt = self._compiled, float(dt)  # the entry points are bound to a float dt
+        stage, final, dt = self._stage, self._final, float(dt)
         if self.rk4:
+            q2, v2, q3, v3, q4, v4 = self._buffers
             half = 0.5 * dt
             a1 = aba(model, data, q, qd, tau)
-            run(_stage, q, qd, qd, a1, half, q2, v2)
+            stage(q, qd, qd, a1, half, q2, v2)
             a2 = aba(model, data, q2, v2, tau)
-            run(_stage, q, v2, qd, a2, half, q3, v3)
+            stage(q, v2, qd, a2, half, q3, v3)
             a3 = aba(model, data, q3, v3, tau)
-            run(_stage, q, v3, qd, a3, dt, q4, v4)
+            stage(q, v3, qd, a3, dt, q4, v4)
             a4 = aba(model, data, q4, v4, tau)
-            health = run(_rk4_final, q, qd, v2, v3, v4, a1, a2, a3, a4, dt, q_new, qd_new)
+            health = final(q, qd, v2, v3, v4, a1, a2, a3, a4, dt, q_new, qd_new)
         else:
             a1 = aba(model, data, q, qd, tau)
-            health = run(_euler_final, q, qd, a1, dt, q_new, qd_new)
+            health = final(q, qd, a1, dt, q_new, qd_new)
         return q_new, qd_new, health
 
 

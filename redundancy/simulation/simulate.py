@@ -40,8 +40,9 @@ from ..laws.base import Law
 from ..laws.control_kernel import TORQUE_LIMIT
 from ..model.dynamics import refuse_complex
 from ..model.robot import Robot
-from .compiled_step import compiled_state, compiled_support, entry_point, pinocchio_calls
+from .compiled_step import compiled_state, compiled_support, pinocchio_calls
 from .control import ResolvedAcceleration
+from .entry_points import entry_point
 from .gravity_hold import MidpointGravity, held_gravity
 from .integrators import Integrator, state_health
 from .metrics import Metrics, compute_metrics

@@ -1,0 +1,20 @@
+"""A numba kernel's compiled entry point: its type dispatch done once, not at every call."""
+
+from __future__ import annotations
+
+
+def entry_point(kernel, *example):
+    """``kernel``'s compiled entry for the types of ``example``: numba's type dispatch done once.
+
+    Numba's dispatcher types every argument of every call (about a
+    microsecond for a dozen arrays and tuples); the entry point of the
+    specialization skips that. Every call through it must pass arguments of
+    exactly the example's types (array dtype, dimensions and layout, as the
+    callers in this package do: their own contiguous float64 arrays and
+    Pinocchio's outputs). If numba keyed the specialization otherwise, the
+    dispatcher itself is returned.
+    """
+    kernel(*example)  # compiles, or loads from the cache, the specialization
+    signature = tuple(kernel.typeof_pyval(value) for value in example)
+    compiled = kernel.overloads.get(signature)
+    return kernel if compiled is None else compiled.entry_point
