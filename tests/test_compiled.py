@@ -591,3 +591,35 @@ def test_a_change_to_the_laws_sources_compiles_a_cached_kernel_again(tmp_path, m
     monkeypatch.setattr(control_kernel, "LAWS_SOURCE_STAMP", "the laws' sources edited")
     assert cache_hits() == 0  # compiled again
     assert cache_hits() == 1
+
+
+def test_with_numba_disabled_the_compiled_forms_run_as_python_and_agree(tmp_path):
+    """``NUMBA_DISABLE_JIT=1`` (to step through a kernel in a debugger): the package imports,
+    the compiled step runs its kernel as a Python function, equal to the plain step."""
+    import os
+    import subprocess
+    import sys
+
+    script = (
+        "import numpy as np\n"
+        "from redundancy.laws import make_law\n"
+        "from redundancy.model.robot import load_robot\n"
+        "from redundancy.simulation.compiled_step import CompiledStep\n"
+        "from redundancy.simulation.integrators import step\n"
+        "robot, law = load_robot('planar_rrr'), make_law('balanced_velocity')\n"
+        "q, qd = np.array([0.3, 1.2, 0.8]), np.array([0.1, -0.2, 0.3])\n"
+        "xdd = np.array([0.5, -0.4])\n"
+        "compiled = CompiledStep(robot, law)\n"
+        "assert type(compiled._bound[1]).__name__ == 'function', compiled._bound[1]\n"
+        "out, plain = compiled(q, qd, xdd), law(robot.terms(q, qd), xdd)\n"
+        "print(np.abs(out.tau - plain.tau).max() / np.abs(plain.tau).max())\n"
+        "print(np.isfinite(step(robot.model, None, q, qd, plain.tau, 0.005)[0]).all())\n"
+    )
+    env = {**os.environ, "NUMBA_DISABLE_JIT": "1"}
+    done = subprocess.run(
+        [sys.executable, "-c", script], env=env, capture_output=True, text=True, timeout=300
+    )
+    assert done.returncode == 0, done.stderr
+    error, finite = done.stdout.split()
+    assert float(error) < 1e-12
+    assert finite == "True"

@@ -63,8 +63,10 @@ def step_kernel(function):
     has no public option for a source the function depends on.)
     """
     kernel = njit(cache=True, **_NO_RUNTIME)(function)
-    index = kernel._cache._cache_file
-    index._source_stamp = (index._source_stamp, LAWS_SOURCE_STAMP)
+    cache = getattr(kernel, "_cache", None)  # none where NUMBA_DISABLE_JIT=1 keeps Python
+    if cache is not None:
+        index = cache._cache_file
+        index._source_stamp = (index._source_stamp, LAWS_SOURCE_STAMP)
     return kernel
 
 

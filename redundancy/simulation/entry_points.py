@@ -12,9 +12,12 @@ def entry_point(kernel, *example):
     exactly the example's types (array dtype, dimensions and layout, as the
     callers in this package do: their own contiguous float64 arrays and
     Pinocchio's outputs). If numba keyed the specialization otherwise, the
-    dispatcher itself is returned.
+    dispatcher itself is returned; under ``NUMBA_DISABLE_JIT=1`` (the kernels
+    run as Python, to debug them), the function.
     """
     kernel(*example)  # compiles, or loads from the cache, the specialization
+    if not hasattr(kernel, "overloads"):
+        return kernel
     signature = tuple(kernel.typeof_pyval(value) for value in example)
     compiled = kernel.overloads.get(signature)
     return kernel if compiled is None else compiled.entry_point
