@@ -30,7 +30,7 @@ from redundancy.laws import LAWS
 from redundancy.model.planar_arm import planar_arm_urdf
 from redundancy.model.robot import load_robot
 from redundancy.output import browser, colours
-from redundancy.output.browser import BrowserNotFound, screenshot
+from redundancy.output.browser import BrowserNotFound, ScreenshotFailed, screenshot
 from redundancy.output.viewer import LiveViewer, export_html, watch
 
 DT = 0.04
@@ -493,8 +493,14 @@ def test_live_viewer_serves_the_scene_and_stops_its_server(tmp_path, arm, arm_mo
         viewer.replay()
         assert viewer.scene.frames == FRAMES
         assert viewer.scene.duration == pytest.approx((FRAMES - 1) * DT)
-        # A browser that connects now gets the scene over the websocket.
-        png = screenshot(viewer.url, tmp_path / "live.png")
+        # A browser that connects now gets the scene over the websocket. Headless
+        # Chromium once hung on this live page in a full run on a 2-core AMD EPYC
+        # (it passes alone, and under a load of two busy cores, in 6 to 14 s): a
+        # second browser gets the same 120 s in all.
+        try:
+            png = screenshot(viewer.url, tmp_path / "live.png", timeout=60.0)
+        except ScreenshotFailed:
+            png = screenshot(viewer.url, tmp_path / "live.png", timeout=60.0)
         assert law_pixels(png, colours.law_colour("torque_min")).sum() > MIN_LAW_PIXELS
         assert law_pixels(png, colours.law_colour("balanced_velocity")).sum() > MIN_LAW_PIXELS
     assert viewer.closed
