@@ -17,7 +17,7 @@ so that numba compiles, and caches on disk, one kernel per law whose
 signature holds arrays only: a kernel taking the torque from Python as an
 argument is typed in Python at every call (about 12 us) and is never found
 in the cache by another process (numba keys it by the function object).
-:data:`step_kernel` compiles it without numba's reference-counting runtime.
+:func:`step_kernel` compiles it without numba's reference-counting runtime.
 :mod:`redundancy.simulation.compiled_step` builds the state the kernel
 reads and calls it.
 
