@@ -238,7 +238,6 @@ class CompiledStep:
         self.robot, self.law = robot, law
         self.state = compiled_state(robot, law, ResolvedAcceleration())
         self.data = robot.model.createData()
-        self.has_alpha = law.has_alpha
         n, m = robot.nv, robot.task_dim
         calls = pinocchio_calls(robot, self.data)
         q_home, rest, xdd = robot.q_home.astype(float), np.zeros(n), np.zeros(m)
