@@ -4,7 +4,7 @@ The plain control step is :func:`redundancy.model.dynamics.compute_terms`, the
 controller, and a law's numpy form. The compiled step computes the same
 torque ``tau`` (and ``qdd = H^-1 (tau - b)``, and alpha) in two parts:
 
-1. Five Pinocchio calls from Python: ``crba``, ``nonLinearEffects``,
+1. Five Pinocchio calls from Python (:func:`kernel_inputs`): ``crba``, ``nonLinearEffects``,
    ``computeJointJacobiansTimeVariation`` (which fills ``data.J`` and
    ``data.oMi`` too), ``getFrameJacobian`` and
    ``getFrameJacobianTimeVariation``, both LOCAL_WORLD_ALIGNED.
@@ -189,29 +189,45 @@ def compiled_state(robot: Robot, law: Law, controller: ResolvedAcceleration) -> 
     return state
 
 
-def pinocchio_calls(
-    robot: Robot, data: Any
-) -> Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
-    """Part 1 of the compiled step, the five Pinocchio calls: ``(q, qd) -> (H, b, J6, Jd6)``.
+def kernel_inputs(
+    robot: Robot,
+    data: Any,
+    state: np.ndarray,
+    ref: np.ndarray,
+    gravity: Any = None,
+    rotation_d: np.ndarray | None = None,
+) -> Callable[[np.ndarray, np.ndarray, np.ndarray], tuple]:
+    """Part 1 of the compiled step: ``(q, qd, given) ->`` the kernel's inputs, after the five
+    Pinocchio calls.
 
-    ``H`` [kg m^2] holds its upper triangle only (CRBA's), ``b = c + g`` [N m];
-    ``J6`` and ``Jd6`` are the frame's 6-row Jacobian and its time derivative,
-    LOCAL_WORLD_ALIGNED. ``data.oMf`` holds the frame's placement afterwards.
-    The model, ``data`` and the functions are bound once (no lookups per call).
+    The inputs are ``(state, H, b, J6, Jd6, q, qd, ref, given)``
+    (:func:`~redundancy.laws.control_kernel.control_kernel`): ``H`` [kg m^2]
+    holds its upper triangle only (CRBA's), ``b = c + g`` [N m]; ``J6`` and
+    ``Jd6`` are the frame's 6-row Jacobian and its time derivative,
+    LOCAL_WORLD_ALIGNED. With ``gravity`` (a
+    :class:`~redundancy.simulation.gravity_hold.MidpointGravity`), ``b`` holds
+    the held gravity term; with ``rotation_d`` (the desired rotation of a pose
+    task), ``given`` is replaced by the rotation error ``log3(R_d R^T)`` [rad]
+    of the frame's new placement. The model, ``data`` and the functions are
+    bound once (no lookups per call).
     """
     model, fid = robot.model, robot.frame_id
     crba, nle = pin.crba, pin.nonLinearEffects
     jacobians, frame_jacobian = pin.computeJointJacobiansTimeVariation, pin.getFrameJacobian
-    frame_jacobian_rate, lwa = pin.getFrameJacobianTimeVariation, LWA
+    frame_jacobian_rate, lwa, log3 = pin.getFrameJacobianTimeVariation, LWA, pin.log3
 
-    def calls(q: np.ndarray, qd: np.ndarray):
+    def inputs(q: np.ndarray, qd: np.ndarray, given: np.ndarray) -> tuple:
         H = crba(model, data, q)
         b = nle(model, data, q, qd)
+        if gravity is not None:
+            b = b + gravity.change(q, qd)
         jacobians(model, data, q, qd)
         J6 = frame_jacobian(model, data, fid, lwa)
-        return H, b, J6, frame_jacobian_rate(model, data, fid, lwa)
+        if rotation_d is not None:
+            given = log3(rotation_d @ data.oMf[fid].rotation.T)
+        return state, H, b, J6, frame_jacobian_rate(model, data, fid, lwa), q, qd, ref, given
 
-    return calls
+    return inputs
 
 
 class CompiledStep:
@@ -239,16 +255,14 @@ class CompiledStep:
         self.state = compiled_state(robot, law, ResolvedAcceleration())
         self.data = robot.model.createData()
         n, m = robot.nv, robot.task_dim
-        calls = pinocchio_calls(robot, self.data)
-        q_home, rest, xdd = robot.q_home.astype(float), np.zeros(n), np.zeros(m)
-        H, b, J6, Jd6 = calls(q_home, rest)
-        inputs = (self.state, H, b, J6, Jd6, q_home, rest, np.zeros((1, 3, m)), xdd)
+        inputs = kernel_inputs(robot, self.data, self.state, np.zeros((1, 3, m)))
+        q_home, rest = robot.q_home.astype(float), np.zeros(n)
         outputs = (np.zeros((4, RESULTS, n)), np.zeros((RESULTS, 0)), np.zeros(RESULTS))
-        kernel = entry_point(law.compiled_kernel, inputs, outputs, 0, 0)
+        kernel = entry_point(law.compiled_kernel, inputs(q_home, rest, np.zeros(m)), outputs, 0, 0)
         # What a call reads, in one tuple: one attribute load instead of a dozen.
-        shapes = ((n,), (m,), outputs[0].shape)
-        self._bound = (calls, kernel, self.state, inputs[7], *shapes, law.has_alpha)
+        self._bound = (inputs, kernel, (n,), (m,), outputs[0].shape, law.has_alpha)
         self._results, self._next = outputs, RESULTS  # a new block at the first call
+        self._rows = (outputs[0][3], outputs[0][2])  # the block's tau and qdd rows
 
     def __call__(self, q, qd, xdd) -> LawOutput:
         """Joint torque realizing ``xdd`` [m/s^2] at (q [rad], qd [rad/s]), as the plain step.
@@ -256,7 +270,7 @@ class CompiledStep:
         Raises:
             InvalidInput, SingularJacobian, RedundancyError: As the plain step does.
         """
-        calls, kernel, state, ref, n_shape, m_shape, block_shape, has_alpha = self._bound
+        inputs, kernel, n_shape, m_shape, block_shape, has_alpha = self._bound
         if not (
             q.__class__ is qd.__class__ is xdd.__class__ is NDARRAY
             and q.dtype is qd.dtype is xdd.dtype is FLOAT
@@ -272,14 +286,16 @@ class CompiledStep:
             q, qd, xdd = vectors
         k = self._next
         if k == RESULTS:  # the results are views of a block of RESULTS steps: no copies
-            self._results = (np.empty(block_shape), self._results[1], np.empty(RESULTS))
+            log = np.empty(block_shape)
+            self._results = (log, self._results[1], np.empty(RESULTS))
+            self._rows = (log[3], log[2])
             k = 0
         self._next = k + 1
-        log, _, alpha = outputs = self._results
-        H, b, J6, Jd6 = calls(q, qd)
-        if kernel((state, H, b, J6, Jd6, q, qd, ref, xdd), outputs, k, 0) != OK:
+        outputs = self._results
+        if kernel(inputs(q, qd, xdd), outputs, k, 0) != OK:
             return self.plain(q, qd, xdd)
-        return LawOutput(log[3, k], log[2, k], alpha.item(k) if has_alpha else None)
+        taus, qdds = self._rows
+        return LawOutput(taus[k], qdds[k], outputs[2].item(k) if has_alpha else None)
 
     def _converted(self, q, qd, xdd) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
         """q, qd, xdd as the kernel's entry point takes them; None if they do not convert."""
@@ -290,7 +306,7 @@ class CompiledStep:
             q, qd, xdd = (np.require(v, FLOAT, ["C", "A"]) for v in (q, qd, xdd))
         except (TypeError, ValueError):
             return None
-        n_shape, m_shape = self._bound[4:6]
+        n_shape, m_shape = self._bound[2:4]
         if not (q.shape == qd.shape == n_shape and xdd.shape == m_shape):
             return None
         return q, qd, xdd

@@ -32,7 +32,6 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
-import pinocchio as pin
 
 from ..exceptions import InvalidInput, RedundancyError, SimulationDiverged, SingularJacobian
 from ..laws import kernels
@@ -40,7 +39,7 @@ from ..laws.base import Law
 from ..laws.control_kernel import TORQUE_LIMIT
 from ..model.dynamics import refuse_complex
 from ..model.robot import Robot
-from .compiled_step import compiled_state, compiled_support, pinocchio_calls
+from .compiled_step import compiled_state, compiled_support, kernel_inputs
 from .control import ResolvedAcceleration
 from .entry_points import entry_point
 from .gravity_hold import MidpointGravity, held_gravity
@@ -194,39 +193,25 @@ class CompiledControl:
     """The compiled control step (five Pinocchio calls and one kernel); plain where it defers."""
 
     def __init__(self, robot, law, controller, ref, rotation_d, log: Log, plain: PlainControl):
-        self.robot, self.ref, self.rotation_d, self.log, self.plain = (
-            robot,
-            ref,
-            rotation_d,
-            log,
-            plain,
-        )
+        self.log, self.plain = log, plain
         self.state = compiled_state(robot, law, controller)
         self.compiled_kernel = law.compiled_kernel
         self.data = robot.model.createData()
-        self.pinocchio_calls = pinocchio_calls(robot, self.data)
+        self.inputs = kernel_inputs(robot, self.data, self.state, ref, plain.gravity, rotation_d)
         self.rotation_error = np.zeros(3)
         self.outputs = (log.series, log.x, log.alpha)
         self.kernel: Callable[..., Any] | None = None
-        self.gravity = plain.gravity
         log.has_alpha = law.has_alpha
 
     def __call__(self, k: int, q: np.ndarray, qd: np.ndarray) -> str:
-        data, log = self.data, self.log
-        H, b, J6, Jd6 = self.pinocchio_calls(q, qd)
-        if self.gravity is not None:
-            b = b + self.gravity.change(q, qd)
-        error = self.rotation_error
-        if self.rotation_d is not None:
-            error = pin.log3(self.rotation_d @ data.oMf[self.robot.frame_id].rotation.T)
-        inputs = (self.state, H, b, J6, Jd6, q, qd, self.ref, error)
+        inputs = self.inputs(q, qd, self.rotation_error)
         if self.kernel is None:
             self.kernel = entry_point(self.compiled_kernel, inputs, self.outputs, k, 1)
         status = self.kernel(inputs, self.outputs, k, 1)
         if status == kernels.OK:
             return ""
         if status == TORQUE_LIMIT:
-            return torque_reason(log.tau[k])
+            return torque_reason(self.log.tau[k])
         return self.plain(k, q, qd)
 
 
