@@ -564,6 +564,19 @@ def test_step_kernel_compiles_without_numba_runtime_so_an_allocating_kernel_is_r
     assert step_kernel(in_place)(np.zeros(3)) == 1.0
 
 
+def test_step_kernel_divides_by_numpy_rules_not_pythons():
+    """``step_kernel`` compiles with numpy's error model: a division by zero gives inf (the
+    kernels defer on a non-finite value), where Python's model would test every divisor
+    and raise ZeroDivisionError."""
+    from redundancy.laws.control_kernel import step_kernel
+
+    def reciprocal(x):
+        return 1.0 / x[0]
+
+    assert step_kernel(reciprocal)(np.zeros(1)) == np.inf
+    assert step_kernel(reciprocal)(np.full(1, 4.0)) == 0.25
+
+
 def test_a_change_to_the_laws_sources_compiles_a_cached_kernel_again(tmp_path, monkeypatch):
     """Numba keys a cached function by its own file; a law's kernel inlines the modules of
     ``redundancy.laws``, so ``step_kernel`` adds their hash to the key: with the same hash

@@ -40,14 +40,18 @@ from numba import njit
 
 from . import kernels
 
-#: The decorator of a law's compiled kernel: numba, cached on disk, without the
-#: reference-counting runtime (NRT). The kernel allocates nothing (every array
-#: it touches is its arguments or a view of them, see :mod:`kernels`), so the
-#: runtime has nothing to manage; with it, numba increfs and decrefs every view
-#: the kernel takes (about 80 call sites, three quarters of the 3R arm's
-#: kernel time). A kernel that allocates an array does not compile under it.
-#: (``_nrt`` is numba's own switch for the runtime; its type stubs do not list it.)
-_NO_RUNTIME: dict[str, Any] = {"_nrt": False}
+#: The options of a law's compiled kernel beside ``cache=True``:
+#:
+#: - no reference-counting runtime (NRT). The kernel allocates nothing (every
+#:   array it touches is its arguments or a view of them, see :mod:`kernels`), so
+#:   the runtime has nothing to manage; with it, numba increfs and decrefs every
+#:   view the kernel takes (about 80 call sites, three quarters of the 3R arm's
+#:   kernel time). A kernel that allocates an array does not compile without it.
+#:   (``_nrt`` is numba's own switch for the runtime; its type stubs do not list it.)
+#: - numpy's error model for divisions, not Python's: every divisor in the kernels
+#:   is a positive square root (a zero defers first), so the Python model's test
+#:   for zero before each division would never fire.
+_KERNEL_OPTIONS: dict[str, Any] = {"_nrt": False, "error_model": "numpy"}
 
 #: A hash of the sources of every module of ``redundancy.laws`` (the kernels inline them).
 LAWS_SOURCE_STAMP = hashlib.sha256(
@@ -56,13 +60,13 @@ LAWS_SOURCE_STAMP = hashlib.sha256(
 
 
 def step_kernel(function):
-    """``function`` compiled by numba without the runtime, cached on disk under a key that
+    """``function`` compiled by numba with :data:`_KERNEL_OPTIONS`, cached on disk under a key that
     holds :data:`LAWS_SOURCE_STAMP` beside numba's hash of the function's own file.
 
     (The key is the stamp numba's cache index compares, ``_source_stamp``: numba
     has no public option for a source the function depends on.)
     """
-    kernel = njit(cache=True, **_NO_RUNTIME)(function)
+    kernel = njit(cache=True, **_KERNEL_OPTIONS)(function)
     cache = getattr(kernel, "_cache", None)  # none where NUMBA_DISABLE_JIT=1 keeps Python
     if cache is not None:
         index = cache._cache_file

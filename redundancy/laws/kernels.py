@@ -77,19 +77,19 @@ def spd_inverse(A, out, L, Li):
         if not s > 0.0:
             return False
         d = math.sqrt(s)
-        L[j, j] = d
+        r = 1.0 / d  # one division a column: the rest multiply by it
+        L[j, j], Li[j, j] = d, r
         for i in range(j + 1, n):
             s = A[i, j]
             for k in range(j):
                 s -= L[i, k] * L[j, k]
-            L[i, j] = s / d
+            L[i, j] = s * r
     for c in range(n):
-        Li[c, c] = 1.0 / L[c, c]
         for i in range(c + 1, n):
             s = 0.0
             for k in range(c, i):
                 s -= L[i, k] * Li[k, c]
-            Li[i, c] = s / L[i, i]
+            Li[i, c] = s * Li[i, i]
     for i in range(n):
         for j in range(i + 1):
             s = 0.0
