@@ -181,6 +181,9 @@ def best_times(items: dict, loop_s: float, repeat: int) -> dict:
     Each item's loop runs about ``loop_s`` seconds (its number of calls set
     from a first estimate), short enough to fit between the preemptions of
     a loaded machine, so that the best of many rounds is the unloaded time.
+    One untimed call warms each loop: its first call would otherwise pay for
+    the caches the item before it evicted (a plain step's numpy code evicts
+    most of them), which a loop that calls one thing again and again does not.
     """
     timers = {name: timeit.Timer(fn) for name, fn in items.items()}
     numbers = {}
@@ -190,6 +193,7 @@ def best_times(items: dict, loop_s: float, repeat: int) -> dict:
     best = dict.fromkeys(items, np.inf)
     for _ in range(repeat):
         for name, timer in timers.items():
+            items[name]()  # warm
             best[name] = min(best[name], timer.timeit(numbers[name]) / numbers[name] * 1e6)
     return best
 
