@@ -437,6 +437,66 @@ def test_local_executor_maps_in_this_process_and_in_a_pool():
     assert make_executor().workers == len(os.sched_getaffinity(0))
 
 
+def reciprocal(x: float) -> float:
+    return 1.0 / x
+
+
+def test_short_jobs_reach_the_pool_in_chunks_and_long_ones_alone(monkeypatch):
+    """The local pool gets a task per chunk of short jobs (about CHUNK_SECONDS of work
+    each), and a task per job once jobs take longer than that."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    from redundancy.studies import executors
+
+    tasks = []
+    submit = ProcessPoolExecutor.submit
+
+    def counted(self, fn, *args):
+        tasks.append(len(args[1]))
+        return submit(self, fn, *args)
+
+    monkeypatch.setattr(ProcessPoolExecutor, "submit", counted)
+    with LocalExecutor(2) as executor:
+        assert sorted(executor.imap_unordered(operator.neg, range(400))) == list(range(-399, 1))
+        assert sum(tasks) == 400 and len(tasks) < 100
+        assert max(tasks) == executors.MAX_CHUNK
+        tasks.clear()
+        assert list(executor.imap_unordered(time.sleep, [0.06] * 12)) == [None] * 12
+        assert tasks == [1] * 12
+
+
+def test_chunk_sizes_follow_the_time_of_the_jobs_finished_so_far():
+    from redundancy.studies.executors import CHUNK_SECONDS, MAX_CHUNK, ChunkSizer
+
+    sizer = ChunkSizer()
+    assert sizer.size == 1
+    sizer.finished(1, CHUNK_SECONDS / 5)
+    assert sizer.size == 5
+    sizer.finished(5, CHUNK_SECONDS)  # 6 jobs in 1.2 CHUNK_SECONDS: 0.2 each
+    assert sizer.size == 5
+    sizer.finished(1, 100.0)
+    assert sizer.size == 1
+    fast = ChunkSizer()
+    fast.finished(1, 1e-9)
+    assert fast.size == MAX_CHUNK
+
+
+def test_a_job_error_in_a_chunk_keeps_the_jobs_before_it_and_names_the_worker_line():
+    from redundancy.studies.executors import run_chunk
+
+    results, seconds, error = run_chunk(reciprocal, [1.0, 2.0, 0.0, 4.0])
+    assert results == [1.0, 0.5] and seconds >= 0.0
+    assert isinstance(error, ZeroDivisionError)
+    assert "return 1.0 / x" in error.__notes__[0]
+    items = [1.0] * 200 + [0.0] + [1.0] * 50
+    with LocalExecutor(2) as executor:
+        got = []
+        with pytest.raises(ZeroDivisionError) as info:
+            got.extend(executor.imap_unordered(reciprocal, items))
+    assert "return 1.0 / x" in info.value.__notes__[0]
+    assert 0 < len(got) < len(items) and set(got) == {1.0}
+
+
 #: A module global the forked workers inherit and the spawned ones do not (see below).
 FORK_SCRIPT = """
 import os

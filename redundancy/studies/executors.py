@@ -17,12 +17,18 @@ subclass and one line in :data:`EXECUTORS`.
 
 Both executors keep a bounded number of jobs in flight (``window``), so a
 sweep of a million jobs never holds a million futures, and a sweep stopped
-midway has submitted little more than it finished.
+midway has submitted little more than it finished. The local pool sends
+short jobs in chunks of about :data:`CHUNK_SECONDS` of work: each task costs
+the parent process time of its own (futures, pipes, threads), which it takes
+from the workers where they have every core (docs/benchmarks.md has the
+figures).
 """
 
 from __future__ import annotations
 
 import multiprocessing
+import time
+import traceback
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
@@ -32,8 +38,17 @@ from typing import Any, ClassVar
 from ..exceptions import InvalidInput, MissingDependency
 from ..processes import frozen_heap, local_cores, start_method, start_worker, worker_initargs
 
-#: Jobs kept in flight per worker.
+#: Tasks kept in flight per worker (a task is a job, or a local chunk of jobs).
 JOBS_PER_WORKER = 4
+
+#: Seconds of work a local task aims at: jobs shorter than this go to a worker
+#: in chunks (their size set from the jobs finished so far), longer ones alone.
+#: A stopped sweep loses the chunks in flight, so at most about this much
+#: finished work per task.
+CHUNK_SECONDS = 0.05
+
+#: The most jobs in one local chunk.
+MAX_CHUNK = 16
 
 #: Seconds to wait for a Dask scheduler to answer.
 DASK_CONNECT_TIMEOUT = 10.0
@@ -117,20 +132,29 @@ class LocalExecutor(Executor):
                 initargs=worker_initargs(),
             )
             forking = method == "fork"
-        pending = set()
-        iterator = iter(items)
-        window = JOBS_PER_WORKER * self.workers
+        pool, iterator = self._pool, iter(items)
+        sizer = ChunkSizer()
+
+        def submit():
+            chunk = list(islice(iterator, sizer.size))
+            if chunk:
+                pending.add(pool.submit(run_chunk, fn, chunk))
+
+        pending: set = set()
         try:
             with frozen_heap(forking):  # a fork pool forks every worker at its first submit
-                pending.update(self._pool.submit(fn, item) for item in islice(iterator, 1))
-            pending.update(self._pool.submit(fn, item) for item in islice(iterator, window - 1))
+                submit()
+            for _ in range(JOBS_PER_WORKER * self.workers - 1):
+                submit()
             while pending:
                 done, pending = wait(pending, return_when=FIRST_COMPLETED)
                 for future in done:
-                    result = future.result()
-                    for item in islice(iterator, 1):
-                        pending.add(self._pool.submit(fn, item))
-                    yield result
+                    results, seconds, error = future.result()
+                    sizer.finished(len(results) + (error is not None), seconds)
+                    submit()
+                    yield from results
+                    if error is not None:
+                        raise error
         finally:
             for future in pending:
                 future.cancel()
@@ -139,6 +163,40 @@ class LocalExecutor(Executor):
         if self._pool is not None:
             self._pool.shutdown(wait=True, cancel_futures=True)
             self._pool = None
+
+
+class ChunkSizer:
+    """How many jobs the next local task takes: about :data:`CHUNK_SECONDS` of work.
+
+    One job until the first task returns, then ``CHUNK_SECONDS`` over the mean
+    time of the jobs finished so far, between 1 and :data:`MAX_CHUNK`.
+    """
+
+    def __init__(self):
+        self.size, self.jobs, self.seconds = 1, 0, 0.0
+
+    def finished(self, jobs: int, seconds: float) -> None:
+        """Count a task of ``jobs`` jobs that took ``seconds`` of a worker's time."""
+        self.jobs, self.seconds = self.jobs + jobs, self.seconds + seconds
+        if self.jobs and self.seconds > 0.0:
+            self.size = int(min(max(CHUNK_SECONDS * self.jobs / self.seconds, 1), MAX_CHUNK))
+
+
+def run_chunk(fn, items: list) -> tuple[list, float, Exception | None]:
+    """``fn`` over ``items`` in a worker: the results, the seconds taken, and the error that
+    stopped the chunk (None if none did), so that the jobs finished before it are kept.
+
+    The error carries the worker's traceback as a note.
+    """
+    start = time.perf_counter()
+    results = []
+    try:
+        for item in items:
+            results.append(fn(item))
+    except Exception as err:
+        err.add_note("".join(traceback.format_exception(err)).rstrip())
+        return results, time.perf_counter() - start, err
+    return results, time.perf_counter() - start, None
 
 
 class DaskExecutor(Executor):
