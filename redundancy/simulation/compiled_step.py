@@ -202,7 +202,8 @@ def kernel_inputs(
 
     The inputs are ``(state, H, b, J6, Jd6, q, qd, ref, given)``
     (:func:`~redundancy.laws.control_kernel.control_kernel`): ``H`` [kg m^2]
-    holds its upper triangle only (CRBA's), ``b = c + g`` [N m]; ``J6`` and
+    is whole (Pinocchio's Python ``crba`` fills the lower triangle from the
+    upper one), ``b = c + g`` [N m]; ``J6`` and
     ``Jd6`` are the frame's 6-row Jacobian and its time derivative,
     LOCAL_WORLD_ALIGNED. With ``gravity`` (a
     :class:`~redundancy.simulation.gravity_hold.MidpointGravity`), ``b`` holds
