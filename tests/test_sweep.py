@@ -465,36 +465,64 @@ def test_short_jobs_reach_the_pool_in_chunks_and_long_ones_alone(monkeypatch):
         assert tasks == [1] * 12
 
 
-def test_chunk_sizes_follow_the_time_of_the_jobs_finished_so_far():
+def test_chunk_sizes_follow_the_time_per_job_of_the_last_task():
     from redundancy.studies.executors import CHUNK_SECONDS, MAX_CHUNK, ChunkSizer
 
     sizer = ChunkSizer()
     assert sizer.size == 1
     sizer.finished(1, CHUNK_SECONDS / 5)
     assert sizer.size == 5
-    sizer.finished(5, CHUNK_SECONDS)  # 6 jobs in 1.2 CHUNK_SECONDS: 0.2 each
-    assert sizer.size == 5
-    sizer.finished(1, 100.0)
+    sizer.finished(5, 5 * CHUNK_SECONDS)  # the jobs grew slow: one at a time at once
     assert sizer.size == 1
-    fast = ChunkSizer()
-    fast.finished(1, 1e-9)
-    assert fast.size == MAX_CHUNK
+    sizer.finished(1, CHUNK_SECONDS / 2.5)
+    assert sizer.size == 2
+    sizer.finished(2, 0.0)  # too short to time: as many as a chunk holds
+    assert sizer.size == MAX_CHUNK
+    sizer.finished(0, 1.0)  # a task that ran nothing says nothing
+    assert sizer.size == MAX_CHUNK
 
 
-def test_a_job_error_in_a_chunk_keeps_the_jobs_before_it_and_names_the_worker_line():
+def test_a_job_error_in_a_chunk_keeps_the_jobs_before_it_and_names_the_worker_line(
+    monkeypatch,
+):
+    """The results a chunk finished before a job's error reach the caller, then the error,
+    with the worker's traceback; no task is sent after it."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    from redundancy.studies import executors
     from redundancy.studies.executors import run_chunk
 
     results, seconds, error = run_chunk(reciprocal, [1.0, 2.0, 0.0, 4.0])
-    assert results == [1.0, 0.5] and seconds >= 0.0
+    assert results == [1.0, 0.5] and seconds > 0.0
     assert isinstance(error, ZeroDivisionError)
     assert "return 1.0 / x" in error.__notes__[0]
-    items = [1.0] * 200 + [0.0] + [1.0] * 50
-    with LocalExecutor(2) as executor:
-        got = []
-        with pytest.raises(ZeroDivisionError) as info:
-            got.extend(executor.imap_unordered(reciprocal, items))
+
+    chunks = []
+    submit = ProcessPoolExecutor.submit
+
+    def recorded(self, fn, *args):
+        chunks.append(list(args[1]))
+        return submit(self, fn, *args)
+
+    class EightJobs:  # chunks of 8 whatever the jobs take: the zero is 5th of its chunk
+        size = 8
+
+        def finished(self, jobs, seconds):
+            pass
+
+    monkeypatch.setattr(ProcessPoolExecutor, "submit", recorded)
+    monkeypatch.setattr(executors, "ChunkSizer", EightJobs)
+    items = [float(i) for i in range(1, 400)]
+    items.insert(300, 0.0)
+    got = []
+    with LocalExecutor(2) as executor, pytest.raises(ZeroDivisionError) as info:
+        got.extend(executor.imap_unordered(reciprocal, items))
     assert "return 1.0 / x" in info.value.__notes__[0]
-    assert 0 < len(got) < len(items) and set(got) == {1.0}
+    failing = next(chunk for chunk in chunks if 0.0 in chunk)
+    assert failing == items[296:304]
+    assert {1.0 / x for x in failing[:4]} <= set(got)  # finished before the error: kept
+    # 8 tasks in flight at most: the error stops the sweep well before its end.
+    assert sum(len(chunk) for chunk in chunks) <= 304 + 7 * 8
 
 
 #: A module global the forked workers inherit and the spawned ones do not (see below).

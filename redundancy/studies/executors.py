@@ -15,7 +15,7 @@ function remotely fits:
 Adding a backend (Ray, an HPC batch system, ...) is one :class:`Executor`
 subclass and one line in :data:`EXECUTORS`.
 
-Both executors keep a bounded number of jobs in flight (``window``), so a
+Both executors keep a bounded number of tasks in flight (``window``), so a
 sweep of a million jobs never holds a million futures, and a sweep stopped
 midway has submitted little more than it finished. The local pool sends
 short jobs in chunks of about :data:`CHUNK_SECONDS` of work: each task costs
@@ -42,9 +42,9 @@ from ..processes import frozen_heap, local_cores, start_method, start_worker, wo
 JOBS_PER_WORKER = 4
 
 #: Seconds of work a local task aims at: jobs shorter than this go to a worker
-#: in chunks (their size set from the jobs finished so far), longer ones alone.
-#: A stopped sweep loses the chunks in flight, so at most about this much
-#: finished work per task.
+#: in chunks (their size set from the last task that finished), longer ones
+#: alone. A stopped sweep loses the chunks in flight, so about this much
+#: finished work per task (more for a chunk sized before its jobs grew slow).
 CHUNK_SECONDS = 0.05
 
 #: The most jobs in one local chunk.
@@ -148,13 +148,15 @@ class LocalExecutor(Executor):
                 submit()
             while pending:
                 done, pending = wait(pending, return_when=FIRST_COMPLETED)
-                for future in done:
-                    results, seconds, error = future.result()
+                outcomes = [future.result() for future in done]
+                errors = [error for _, _, error in outcomes if error is not None]
+                for results, seconds, error in outcomes:
                     sizer.finished(len(results) + (error is not None), seconds)
-                    submit()
+                    if not errors:
+                        submit()
                     yield from results
-                    if error is not None:
-                        raise error
+                if errors:  # after every result that finished before it; nothing more sent
+                    raise errors[0]
         finally:
             for future in pending:
                 future.cancel()
@@ -168,25 +170,28 @@ class LocalExecutor(Executor):
 class ChunkSizer:
     """How many jobs the next local task takes: about :data:`CHUNK_SECONDS` of work.
 
-    One job until the first task returns, then ``CHUNK_SECONDS`` over the mean
-    time of the jobs finished so far, between 1 and :data:`MAX_CHUNK`.
+    One job until a task returns, then ``CHUNK_SECONDS`` over the time per job
+    of the last task that finished, between 1 and :data:`MAX_CHUNK`: jobs that
+    grow slow midway make the next chunks small at once.
     """
 
     def __init__(self):
-        self.size, self.jobs, self.seconds = 1, 0, 0.0
+        self.size = 1
 
     def finished(self, jobs: int, seconds: float) -> None:
-        """Count a task of ``jobs`` jobs that took ``seconds`` of a worker's time."""
-        self.jobs, self.seconds = self.jobs + jobs, self.seconds + seconds
-        if self.jobs and self.seconds > 0.0:
-            self.size = int(min(max(CHUNK_SECONDS * self.jobs / self.seconds, 1), MAX_CHUNK))
+        """Size the next chunk from a task of ``jobs`` jobs that took ``seconds`` in a worker."""
+        if jobs:
+            per_job = max(seconds, 0.0) / jobs
+            fit = CHUNK_SECONDS / per_job if per_job > 0.0 else MAX_CHUNK
+            self.size = int(min(max(fit, 1), MAX_CHUNK))
 
 
 def run_chunk(fn, items: list) -> tuple[list, float, Exception | None]:
     """``fn`` over ``items`` in a worker: the results, the seconds taken, and the error that
     stopped the chunk (None if none did), so that the jobs finished before it are kept.
 
-    The error carries the worker's traceback as a note.
+    The error carries the worker's traceback as a note (``__notes__``, which
+    Python 3.11 prints with the error).
     """
     start = time.perf_counter()
     results = []
@@ -194,7 +199,9 @@ def run_chunk(fn, items: list) -> tuple[list, float, Exception | None]:
         for item in items:
             results.append(fn(item))
     except Exception as err:
-        err.add_note("".join(traceback.format_exception(err)).rstrip())
+        text = "".join(traceback.format_exception(type(err), err, err.__traceback__)).rstrip()
+        # What 3.11's err.add_note(text) does, on 3.10 too (whose type stubs lack __notes__).
+        err.__notes__ = [*getattr(err, "__notes__", []), text]  # type: ignore[attr-defined]
         return results, time.perf_counter() - start, err
     return results, time.perf_counter() - start, None
 
