@@ -26,6 +26,7 @@ No test times anything: speed is the business of ``benchmarks/step.py``.
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 import pytest
 from conftest import assert_close, random_state
@@ -482,6 +483,57 @@ def test_a_law_from_its_own_module_runs_on_both_paths_after_one_registration(
         LAWS.pop("half_and_half", None)
 
 
+#: A law whose weight is not a number, on both paths.
+NAN_ALPHA_LAW_MODULE = """
+from numba import njit
+
+from redundancy.laws import kernels
+from redundancy.laws.base import Law
+from redundancy.laws.control_kernel import control_kernel, step_kernel
+
+
+@njit(cache=True, inline="always")
+def compiled_torque(t, tau):
+    kernels.tau_torque_min(t, tau)
+    return kernels.OK, 0.0 * t.chain[kernels.CHAIN_MIN_LINK] / 0.0
+
+
+@step_kernel
+def compiled_kernel(inputs, outputs, k, command):
+    return control_kernel(compiled_torque, inputs, outputs, k, command)
+
+
+class NanAlpha(Law):
+    name = "nan_alpha"
+    has_alpha = True
+    compiled_kernel = staticmethod(compiled_kernel)
+
+    def torque(self, algebra):
+        return algebra.tau_torque_min, float("nan")
+"""
+
+
+def test_a_law_weight_that_is_not_finite_is_an_error_on_both_paths(tmp_path, paper_arm):
+    """No NaN reaches a result: the compiled step defers on a non-finite alpha (its kernel's
+    0/0 is a NaN under numpy's division rules, not an error), and the plain step raises."""
+    import importlib.util
+
+    from redundancy.exceptions import RedundancyError
+
+    path = tmp_path / "nan_alpha_law.py"
+    path.write_text(NAN_ALPHA_LAW_MODULE)
+    spec = importlib.util.spec_from_file_location("nan_alpha_law", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    law = module.NanAlpha()
+    q, qd, xdd = np.array([0.3, 1.2, 0.8]), np.full(3, 0.5), np.full(2, 0.5)
+    with pytest.raises(RedundancyError, match="produced alpha = nan"):
+        law(paper_arm.terms(q, qd), xdd)
+    step = CompiledStep(paper_arm, law)
+    with pytest.raises(RedundancyError, match="produced alpha = nan"):
+        step(q, qd, xdd)
+
+
 def test_the_compiled_step_refuses_a_complex_state_as_the_plain_step_does(paper_arm):
     step = CompiledStep(paper_arm, make_law("balanced_velocity"))
     q, qd = np.array([0.3 + 0.5j, 1.2, 0.8]), np.zeros(3)
@@ -564,17 +616,25 @@ def test_step_kernel_compiles_without_numba_runtime_so_an_allocating_kernel_is_r
     assert step_kernel(in_place)(np.zeros(3)) == 1.0
 
 
-def test_step_kernel_divides_by_numpy_rules_not_pythons():
-    """``step_kernel`` compiles with numpy's error model: a division by zero gives inf (the
-    kernels defer on a non-finite value), where Python's model would test every divisor
-    and raise ZeroDivisionError."""
+@numba.njit(inline="always")
+def _inlined_reciprocal(x):
+    return 1.0 / x
+
+
+def test_step_kernel_divides_by_numpy_rules_not_pythons_in_inlined_helpers_too():
+    """``step_kernel`` compiles with numpy's error model, and so do the helpers it inlines
+    (every division of the laws sits in one, like ``spd_inverse``): a division by zero gives
+    inf, where Python's model tests every divisor and raises ZeroDivisionError. (The
+    kernels defer on a non-finite tau, qdd or alpha.)"""
     from redundancy.laws.control_kernel import step_kernel
 
     def reciprocal(x):
-        return 1.0 / x[0]
+        return _inlined_reciprocal(x[0])
 
     assert step_kernel(reciprocal)(np.zeros(1)) == np.inf
     assert step_kernel(reciprocal)(np.full(1, 4.0)) == 0.25
+    with pytest.raises(ZeroDivisionError):  # the helper compiled alone: Python's model
+        _inlined_reciprocal(0.0)
 
 
 def test_a_change_to_the_laws_sources_compiles_a_cached_kernel_again(tmp_path, monkeypatch):

@@ -76,7 +76,7 @@ class Law:
         Raises:
             InvalidInput: On an xdd of the wrong shape or not finite.
             SingularJacobian: At a singular J with ``singularity="raise"``.
-            RedundancyError: If the result is not finite (never returned).
+            RedundancyError: If the result (tau, qdd or alpha) is not finite (never returned).
         """
         algebra = TaskAlgebra(terms, xdd, self.policy)
         tau, alpha = self.torque(algebra)
@@ -84,6 +84,10 @@ class Law:
         if not (np.all(np.isfinite(tau)) and np.all(np.isfinite(qdd))):
             raise RedundancyError(
                 f"law {self.name!r} produced a non-finite torque at q={terms.q}, qd={terms.qd}"
+            )
+        if alpha is not None and not np.isfinite(alpha):
+            raise RedundancyError(
+                f"law {self.name!r} produced alpha = {alpha} at q={terms.q}, qd={terms.qd}"
             )
         return LawOutput(tau=tau, qdd=qdd, alpha=alpha)
 

@@ -194,6 +194,8 @@ def run_law(torque, state, H, b, J, Jd, qd, xd, xdd, points, work, tau, qdd):
     status, alpha = torque(t, tau)
     if status != kernels.OK:
         return status, alpha
+    if not math.isfinite(alpha):  # a law's weight, like its torque, is never inf or nan
+        return kernels.DEFER, alpha
     return kernels.finish(t, tau, qdd), alpha
 
 
