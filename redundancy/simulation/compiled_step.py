@@ -48,6 +48,7 @@ from ..model.dynamics import MIN_LINK_LENGTH, refuse_complex
 from ..model.robot import Robot
 from .control import ResolvedAcceleration
 from .entry_points import entry_point
+from .gravity_hold import MidpointGravity
 from .settings import MAX_TORQUE
 
 #: A state defers to the plain path when J's inverse condition number is below
@@ -194,7 +195,7 @@ def kernel_inputs(
     data: Any,
     state: np.ndarray,
     ref: np.ndarray,
-    gravity: Any = None,
+    gravity: MidpointGravity | None = None,
     rotation_d: np.ndarray | None = None,
 ) -> Callable[[np.ndarray, np.ndarray, np.ndarray], tuple]:
     """Part 1 of the compiled step: ``(q, qd, given) ->`` the kernel's inputs, after the five

@@ -190,7 +190,8 @@ class PlainControl:
 
 
 class CompiledControl:
-    """The compiled control step (five Pinocchio calls and one kernel); plain where it defers."""
+    """The compiled control step (five Pinocchio calls, two more under the midpoint gravity
+    hold, and one kernel); plain where it defers."""
 
     def __init__(self, robot, law, controller, ref, rotation_d, log: Log, plain: PlainControl):
         self.log, self.plain = log, plain
