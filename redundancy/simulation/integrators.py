@@ -11,6 +11,7 @@ The arithmetic between the ABA calls is compiled (numba) and written once:
 from __future__ import annotations
 
 import math
+from functools import cache
 
 import numpy as np
 import pinocchio as pin
@@ -61,6 +62,22 @@ def _euler_final(q, qd, a, dt, q_new, qd_new):
     return state_health(q_new, qd_new)
 
 
+@cache
+def _entry_points(rk4: bool):
+    """The (stage, final) kernels' entry points for contiguous float vectors and a float dt.
+
+    Bound once a process, not once a simulation (numba's dispatcher would type
+    every argument of every call, and binding types them too): the types are
+    the same for every model, whatever its number of joints.
+    """
+    v, dt = np.zeros(1), 0.0
+    if rk4:
+        return entry_point(_stage, v, v, v, v, dt, v, v), entry_point(
+            _rk4_final, *[v] * 9, dt, v, v
+        )
+    return None, entry_point(_euler_final, v, v, v, dt, v, v)
+
+
 class Integrator:
     """Advances (q, qd) by dt under a held torque, into buffers it owns.
 
@@ -78,15 +95,7 @@ class Integrator:
         self.model, self.data = model, model.createData()
         self.rk4 = method == "rk4"
         self._buffers = [np.empty(model.nv) for _ in range(6)]
-        # The kernels' entry points for contiguous float vectors and a float dt,
-        # bound once: numba's dispatcher would type every argument of every call.
-        v, dt = np.zeros(model.nv), 0.0
-        if self.rk4:
-            self._stage = entry_point(_stage, v, v, v, v, dt, v, v)
-            self._final = entry_point(_rk4_final, *[v] * 9, dt, v, v)
-        else:
-            self._stage = None
-            self._final = entry_point(_euler_final, v, v, v, dt, v, v)
+        self._stage, self._final = _entry_points(self.rk4)
 
     def __call__(self, q: np.ndarray, qd: np.ndarray, tau: np.ndarray, dt: float):
         """``(q, qd, health)`` after dt [s] under tau [N m]: fresh arrays [rad, rad/s] and
