@@ -411,6 +411,17 @@ def test_a_subclassed_controller_runs_the_plain_loop(paper_arm):
     np.testing.assert_array_equal(fast.tau, plain.tau)
 
 
+def module_from_file(path, source: str):
+    """``source`` written to ``path`` and loaded as a module afresh, as a new process would."""
+    import importlib.util
+
+    path.write_text(source)
+    spec = importlib.util.spec_from_file_location(path.stem, path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
 #: A small law in a module of its own: one file and one registration make it
 #: run on both paths.
 HALF_LAW_MODULE = """
@@ -451,15 +462,9 @@ class HalfAndHalf(Law):
 def test_a_law_from_its_own_module_runs_on_both_paths_after_one_registration(
     tmp_path, paper_arm, rng
 ):
-    import importlib.util
-
     from redundancy.laws import register_law
 
-    path = tmp_path / "half_law.py"
-    path.write_text(HALF_LAW_MODULE)
-    spec = importlib.util.spec_from_file_location("half_law", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    module = module_from_file(tmp_path / "half_law.py", HALF_LAW_MODULE)
     register_law(module.HalfAndHalf)
     try:
         law = make_law("half_and_half")
@@ -516,16 +521,9 @@ class NanAlpha(Law):
 def test_a_law_weight_that_is_not_finite_is_an_error_on_both_paths(tmp_path, paper_arm):
     """No NaN reaches a result: the compiled step defers on a non-finite alpha (its kernel's
     0/0 is a NaN under numpy's division rules, not an error), and the plain step raises."""
-    import importlib.util
-
     from redundancy.exceptions import RedundancyError
 
-    path = tmp_path / "nan_alpha_law.py"
-    path.write_text(NAN_ALPHA_LAW_MODULE)
-    spec = importlib.util.spec_from_file_location("nan_alpha_law", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    law = module.NanAlpha()
+    law = module_from_file(tmp_path / "nan_alpha_law.py", NAN_ALPHA_LAW_MODULE).NanAlpha()
     q, qd, xdd = np.array([0.3, 1.2, 0.8]), np.full(3, 0.5), np.full(2, 0.5)
     with pytest.raises(RedundancyError, match="produced alpha = nan"):
         law(paper_arm.terms(q, qd), xdd)
