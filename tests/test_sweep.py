@@ -512,7 +512,7 @@ def test_a_job_error_in_a_chunk_keeps_the_jobs_before_it_and_names_the_worker_li
 
     monkeypatch.setattr(ProcessPoolExecutor, "submit", recorded)
     monkeypatch.setattr(executors, "ChunkSizer", EightJobs)
-    items = [float(i) for i in range(1, 400)]
+    items = [float(i) for i in range(1, 800)]
     items.insert(300, 0.0)
     got = []
     with LocalExecutor(2) as executor, pytest.raises(ZeroDivisionError) as info:
@@ -521,8 +521,9 @@ def test_a_job_error_in_a_chunk_keeps_the_jobs_before_it_and_names_the_worker_li
     failing = next(chunk for chunk in chunks if 0.0 in chunk)
     assert failing == items[296:304]
     assert {1.0 / x for x in failing[:4]} <= set(got)  # finished before the error: kept
-    # 8 tasks in flight at most: the error stops the sweep well before its end.
-    assert sum(len(chunk) for chunk in chunks) <= 304 + 7 * 8
+    # Tasks are sent while the error's chunk is in flight (8 at a time, and the other
+    # worker's results may be seen first), none after it is seen: far from the end.
+    assert sum(len(chunk) for chunk in chunks) <= 304 + 3 * 8 * 8 < len(items)
 
 
 #: A module global the forked workers inherit and the spawned ones do not (see below).
