@@ -32,7 +32,7 @@ import pytest
 from conftest import assert_close, random_state
 
 from redundancy.exceptions import InvalidInput, SingularJacobian
-from redundancy.laws import LAWS, make_law
+from redundancy.laws import LAWS, kernels, make_law
 from redundancy.laws.algebra import inverse_condition
 from redundancy.laws.alpha import DeterminantAlpha
 from redundancy.model.planar_arm import planar_arm_urdf
@@ -590,6 +590,30 @@ def test_the_compiled_step_reads_every_float_layout_as_the_plain_step(paper_arm)
             got = step(*given)
             np.testing.assert_allclose(got.tau, want.tau, rtol=1e-12, err_msg=f"{name} at {at}")
             np.testing.assert_allclose(got.qdd, want.qdd, rtol=1e-12, err_msg=f"{name} at {at}")
+
+
+@pytest.mark.parametrize("n", [2, 3, 5])
+def test_the_kernels_spd_inverse_is_as_accurate_as_numpy_s_and_refuses_what_is_not_spd(n, rng):
+    """The 2x2 closed form and the Cholesky inverse of larger matrices against
+    ``np.linalg.inv``, on matrices of known condition (both within a few eps cond)."""
+    out, L, Li = np.empty((n, n)), np.empty((n, n)), np.empty((n, n))
+    for condition in (1.0, 1e3, 1e6, 1e9):
+        for _ in range(50):
+            Q, _ = np.linalg.qr(rng.normal(size=(n, n)))
+            A = (Q * np.geomspace(1.0, 1.0 / condition, n) * 10 ** rng.uniform(-3, 3)) @ Q.T
+            A = (A + A.T) / 2
+            assert kernels.spd_inverse(A, out, L, Li)
+            want = np.linalg.inv(A)
+            error = np.abs(out - want).max() / np.abs(want).max()
+            assert error <= 20 * np.finfo(float).eps * condition, (condition, error)
+            np.testing.assert_array_equal(out, out.T)
+    indefinite = np.eye(n)
+    indefinite[-1, -1] = -1e-3
+    singular = np.ones((n, n))
+    not_finite = np.eye(n)
+    not_finite[0, 0] = np.nan
+    for A in (indefinite, singular, not_finite, np.zeros((n, n))):
+        assert not kernels.spd_inverse(A, out, L, Li), A
 
 
 def test_step_kernel_compiles_without_numba_runtime_so_an_allocating_kernel_is_refused():

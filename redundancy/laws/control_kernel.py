@@ -49,8 +49,9 @@ from . import kernels
 #:   kernel time). A kernel that allocates an array does not compile without it.
 #:   (``_nrt`` is numba's own switch for the runtime; its type stubs do not list it.)
 #: - numpy's error model for divisions, not Python's: every divisor in the kernels
-#:   is a positive square root (a zero defers first), so the Python model's test
-#:   for zero before each division would never fire.
+#:   is a pivot tested positive first (a square root of one, or a 2x2 determinant;
+#:   a zero defers), so the Python model's test for zero before each division
+#:   would never fire.
 _KERNEL_OPTIONS: dict[str, Any] = {"_nrt": False, "error_model": "numpy"}
 
 #: A hash of the sources of every module of ``redundancy.laws`` (the kernels inline them).
