@@ -276,10 +276,10 @@ def test_the_kernel_kinematics_is_pinocchio_s(robot_name, rng):
     robot = robot_named(robot_name)
     geometry, why = chain_geometry(robot)
     assert why == ""
-    points, rotation, work = np.empty((robot.nv + 1, 3)), np.empty((3, 3)), np.empty((10, 3))
+    points, rotation = np.empty((robot.nv + 1, 3)), np.empty((3, 3))
     for _ in range(20):
         q, _ = random_state(rng, robot.nv)
-        forward_kinematics(geometry, q, points, rotation, work)
+        forward_kinematics(geometry, q, points, rotation)
         assert_close(points, robot.joint_positions(q), 1e-13, f"joint positions at {q}")
         assert_close(rotation, robot.data.oMf[robot.frame_id].rotation, 1e-13, "frame rotation")
 

@@ -131,9 +131,9 @@ def _read_geometry(robot: Robot) -> tuple[np.ndarray | None, str]:
 def _check_geometry(robot: Robot, geom: np.ndarray) -> str:
     n = robot.nv
     rng = np.random.default_rng(0)
-    points, rotation, work = np.empty((n + 1, 3)), np.empty((3, 3)), np.empty((10, 3))
+    points, rotation = np.empty((n + 1, 3)), np.empty((3, 3))
     for q in (robot.q_home, rng.uniform(-np.pi, np.pi, n)):
-        forward_kinematics(geom, q, points, rotation, work)
+        forward_kinematics(geom, q, points, rotation)
         expected = robot.joint_positions(q)
         error = max(
             np.abs(points - expected).max(),
