@@ -255,6 +255,9 @@ def test_invalid_inputs_raise_the_plain_errors(paper_arm):
         (q, qd, np.array([np.nan, 0.0])),
         (np.array([0.1, np.inf, 0.0]), qd, np.zeros(2)),
         (q[:2], qd, np.zeros(2)),
+        (q.reshape(3, 1), qd, np.zeros(2)),  # the entry point would overrun a 2-D array
+        (q, qd, np.zeros((2, 1))),
+        (q, qd, np.zeros(1)),  # xdd's length is checked by the kernel (LAYOUT)
     ]
     for q_, qd_, xdd in cases:
         with pytest.raises(InvalidInput) as plain_error:
@@ -570,6 +573,7 @@ def float_layouts(v: np.ndarray) -> dict:
         "strided": np.repeat(v, 2)[::2],
         "byte-swapped": v.astype(">f8"),
         "float32": v.astype(np.float32),
+        "int64": np.round(v).astype(np.int64),  # the entry point checks only the item size
         "integer-valued list": list(range(v.size)),
         "read-only": read_only,
     }

@@ -75,8 +75,10 @@ def step_kernel(function):
     return kernel
 
 
-#: Kernel status beyond the laws' OK and DEFER: a torque above MAX_TORQUE.
-TORQUE_LIMIT = 2
+#: Kernel statuses beyond the laws' OK and DEFER: a torque above MAX_TORQUE; an input
+#: vector whose memory the kernel does not read as it is (strided or misaligned), or a
+#: given task acceleration of the wrong length (the caller converts, or refuses, it).
+TORQUE_LIMIT, LAYOUT = 2, 3
 
 # Columns of a geometry row (one per joint, then the end-effector frame): the
 # placement in the parent joint's frame, rotation (row-major) and translation,
@@ -193,6 +195,12 @@ def unpack(state, J6, Jd6, q, qd):
 
 
 @njit(cache=True, inline="always")
+def unit_stride(v):
+    """Whether the vector ``v`` is contiguous and aligned: read in place by the kernel."""
+    return (v.shape[0] <= 1 or v.strides[0] == v.itemsize) and v.ctypes.data % v.itemsize == 0
+
+
+@njit(cache=True, inline="always")
 def run_law(torque, state, H, b, J, Jd, qd, xd, xdd, points, work, tau, qdd):
     t, status = kernels.prepare_terms(
         H, b, J, Jd, qd, xd, xdd, points, state[CHAIN], state[PARAMS], work
@@ -220,13 +228,20 @@ def control_kernel(torque, inputs, outputs, k, command):
     written into ``x[k]``; with 0 the task acceleration is ``given`` itself
     (m entries [m/s^2], ``ref`` unread): a single step passes its xdd
     without copying it into a row. Writes q, qd, qdd, tau into ``log[:, k]``
-    ((4, K, n)) and alpha into ``alpha[k]``. Returns OK, DEFER, or
-    TORQUE_LIMIT for a torque above MAX_TORQUE.
+    ((4, K, n)) and alpha into ``alpha[k]``. Returns OK, DEFER, TORQUE_LIMIT
+    for a torque above MAX_TORQUE, or LAYOUT (before reading anything) if
+    q, qd or ``given`` is strided or misaligned, or ``given`` is not m long
+    with ``command`` 0. (The caller checks q's and qd's lengths and every
+    vector's dtype and dimension: the entry point does not.)
     """
     state, H, b, J6, Jd6, q, qd, ref, given = inputs
     log, x, alpha = outputs
     chain = state[CHAIN]
     n = q.shape[0]
+    if not (unit_stride(q) and unit_stride(qd) and unit_stride(given)):
+        return LAYOUT
+    if not command and given.shape[0] != int(chain[kernels.CHAIN_M]):
+        return LAYOUT
     for i in range(n):
         if not (math.isfinite(q[i]) and math.isfinite(qd[i])):
             return kernels.DEFER

@@ -38,6 +38,7 @@ from ..laws.control_kernel import (
     CHAIN,
     GEOMETRY,
     GEOMETRY_ROW,
+    LAYOUT,
     PARAMS,
     PRISMATIC,
     REVOLUTE,
@@ -237,10 +238,11 @@ class CompiledStep:
 
     Equal to the plain step to rounding; a state the kernel defers runs the
     plain step. A step owns a Pinocchio data and a workspace: one per thread.
-    The kernel reads q, qd and xdd in place (other layouts and dtypes are
-    converted first) and writes ``tau`` and ``qdd`` into a block of memory
-    that :data:`RESULTS` consecutive steps share, so a result is two views,
-    no copies; each step's rows are its own.
+    The kernel reads q, qd and xdd in place: vectors of another dtype are
+    converted first, and strided or misaligned ones when the kernel finds them
+    (status LAYOUT, before it reads anything). It writes ``tau`` and ``qdd``
+    into a block of memory that :data:`RESULTS` consecutive steps share, so a
+    result is two views, no copies; each step's rows are its own.
 
     Args:
         robot: The robot.
@@ -262,7 +264,7 @@ class CompiledStep:
         outputs = (np.zeros((4, RESULTS, n)), np.zeros((RESULTS, 0)), np.zeros(RESULTS))
         kernel = entry_point(law.compiled_kernel, inputs(q_home, rest, np.zeros(m)), outputs, 0, 0)
         # What a call reads, in one tuple: one attribute load instead of a dozen.
-        self._bound = (inputs, kernel, (n,), (m,), outputs[0].shape, law.has_alpha)
+        self._bound = (inputs, kernel, n, outputs[0].shape, law.has_alpha)
         self._results, self._next = outputs, RESULTS  # a new block at the first call
         self._rows = (outputs[0][3], outputs[0][2])  # the block's tau and qdd rows
 
@@ -272,15 +274,14 @@ class CompiledStep:
         Raises:
             InvalidInput, SingularJacobian, RedundancyError: As the plain step does.
         """
-        inputs, kernel, n_shape, m_shape, block_shape, has_alpha = self._bound
+        inputs, kernel, n, block_shape, has_alpha = self._bound
+        # The types and q's and qd's lengths here (Pinocchio reads them first), the
+        # layout and xdd's length in the kernel (LAYOUT): the entry point checks none.
         if not (
             q.__class__ is qd.__class__ is xdd.__class__ is NDARRAY
             and q.dtype is qd.dtype is xdd.dtype is FLOAT
-            and q.shape == qd.shape == n_shape
-            and xdd.shape == m_shape
-            and q.flags.carray  # C-contiguous and aligned (and writeable)
-            and qd.flags.carray
-            and xdd.flags.carray
+            and q.ndim == qd.ndim == xdd.ndim == 1
+            and len(q) == len(qd) == n
         ):
             vectors = self._converted(q, qd, xdd)
             if vectors is None:
@@ -294,10 +295,15 @@ class CompiledStep:
             k = 0
         self._next = k + 1
         outputs = self._results
-        if kernel(inputs(q, qd, xdd), outputs, k, 0) != OK:
-            return self.plain(q, qd, xdd)
-        taus, qdds = self._rows
-        return LawOutput(taus[k], qdds[k], outputs[2].item(k) if has_alpha else None)
+        status = kernel(inputs(q, qd, xdd), outputs, k, 0)
+        if status == OK:
+            taus, qdds = self._rows
+            return LawOutput(taus[k], qdds[k], outputs[2].item(k) if has_alpha else None)
+        if status == LAYOUT:  # strided or misaligned vectors, or an xdd of the wrong length
+            vectors = self._converted(q, qd, xdd)
+            if vectors is not None:
+                return self(*vectors)
+        return self.plain(q, qd, xdd)
 
     def _converted(self, q, qd, xdd) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
         """q, qd, xdd as the kernel's entry point takes them; None if they do not convert."""
@@ -308,8 +314,8 @@ class CompiledStep:
             q, qd, xdd = (np.require(v, FLOAT, ["C", "A"]) for v in (q, qd, xdd))
         except (TypeError, ValueError):
             return None
-        n_shape, m_shape = self._bound[2:4]
-        if not (q.shape == qd.shape == n_shape and xdd.shape == m_shape):
+        n, m = self.robot.nv, self.robot.task_dim
+        if not (q.shape == qd.shape == (n,) and xdd.shape == (m,)):
             return None
         return q, qd, xdd
 
