@@ -571,6 +571,7 @@ def float_layouts(v: np.ndarray) -> dict:
     return {
         "unaligned": unaligned,
         "strided": np.repeat(v, 2)[::2],
+        "reversed": v[::-1].copy()[::-1],  # a negative stride
         "byte-swapped": v.astype(">f8"),
         "float32": v.astype(np.float32),
         "int64": np.round(v).astype(np.int64),  # the entry point checks only the item size
@@ -606,17 +607,20 @@ def test_the_kernels_spd_inverse_is_as_accurate_as_numpy_s_and_refuses_what_is_n
             Q, _ = np.linalg.qr(rng.normal(size=(n, n)))
             A = (Q * np.geomspace(1.0, 1.0 / condition, n) * 10 ** rng.uniform(-3, 3)) @ Q.T
             A = (A + A.T) / 2
-            assert kernels.spd_inverse(A, out, L, Li)
             want = np.linalg.inv(A)
+            # Only the lower triangle is read: an upper one of noise changes nothing.
+            A[np.triu_indices(n, 1)] = rng.normal(size=n * (n - 1) // 2) * 1e3
+            assert kernels.spd_inverse(A, out, L, Li)
             error = np.abs(out - want).max() / np.abs(want).max()
             assert error <= 20 * np.finfo(float).eps * condition, (condition, error)
             np.testing.assert_array_equal(out, out.T)
     indefinite = np.eye(n)
     indefinite[-1, -1] = -1e-3
+    negative_pair = -np.eye(n)  # det > 0 for n = 2: the test of a > 0 refuses it
     singular = np.ones((n, n))
     not_finite = np.eye(n)
     not_finite[0, 0] = np.nan
-    for A in (indefinite, singular, not_finite, np.zeros((n, n))):
+    for A in (indefinite, negative_pair, singular, not_finite, np.zeros((n, n))):
         assert not kernels.spd_inverse(A, out, L, Li), A
 
 

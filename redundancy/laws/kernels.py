@@ -4,8 +4,8 @@ Each law module holds its readable numpy form (a :class:`~redundancy.laws.base.L
 subclass) and, beside it, its compiled form: a ``@njit`` function
 ``torque(t, tau) -> (status, alpha)`` on :class:`CompiledTerms` ``t``. This
 module holds what those forms share, written once: small dense linear algebra
-(Cholesky inverse, Gram matrices, products), the terms every law needs
-(``H^-1``, ``(J J^T)^-1``, ``x0dd``, ``Jt = J H^-1`` and its Gram inverse,
+(symmetric positive-definite inverses, Gram matrices, products), the terms
+every law needs (``H^-1``, ``(J J^T)^-1``, ``x0dd``, ``Jt = J H^-1`` and its Gram inverse,
 ``x0dd + Jt b``, docs/math.md eqs. 1 to 5), the laws' building blocks
 (``tau_T``, ``J+ x0dd``, eq. (6)'s ``qdd``, the null-space projections) and
 the rule of eq. (11).
@@ -67,14 +67,15 @@ def take(work, start, rows, cols):
 def spd_inverse(A, out, L, Li):
     """``A^-1 = L^-T L^-1`` of a symmetric positive-definite A (its lower triangle); else False.
 
-    ``L`` and ``Li`` are scratch matrices of A's shape. A 2x2 A (the Gram matrices
-    of a planar task) takes the closed form ``[[c, -b], [-b, a]] / (a c - b^2)``
-    instead, with the same test (``a > 0`` and ``a c - b^2 > 0``, Cholesky's two
-    pivots times a) and no root: about 4 ns against 50, and as accurate (on
-    random matrices of condition 1 to 1e12, its largest error relative to the
-    inverse's largest entry stayed within eps cond(A), Cholesky's within 1.7 eps
-    cond(A)). The 3x3 adjugate is not as accurate (1e-8 at condition 1e6, against
-    Cholesky's 1e-10), so larger A take Cholesky.
+    ``L`` and ``Li`` are scratch matrices of A's shape. A 2x2 A (the Gram
+    matrices of a planar task) takes the closed form ``[[c, -b], [-b, a]] /
+    (a c - b^2)`` instead, with the same test (``a > 0`` and ``a c - b^2 > 0``:
+    Cholesky's pivots are ``a`` and ``(a c - b^2) / a``) and no root: about 4 ns
+    against 50, and as accurate (on random matrices of condition 1 to 1e12, its
+    largest error relative to the inverse's largest entry stayed within eps
+    cond(A), Cholesky's within 1.7 eps cond(A)). The 3x3 adjugate is not as
+    accurate (1e-8 at condition 1e6, against Cholesky's 1e-10), so larger A
+    take Cholesky.
     """
     n = A.shape[0]
     if n == 2:

@@ -62,8 +62,8 @@ FK_TOLERANCE = 1e-9
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
-#: What the kernel's entry point takes without conversion: float64 vectors,
-#: contiguous and aligned (numba's entry point reinterprets any other array's memory).
+#: The vectors the kernel's entry point takes without conversion: 1-D ndarrays of
+#: float64 (it would reinterpret another dtype's memory; the kernel checks the layout).
 FLOAT = np.dtype(np.float64)
 NDARRAY = np.ndarray
 OK = kernels.OK
@@ -240,7 +240,8 @@ class CompiledStep:
     plain step. A step owns a Pinocchio data and a workspace: one per thread.
     The kernel reads q, qd and xdd in place: vectors of another dtype are
     converted first, and strided or misaligned ones when the kernel finds them
-    (status LAYOUT, before it reads anything). It writes ``tau`` and ``qdd``
+    (status LAYOUT, before it reads them; the step then runs once more on the
+    converted vectors). It writes ``tau`` and ``qdd``
     into a block of memory that :data:`RESULTS` consecutive steps share, so a
     result is two views, no copies; each step's rows are its own.
 
@@ -265,6 +266,7 @@ class CompiledStep:
         kernel = entry_point(law.compiled_kernel, inputs(q_home, rest, np.zeros(m)), outputs, 0, 0)
         # What a call reads, in one tuple: one attribute load instead of a dozen.
         self._bound = (inputs, kernel, n, outputs[0].shape, law.has_alpha)
+        self._shapes = ((n,), (m,))  # those of the kernel's state
         self._results, self._next = outputs, RESULTS  # a new block at the first call
         self._rows = (outputs[0][3], outputs[0][2])  # the block's tau and qdd rows
 
@@ -276,7 +278,8 @@ class CompiledStep:
         """
         inputs, kernel, n, block_shape, has_alpha = self._bound
         # The types and q's and qd's lengths here (Pinocchio reads them first), the
-        # layout and xdd's length in the kernel (LAYOUT): the entry point checks none.
+        # layout and xdd's length in the kernel (LAYOUT): the entry point checks an
+        # array's item size only.
         if not (
             q.__class__ is qd.__class__ is xdd.__class__ is NDARRAY
             and q.dtype is qd.dtype is xdd.dtype is FLOAT
@@ -296,14 +299,14 @@ class CompiledStep:
         self._next = k + 1
         outputs = self._results
         status = kernel(inputs(q, qd, xdd), outputs, k, 0)
-        if status == OK:
-            taus, qdds = self._rows
-            return LawOutput(taus[k], qdds[k], outputs[2].item(k) if has_alpha else None)
         if status == LAYOUT:  # strided or misaligned vectors, or an xdd of the wrong length
             vectors = self._converted(q, qd, xdd)
-            if vectors is not None:
-                return self(*vectors)
-        return self.plain(q, qd, xdd)
+            if vectors is not None:  # once: whatever the kernel says now is final
+                status = kernel(inputs(*vectors), outputs, k, 0)
+        if status != OK:
+            return self.plain(q, qd, xdd)
+        taus, qdds = self._rows
+        return LawOutput(taus[k], qdds[k], outputs[2].item(k) if has_alpha else None)
 
     def _converted(self, q, qd, xdd) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
         """q, qd, xdd as the kernel's entry point takes them; None if they do not convert."""
@@ -314,8 +317,8 @@ class CompiledStep:
             q, qd, xdd = (np.require(v, FLOAT, ["C", "A"]) for v in (q, qd, xdd))
         except (TypeError, ValueError):
             return None
-        n, m = self.robot.nv, self.robot.task_dim
-        if not (q.shape == qd.shape == (n,) and xdd.shape == (m,)):
+        n_shape, m_shape = self._shapes
+        if not (q.shape == qd.shape == n_shape and xdd.shape == m_shape):
             return None
         return q, qd, xdd
 
