@@ -31,7 +31,10 @@ For the paper's arm (``planar_rrr``) and Panda, it measures:
   weighs on all of them alike).
 - ``sim_path_s``: the wall time of one simulation of a suite path with the
   paper's law (``balanced_velocity``) on the fast path (best of
-  ``--sim-repeat``), and ``sim_path_plain_s`` on the plain one. The path is
+  ``--sim-repeat``, 15 by default: such a simulation lasts 12 to 16 ms, and
+  on a shared host a best of three still caught the host's other work now
+  and then), and ``sim_path_plain_s`` on the plain one (best of a fifth as
+  many). The path is
   the first of the robot's default suite (:data:`redundancy.studies.suites.DEFAULT_SUITE`);
   a robot without one runs a 0.4 m line along +y from its home posture.
 - ``sweep``: simulations per second in one process, and the speed-up from
@@ -231,7 +234,7 @@ def bench_robot(name: str, laws, loop_s: float, repeat: int, sim_repeat: int) ->
     law = make_law(SIM_LAW)
     simulate(robot, law, line, q0, fast=True)
     sim_fast = wall_time(lambda: simulate(robot, law, line, q0, fast=True), sim_repeat)
-    sim_plain = wall_time(lambda: simulate(robot, law, line, q0), max(1, sim_repeat // 2))
+    sim_plain = wall_time(lambda: simulate(robot, law, line, q0), max(1, sim_repeat // 5))
     steps = int(np.ceil(line.duration / SimulationSettings().dt - 1e-9)) + 1
     fast_calls = sum(best[f"pin.{call}"] for call in FAST_CALLS)
     settings = SimulationSettings()
@@ -411,7 +414,7 @@ def main(argv=None) -> int:
         "--loop-ms", type=float, default=0.5, help="duration of one timing loop [ms]"
     )
     parser.add_argument("--repeat", type=int, default=200, help="timing rounds (the best counts)")
-    parser.add_argument("--sim-repeat", type=int, default=3, help="timed simulations per path")
+    parser.add_argument("--sim-repeat", type=int, default=15, help="timed simulations per path")
     parser.add_argument("--sweep-paths", type=int, default=1000, help="runs of the sweep")
     parser.add_argument("--no-sweep", action="store_true", help="skip the sweep")
     args = parser.parse_args(argv)
