@@ -34,9 +34,9 @@ For the paper's arm (``planar_rrr``) and Panda, it measures:
   ``--sim-repeat``, 15 by default: such a simulation lasts 12 to 16 ms, and
   on a shared host a best of three still caught the host's other work now
   and then), and ``sim_path_plain_s`` on the plain one (best of a fifth as
-  many). The path is
-  the first of the robot's default suite (:data:`redundancy.studies.suites.DEFAULT_SUITE`);
-  a robot without one runs a 0.4 m line along +y from its home posture.
+  many). The path is the first of the robot's default suite
+  (:data:`redundancy.studies.suites.DEFAULT_SUITE`); a robot without one
+  runs a 0.4 m line along +y from its home posture.
 - ``sweep``: simulations per second in one process, and the speed-up from
   one to two worker processes, on a sweep of ``--sweep-paths`` short runs
   (0.2 m lines of the paper's arm from a grid of postures and directions,

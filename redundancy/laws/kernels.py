@@ -275,8 +275,8 @@ def prepare_terms(H, b, J, Jd, qd, xd, xdd, points, chain, params, work):
     gram(J, J, G)
     if not (spd_inverse(H, H_inv, Ln, Lin) and spd_inverse(G, JJt_inv, Lm, Lim)):
         return t, DEFER
-    limit = chain[CHAIN_DEFER_RATIO] ** 2  # compared squared: no roots
-    if not frobenius_squared(G) * frobenius_squared(JJt_inv) * limit * limit <= 1.0:
+    limit_squared = chain[CHAIN_DEFER_RATIO] ** 2  # every factor squared: no roots
+    if not frobenius_squared(G) * frobenius_squared(JJt_inv) * limit_squared**2 <= 1.0:
         return t, DEFER
     matvec(Jd, qd, x0dd)  # eq. (1): x0dd = xdd - Jd qd
     for i in range(m):

@@ -193,8 +193,7 @@ def run_chunk(fn, items: list) -> tuple[list, float, Exception | None]:
     The error carries the worker's traceback as a note (``__notes__``, which
     Python 3.11 prints with the error).
     """
-    start = time.perf_counter()
-    results = []
+    start, results, error = time.perf_counter(), [], None
     try:
         for item in items:
             results.append(fn(item))
@@ -202,8 +201,8 @@ def run_chunk(fn, items: list) -> tuple[list, float, Exception | None]:
         text = "".join(traceback.format_exception(type(err), err, err.__traceback__)).rstrip()
         # What 3.11's err.add_note(text) does, on 3.10 too (whose type stubs lack __notes__).
         err.__notes__ = [*getattr(err, "__notes__", []), text]  # type: ignore[attr-defined]
-        return results, time.perf_counter() - start, err
-    return results, time.perf_counter() - start, None
+        error = err
+    return results, time.perf_counter() - start, error
 
 
 class DaskExecutor(Executor):
