@@ -12,6 +12,12 @@ Solution of Redundant Manipulators".
 
 from importlib.metadata import PackageNotFoundError, version
 
+from .kernel_cache import configure_kernel_cache
+
+# Before anything imports numba, which reads its cache folder then: the user's cache folder,
+# never the installed package's own (see redundancy.kernel_cache).
+configure_kernel_cache()
+
 from .exceptions import (
     FrameNotFound,
     InvalidInput,

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -59,15 +60,19 @@ print(json.dumps({
 """
 
 
-def run(command: list, cwd: Path, timeout: float = 120) -> subprocess.CompletedProcess:
-    env = {
-        k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME", "VIRTUAL_ENV")
+def run(
+    command: list, cwd: Path, timeout: float = 120, env: dict | None = None
+) -> subprocess.CompletedProcess:
+    environment = {
+        k: v
+        for k, v in os.environ.items()
+        if k not in ("PYTHONPATH", "PYTHONHOME", "VIRTUAL_ENV", "NUMBA_CACHE_DIR")
     }
-    env["PIP_DISABLE_PIP_VERSION_CHECK"] = "1"
+    environment["PIP_DISABLE_PIP_VERSION_CHECK"] = "1"
     result = subprocess.run(
         [str(part) for part in command],
         cwd=cwd,
-        env=env,
+        env={**environment, **(env or {})},
         capture_output=True,
         text=True,
         timeout=timeout,
@@ -114,3 +119,53 @@ def test_pip_install_into_a_fresh_venv(tmp_path):
     assert urdf.is_file() and urdf.is_relative_to(venv.resolve())
     assert installed["nv"] == 3 and installed["frame"] == "ee"
     assert_close(installed["masses"], [10.0, 10.0, 10.0])
+
+
+def readme_install_commands() -> list[str]:
+    """The README's shell blocks that make ``.venv`` and install into it, in the README's order."""
+    text = (REPO / "README.md").read_text(encoding="utf-8")
+    blocks = re.findall(r"```(?:bash|sh|console)?\n(.*?)```", text, flags=re.S)
+    return [block.strip() for block in blocks if "-m venv" in block and "pip install" in block]
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(
+    os.environ.get("REDUNDANCY_SKIP_INSTALL_TEST") == "1",
+    reason="REDUNDANCY_SKIP_INSTALL_TEST=1 (local iteration only; CI runs this test)",
+)
+def test_the_readmes_two_commands_in_one_environment(tmp_path):
+    """The README's install-and-run command, then its install-and-test command, in one clone.
+
+    The second replaces the first's regular install by an editable one in the same
+    ``.venv``: nothing the first left in site-packages (numba's cache files, once) may
+    shadow the editable package. Its ``pytest -q`` is narrowed to collecting every test
+    (what the leftovers broke: 28 collection errors) and running two quick files; the
+    whole suite is CI's own run.
+    """
+    first, second = readme_install_commands()
+    assert "pip install ." in first and "redundancy compare" in first, first
+    assert 'pip install -e ".[test]"' in second and second.endswith("pytest -q"), second
+    narrowed = second.replace(
+        ".venv/bin/pytest -q",
+        ".venv/bin/pytest -q --collect-only -p no:cacheprovider && "
+        ".venv/bin/pytest -q -p no:cacheprovider -m 'not slow' tests/test_public_api.py "
+        "tests/test_kernel_cache.py",
+    )
+    clone = tmp_path / "clone"
+    shutil.copytree(REPO, clone, ignore=IGNORED)
+    home = tmp_path / "home"
+    home.mkdir()
+    env = {
+        "HOME": str(home),  # the user's cache folder, numba's included, starts empty
+        "XDG_CACHE_HOME": str(home / ".cache"),
+        "PATH": f"{Path(sys.executable).parent}:{os.environ['PATH']}",
+        "REDUNDANCY_SKIP_INSTALL_TEST": "1",  # the inner pytest: not this test again
+    }
+    for command in (first, narrowed):
+        run(["bash", "-c", command], cwd=clone, timeout=2 * INSTALL_TIMEOUT, env=env)
+        site = next((clone / ".venv" / "lib").glob("python3*/site-packages"))
+        cache_files = [p for p in site.rglob("*") if p.suffix in (".nbi", ".nbc")]
+        assert cache_files == [], f"numba cache files in the install: {cache_files[:3]}"
+    assert not (site / "redundancy").exists(), "the first install left site-packages/redundancy"
+    assert list((home / ".cache" / "redundancy" / "numba").rglob("*.nbi")), "no cached kernel"
+    assert (clone / "redundancy-out" / "index.html").is_file()
