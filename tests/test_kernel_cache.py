@@ -30,7 +30,7 @@ print(json.dumps({
 
 
 def where(env: dict, source: Path = REPO, prelude: str = "") -> dict:
-    """What :data:`WHERE` prints in a fresh interpreter with ``env``, the package from ``source``."""
+    """What :data:`WHERE` prints in a fresh interpreter with ``env``, the package from source."""
     base = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "NUMBA_CACHE_DIR")}
     result = subprocess.run(
         [sys.executable, "-c", prelude + WHERE, str(source)],
