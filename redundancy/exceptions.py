@@ -38,6 +38,15 @@ class InvalidInput(RedundancyError, ValueError):
     """An argument of the wrong shape, a non-finite number, an unknown option."""
 
 
+class OutputError(InvalidInput):
+    """An output file that must not or could not be written: a symbolic link in its place, a
+    file the toolkit did not write, a full disk, a name too long for the file system.
+
+    Nothing half-written is left: a file is written whole or not at all
+    (:func:`redundancy.output.files.write_file`).
+    """
+
+
 class SingularJacobian(RedundancyError):
     """The task Jacobian is (near) singular, so ``(J J^T)^-1`` is not to be trusted.
 

@@ -113,7 +113,7 @@ def configure_kernel_cache() -> Path | None:
     os.environ[NUMBA_CACHE_VARIABLE] = str(folder)
     numba_config = sys.modules.get("numba.core.config")
     if numba_config is not None:
-        numba_config.CACHE_DIR = str(folder)
+        setattr(numba_config, "CACHE_DIR", str(folder))  # noqa: B010  (a module: no stubs)
     return folder
 
 

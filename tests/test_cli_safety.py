@@ -76,7 +76,7 @@ def test_a_second_sweep_into_the_same_folder_exits_2_naming_the_first(tmp_path):
     out, err = tmp_path / "s", tmp_path / "err.txt"
     with reaped(start([*SWEEP_ARGS, "--out", str(out), "--workers", "1"], err)) as first:
         wait_for(lambda: table_rows(out / "sweep.csv") >= 1, first)
-        assert (out / "sweep.lock").read_text() == f"{first.pid}\n"
+        assert (out / "redundancy.lock").read_text() == f"{first.pid} sweep\n"
         # Paused, the first sweep still holds its lock however slow the second is to start.
         os.kill(first.pid, signal.SIGSTOP)
         second = subprocess.run(
@@ -90,8 +90,9 @@ def test_a_second_sweep_into_the_same_folder_exits_2_naming_the_first(tmp_path):
         os.kill(first.pid, signal.SIGCONT)
     assert second.returncode == 2
     assert second.stderr.splitlines()[-1] == (
-        f"redundancy sweep: error: {out} is being written by another sweep (process "
-        f"{first.pid}, lock file {out / 'sweep.lock'}); wait for it to end, stop it, or use "
+        f"redundancy sweep: error: {out} is being written by another command (process "
+        f"{first.pid}, redundancy sweep, lock file {out / 'redundancy.lock'}); wait for it to "
+        "end, stop it, or use "
         "another --out folder"
     )
 
@@ -101,11 +102,11 @@ def test_a_stale_lock_of_a_dead_sweep_is_taken_over(tmp_path, capsys):
     dead.wait()
     out = tmp_path / "s"
     out.mkdir()
-    (out / "sweep.lock").write_text(f"{dead.pid}\n")  # what a SIGKILLed sweep leaves
+    (out / "redundancy.lock").write_text(f"{dead.pid}\n")  # what a SIGKILLed sweep leaves
     argv = ["sweep", "--q0=0.3,1.2,0.8", "--directions", "2", "--lengths", "0.2"]
     assert main([*argv, "--laws", "torque_min", "--out", str(out), "--workers", "1"]) == 0
     assert len(read_table(out / "sweep.csv")) == 2
-    assert not (out / "sweep.lock").exists()  # given back at the end
+    assert not (out / "redundancy.lock").exists()  # given back at the end
 
 
 # --- output paths, checked before any work -------------------------------------------------

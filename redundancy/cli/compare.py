@@ -43,6 +43,7 @@ JSON and the table at once; a :data:`~redundancy.cli.table.COLUMNS` entry only t
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import sys
 import time
@@ -57,6 +58,7 @@ from ..laws import LAWS, Law, make_law
 from ..laws.algebra import SingularityPolicy
 from ..model.robot import Robot
 from ..output.finite import to_json
+from ..output.folder import OutputFolder
 from ..simulation.settings import SimulationSettings
 from ..simulation.trajectories import TIMINGS, line_from, position_rows
 from ..studies.budget import add_budget_options, check_run_samples
@@ -127,6 +129,12 @@ def add_parser(subparsers, name: str = "compare") -> argparse.ArgumentParser:
         default=DEFAULT_OUT,
         metavar="DIR",
         help=f"folder for the figures and index.html (default ./{DEFAULT_OUT})",
+    )
+    output.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace files in --out named as the outputs (index.html, metrics.csv, ...) even "
+        "if redundancy did not write them (default: refuse them, before any simulation)",
     )
     output.add_argument(
         "--no-figures", action="store_true", help="print the table only; write no report"
@@ -213,49 +221,44 @@ def add_study_options(parser: argparse.ArgumentParser, laws_default: str | None 
 def run(args: argparse.Namespace) -> int:
     """Run the study the options describe, print it, write the report; returns 0.
 
+    The report's folder is held (locked) from before the first simulation to the
+    last file, so a second command into it stops at once; the previous run's
+    files go, and a file of an output's name that the toolkit did not write is
+    refused before any simulation (unless ``--overwrite``).
+
     Raises:
-        RedundancyError: On a bad option, robot, law, suite or path (the CLI prints it, exit 2).
+        RedundancyError: On a bad option, robot, law, suite, path or output folder (the CLI
+            prints it, exit 2).
     """
     if not args.no_figures:
         check_output_folder(args.out, "--out")  # before any simulation
     laws = laws_from_args(args)
     robot = robot_from_args(args)
     plan = plan_from_args(args, robot)
-    paths = plan.paths
     if plan.start is not None:
         print(plan.start.describe(), file=sys.stderr if args.json else sys.stdout)
+    folder = None
     if not args.no_figures:
-        from ..output.manifest import remove_previous_run
-
-        remove_previous_run(args.out)  # the last run's files there (its manifest's), first
-    start = time.perf_counter()
-    runs = study_from_args(args, robot, paths, laws)
-    if args.optimum:
-        runs = optimum_from_args(args, robot, runs)
-    elapsed = time.perf_counter() - start
-    report = None
-    if not args.no_figures:
-        from ..output.report import write_report
-
-        out = Path(args.out)
-        out.mkdir(parents=True, exist_ok=True)
-        pages = [] if args.no_3d else write_path_pages(out, robot, runs)
-        report = write_report(
-            out,
-            robot,
-            runs,
-            per_run=args.per_run_figures,
-            also_written=pages,
-            skipped=plan.skipped,
-            settings=SimulationSettings(**simulation_options(args)),
+        folder = OutputFolder(
+            args.out, overwrite=args.overwrite, allow="--overwrite", command="compare"
         )
+    with folder or contextlib.nullcontext():
+        if folder is not None:
+            folder.remove_previous_run()  # the last run's files there (its manifest's), first
+            folder.check_free(output_files(args, plan.paths, laws))
+        start = time.perf_counter()
+        runs = study_from_args(args, robot, plan.paths, laws)
+        if args.optimum:
+            runs = optimum_from_args(args, robot, runs)
+        elapsed = time.perf_counter() - start
+        report = None if folder is None else write_outputs(args, folder, robot, runs, plan)
     if args.json:
         print(to_json(json_report(robot, runs, plan.skipped), "compare --json"))
         if report is not None:
             print(f"report: {report}", file=sys.stderr)
         return 0
     print(
-        f"robot {robot.name!r}: {len(paths)} path(s) x {len(laws)} law(s), "
+        f"robot {robot.name!r}: {len(plan.paths)} path(s) x {len(laws)} law(s), "
         f"{len(runs)} runs in {elapsed:.1f} s"
     )
     print(format_paths(runs))
@@ -267,6 +270,34 @@ def run(args: argparse.Namespace) -> int:
     if report is not None:
         print(f"\nreport written to {report}")
     return 0
+
+
+def output_files(args: argparse.Namespace, paths: list[PathSpec], laws: dict[str, Law]) -> list:
+    """The names of every file the report and the 3D pages may write (checked before the runs)."""
+    from ..output.report import page_name, report_files
+
+    names = [spec.name for spec in paths]
+    pages = [] if args.no_3d else [page_name(name) for name in names]
+    return [*report_files(names, list(laws), per_run=args.per_run_figures), *pages]
+
+
+def write_outputs(
+    args: argparse.Namespace, folder: OutputFolder, robot: Robot, runs: list[Run], plan: StudyPlan
+) -> Path:
+    """The 3D pages (unless ``--no-3d``) and the report into the open ``folder``; the report's
+    ``index.html``."""
+    from ..output.report import write_report
+
+    if not args.no_3d:
+        write_path_pages(folder, robot, runs)
+    return write_report(
+        folder,
+        robot,
+        runs,
+        per_run=args.per_run_figures,
+        skipped=plan.skipped,
+        settings=SimulationSettings(**simulation_options(args)),
+    )
 
 
 def study_from_args(
@@ -287,18 +318,18 @@ def study_from_args(
     return run_study(robot, paths, laws, settings, progress=not args.no_progress)
 
 
-def write_path_pages(out: Path, robot: Robot, runs: list[Run]) -> list[Path]:
+def write_path_pages(folder: OutputFolder, robot: Robot, runs: list[Run]) -> list[Path]:
     """One self-contained 3D page per path, ``<path>_3d.html``, every law's arm side by side.
 
     The report links each page from its path's section.
     """
-    from ..output.report import file_stem
+    from ..output.report import page_name
     from ..output.viewer import export_html
 
     pages = []
     for name in dict.fromkeys(run.path.name for run in runs):
         group = [run for run in runs if run.path.name == name]
-        page = out / f"{file_stem(name)}_3d.html"
+        page = folder.claim(page_name(name))
         export_html(
             robot,
             {run.law_label: run.motion() for run in group},

@@ -14,6 +14,7 @@ read-only mount), and nothing is left behind.
 
 from __future__ import annotations
 
+import os
 import tempfile
 from pathlib import Path
 
@@ -34,10 +35,13 @@ def check_output_folder(path: str | Path, option: str = "--out") -> Path:
         The path.
 
     Raises:
-        InvalidInput: On an empty path, a path that is a file (or under one),
-            or a folder that cannot be written.
+        InvalidInput: On an empty path, a file system's root or the home folder, a name
+            too long for the file system, a path that is a file (or under one), or a folder
+            that cannot be written.
     """
     folder = _non_empty(path, option, "a folder")
+    _check_name_lengths(folder, option)
+    _refuse_shared_folder(folder, option)
     if folder.exists() and not folder.is_dir():
         raise InvalidInput(f"{option} {folder}: exists and is not a folder; give a folder")
     parent = _existing_parent(folder)
@@ -58,10 +62,16 @@ def check_output_file(path: str | Path, option: str) -> Path:
         The path.
 
     Raises:
-        InvalidInput: On an empty path, a folder, a missing or unwritable
-            parent folder.
+        InvalidInput: On an empty path, a name too long for the file system, a symbolic
+            link, a folder, a missing or unwritable parent folder.
     """
     file = _non_empty(path, option, "a file name")
+    _check_name_lengths(file, option)
+    if file.is_symlink():
+        raise InvalidInput(
+            f"{option} {file}: is a symbolic link (to {os.readlink(file)}); redundancy never "
+            "writes through a link: give the file itself, or another name"
+        )
     if file.is_dir():
         raise InvalidInput(f"{option} {file}: is a folder; give a file name (e.g. {file / 'x'})")
     if file.exists() and not file.is_file():
@@ -80,6 +90,48 @@ def _non_empty(path: str | Path, option: str, what: str) -> Path:
     if not str(path).strip():
         raise InvalidInput(f"{option} is empty; give {what}")
     return Path(path)
+
+
+def _refuse_shared_folder(folder: Path, option: str) -> None:
+    """Refuse a folder that is obviously no place for a command's own files: a file system's
+    root, the home folder itself."""
+    where = folder.resolve()
+    if where == Path(where.anchor):
+        raise InvalidInput(
+            f"{option} {folder}: is the root of the file system; give a folder of the outputs' "
+            f"own, e.g. {where / 'redundancy-out'}"
+        )
+    try:
+        home = Path.home().resolve()
+    except RuntimeError:  # no home folder
+        return
+    if where == home:
+        raise InvalidInput(
+            f"{option} {folder}: is your home folder; give a folder of the outputs' own, e.g. "
+            f"{folder / 'redundancy-out'}"
+        )
+
+
+def _check_name_lengths(path: Path, option: str) -> None:
+    """Refuse a name longer than the file system allows (``ENAMETOOLONG`` after the work).
+
+    Walks down from the first existing folder, each name checked against the file
+    system's limit of the deepest existing folder above it.
+    """
+    where = Path.cwd() if not path.is_absolute() else Path(path.anchor)
+    for part in path.parts[1:] if path.is_absolute() else path.parts:
+        try:
+            most = os.pathconf(where, "PC_NAME_MAX")
+        except (OSError, ValueError, AttributeError):  # not known there, or no pathconf
+            most = 255
+        size = len(os.fsencode(part))
+        if size > most:
+            raise InvalidInput(
+                f"{option}: the name {part[:24]}... is {size} bytes long; the file system "
+                f"allows at most {most}: give a shorter one"
+            )
+        if (where / part).is_dir():
+            where = where / part
 
 
 def _existing_parent(path: Path) -> Path:

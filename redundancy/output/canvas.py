@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any, Literal
 
 from ..exceptions import MissingDependency
+from .files import output_error, write_file
 
 #: Resolution [dots per inch] of the PNG files.
 DPI = 120
@@ -58,11 +59,22 @@ def new_figure(
 
 
 def save(figure: Any, file: str | Path, dpi: int) -> Path:
-    """Write the figure as a PNG of exactly figsize * dpi pixels and release it."""
+    """Write the figure as a PNG of exactly figsize * dpi pixels and release it.
+
+    The PNG is written whole or not at all, never through a link
+    (:func:`redundancy.output.files.write_file`).
+
+    Raises:
+        OutputError: If it cannot be written.
+    """
     file = Path(file)
-    file.parent.mkdir(parents=True, exist_ok=True)
-    figure.savefig(file, dpi=dpi, format="png", facecolor="white")
-    figure.clear()
+    try:
+        file.parent.mkdir(parents=True, exist_ok=True)
+        write_file(file, lambda png: figure.savefig(png, dpi=dpi, format="png", facecolor="white"))
+    except OSError as err:
+        raise output_error(file.parent, err) from None
+    finally:
+        figure.clear()
     return file
 
 

@@ -18,6 +18,7 @@ from collections.abc import Iterable
 from pathlib import Path
 
 from ..exceptions import InvalidInput
+from .files import write_file
 
 #: The manifest's file name inside the output folder.
 MANIFEST_NAME = "redundancy-files.json"
@@ -49,11 +50,19 @@ def write_manifest(out_dir: str | Path, files: Iterable[str | Path]) -> Path:
     manifest = out_dir / MANIFEST_NAME
     if manifest.is_file():
         names |= {name for name in _read(manifest) if (out_dir / name).is_file()}
-    manifest.write_text(
-        json.dumps({"written_by": _WRITER, "files": sorted(names)}, indent=1) + "\n",
-        encoding="utf-8",
-    )
+    content = {"written_by": _WRITER, "files": sorted(names)}
+    write_file(manifest, json.dumps(content, indent=1) + "\n")
     return manifest
+
+
+def listed_files(out_dir: str | Path) -> list[str]:
+    """The names the manifest in ``out_dir`` lists (none without a manifest).
+
+    Raises:
+        InvalidInput: If the manifest is unreadable.
+    """
+    manifest = Path(out_dir) / MANIFEST_NAME
+    return _read(manifest) if manifest.is_file() else []
 
 
 def remove_previous_run(out_dir: str | Path) -> list[Path]:
@@ -121,4 +130,4 @@ def _relative(out_dir: Path, file: Path) -> str:
     return target.relative_to(base).as_posix()
 
 
-__all__ = ["MANIFEST_NAME", "remove_previous_run", "write_manifest"]
+__all__ = ["MANIFEST_NAME", "listed_files", "remove_previous_run", "write_manifest"]

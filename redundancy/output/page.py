@@ -13,6 +13,7 @@ import numpy as np
 from ..exceptions import RedundancyError
 from ..model.robot import Robot
 from .colours import hex_colour
+from .files import write_file
 from .scene import SceneInfo, build_scene, check_inputs, import_meshcat
 
 
@@ -188,6 +189,7 @@ def export_html(
         InvalidInput: On motions of the wrong shape, non-finite values, a bad dt,
             path or layout.
         MissingDependency: If meshcat is not installed.
+        OutputError: If ``file`` is a symbolic link or cannot be written (nothing is left).
     """
     motions, dt, path_points = check_inputs(robot, motions, dt, path_points, layout, spacing)
     meshcat = import_meshcat()
@@ -198,7 +200,7 @@ def export_html(
     recorder.head, recorder.body = _legend(robot, info, title)
     page = vis.static_html()
     if file is not None:
-        Path(file).write_text(page, encoding="utf-8")
+        write_file(file, page)  # whole or not at all, never through a link
     return page
 
 

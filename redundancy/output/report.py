@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import csv
 import html
+import io
 import re
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -52,8 +53,9 @@ from .figures import (
     tradeoff_data,
     tradeoff_figure,
 )
+from .files import write_file
 from .finite import finite_rows
-from .manifest import write_manifest
+from .folder import OutputFolder
 
 #: The law whose whipping picks the trade-off path, and the law swept on it.
 WHIPPING_LAW = "torque_min"
@@ -86,6 +88,40 @@ tr.diverged td { color: #b00; }
 """
 
 
+#: The report's files of fixed names.
+SUITE_FIGURE, METRICS_TABLE, REPORT_PAGE = "suite.png", "metrics.csv", "index.html"
+
+
+def grid_name(path: str) -> str:
+    """The file of a path's grid of every law's panels."""
+    return f"grid_{file_stem(path)}.png"
+
+
+def run_figure_name(path: str, law: str) -> str:
+    """The file of one run's panels (``per_run``)."""
+    return f"runs/{file_stem(path)}_{file_stem(law)}.png"
+
+
+def tradeoff_name(path: str) -> str:
+    """The file of the trade-off figure drawn on a path."""
+    return f"tradeoff_{file_stem(path)}.png"
+
+
+def page_name(path: str) -> str:
+    """The file of a path's 3D page (``redundancy compare`` writes it; the report links it)."""
+    return f"{file_stem(path)}_3d.html"
+
+
+def report_files(paths: Sequence[str], laws: Sequence[str], *, per_run: bool = False) -> list[str]:
+    """Every file :func:`write_report` may write for these paths and laws (the trade-off's on
+    any path), to check before the study runs (:meth:`~.folder.OutputFolder.check_free`)."""
+    names = [SUITE_FIGURE, METRICS_TABLE, REPORT_PAGE]
+    names += [grid_name(path) for path in paths] + [tradeoff_name(path) for path in paths]
+    if per_run:
+        names += [run_figure_name(path, law) for path in paths for law in laws]
+    return names
+
+
 def whips(run: Run) -> bool:
     """True if the run diverged or whipped (:attr:`~..simulation.metrics.Metrics.whipped`)."""
     m = run.result.metrics
@@ -106,7 +142,7 @@ def file_stem(name: str) -> str:
 
 
 def write_report(
-    out_dir: str | Path,
+    out_dir: str | Path | OutputFolder,
     robot: Robot,
     runs: list[Run],
     *,
@@ -124,7 +160,10 @@ def write_report(
     """Write the figures, the metrics table and ``index.html`` of a study into ``out_dir``.
 
     Args:
-        out_dir: The folder (created if needed; files of the same names are replaced).
+        out_dir: The folder (created if needed), or an :class:`~.folder.OutputFolder` the
+            caller holds open. A file of the same name as an output is replaced only if
+            the folder's manifest names it (a previous run wrote it); the output
+            folder's rules apply (:mod:`redundancy.output.folder`).
         robot: The robot the runs were simulated on.
         runs: The runs (:func:`redundancy.studies.study.run_study`), path-major.
         tradeoff: Also sweep alpha and k of ``balanced_velocity`` on one path
@@ -148,43 +187,76 @@ def write_report(
 
     Raises:
         InvalidInput: If ``runs`` is empty.
+        OutputError: If an output's place holds a link or a file the toolkit did not write,
+            or a file cannot be written (what was written is in the manifest).
     """
+    options = {
+        "tradeoff": tradeoff,
+        "per_run": per_run,
+        "extra_links": extra_links,
+        "alphas": alphas,
+        "ks": ks,
+        "title": title,
+        "dpi": dpi,
+        "skipped": skipped,
+        "settings": settings,
+    }
     if not runs:
         raise InvalidInput("write_report needs at least one run")
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
+    if isinstance(out_dir, OutputFolder):  # the caller's, open
+        return _write_report(out_dir, robot, runs, also_written, options)
+    with OutputFolder(out_dir) as folder:
+        return _write_report(folder, robot, runs, also_written, options)
+
+
+def _write_report(
+    folder: OutputFolder,
+    robot: Robot,
+    runs: list[Run],
+    also_written: Sequence[str | Path],
+    options: dict,
+) -> Path:
+    """The body of :func:`write_report`, every file claimed in ``folder`` before it is written."""
+    for file in also_written:
+        folder.adopt(file)
+    out_dir = folder.root
     by_path: dict[str, list[Run]] = {}
     for run in runs:
         by_path.setdefault(run.path.name, []).append(run)
     specs = [group[0].path for group in by_path.values()]
     laws = list(dict.fromkeys(run.result.law for run in runs))
     colours = law_colours(laws)
+    dpi = options["dpi"]
 
-    suite_png = suite_figure(robot, specs, out_dir / "suite.png", dpi=dpi)
+    suite_png = suite_figure(robot, specs, folder.claim(SUITE_FIGURE), dpi=dpi)
     grids = {
-        name: law_grid_figure(
-            robot, group, out_dir / f"grid_{file_stem(name)}.png", colours=colours, dpi=dpi
-        )
+        name: law_grid_figure(robot, group, folder.claim(grid_name(name)), colours=colours, dpi=dpi)
         for name, group in by_path.items()
     }
     run_pngs: dict[tuple[str, str], Path] = {}
-    if per_run:
+    if options["per_run"]:
         for run in runs:
-            stem = f"{file_stem(run.path.name)}_{file_stem(run.result.law)}"
             run_pngs[run.path.name, run.result.law] = run_figure(
                 robot,
                 run,
-                out_dir / "runs" / f"{stem}.png",
+                folder.claim(run_figure_name(run.path.name, run.result.law)),
                 colour=colours[run.result.law],
                 dpi=dpi,
             )
-    metrics_csv = _write_metrics(out_dir / "metrics.csv", runs)
+    metrics_csv = _write_metrics(folder.claim(METRICS_TABLE), runs)
 
     tradeoff_png, points, tradeoff_note = None, [], ""
-    spec = tradeoff_path(runs) if tradeoff else None
+    spec = tradeoff_path(runs) if options["tradeoff"] else None
     if spec is not None:
         try:
-            points = tradeoff_data(robot, spec, alphas, ks, law=TRADEOFF_LAW, settings=settings)
+            points = tradeoff_data(
+                robot,
+                spec,
+                options["alphas"],
+                options["ks"],
+                law=TRADEOFF_LAW,
+                settings=options["settings"],
+            )
         except RedundancyError as err:
             tradeoff_note = (
                 f"No trade-off figure: {TRADEOFF_LAW} could not be swept on this robot: {err}"
@@ -192,14 +264,14 @@ def write_report(
         else:
             tradeoff_png = tradeoff_figure(
                 points,
-                out_dir / f"tradeoff_{file_stem(spec.name)}.png",
+                folder.claim(tradeoff_name(spec.name)),
                 dpi=dpi,
                 optimum=_optimum_metrics(by_path[spec.name]),
             )
             tradeoff_note = _tradeoff_reason(by_path[spec.name], spec)
 
     page = _page(
-        title or f"Redundancy resolution study on {robot.name}",
+        options["title"] or f"Redundancy resolution study on {robot.name}",
         robot,
         by_path,
         laws,
@@ -212,14 +284,10 @@ def write_report(
         tradeoff_png,
         points,
         tradeoff_note,
-        dict(extra_links or {}),
-        skipped,
+        dict(options["extra_links"] or {}),
+        options["skipped"],
     )
-    index = out_dir / "index.html"
-    index.write_text(page, encoding="utf-8")
-    written = [suite_png, *grids.values(), *run_pngs.values(), metrics_csv, index]
-    write_manifest(out_dir, [*written, *([tradeoff_png] if tradeoff_png else []), *also_written])
-    return index
+    return write_file(folder.claim(REPORT_PAGE), page)
 
 
 def _optimum_metrics(path_runs: list[Run]):
@@ -249,11 +317,11 @@ def _write_metrics(file: Path, runs: Sequence[Run]) -> Path:
     leave_out = {"path", "law", "duration", "q0", "goal", "t", "q", "qd", "tau"}
     extra = dict.fromkeys(key for row in rows for key in row if key not in leave_out)
     fields = ["path", "law", "duration", *extra]
-    with file.open("w", newline="", encoding="utf-8") as handle:
-        writer = csv.DictWriter(handle, fieldnames=fields, extrasaction="ignore")
-        writer.writeheader()
-        writer.writerows(finite_rows(rows, str(file)))
-    return file
+    text = io.StringIO(newline="")
+    writer = csv.DictWriter(text, fieldnames=fields, extrasaction="ignore")
+    writer.writeheader()
+    writer.writerows(finite_rows(rows, str(file)))
+    return write_file(file, text.getvalue())
 
 
 def _rel(path: Path, out_dir: Path) -> str:
@@ -377,7 +445,7 @@ def _page(
         if spec.description:
             parts.append(f"<p>{e(spec.description)}.</p>")
         links = []
-        animation = out_dir / f"{file_stem(name)}_3d.html"
+        animation = out_dir / page_name(name)
         if animation.is_file():
             links.append(f'<a href="{_rel(animation, out_dir)}">3D animation</a>')
         for run in group:

@@ -27,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..output.files import write_file
 from .sweep_table import SIMULATED
 
 #: Largest number of cells per axis that get their percentage written in.
@@ -131,8 +132,7 @@ def plot_stability_map(
     reachable = sum(row["status"] in SIMULATED for row in rows)
     subtitle = f"{reachable} of {len(rows)} runs simulated; grey: no simulated run"
     figure.suptitle(f"{title}\n{subtitle}" if title else subtitle, fontsize=11)
-    figure.savefig(path, dpi=110)
-    return path
+    return write_file(path, lambda png: figure.savefig(png, dpi=110, format="png"))
 
 
 def _colormap():

@@ -52,13 +52,17 @@ distributed run of the same study write the same rows in the same order (bit
 for bit when every worker runs the same code on the same kind of machine);
 then the stability map (:mod:`redundancy.studies.stability_map`) and, on request, a
 Parquet copy (needs ``pyarrow``). One sweep at a time may write a folder: it
-holds ``sweep.lock`` (:mod:`redundancy.studies.sweep_lock`) while it runs.
+holds the folder's lock (:mod:`redundancy.output.folder_lock`) while it runs,
+as ``redundancy compare`` does. Every file is written whole or not at all and
+never through a link (:mod:`redundancy.output.files`; the table is appended
+row by row, never through a link either), and a stability map or Parquet file
+in a folder that holds no sweep is refused, not replaced, unless the sweep
+starts over (``resume=False``).
 """
 
 from __future__ import annotations
 
 import json
-import os
 import sys
 from collections.abc import Iterable
 from dataclasses import asdict, dataclass, field
@@ -68,12 +72,20 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from ..exceptions import InvalidInput, RedundancyError, RobotLoadError, Unreachable
+from ..exceptions import (
+    InvalidInput,
+    OutputError,
+    RedundancyError,
+    RobotLoadError,
+    Unreachable,
+)
 from ..laws import LAWS
 from ..laws.algebra import SINGULARITY_MODES
 from ..laws.velocity_min import check_null_damping
 from ..model.robot import Robot
+from ..output.files import output_error, refuse_link, write_file
 from ..output.finite import first_non_finite, to_json
+from ..output.folder_lock import FolderLock
 from ..simulation.control import DEFAULT_KP, DEFAULT_KV
 from ..simulation.gravity_hold import DEFAULT_GRAVITY_HOLD
 from ..simulation.metrics import WHIP_THRESHOLD
@@ -92,7 +104,6 @@ from .sweep_grid import (
     random_postures,
     task_directions,
 )
-from .sweep_lock import SweepLock
 from .sweep_robot import RobotSpec
 from .sweep_table import (
     METRIC_COLUMNS,
@@ -412,9 +423,7 @@ def _check_manifest(path: Path, manifest: dict) -> None:
 
 
 def _write_json(path: Path, data: dict) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(to_json(data, str(path), indent=1) + "\n")
-    os.replace(tmp, path)
+    write_file(path, to_json(data, str(path), indent=1) + "\n")
 
 
 def run_sweep(
@@ -450,7 +459,10 @@ def run_sweep(
     Raises:
         InvalidInput: On a grid that does not fit the robot, or a folder that
             holds another sweep (with ``resume``).
-        SweepLocked: If another live process is writing a sweep into ``out_dir``.
+        FolderLocked: If another live process is writing into ``out_dir``.
+        OutputError: If a link stands in the place of a sweep file, a stability map or
+            Parquet file is there without the sweep's ``sweep.json`` (with ``resume``), or a
+            file cannot be written.
         MissingDependency: With ``parquet`` but no ``pyarrow``.
     """
     settings = settings or SweepSettings()
@@ -460,8 +472,11 @@ def run_sweep(
     grid.check(robot)
     check_laws_reach_workers(grid.laws, executor)
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    with SweepLock(out):  # one sweep per folder: a second one stops here, naming the first
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise output_error(out, err) from None
+    with FolderLock(out, "sweep"):  # one command per folder: a second one stops here
         return _sweep_locked(
             spec, grid, robot, out, settings, executor, resume, progress, figure, parquet
         )
@@ -488,11 +503,30 @@ def check_laws_reach_workers(laws: Iterable[str], executor: Executor | None) -> 
         )
 
 
+def _refuse_foreign(files: Iterable[Path]) -> None:
+    """Refuse the sweep's output files found in a folder that holds no sweep (not ours).
+
+    Raises:
+        OutputError: Naming the first.
+    """
+    for file in files:
+        if file.exists():
+            raise OutputError(
+                f"{file} exists in a folder that holds no sweep ({MANIFEST_NAME} is missing), "
+                "so redundancy did not write it; it is not replaced: move it away, use "
+                "--no-resume to replace it, or another --out folder"
+            )
+
+
 def _sweep_locked(spec, grid, robot, out, settings, executor, resume, progress, figure, parquet):
     """The body of :func:`run_sweep`, run while this process holds ``out``'s lock."""
     columns = table_columns(robot.nv, position_axis_names(robot))
     manifest = _manifest(spec, grid, settings, columns)
     paths = {name: out / name for name in (TABLE_NAME, MANIFEST_NAME, PARQUET_NAME, FIGURE_NAME)}
+    for path in paths.values():
+        refuse_link(path)
+    if resume and not paths[MANIFEST_NAME].exists():
+        _refuse_foreign([paths[PARQUET_NAME], paths[FIGURE_NAME]])
     if resume and paths[MANIFEST_NAME].exists():
         _check_manifest(paths[MANIFEST_NAME], manifest)
     elif resume and paths[TABLE_NAME].exists():  # rows of unknown settings: not ours to keep

@@ -15,7 +15,9 @@ back into typed rows, and :func:`write_parquet` writes a Parquet copy (needs
 
 from __future__ import annotations
 
+import contextlib
 import csv
+import errno
 import io
 import os
 from collections.abc import Iterable, Sequence
@@ -23,6 +25,7 @@ from pathlib import Path
 from typing import TextIO
 
 from ..exceptions import InvalidInput, MissingDependency
+from ..output.files import output_error, refuse_link, write_file
 from ..output.finite import require_finite
 
 #: Statuses of a row.
@@ -145,14 +148,32 @@ class SweepTable:
         return self._buffer.getvalue()
 
     def append(self, row: dict) -> None:
-        """Append one row and flush it to the operating system."""
-        if self._file is None:
-            new = not self.path.exists() or self.path.stat().st_size == 0
-            self._file = open(self.path, "a", encoding="utf-8", newline="")
-            if new:
-                self._file.write(self._header())
-        self._file.write(self._line(row))
-        self._file.flush()
+        """Append one row and flush it to the operating system.
+
+        Raises:
+            OutputError: If the table's place holds a link, or the row cannot be written (a
+                full disk: the rows before it are kept, a cut last line is dropped on resume).
+        """
+        line = self._line(row)
+        try:
+            if self._file is None:
+                # O_NOFOLLOW: never appended through a link put in the table's place.
+                fd = os.open(
+                    self.path, os.O_WRONLY | os.O_APPEND | os.O_CREAT | os.O_NOFOLLOW, 0o666
+                )
+                self._file = open(fd, "a", encoding="utf-8", newline="")
+                if os.fstat(fd).st_size == 0:
+                    self._file.write(self._header())
+            self._file.write(line)
+            self._file.flush()
+        except OSError as err:
+            if self._file is not None:  # the next append opens it again
+                with contextlib.suppress(OSError):
+                    self._file.close()
+                self._file = None
+            if err.errno == errno.ELOOP:
+                refuse_link(self.path)
+            raise output_error(self.path, err) from None
 
     def close(self) -> None:
         """Close the file opened by :meth:`append`."""
@@ -163,12 +184,8 @@ class SweepTable:
     def write_all(self, rows: Iterable[dict]) -> None:
         """Replace the file by these rows (written to a temporary file, then renamed)."""
         self.close()
-        tmp = self.path.with_name(self.path.name + ".tmp")
-        with open(tmp, "w", encoding="utf-8", newline="") as f:
-            f.write(self._header())
-            for row in rows:
-                f.write(self._line(row))
-        os.replace(tmp, self.path)
+        text = self._header() + "".join(self._line(row) for row in rows)
+        write_file(self.path, text)
 
 
 def _format_cell(value, kind: type) -> str:
@@ -238,7 +255,4 @@ def write_parquet(rows: Sequence[dict], columns: Sequence[tuple[str, type]], pat
     types = {str: pa.string(), float: pa.float64(), int: pa.int64(), bool: pa.bool_()}
     schema = pa.schema([(name, types[kind]) for name, kind in columns])
     table = pa.Table.from_pylist([{name: row[name] for name, _ in columns} for row in rows], schema)
-    tmp = path.with_name(path.name + ".tmp")
-    pa.parquet.write_table(table, tmp)
-    os.replace(tmp, path)
-    return path
+    return write_file(path, lambda file: pa.parquet.write_table(table, file))
