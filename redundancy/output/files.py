@@ -52,12 +52,12 @@ def write_file(file: str | Path, content: Content) -> Path:
             destination is then unchanged and no temporary file is left).
     """
     file = Path(file)
-    refuse_link(file)
-    if file.is_dir():
-        raise OutputError(f"{file} is a folder; it cannot be replaced by a file")
     try:
+        refuse_link(file)
+        if file.is_dir():
+            raise OutputError(f"{file} is a folder; it cannot be replaced by a file")
         fd, tmp = tempfile.mkstemp(dir=file.parent, prefix=TEMPORARY_PREFIX, suffix=".tmp")
-    except OSError as err:
+    except OSError as err:  # a name too long, a folder that is gone, ...
         raise output_error(file, err) from None
     try:
         with os.fdopen(fd, "wb") as handle:

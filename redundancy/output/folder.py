@@ -60,10 +60,10 @@ class OutputFolder:
         self._claimed: set[str] = set()
 
     def __enter__(self) -> OutputFolder:
-        if self.root.is_symlink() and not self.root.is_dir():  # a dangling link
-            refuse_link(self.root)
-        self._created = not self.root.exists()
         try:
+            if self.root.is_symlink() and not self.root.is_dir():  # a dangling link
+                refuse_link(self.root)
+            self._created = not self.root.exists()
             self.root.mkdir(parents=True, exist_ok=True)
         except OSError as err:
             raise output_error(self.root, err) from None
