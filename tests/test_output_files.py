@@ -355,7 +355,7 @@ def compiled(paper_arm):
 @pytest.mark.slow
 def test_compare_on_a_full_disk_exits_2_and_a_rerun_replaces_what_it_wrote(tmp_path, compiled):
     out = tmp_path / "u"
-    result = limited(["compare", *SHORT, "--out", "u"], tmp_path, 40_000)
+    result = limited(["compare", *SHORT, "--no-3d", "--out", "u"], tmp_path, 40_000)
     assert result.returncode == 2, result.stderr
     assert "Traceback" not in result.stderr
     line = result.stderr.strip()
@@ -366,6 +366,7 @@ def test_compare_on_a_full_disk_exits_2_and_a_rerun_replaces_what_it_wrote(tmp_p
     )
     assert_consistent(out)
     assert not (out / "index.html").exists()
+    assert [n for n in files_in(out) if n.endswith(".png")], "no figure was written before"
     rerun = limited(["compare", *SHORT, "--out", "u"], tmp_path, 2**40)
     assert rerun.returncode == 0, rerun.stderr
     assert_consistent(out)

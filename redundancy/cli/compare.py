@@ -244,8 +244,8 @@ def run(args: argparse.Namespace) -> int:
         )
     with folder or contextlib.nullcontext():
         if folder is not None:
-            folder.remove_previous_run()  # the last run's files there (its manifest's), first
-            folder.check_free(output_files(args, plan.paths, laws))
+            folder.check_free(output_files(args, plan.paths, laws))  # before removing any
+            folder.remove_previous_run()  # the last run's files there (its manifest's)
         start = time.perf_counter()
         runs = study_from_args(args, robot, plan.paths, laws)
         if args.optimum:
