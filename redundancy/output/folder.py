@@ -27,7 +27,13 @@ from pathlib import Path, PurePosixPath
 from ..exceptions import OutputError
 from .files import output_error, refuse_link
 from .folder_lock import FolderLock
-from .manifest import MANIFEST_NAME, listed_files, remove_previous_run, write_manifest
+from .manifest import (
+    MANIFEST_NAME,
+    listed_files,
+    relative_name,
+    remove_previous_run,
+    write_manifest,
+)
 
 
 class OutputFolder:
@@ -117,7 +123,7 @@ class OutputFolder:
 
     def adopt(self, file: str | Path) -> None:
         """List a file the caller wrote into the folder itself (the next run removes it)."""
-        self._claimed.add(PurePosixPath(Path(file).relative_to(self.root)).as_posix())
+        self._claimed.add(relative_name(self.root, Path(file)))
         self._write_manifest()
 
     def _write_manifest(self) -> None:

@@ -46,7 +46,7 @@ def write_manifest(out_dir: str | Path, files: Iterable[str | Path]) -> Path:
         InvalidInput: If a file lies outside ``out_dir``.
     """
     out_dir = Path(out_dir)
-    names = {_relative(out_dir, Path(file)) for file in files}
+    names = {relative_name(out_dir, Path(file)) for file in files}
     manifest = out_dir / MANIFEST_NAME
     if manifest.is_file():
         names |= {name for name in _read(manifest) if (out_dir / name).is_file()}
@@ -87,7 +87,7 @@ def remove_previous_run(out_dir: str | Path) -> list[Path]:
         return []
     names = _read(manifest)
     for name in names:
-        _relative(out_dir, out_dir / name)  # refuse before removing anything
+        relative_name(out_dir, out_dir / name)  # refuse before removing anything
     removed = []
     for name in names:
         file = out_dir / name
@@ -116,8 +116,12 @@ def _read(manifest: Path) -> list[str]:
     return files
 
 
-def _relative(out_dir: Path, file: Path) -> str:
-    """``file`` relative to ``out_dir`` (posix), refusing a file outside it."""
+def relative_name(out_dir: Path, file: Path) -> str:
+    """``file`` relative to ``out_dir`` (posix), refusing a file outside it.
+
+    Raises:
+        InvalidInput: If ``file`` is not inside ``out_dir``.
+    """
     base = out_dir.resolve()
     target = (file if file.is_absolute() else Path.cwd() / file).resolve(strict=False)
     if file.is_symlink():
@@ -130,4 +134,10 @@ def _relative(out_dir: Path, file: Path) -> str:
     return target.relative_to(base).as_posix()
 
 
-__all__ = ["MANIFEST_NAME", "listed_files", "remove_previous_run", "write_manifest"]
+__all__ = [
+    "MANIFEST_NAME",
+    "listed_files",
+    "relative_name",
+    "remove_previous_run",
+    "write_manifest",
+]
