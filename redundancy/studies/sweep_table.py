@@ -154,7 +154,6 @@ class SweepTable:
             OutputError: If the table's place holds a link, or the row cannot be written (a
                 full disk: the rows before it are kept, a cut last line is dropped on resume).
         """
-        line = self._line(row)
         try:
             if self._file is None:
                 # O_NOFOLLOW: never appended through a link put in the table's place.
@@ -164,7 +163,7 @@ class SweepTable:
                 self._file = open(fd, "a", encoding="utf-8", newline="")
                 if os.fstat(fd).st_size == 0:
                     self._file.write(self._header())
-            self._file.write(line)
+            self._file.write(self._line(row))
             self._file.flush()
         except OSError as err:
             if self._file is not None:  # the next append opens it again
