@@ -9,6 +9,7 @@ import numpy as np
 
 from ..exceptions import InvalidInput
 from ..laws.algebra import SINGULARITY_MODES
+from ..model.mesh_paths import package_folders
 from ..model.robot import TASKS, Robot, load_robot, warn
 from ..simulation.gravity_hold import GRAVITY_HOLDS
 from ..simulation.integrators import INTEGRATORS
@@ -131,7 +132,7 @@ def robot_options(args: argparse.Namespace) -> dict:
         "frame": args.frame,
         "task": args.task,
         "gravity": not args.no_gravity,
-        "package_dirs": args.package_dir,
+        "package_dirs": package_folders(args.package_dir, "--package-dir"),
         "strict_meshes": args.strict_meshes,
     }
 

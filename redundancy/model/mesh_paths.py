@@ -22,9 +22,13 @@ Pinocchio reads exactly the file checked here.
 
 from __future__ import annotations
 
+import os
 import xml.etree.ElementTree as ET
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+
+from ..exceptions import InvalidInput
 
 #: Name of example-robot-data's package under the folder its loader gives (``package://`` name).
 ROBOT_DATA_PACKAGE = "example-robot-data"
@@ -61,6 +65,52 @@ def mesh_notes(refused: list[RefusedMesh]) -> list[str]:
     for mesh in sorted(refused, key=lambda m: m.kind != "visual"):
         first.setdefault(mesh.filename, mesh)
     return [mesh.note() for mesh in first.values()]
+
+
+def package_folders(package_dirs, option: str = "package_dirs") -> list[str]:
+    """The mesh folders a caller gave, checked: each an existing folder.
+
+    One folder may be given alone (a ``str`` or a path), as the command line
+    takes one per ``--package-dir``; a string is never split into its characters
+    (``"/tmp"`` as ``["/", "t", "m", "p"]`` would allow the whole filesystem).
+
+    Args:
+        package_dirs: None, one folder, or a list or tuple of folders (``str`` or paths).
+        option: The argument's name, for messages (``--package-dir`` on the command line).
+
+    Returns:
+        The folders, as given (strings).
+
+    Raises:
+        InvalidInput: On another type, an empty name, or a name that is not an existing folder.
+    """
+    if package_dirs is None:
+        return []
+    if isinstance(package_dirs, str | os.PathLike):
+        package_dirs = [package_dirs]
+    if not isinstance(package_dirs, Sequence) or isinstance(package_dirs, bytes):
+        raise InvalidInput(
+            f"{option} must be a folder or a list of folders (str or pathlib.Path); "
+            f"got {type(package_dirs).__name__} {package_dirs!r}"
+        )
+    folders = []
+    for folder in package_dirs:
+        if not isinstance(folder, str | os.PathLike):
+            raise InvalidInput(
+                f"{option} must hold folders (str or pathlib.Path); got "
+                f"{type(folder).__name__} {folder!r}"
+            )
+        text = os.fspath(folder)
+        if not isinstance(text, str) or not text.strip():
+            raise InvalidInput(
+                f"{option}: an empty folder name ({folder!r}) would mean the working directory; "
+                "name the folder (use '.' for the working directory)"
+            )
+        if not Path(text).is_dir():
+            what = "not a folder" if Path(text).exists() else "no such folder"
+            raise InvalidInput(f"{option}: {text!r}: {what}; give an existing folder of meshes")
+        folders.append(text)
+    return folders
 
 
 def allowed_mesh_roots(
@@ -176,5 +226,6 @@ __all__ = [
     "allowed_mesh_roots",
     "confine_meshes",
     "mesh_notes",
+    "package_folders",
     "resolve_mesh",
 ]

@@ -9,6 +9,7 @@ whether it is planar, a comfortable home configuration.
 from __future__ import annotations
 
 import sys
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -20,7 +21,13 @@ from ..exceptions import FrameNotFound, InvalidInput, RobotLoadError, UnknownRob
 from .dynamics import MIN_LINK_LENGTH as MIN_LINK_LENGTH  # re-exported: its old home
 from .dynamics import DynamicsTerms, compute_terms
 from .frames import frame_index, infer_frame
-from .mesh_paths import RefusedMesh, allowed_mesh_roots, confine_meshes, mesh_notes
+from .mesh_paths import (
+    RefusedMesh,
+    allowed_mesh_roots,
+    confine_meshes,
+    mesh_notes,
+    package_folders,
+)
 from .urdf_checks import CONTINUOUS_LIMIT, CheckedUrdf, check_urdf
 
 #: Rows of a 6D LOCAL_WORLD_ALIGNED frame Jacobian (linear first) per task.
@@ -194,7 +201,7 @@ def load_robot(
     frame: str | None = None,
     task: str | None = None,
     gravity: bool = True,
-    package_dirs: list[str] | None = None,
+    package_dirs: str | Path | Sequence[str | Path] | None = None,
     strict_meshes: bool = False,
 ) -> Robot:
     """Load a robot as a fixed-base serial chain with an end-effector task.
@@ -212,7 +219,8 @@ def load_robot(
             ``position`` (x, y, z) or ``pose`` (position and orientation).
             Default: ``planar`` for planar chains, else ``position``.
         gravity: Keep the model's gravity (9.81 m/s^2 along -z); False sets it to zero.
-        package_dirs: Folders resolving ``package://`` mesh paths. Mesh files
+        package_dirs: Folders resolving ``package://`` mesh paths (one folder, or a list
+            of them; each must exist). Mesh files
             are read only under these, the URDF file's folder and
             example-robot-data's tree (:mod:`redundancy.model.mesh_paths`);
             any other is not read, and a note names it.
@@ -226,7 +234,7 @@ def load_robot(
     """
     if robot is not None and urdf is not None:
         raise InvalidInput("give either a robot name or a URDF, not both")
-    package_dirs = list(package_dirs or [])
+    package_dirs = package_folders(package_dirs, "package_dirs")
     user_dirs, urdf_file, erd_dirs = list(package_dirs), None, []
     notes: list[str] = []
     reference = None

@@ -3,9 +3,11 @@
 Pinocchio's parser (urdfdom) answers most malformed files with one line,
 "does not contain a valid URDF model". These checks name what is wrong
 instead: XML syntax (with the line), several roots, a link with two parents
-(a closed loop), a joint naming a link that does not exist, a floating or
-planar joint, a zero joint axis, a number that is NaN, infinite or not a
-number at all (urdfdom reads some as 0), more movable joints than
+(a closed loop), links no path from the root reaches (a loop beside the
+arm), a joint naming a link that does not exist, a floating or planar joint,
+a zero or vanishing joint axis, inverted or equal position limits, a number
+that is NaN, infinite or not a number at all (urdfdom reads some as 0), a
+mesh scale beyond :data:`MAX_MESH_SCALE`, more movable joints than
 :data:`MAX_MOVABLE_JOINTS`. They record mimic joints (the loader refuses
 them on the chain), leave out empty fixed leaf links off the arm's end
 (:func:`_prune_empty_leaves`: Pinocchio's parser takes a time quadratic in
@@ -36,12 +38,22 @@ MAX_MOVABLE_JOINTS = 200
 #: overflows the C stack (a segmentation fault) a little beyond 3,000.
 MAX_DEPTH = 2500
 
+#: Smallest norm of a joint axis: Pinocchio normalizes the axis by its squared norm,
+#: which underflows to 0 for an axis of about 1e-160 (a joint that turns about nothing).
+MIN_AXIS_NORM = 1e-9
+
+#: Largest factor a ``<mesh scale>`` may apply: 1e4 turns millimetres into ten metres; a
+#: scale near the largest double turns a mesh's vertices into infinities in the 3D page.
+MAX_MESH_SCALE = 1e4
+
 #: Numeric attributes checked to be finite numbers: (element path, attributes, unit).
 _NUMBERS = {
     "link": (
         ("inertial/mass", ("value",), "kg"),
         ("inertial/inertia", ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"), "kg m^2"),
         ("inertial/origin", ("xyz", "rpy"), "m, rad"),
+        ("visual/geometry/mesh", ("scale",), ""),
+        ("collision/geometry/mesh", ("scale",), ""),
     ),
     "joint": (
         ("origin", ("xyz", "rpy"), "m, rad"),
@@ -110,6 +122,7 @@ def check_urdf(xml: str, source: str, keep: str | None = None) -> CheckedUrdf:
         raise RobotLoadError(f"{source}: a <link> has no name attribute")
     for link in link_elements:
         _check_numbers(link, "link", source)
+        _check_mesh_scales(link, source)
     children_of: dict[str, list[str]] = {link: [] for link in links}
     parent_of: dict[str, str] = {}
     joints: dict[str, ET.Element] = {}
@@ -154,14 +167,9 @@ def check_urdf(xml: str, source: str, keep: str | None = None) -> CheckedUrdf:
                 f"{source}: link {child!r} is the child of both {parent_of[child]!r} and {name!r}: "
                 "a closed kinematic loop, which URDF and this toolkit do not support"
             )
-        axis = joint.find("axis")
-        xyz = axis.get("xyz") if axis is not None else None
-        if kind != "fixed" and xyz is not None:
-            if not any(float(v) for v in xyz.split()):
-                raise RobotLoadError(
-                    f'{source}: joint {name!r} has a zero axis (<axis xyz="{xyz}">); '
-                    'a revolute or prismatic joint needs a non-zero axis, e.g. xyz="0 0 1"'
-                )
+        if kind != "fixed":
+            _check_axis(joint, source)
+            _check_position_limits(joint, kind, source)
         mimic_element = joint.find("mimic")
         if mimic_element is not None:
             mimicked = mimic_element.get("joint")
@@ -189,7 +197,9 @@ def check_urdf(xml: str, source: str, keep: str | None = None) -> CheckedUrdf:
             f"{source}: a URDF needs exactly one root link (a link that is no joint's child); "
             f"found {len(roots)}: {', '.join(roots)}"
         )
-    depth = _depth(roots[0], children_of, {joint: link for link, joint in parent_of.items()})
+    child_of = {joint: link for link, joint in parent_of.items()}
+    _check_connected(roots[0], links, children_of, child_of, source)
+    depth = _depth(roots[0], children_of, child_of)
     if depth > MAX_DEPTH:
         raise RobotLoadError(
             f"{source}: the URDF is {depth} links deep (from the root {roots[0]!r}); the "
@@ -272,6 +282,112 @@ def _prune_empty_leaves(
         del children_of[name], parent_of[name]
         pruned.append(name)
     return pruned
+
+
+def _check_axis(joint: ET.Element, source: str) -> None:
+    """A movable joint's axis has three entries and a norm of at least :data:`MIN_AXIS_NORM`.
+
+    Raises:
+        RobotLoadError: Naming the joint and the axis.
+    """
+    axis = joint.find("axis")
+    xyz = axis.get("xyz") if axis is not None else None
+    if xyz is None:
+        return  # URDF's default axis, (1, 0, 0)
+    values = [float(v) for v in xyz.split()]  # finite numbers: checked by _check_numbers
+    name = joint.get("name")
+    if len(values) != 3:
+        raise RobotLoadError(
+            f'{source}: joint {name!r} has an axis of {len(values)} numbers (<axis xyz="{xyz}">); '
+            'give three, e.g. xyz="0 0 1"'
+        )
+    if not any(values):
+        raise RobotLoadError(
+            f'{source}: joint {name!r} has a zero axis (<axis xyz="{xyz}">); '
+            'a revolute or prismatic joint needs a non-zero axis, e.g. xyz="0 0 1"'
+        )
+    norm = math.hypot(*values)
+    if norm < MIN_AXIS_NORM:
+        raise RobotLoadError(
+            f'{source}: joint {name!r} has an axis of norm {norm:.3g} (<axis xyz="{xyz}">), '
+            f"below {MIN_AXIS_NORM:g}: its direction is lost to rounding; give a unit axis, "
+            'e.g. xyz="0 0 1"'
+        )
+
+
+def _check_position_limits(joint: ET.Element, kind: str, source: str) -> None:
+    """A revolute or prismatic joint's ``<limit lower upper>`` has ``lower < upper``.
+
+    Both absent (or both 0, urdfdom's default) means no position limit, as
+    :func:`redundancy.model.limits.joint_limits` reads it.
+
+    Raises:
+        RobotLoadError: Naming the joint and its limits.
+    """
+    limit = joint.find("limit")
+    if kind == "continuous" or limit is None:
+        return
+    lower, upper = (float(limit.get(end, "0")) for end in ("lower", "upper"))
+    if lower == upper == 0.0 or lower < upper:
+        return
+    unit = "m" if kind == "prismatic" else "rad"
+    word = "equal" if lower == upper else "inverted"
+    raise RobotLoadError(
+        f"{source}: joint {joint.get('name')!r} has {word} position limits "
+        f'(<limit lower="{limit.get("lower", "0")}" upper="{limit.get("upper", "0")}">): '
+        f"lower must be below upper [{unit}]; give the joint's range, or leave both out "
+        "for no limit"
+    )
+
+
+def _check_mesh_scales(link: ET.Element, source: str) -> None:
+    """Every ``<mesh scale>`` of a link's visuals and collisions is at most
+    :data:`MAX_MESH_SCALE` in magnitude and not 0 (finiteness: :func:`_check_numbers`).
+
+    Raises:
+        RobotLoadError: Naming the link and the scale.
+    """
+    for path in ("visual/geometry/mesh", "collision/geometry/mesh"):
+        for mesh in link.findall(path):
+            text = mesh.get("scale")
+            if text is None:
+                continue
+            values = [abs(float(v)) for v in text.split()]
+            if values and 0.0 < min(values) and max(values) <= MAX_MESH_SCALE:
+                continue
+            raise RobotLoadError(
+                f"{source}: link {link.get('name')!r}: <mesh scale=\"{text}\"> must be non-zero "
+                f"and at most {MAX_MESH_SCALE:g} in magnitude (1 for a mesh in metres, 0.001 "
+                "for one in millimetres)"
+            )
+
+
+def _check_connected(
+    root: str,
+    links: list[str],
+    children_of: dict[str, list[str]],
+    child_of: dict[str, str],
+    source: str,
+) -> None:
+    """Every link hangs from ``root``: one that no path from the root reaches lies on a
+    closed loop beside the arm (A -> B -> A), or hangs from one.
+
+    Raises:
+        RobotLoadError: Naming the links not reached.
+    """
+    reached, stack = {root}, [root]
+    while stack:
+        for joint in children_of[stack.pop()]:
+            if child_of[joint] not in reached:
+                reached.add(child_of[joint])
+                stack.append(child_of[joint])
+    detached = [link for link in links if link not in reached]
+    if detached:
+        raise RobotLoadError(
+            f"{source}: links {', '.join(map(repr, detached))} are not reached from the root "
+            f"{root!r}: they form a closed kinematic loop beside the arm (each the child of "
+            "another), which URDF and this toolkit do not support"
+        )
 
 
 def _depth(root: str, children_of: dict[str, list[str]], child_of: dict[str, str]) -> int:

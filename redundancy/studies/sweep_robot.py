@@ -16,6 +16,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..model.mesh_paths import package_folders
 from ..model.robot import Robot, load_robot
 
 _WORKER_CACHE = threading.local()
@@ -53,7 +54,7 @@ class RobotSpec:
         frame: str | None = None,
         task: str | None = None,
         gravity: bool = True,
-        package_dirs: Sequence[str] = (),
+        package_dirs: str | Path | Sequence[str | Path] = (),
         strict_meshes: bool = False,
     ) -> RobotSpec:
         """Load the robot with ``load_robot``'s options and keep what a worker needs.
@@ -74,11 +75,12 @@ class RobotSpec:
             frame=frame,
             task=task,
             gravity=gravity,
-            package_dirs=list(package_dirs),
+            package_dirs=package_dirs,
             strict_meshes=strict_meshes,
         )
         if urdf is None:
-            spec = cls(robot, None, frame, task, bool(gravity), tuple(package_dirs))
+            folders = tuple(package_folders(package_dirs, "package_dirs"))
+            spec = cls(robot, None, frame, task, bool(gravity), folders)
         else:
             spec = cls(
                 None, loaded.urdf_xml, frame, task, bool(gravity), tuple(loaded.package_dirs)
