@@ -122,7 +122,9 @@ def mesh_arm(folder: Path, scale: str) -> Path:
 def test_a_mesh_scale_that_would_put_infinities_in_the_page_is_refused(tmp_path, scale):
     with pytest.raises(
         RobotLoadError,
-        match=re.escape(f"link 'tip': <mesh scale=\"{scale}\"> must be non-zero and at most 10000 in magnitude"),
+        match=re.escape(
+            f"link 'tip': <mesh scale=\"{scale}\"> must be non-zero and at most 10000 in magnitude"
+        ),
     ):
         load_robot(urdf=mesh_arm(tmp_path, scale))
 

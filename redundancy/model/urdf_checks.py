@@ -356,7 +356,7 @@ def _check_mesh_scales(link: ET.Element, source: str) -> None:
             if values and 0.0 < min(values) and max(values) <= MAX_MESH_SCALE:
                 continue
             raise RobotLoadError(
-                f"{source}: link {link.get('name')!r}: <mesh scale=\"{text}\"> must be non-zero "
+                f'{source}: link {link.get("name")!r}: <mesh scale="{text}"> must be non-zero '
                 f"and at most {MAX_MESH_SCALE:g} in magnitude (1 for a mesh in metres, 0.001 "
                 "for one in millimetres)"
             )
