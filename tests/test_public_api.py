@@ -95,7 +95,9 @@ def refusals(robot, line, q0, law):
         (lambda: simulate(robot, law, line, q0, dt="x"), "dt [s] must be a real number; got 'x'"),
         (
             lambda: simulate(robot, law, line, q0, dt=3.0),
-            "dt = 3 s does not fit the path's 2.74 s 10 times; use dt <= 0.274 s",
+            "the path lasts 2.74 s (1.88 m at a peak acceleration of 1 m/s^2), shorter than 10 "
+            "steps of dt = 3 s; use an acceleration of at most 0.00836 m/s^2, or a step "
+            "dt <= 0.274 s",
         ),
         (
             lambda: simulate(robot, law, line, q0 + 0.1),

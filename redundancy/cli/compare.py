@@ -55,11 +55,12 @@ import numpy as np
 from ..exceptions import InvalidInput, SingularJacobian
 from ..laws import LAWS, Law, make_law
 from ..laws.algebra import SingularityPolicy
+from ..model.limits import check_within_limits
 from ..model.robot import Robot
 from ..output.finite import to_json
 from ..simulation.settings import SimulationSettings
 from ..simulation.trajectories import TIMINGS, line_from, position_rows
-from ..studies.budget import add_budget_options, check_run_samples
+from ..studies.budget import MAX_NODES, add_budget_options, check_optimum_nodes, positive_count
 from ..studies.start_posture import StartChoice, choose_start, condition
 from ..studies.study import PathSpec, Run, run_study
 from ..studies.suites import DEFAULT_SUITE, SUITES, get_suite
@@ -272,19 +273,19 @@ def run(args: argparse.Namespace) -> int:
 def study_from_args(
     args: argparse.Namespace, robot: Robot, paths: list[PathSpec], laws: dict[str, Law]
 ) -> list[Run]:
-    """Simulate ``laws`` on ``paths`` with the simulation options (``--dt``, ``--kp``, ...)."""
-    for spec in paths:  # refuse a run too long to hold before allocating it
-        check_run_samples(
-            spec.line(robot).duration,
-            args.hold,
-            args.dt,
-            nv=robot.nv,
-            p=len(position_rows(robot)),
-            what=f"a run of path {spec.name!r}",
-            max_samples=args.max_samples,
-        )
+    """Simulate ``laws`` on ``paths`` with the simulation options (``--dt``, ``--kp``, ...);
+    each path checked against ``--max-samples`` (and ``--max-nodes`` with ``--optimum``) first."""
     settings = SimulationSettings(**simulation_options(args))
-    return run_study(robot, paths, laws, settings, progress=not args.no_progress)
+    if getattr(args, "optimum", False):  # view has no --optimum
+        check_paths_for_optimum(args, robot, paths)
+    return run_study(
+        robot,
+        paths,
+        laws,
+        settings,
+        progress=not args.no_progress,
+        max_samples=args.max_samples,
+    )
 
 
 def write_path_pages(out: Path, robot: Robot, runs: list[Run]) -> list[Path]:
@@ -324,6 +325,27 @@ def add_optimum_option(parser: argparse.ArgumentParser) -> None:
         "pip install 'redundancy[optimum]'); adds an 'optimum' row per path and each law's "
         "tau_ratio = int_tau2 / int_tau2 of the optimum",
     )
+    parser.add_argument(
+        "--max-nodes",
+        type=positive_count,
+        default=MAX_NODES,
+        metavar="N",
+        help=f"nodes the optimum of one path may have, T / dt (default {MAX_NODES}); refused "
+        "before any work beyond it",
+    )
+
+
+def check_paths_for_optimum(args: argparse.Namespace, robot: Robot, paths: list[PathSpec]) -> None:
+    """Refuse, before any simulation, a path whose optimum would exceed ``--max-nodes``.
+
+    Raises:
+        BudgetExceeded: Naming the path and the numbers.
+    """
+    from ..optimum.problem import end_step
+
+    for spec in paths:
+        nodes = end_step(spec.line(robot), args.dt)
+        check_optimum_nodes(nodes, f"path {spec.name!r}", args.max_nodes)
 
 
 def optimum_from_args(args: argparse.Namespace, robot: Robot, runs: list[Run]) -> list[Run]:
@@ -335,7 +357,7 @@ def optimum_from_args(args: argparse.Namespace, robot: Robot, runs: list[Run]) -
     from ..optimum.settings import OptimumSettings
     from ..optimum.study import with_optimum
 
-    return with_optimum(robot, runs, OptimumSettings(dt=args.dt))
+    return with_optimum(robot, runs, OptimumSettings(dt=args.dt, max_nodes=args.max_nodes))
 
 
 def laws_from_args(args: argparse.Namespace) -> dict[str, Law]:
@@ -468,7 +490,7 @@ def joint_vector(robot: Robot, text: str, degrees: bool) -> np.ndarray:
     """``--q0`` as a vector [rad], one entry per joint.
 
     Raises:
-        InvalidInput: On a vector of the wrong size.
+        InvalidInput: On a vector of the wrong size, or outside the joint limits.
     """
     q0 = parse_vector(text, "q0", degrees=degrees)
     if q0.shape != (robot.nv,):
@@ -476,6 +498,7 @@ def joint_vector(robot: Robot, text: str, degrees: bool) -> np.ndarray:
             f"--q0 must have {robot.nv} entries, one per joint of {robot.name!r} "
             f"({', '.join(robot.joint_names)}); got {q0.size}"
         )
+    check_within_limits(robot, q0, "--q0")
     return q0
 
 

@@ -30,10 +30,17 @@ from ..laws import LAWS
 from ..model.robot import Robot, warn
 from ..output.finite import to_json
 from ..simulation.metrics import WHIP_THRESHOLD
-from ..simulation.trajectories import TIMINGS, StraightLine, position_rows
-from ..studies.budget import MAX_JOBS, add_budget_options, check_job_count, check_run_samples
+from ..simulation.trajectories import TIMINGS, position_rows
+from ..studies.budget import MAX_JOBS, add_budget_options, check_job_count
 from ..studies.executors import make_executor
-from ..studies.sweep import ENDS_MOVING_QD2, TABLE_NAME, RobotSpec, SweepSettings, run_sweep
+from ..studies.sweep import (
+    ENDS_MOVING_QD2,
+    TABLE_NAME,
+    RobotSpec,
+    SweepSettings,
+    check_grid_bounds,
+    run_sweep,
+)
 from ..studies.sweep_grid import (
     DEFAULT_LAWS,
     SweepGrid,
@@ -217,10 +224,12 @@ def run(args: argparse.Namespace) -> int:
         null_damping=args.null_damping,
     )
     grid.check(robot)
-    check_longest_run(grid, settings, robot, args.max_samples)
+    check_grid_bounds(grid, settings, robot, args.max_samples, args.max_jobs)
     total = len(grid.jobs())
     try:
-        with make_executor(args.workers, args.scheduler) as executor:
+        with make_executor(args.workers, args.scheduler, jobs=total) as executor:
+            if executor.note:
+                print(f"note: {executor.note}", file=sys.stderr)
             print(
                 f"sweep: {total} runs into {args.out} on the {executor.describe()}", file=sys.stderr
             )
@@ -234,6 +243,8 @@ def run(args: argparse.Namespace) -> int:
                 progress=not args.no_progress,
                 figure=not args.no_figure,
                 parquet=args.parquet,
+                max_samples=args.max_samples,
+                max_jobs=args.max_jobs,
             )
             where = executor.describe()
     except KeyboardInterrupt:
@@ -259,30 +270,6 @@ def run(args: argparse.Namespace) -> int:
     else:
         print(format_summary(result))
     return 0
-
-
-def check_longest_run(grid: SweepGrid, settings: SweepSettings, robot: Robot, max_samples: int):
-    """Refuse a grid whose longest line would take more than ``max_samples`` samples.
-
-    Raises:
-        BudgetExceeded: With the numbers.
-    """
-    longest = max(grid.lengths)
-    p = len(position_rows(robot))
-    with np.errstate(over="ignore"):  # a length whose duration overflows is refused below
-        line = StraightLine(
-            np.zeros(p), longest * np.array(grid.directions[0]), settings.accel, settings.timing
-        )
-        duration = line.duration
-    check_run_samples(
-        duration,
-        settings.hold,
-        settings.dt,
-        nv=robot.nv,
-        p=p,
-        what=f"a run of the longest line (--lengths {longest:g} m)",
-        max_samples=max_samples,
-    )
 
 
 def interrupted_line(out: Path, total: int) -> str:

@@ -40,6 +40,7 @@ from typing import Any
 
 import numpy as np
 
+from ..exceptions import InvalidInput
 from .robot import Robot
 from .urdf_checks import CONTINUOUS_LIMIT
 
@@ -75,6 +76,32 @@ def joint_limits(robot: Robot) -> dict[str, tuple[Any, np.ndarray]]:
         "velocity": (velocity, _valid(velocity)),
         "effort": (effort, _valid(effort)),
     }
+
+
+def check_within_limits(robot: Robot, q, what: str) -> None:
+    """Refuse a start posture outside the URDF's position limits (the joints that have one).
+
+    A run from there would begin beyond a limit: its every sample would count
+    as beyond, and its metrics would describe a posture the arm cannot take.
+
+    Args:
+        robot: The robot.
+        q: The posture [rad or m], one entry per joint (checked by ``robot.check_state``).
+        what: The posture, for the message (``--q0``, ``start posture 3``).
+
+    Raises:
+        InvalidInput: Naming the first joint outside, its value and its limits.
+    """
+    q, _ = robot.check_state(q)
+    (lower, upper), has = joint_limits(robot)["position"]
+    outside = np.flatnonzero(has & ((q < lower) | (q > upper)))
+    if outside.size:
+        i = int(outside[0])
+        unit = "m" if robot.model.joints[i + 1].shortname().startswith("JointModelP") else "rad"
+        raise InvalidInput(
+            f"{what} puts joint {robot.joint_names[i]!r} at {q[i]:.6g} {unit}, outside its "
+            f"limits [{lower[i]:.6g}, {upper[i]:.6g}] {unit}; start inside the joint limits"
+        )
 
 
 def _fraction(beyond: np.ndarray) -> float:

@@ -8,6 +8,7 @@ import numpy as np
 
 from ..exceptions import InvalidInput
 from ..simulation.settings import DEFAULT_DT
+from ..studies.budget import MAX_CONTINUATIONS, MAX_NODES, BudgetExceeded, continuation_solves
 
 
 @dataclass(frozen=True)
@@ -40,6 +41,16 @@ class OptimumSettings:
         cold_start: Also solve from rest at the start posture (no law's help).
         workers: Processes that solve the starts side by side; None for every core this
             process may use, 1 for this process alone (:mod:`redundancy.optimum.parallel`).
+        max_nodes: The most nodes, ``ceil(T / dt)``, a path may have (default
+            :data:`~redundancy.studies.budget.MAX_NODES`; ``--max-nodes``): refused before
+            any work beyond it.
+        max_continuations: The most continuation solves the weights may ask for, the path
+            weight multiplied by ``weight_factor`` until past ``max_path_weight`` (default
+            :data:`~redundancy.studies.budget.MAX_CONTINUATIONS`).
+
+    Raises:
+        InvalidInput: On a value out of range.
+        BudgetExceeded: On weights whose continuation exceeds ``max_continuations``.
     """
 
     dt: float = DEFAULT_DT
@@ -56,6 +67,8 @@ class OptimumSettings:
     agree: float = 0.01
     cold_start: bool = True
     workers: int | None = None
+    max_nodes: int = MAX_NODES
+    max_continuations: int = MAX_CONTINUATIONS
 
     def __post_init__(self) -> None:
         positive = {
@@ -93,8 +106,18 @@ class OptimumSettings:
                 "OptimumSettings.workers must be a positive integer or None (every core); "
                 f"got {self.workers!r}"
             )
-        if not (isinstance(self.max_iterations, int) and self.max_iterations > 0):
-            raise InvalidInput(
-                f"OptimumSettings.max_iterations must be a positive integer; "
-                f"got {self.max_iterations!r}"
+        for name in ("max_iterations", "max_nodes", "max_continuations"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise InvalidInput(
+                    f"OptimumSettings.{name} must be a positive integer; got {value!r}"
+                )
+        solves = continuation_solves(self.path_weight, self.max_path_weight, self.weight_factor)
+        if solves > self.max_continuations:
+            raise BudgetExceeded(
+                f"OptimumSettings: raising the path weight from {self.path_weight:g} to "
+                f"{self.max_path_weight:g} by a factor of {self.weight_factor:g} takes up to "
+                f"{solves:,} continuation solves, more than max_continuations = "
+                f"{self.max_continuations}; use a larger weight_factor or a narrower range of "
+                "path weights, or raise max_continuations"
             )

@@ -26,6 +26,7 @@ from ..model.robot import Robot
 from ..simulation.control import ResolvedAcceleration
 from ..simulation.simulate import SimulationResult, check_path_start
 from ..simulation.trajectories import StraightLine
+from ..studies.budget import check_optimum_nodes
 from .parallel import new_solver, solve_starts
 from .problem import PathProblem, build_problem, end_step, import_crocoddyl
 from .result import OptimumResult, StartOutcome, node_series, replay_drift
@@ -66,6 +67,7 @@ def optimum(
     Raises:
         InvalidInput: On a bad q0, a path that does not start at the frame, or runs on
             another step or shorter than the path.
+        BudgetExceeded: On a path of more than ``settings.max_nodes`` nodes.
         MissingDependency: Without crocoddyl (``pip install 'redundancy[optimum]'``).
     """
     settings = settings or OptimumSettings()
@@ -73,6 +75,7 @@ def optimum(
     check_path_start(robot, path, q0)
     import_crocoddyl()  # before any work: without it, the error names the extra to install
     nodes = end_step(path, settings.dt)
+    check_optimum_nodes(nodes, "the path", settings.max_nodes)
     if runs is None:
         runs = simulate_laws(robot, path, q0, settings.dt, laws, controller)
     starts = starts_from(runs, q0, nodes, settings.dt, settings.cold_start)

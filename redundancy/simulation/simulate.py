@@ -39,6 +39,7 @@ from ..laws.base import Law
 from ..laws.control_kernel import TORQUE_LIMIT
 from ..model.dynamics import refuse_complex
 from ..model.robot import Robot
+from ..studies.budget import MAX_SAMPLES, check_run_samples
 from .compiled_step import compiled_state, compiled_support, kernel_inputs
 from .control import ResolvedAcceleration
 from .entry_points import entry_point
@@ -245,12 +246,29 @@ def check_run(robot: Robot, law, path, q: np.ndarray, settings: SimulationSettin
             f"path must be a StraightLine (line_from(robot, q0, goal)); got {path!r}"
         )
     check_path_start(robot, path, q)
-    if path.duration < MIN_STEPS * settings.dt:
-        raise InvalidInput(
-            f"dt = {settings.dt:g} s does not fit the path's {path.duration:.3g} s "
-            f"{MIN_STEPS} times; use dt <= {path.duration / MIN_STEPS:.3g} s"
-        )
+    check_path_steps(path, settings.dt)
     law.check_robot(robot)
+
+
+def check_path_steps(path: StraightLine, dt: float) -> None:
+    """Refuse a path that lasts fewer than :data:`MIN_STEPS` steps of ``dt`` [s].
+
+    The message gives the largest acceleration that fits (the duration goes as
+    ``1 / sqrt(accel)``), and the step that would, when that step is not absurd.
+
+    Raises:
+        InvalidInput: Naming the path's length, acceleration and duration.
+    """
+    if path.duration >= MIN_STEPS * dt:
+        return
+    fitting_accel = path.accel * (path.duration / (MIN_STEPS * dt)) ** 2
+    fitting_dt = path.duration / MIN_STEPS
+    smaller_dt = f", or a step dt <= {fitting_dt:.3g} s" if fitting_dt >= 1e-6 else ""
+    raise InvalidInput(
+        f"the path lasts {path.duration:.3g} s ({path.length:.3g} m at a peak acceleration of "
+        f"{path.accel:.3g} m/s^2), shorter than {MIN_STEPS} steps of dt = {dt:g} s; use an "
+        f"acceleration of at most {fitting_accel:.3g} m/s^2{smaller_dt}"
+    )
 
 
 def check_path_start(robot: Robot, path: StraightLine, q: np.ndarray) -> None:
@@ -290,6 +308,7 @@ def simulate(
     gravity_hold: str | None = None,
     max_speed: float | None = None,
     fast: bool | None = None,
+    max_samples: int = MAX_SAMPLES,
 ) -> SimulationResult:
     """Simulate ``law`` tracking ``path`` from rest at ``q0``.
 
@@ -303,12 +322,16 @@ def simulate(
             ``settings`` of that name (dt [s], hold [s], max_speed [rad/s]).
         controller: A controller object instead of ``settings``' gains: a
             :class:`ResolvedAcceleration`, or a subclass (which runs the plain step).
+        max_samples: The most samples the run may keep, ``(duration + hold) / dt + 1``
+            (default :data:`~redundancy.studies.budget.MAX_SAMPLES`, the command line's
+            ``--max-samples``), checked before anything is allocated.
 
     Returns:
         The result, with its metrics.
 
     Raises:
         InvalidInput: On invalid settings, law, path or start (see :func:`check_run`).
+        BudgetExceeded: On a run of more than ``max_samples`` samples.
     """
     settings = resolve_settings(
         settings,
@@ -329,6 +352,15 @@ def simulate(
     q = np.ascontiguousarray(q)  # the compiled step's kernel is bound to contiguous vectors
     check_run(robot, law, path, q, settings)
     p = len(path.start)
+    check_run_samples(
+        path.duration,
+        settings.hold,
+        dt,
+        nv=robot.nv,
+        p=p,
+        what="the run",
+        max_samples=max_samples,
+    )
     rotation_d = robot.terms(q).rotation if robot.task_dim > p else None
     # The end of motion is the first sample at or after T (a sample before T
     # would still see the reference moving); 1e-9 absorbs rounding of T / dt.

@@ -20,6 +20,10 @@ from ..model.robot import Robot
 
 TIMINGS = ("bang_bang", "quintic")
 
+#: Shortest line [m]: a goal closer to the start than this equals it (to the rounding of a
+#: position typed from a printed one, and the 1e-6 m a path's start may be off by).
+MIN_LENGTH = 1e-6
+
 #: Fraction of the arm's reach kept free at the boundary of the workspace.
 REACH_MARGIN = 0.02
 
@@ -54,8 +58,13 @@ class StraightLine:
             raise InvalidInput(f"the path acceleration must be positive [m/s^2]; got {self.accel}")
         if self.timing not in TIMINGS:
             raise InvalidInput(f"unknown timing {self.timing!r}; expected one of {TIMINGS}")
-        if np.linalg.norm(goal - start) == 0:
-            raise InvalidInput("the goal equals the start: a path needs a non-zero length")
+        length = float(np.linalg.norm(goal - start))
+        if not length >= MIN_LENGTH:
+            raise InvalidInput(
+                f"the goal equals the start (they are {length:.3g} m apart): a path needs a "
+                f"length of at least {MIN_LENGTH:g} m; give a goal away from the start "
+                f"{np.round(start, 6).tolist()} m"
+            )
         object.__setattr__(self, "start", start)
         object.__setattr__(self, "goal", goal)
 

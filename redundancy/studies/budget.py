@@ -10,11 +10,19 @@ estimate both from their options, before allocating anything, and refuse
 what exceeds:
 
 - :data:`MAX_SAMPLES` = 10^7 samples per run (about 1.9 GB of results for the
-  paper's 3R arm, :func:`result_bytes`); ``--max-samples N`` raises it;
-- :data:`MAX_JOBS` = 10^6 runs per sweep; ``--max-jobs N`` raises it.
+  paper's 3R arm, :func:`result_bytes`); ``--max-samples N`` raises it, and
+  ``max_samples=N`` of :func:`~redundancy.simulation.simulate.simulate`,
+  :func:`~redundancy.studies.study.run_study` and
+  :func:`~redundancy.studies.sweep.run_sweep`;
+- :data:`MAX_JOBS` = 10^6 runs per sweep; ``--max-jobs N`` raises it
+  (``max_jobs=N`` of ``run_sweep``).
 
-Both refusals are :class:`BudgetExceeded` (an ``InvalidInput``: exit 2) with
-the numbers: what was asked, the estimate and the bound.
+Every refusal is a :class:`BudgetExceeded` (an ``InvalidInput``: exit 2) with
+the numbers: what was asked, the estimate and the bound. The bounds of the
+whole-path optimum (its nodes and continuation solves) are fields of
+:class:`~redundancy.optimum.settings.OptimumSettings`, and a sweep's local
+workers are capped at the cores and the runs
+(:class:`~redundancy.studies.executors.LocalExecutor`).
 """
 
 from __future__ import annotations
@@ -29,6 +37,15 @@ MAX_SAMPLES = 10**7
 
 #: Runs one sweep may hold.
 MAX_JOBS = 10**6
+
+#: Nodes of one whole-path optimum (a path of 12.5 s at the 5 ms step): a solve's time
+#: grows with them (5,500 nodes on the paper's arm: one solve of about two minutes), and
+#: nothing is shown while it runs.
+MAX_NODES = 2500
+
+#: Solves of the optimum's continuation, the path weight raised by ``weight_factor``
+#: from ``path_weight`` to ``max_path_weight`` (5 with the defaults).
+MAX_CONTINUATIONS = 50
 
 
 class BudgetExceeded(InvalidInput):
@@ -109,6 +126,34 @@ def check_job_count(count: int, what: str, max_jobs: int = MAX_JOBS) -> None:
         f"{max_jobs:,} runs per sweep; split it into smaller sweeps or raise the bound "
         "with --max-jobs"
     )
+
+
+def check_optimum_nodes(nodes: int, what: str, max_nodes: int = MAX_NODES) -> None:
+    """Refuse a whole-path optimum of more than ``max_nodes`` nodes.
+
+    Args:
+        nodes: Its nodes, ``ceil(T / dt)``.
+        what: The path, for the message.
+        max_nodes: The bound.
+
+    Raises:
+        BudgetExceeded: With the numbers.
+    """
+    if nodes <= max_nodes:
+        return
+    raise BudgetExceeded(
+        f"the optimum of {what} would have {nodes:,} nodes, more than the bound of "
+        f"{max_nodes:,} (each solve's time grows with them: 5,500 nodes take about two "
+        "minutes on the paper's arm); shorten the path (a larger --accel or --dt) or raise "
+        "the bound with --max-nodes (OptimumSettings(max_nodes=...) in Python)"
+    )
+
+
+def continuation_solves(path_weight: float, max_path_weight: float, weight_factor: float) -> int:
+    """Solves the optimum's continuation may take: the path weight multiplied by
+    ``weight_factor`` from ``path_weight`` until past ``max_path_weight``."""
+    ratio = math.log(max_path_weight / path_weight) / math.log(weight_factor)
+    return math.floor(ratio + 1e-9)
 
 
 def positive_count(text: str) -> int:

@@ -30,7 +30,7 @@ import multiprocessing
 import time
 import traceback
 from abc import ABC, abstractmethod
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator, Sized
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from itertools import islice
 from typing import Any, ClassVar
@@ -63,10 +63,12 @@ class Executor(ABC):
     Attributes:
         name: Registry name of the backend.
         workers: Number of jobs that run at once (for messages).
+        note: A line for the user about how the workers were chosen, or "".
     """
 
     name: ClassVar[str] = ""
     workers: int = 1
+    note: str = ""
 
     @abstractmethod
     def imap_unordered(self, fn: Callable[[Any], Any], items: Iterable) -> Iterator[Any]:
@@ -102,19 +104,25 @@ class LocalExecutor(Executor):
     process, even when it is killed with SIGKILL
     (:func:`~redundancy.processes.end_with_parent`).
 
+    A pool never has more processes than the cores this process may use, nor
+    than the jobs it is given (the ``jobs`` announced here, and the items of each
+    call): more would only share the same cores, each a copy of this process's
+    memory. :attr:`note` says so when it lowered the number asked for.
+
     Args:
         workers: Number of processes; None for all cores available
             (:func:`~redundancy.processes.local_cores`). 1 runs every job in this process.
+        jobs: The number of jobs to come, if known (caps the workers).
+
+    Attributes:
+        workers: The processes the pool may start.
+        note: Why fewer were started than asked for, or "".
     """
 
     name = "local"
 
-    def __init__(self, workers: int | None = None):
-        if workers is None:
-            workers = local_cores()
-        if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-            raise InvalidInput(f"the number of workers must be a positive integer; got {workers!r}")
-        self.workers = workers
+    def __init__(self, workers: int | None = None, jobs: int | None = None):
+        self.workers, self.note = local_workers(workers, jobs)
         self._pool: ProcessPoolExecutor | None = None
 
     def imap_unordered(self, fn, items):
@@ -125,8 +133,9 @@ class LocalExecutor(Executor):
         forking = False
         if self._pool is None:
             method = start_method()
+            size = min(self.workers, len(items)) if isinstance(items, Sized) else self.workers
             self._pool = ProcessPoolExecutor(
-                max_workers=self.workers,
+                max_workers=max(1, size),
                 mp_context=multiprocessing.get_context(method),
                 initializer=start_worker,
                 initargs=worker_initargs(),
@@ -165,6 +174,29 @@ class LocalExecutor(Executor):
         if self._pool is not None:
             self._pool.shutdown(wait=True, cancel_futures=True)
             self._pool = None
+
+
+def local_workers(workers: int | None, jobs: int | None = None) -> tuple[int, str]:
+    """The processes a local pool starts: ``workers`` (None: every core) capped at the
+    cores this process may use and at ``jobs``, and a note when that lowered them.
+
+    Raises:
+        InvalidInput: On ``workers`` or ``jobs`` that is not a positive integer.
+    """
+    for name, value in (("workers", workers), ("jobs", jobs)):
+        if value is not None and (
+            isinstance(value, bool) or not isinstance(value, int) or value < 1
+        ):
+            raise InvalidInput(f"the number of {name} must be a positive integer; got {value!r}")
+    cores = local_cores()
+    asked = cores if workers is None else workers
+    capped = min(asked, cores, jobs if jobs is not None else asked)
+    if capped == asked or workers is None:
+        return capped, ""
+    reasons = [f"one per core this process may use ({cores})"] if asked > cores else []
+    if jobs is not None and jobs < asked:
+        reasons.append(f"one per run ({jobs})")
+    return capped, f"{asked} workers asked for, {capped} started: at most {' and '.join(reasons)}"
 
 
 class ChunkSizer:
@@ -285,13 +317,16 @@ EXECUTORS: dict[str, type[Executor]] = {
 }
 
 
-def make_executor(workers: int | None = None, scheduler: str | None = None) -> Executor:
+def make_executor(
+    workers: int | None = None, scheduler: str | None = None, jobs: int | None = None
+) -> Executor:
     """The executor a command line asks for.
 
     Args:
         workers: Local processes (None: all cores); ignored with a scheduler.
         scheduler: A Dask scheduler address; None runs locally.
+        jobs: The jobs to come, if known (a local pool starts no more processes).
     """
     if scheduler is not None:
         return DaskExecutor(scheduler)
-    return LocalExecutor(workers)
+    return LocalExecutor(workers, jobs)

@@ -17,8 +17,14 @@ from ..model.limits import limit_violations
 from ..model.robot import Robot
 from ..simulation.control import ResolvedAcceleration
 from ..simulation.settings import SimulationSettings
-from ..simulation.simulate import SimulationResult, simulate
+from ..simulation.simulate import (
+    SimulationResult,
+    check_path_steps,
+    resolve_settings,
+    simulate,
+)
 from ..simulation.trajectories import StraightLine, line_from
+from .budget import MAX_SAMPLES, check_run_samples
 
 
 @dataclass(frozen=True)
@@ -102,6 +108,7 @@ def run_study(
     hold: float | None = None,
     gravity_hold: str | None = None,
     progress: bool = False,
+    max_samples: int = MAX_SAMPLES,
 ) -> list[Run]:
     """Simulate every law on every path (paths checked for reach before any simulation).
 
@@ -113,12 +120,31 @@ def run_study(
         dt, controller, integrator, hold, gravity_hold: Overrides of ``settings``
             (:func:`redundancy.simulation.simulate.simulate`).
         progress: Show a progress bar on stderr.
+        max_samples: The most samples one run may keep
+            (:func:`~redundancy.simulation.simulate.simulate`).
 
     Returns:
         The runs, path-major.
+
+    Raises:
+        InvalidInput: On a path too short for the step, before any simulation.
+        BudgetExceeded: On a path whose run would keep more than ``max_samples`` samples,
+            before any simulation.
     """
     paths = list(paths)
     lines = [spec.line(robot) for spec in paths]
+    resolved = resolve_settings(settings, dt=dt, hold=hold)
+    for spec, line in zip(paths, lines, strict=True):  # every path, before any simulation
+        check_path_steps(line, resolved.dt)
+        check_run_samples(
+            line.duration,
+            resolved.hold,
+            resolved.dt,
+            nv=robot.nv,
+            p=len(line.start),
+            what=f"a run of path {spec.name!r}",
+            max_samples=max_samples,
+        )
     jobs = [
         (spec, line, law) for spec, line in zip(paths, lines, strict=True) for law in laws.values()
     ]
@@ -142,6 +168,7 @@ def run_study(
             integrator=integrator,
             hold=hold,
             gravity_hold=gravity_hold,
+            max_samples=max_samples,
         )
         runs.append(Run(spec, line, result, limit_violations(robot, result)))
         if bar is not None:

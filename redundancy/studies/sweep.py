@@ -58,6 +58,7 @@ holds ``sweep.lock`` (:mod:`redundancy.studies.sweep_lock`) while it runs.
 from __future__ import annotations
 
 import json
+import math
 import os
 import sys
 from collections.abc import Iterable
@@ -78,8 +79,9 @@ from ..simulation.control import DEFAULT_KP, DEFAULT_KV
 from ..simulation.gravity_hold import DEFAULT_GRAVITY_HOLD
 from ..simulation.metrics import WHIP_THRESHOLD
 from ..simulation.settings import DEFAULT_DT, SimulationSettings
-from ..simulation.simulate import simulate
+from ..simulation.simulate import check_path_steps, simulate
 from ..simulation.trajectories import TIMINGS, StraightLine, check_reachable, position_rows
+from .budget import MAX_JOBS, MAX_SAMPLES, check_job_count, check_run_samples
 from .executors import Executor, LocalExecutor
 from .sweep_check import row_problem
 from .sweep_grid import (
@@ -230,7 +232,9 @@ def least_qd2(robot: Robot, line: StraightLine, t: np.ndarray, q: np.ndarray) ->
     return float(np.max(np.sum(least[..., 0] ** 2, axis=1)))
 
 
-def run_job(spec: RobotSpec, settings: SweepSettings, job: Job) -> dict:
+def run_job(
+    spec: RobotSpec, settings: SweepSettings, job: Job, *, max_samples: int = MAX_SAMPLES
+) -> dict:
     """Run one job and return its table row (the worker function of a sweep).
 
     A run that raises anything but the user's own bad input (``InvalidInput``,
@@ -243,12 +247,13 @@ def run_job(spec: RobotSpec, settings: SweepSettings, job: Job) -> dict:
         spec: How to load the robot (cached per worker).
         settings: Simulation settings.
         job: The job.
+        max_samples: The most samples its run may keep.
 
     Returns:
         The row: a dict over :func:`table_columns` (None for empty cells).
     """
     try:
-        row = _run_job(spec, settings, job)
+        row = _run_job(spec, settings, job, max_samples)
     except (InvalidInput, RobotLoadError, MemoryError):
         raise
     except Exception as err:  # noqa: BLE001 - one run's failure is its row, not the sweep's end
@@ -267,7 +272,7 @@ def failed_row(robot: Robot, job: Job, reason: str) -> dict:
     return row
 
 
-def _run_job(spec: RobotSpec, settings: SweepSettings, job: Job) -> dict:
+def _run_job(spec: RobotSpec, settings: SweepSettings, job: Job, max_samples: int) -> dict:
     robot = spec.load()
     axes = position_axis_names(robot)
     q0 = np.array(job.q0)
@@ -292,7 +297,7 @@ def _run_job(spec: RobotSpec, settings: SweepSettings, job: Job) -> dict:
         return row
     try:
         law = job.make_law(singularity=settings.singularity, **settings.law_options(job.law))
-        result = simulate(robot, law, line, q0, settings.simulation())
+        result = simulate(robot, law, line, q0, settings.simulation(), max_samples=max_samples)
     except InvalidInput:  # the user's settings, not an outcome of this run: stop the sweep
         raise
     except RedundancyError as err:  # a law that failed (e.g. a non-finite torque)
@@ -417,6 +422,46 @@ def _write_json(path: Path, data: dict) -> None:
     os.replace(tmp, path)
 
 
+def check_grid_bounds(
+    grid: SweepGrid,
+    settings: SweepSettings,
+    robot: Robot,
+    max_samples: int = MAX_SAMPLES,
+    max_jobs: int = MAX_JOBS,
+) -> None:
+    """Refuse, before any run, a grid of more than ``max_jobs`` runs, one whose longest
+    line would keep more than ``max_samples`` samples, or whose shortest line lasts
+    fewer than ten steps.
+
+    Raises:
+        BudgetExceeded: With the numbers.
+        InvalidInput: On a line too short for the step.
+    """
+    variants = len(grid.law_variants())
+    sizes = (len(grid.postures), len(grid.directions), len(grid.lengths), variants)
+    check_job_count(
+        math.prod(sizes),
+        "{} postures x {} directions x {} lengths x {} law variants".format(*sizes),
+        max_jobs,
+    )
+    p = len(position_rows(robot))
+    u = np.array(grid.directions[0])
+    with np.errstate(over="ignore"):  # a length whose duration overflows is refused below
+        longest = StraightLine(np.zeros(p), max(grid.lengths) * u, settings.accel, settings.timing)
+        duration = longest.duration
+    check_run_samples(
+        duration,
+        settings.hold,
+        settings.dt,
+        nv=robot.nv,
+        p=p,
+        what=f"a run of the longest line (--lengths {max(grid.lengths):g} m)",
+        max_samples=max_samples,
+    )
+    shortest = StraightLine(np.zeros(p), min(grid.lengths) * u, settings.accel, settings.timing)
+    check_path_steps(shortest, settings.dt)
+
+
 def run_sweep(
     spec: RobotSpec,
     grid: SweepGrid,
@@ -428,6 +473,8 @@ def run_sweep(
     progress: bool = False,
     figure: bool = True,
     parquet: bool = False,
+    max_samples: int = MAX_SAMPLES,
+    max_jobs: int = MAX_JOBS,
 ) -> SweepResult:
     """Run a sweep into ``out_dir``, resuming what a previous call left there.
 
@@ -443,6 +490,8 @@ def run_sweep(
         progress: Show a progress bar on stderr.
         figure: Draw the stability map.
         parquet: Also write the table as Parquet (needs ``pyarrow``).
+        max_samples: The most samples one run may keep (:mod:`redundancy.studies.budget`).
+        max_jobs: The most runs the grid may hold.
 
     Returns:
         What was written and the rows.
@@ -450,6 +499,8 @@ def run_sweep(
     Raises:
         InvalidInput: On a grid that does not fit the robot, or a folder that
             holds another sweep (with ``resume``).
+        BudgetExceeded: On a grid beyond ``max_jobs`` or ``max_samples``
+            (:func:`check_grid_bounds`), before any run.
         SweepLocked: If another live process is writing a sweep into ``out_dir``.
         MissingDependency: With ``parquet`` but no ``pyarrow``.
     """
@@ -458,12 +509,14 @@ def run_sweep(
         _require_pyarrow()
     robot = spec.load()
     grid.check(robot)
+    check_grid_bounds(grid, settings, robot, max_samples, max_jobs)
     check_laws_reach_workers(grid.laws, executor)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    run = partial(run_job, spec, settings, max_samples=max_samples)
     with SweepLock(out):  # one sweep per folder: a second one stops here, naming the first
         return _sweep_locked(
-            spec, grid, robot, out, settings, executor, resume, progress, figure, parquet
+            spec, grid, robot, out, settings, executor, resume, run, figure, parquet, progress
         )
 
 
@@ -488,7 +541,9 @@ def check_laws_reach_workers(laws: Iterable[str], executor: Executor | None) -> 
         )
 
 
-def _sweep_locked(spec, grid, robot, out, settings, executor, resume, progress, figure, parquet):
+def _sweep_locked(
+    spec, grid, robot, out, settings, executor, resume, run, figure, parquet, progress
+):
     """The body of :func:`run_sweep`, run while this process holds ``out``'s lock."""
     columns = table_columns(robot.nv, position_axis_names(robot))
     manifest = _manifest(spec, grid, settings, columns)
@@ -525,14 +580,14 @@ def _sweep_locked(spec, grid, robot, out, settings, executor, resume, progress, 
     todo = [job for job in jobs if job.key not in done]
 
     own_executor = executor is None
-    executor = executor or LocalExecutor()
+    executor = executor or LocalExecutor(jobs=max(1, len(todo)))
     bar = None
     if progress:
         from ..output.progress import progress_bar
 
         bar = progress_bar(len(jobs), initial=resumed, file=sys.stderr, dynamic_ncols=True)
     try:
-        for row in executor.imap_unordered(partial(run_job, spec, settings), todo):
+        for row in executor.imap_unordered(run, todo):
             table.append(row)
             done[row["key"]] = row
             if bar is not None:

@@ -34,11 +34,16 @@ import numpy as np
 
 from ..exceptions import InvalidInput
 from ..laws import LAWS, make_law
+from ..model.limits import check_within_limits
 from ..model.robot import Robot
 from ..simulation.trajectories import position_rows
 
 #: Laws a sweep runs when none are named: the paper's comparison.
 DEFAULT_LAWS = ("torque_min", "balanced_velocity", "balanced_accel")
+
+
+#: Widest spread [rad] of random start postures: a full turn.
+MAX_SPREAD = 2 * np.pi
 
 
 @dataclass(frozen=True)
@@ -235,8 +240,8 @@ class SweepGrid:
         """Check the grid against the robot and every law variant against its constructor.
 
         Raises:
-            InvalidInput: On postures or directions of the wrong size, or a
-                parameter value a law refuses.
+            InvalidInput: On postures or directions of the wrong size, a posture
+                outside the joint limits, or a parameter value a law refuses.
         """
         if self.n_joints != robot.nv:
             raise InvalidInput(
@@ -249,6 +254,8 @@ class SweepGrid:
                 f"directions have {self.dimension} entries; the task {robot.task!r} moves "
                 f"the end-effector in {p} coordinates"
             )
+        for i, q in enumerate(self.postures):
+            check_within_limits(robot, q, f"start posture {i + 1} ({_rounded(q)} rad)")
         for law, param, value in self.law_variants():
             make_law(law, **({} if value is None else {param: value}))
 
@@ -263,6 +270,10 @@ class SweepGrid:
             "values": list(self.values),
             "axes": list(self.axes),
         }
+
+
+def _rounded(q) -> str:
+    return ", ".join(f"{v:.4g}" for v in q)
 
 
 def _unit(u) -> tuple[float, ...]:
@@ -314,13 +325,27 @@ def random_postures(
     Args:
         robot: The robot (``q_home`` and limits).
         count: Number of postures.
-        spread: Half-width of the perturbation [rad].
-        seed: Seed of the generator (the same seed gives the same postures).
+        spread: Half-width of the perturbation [rad], at most :data:`MAX_SPREAD`.
+        seed: Seed of the generator, a whole number >= 0 (the same seed gives the
+            same postures).
+
+    Raises:
+        InvalidInput: On a count below 1, a spread that is not in (0, 2 pi], or a
+            seed that is not a whole number >= 0.
     """
-    if count < 1:
-        raise InvalidInput(f"the number of random postures must be >= 1; got {count}")
-    if not (np.isfinite(spread) and spread > 0):
-        raise InvalidInput(f"the spread must be positive [rad]; got {spread}")
+    if isinstance(count, bool) or not isinstance(count, int | np.integer) or count < 1:
+        raise InvalidInput(
+            f"the number of random postures must be a whole number >= 1; got {count!r}"
+        )
+    if isinstance(spread, bool) or not isinstance(spread, int | float | np.number):
+        raise InvalidInput(f"the spread must be a positive number [rad]; got {spread!r}")
+    if not (np.isfinite(spread) and 0 < spread <= MAX_SPREAD):
+        raise InvalidInput(
+            f"the spread must be positive and at most {MAX_SPREAD:.6g} rad (a full turn: a "
+            f"wider one only clips more postures to the joint limits); got {spread:g}"
+        )
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+        raise InvalidInput(f"the seed must be a whole number >= 0; got {seed!r}")
     rng = np.random.default_rng(seed)
     lower, upper = _limits(robot)
     draws = robot.q_home + rng.uniform(-spread, spread, (count, robot.nv))
