@@ -129,7 +129,7 @@ def run(args: argparse.Namespace) -> int:
     robot = robot_from_args(args)
     xdd = parse_vector(args.xdd, "xdd")
     with np.errstate(over="ignore", invalid="ignore"):  # an overflow is refused just below
-        terms = compute_terms(robot, q, qd)
+        terms = compute_terms(robot, q, qd, check_finite=False)
         report = terms_report(robot, terms)
         if xdd is not None:
             report.update(law_torques(terms, xdd, args.singularity))

@@ -96,19 +96,23 @@ def refuse_complex(value, name: str) -> None:
         raise InvalidInput(f"{name} must be real; got the complex vector {value!r}")
 
 
-def compute_terms(robot: RobotLike, q, qd=None) -> DynamicsTerms:
+def compute_terms(robot: RobotLike, q, qd=None, *, check_finite: bool = True) -> DynamicsTerms:
     """Evaluate H (CRBA), c and g (RNEA), J and Jd of the end-effector frame, x and xd.
 
     Args:
         robot: The robot.
         q: Joint positions [rad], one per joint.
         qd: Joint velocities [rad/s]; zeros if None.
+        check_finite: Refuse terms that overflow double precision (``c`` grows as
+            ``qd^2``: ``qd = 1e200`` rad/s gives inf and NaN); False leaves the check to
+            the caller (the ``inspect`` command checks its whole report).
 
     Returns:
         The terms at (q, qd).
 
     Raises:
-        InvalidInput: On a wrong length, a complex or a non-finite entry.
+        InvalidInput: On a wrong length, a complex or a non-finite entry, or terms
+            that are not finite.
     """
     refuse_complex(q, "q")
     refuse_complex(qd, "qd")
@@ -126,6 +130,10 @@ def compute_terms(robot: RobotLike, q, qd=None) -> DynamicsTerms:
     Jd = pin.getFrameJacobianTimeVariation(model, data, fid, LWA)[rows]
     placement = data.oMf[fid]
     pose = np.concatenate([placement.translation, pin.log3(placement.rotation)])
+    with np.errstate(over="ignore", invalid="ignore"):  # an overflow is refused just below
+        xd = J @ qd
+    if check_finite:
+        _refuse_overflow(q, qd, {"H": H, "b": b, "g": g, "J": J, "Jd": Jd, "xd": xd})
     return DynamicsTerms(
         q=q,
         qd=qd,
@@ -136,11 +144,23 @@ def compute_terms(robot: RobotLike, q, qd=None) -> DynamicsTerms:
         J=J,
         Jd=Jd,
         x=pose[rows].copy(),
-        xd=J @ qd,
+        xd=xd,
         d=virtual_determinants(robot, q),
         rotation=placement.rotation.copy(),
         planar=robot.is_planar,
     )
+
+
+def _refuse_overflow(q: np.ndarray, qd: np.ndarray, terms: dict[str, np.ndarray]) -> None:
+    for name, value in terms.items():
+        if not np.all(np.isfinite(value)):
+            shown = {"b": "c + g", "xd": "J qd"}.get(name, name)
+            with np.printoptions(precision=6):
+                raise InvalidInput(
+                    f"the dynamics terms at q = {q} rad, qd = {qd} rad/s are not finite "
+                    f"({shown} overflows double precision); give smaller joint positions or "
+                    "velocities"
+                )
 
 
 def virtual_determinants(robot: RobotLike, q) -> dict[tuple[int, int], float]:

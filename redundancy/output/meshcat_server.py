@@ -13,6 +13,16 @@ sends it SIGTERM when its parent dies (``PR_SET_PDEATHSIG``); everywhere, a
 timer checks every :data:`PARENT_POLL` seconds that its parent is still the
 process that started it, and stops the server when it is not.
 
+Every request, the page's files and the WebSocket that carries the scene, must
+name this machine: its ``Host`` header a loopback name (``localhost``,
+``127.0.0.1``, ``[::1]``, with or without the server's port), or the address
+the user chose to serve on, and its ``Origin`` header (which browsers send with
+every WebSocket handshake) absent or such a name too (:func:`request_allowed`).
+Anything else is answered 403 with no byte of the scene: a web page the user
+visits elsewhere cannot read the scene through DNS rebinding (its name
+resolving to 127.0.0.1 would still be its own name in ``Host``), nor open the
+WebSocket from its own origin.
+
 Run by :class:`redundancy.output.live.LiveViewer`::
 
     python -m redundancy.output.meshcat_server --host 127.0.0.1 --parent-pid PID
@@ -25,14 +35,76 @@ from __future__ import annotations
 
 import argparse
 import errno
+import ipaddress
 import os
 import sys
 import warnings
+from urllib.parse import urlsplit
 
 from ..processes import parent_is_gone, set_parent_death_signal
 
 #: Seconds between two checks that the parent process is still alive.
 PARENT_POLL = 0.2
+
+
+#: Host names that are this machine whatever it is called.
+LOOPBACK_NAMES = ("localhost", "127.0.0.1", "::1")
+
+
+def _name_and_port(authority: str) -> tuple[str, int | None] | None:
+    """``("::1", 7000)`` of ``[::1]:7000``, ``("localhost", None)`` of ``localhost``; None
+    for an authority that does not parse."""
+    try:
+        parts = urlsplit(f"//{authority}")
+        return (parts.hostname or "").lower(), parts.port
+    except ValueError:
+        return None
+
+
+def _is_ip(name: str) -> bool:
+    try:
+        ipaddress.ip_address(name)
+    except ValueError:
+        return False
+    return True
+
+
+def name_allowed(name: str, served: str) -> bool:
+    """True for a loopback name, the address served on, or (served on every interface,
+    ``0.0.0.0`` or ``::``) any IP address: only a domain name can be rebound."""
+    if name in LOOPBACK_NAMES or (_is_ip(name) and ipaddress.ip_address(name).is_loopback):
+        return True
+    if name == served.lower():
+        return True
+    return _is_ip(served) and ipaddress.ip_address(served).is_unspecified and _is_ip(name)
+
+
+def request_allowed(host: str | None, origin: str | None, served: str, port: int) -> bool:
+    """Whether a request with these ``Host`` and ``Origin`` headers may read the scene.
+
+    Args:
+        host: The ``Host`` header (None if absent: refused).
+        origin: The ``Origin`` header, or None (a request not made by a web page's script).
+        served: The address the page is served on (``127.0.0.1``, ``::1``, ...).
+        port: The port it is served on.
+    """
+    if host is None:
+        return False
+    parsed = _name_and_port(host)
+    if parsed is None or not name_allowed(parsed[0], served) or parsed[1] not in (None, port):
+        return False
+    if origin is None:
+        return True
+    parts = urlsplit(origin)
+    try:
+        origin_port = parts.port
+    except ValueError:
+        return False
+    return (
+        parts.scheme in ("http", "https")
+        and name_allowed((parts.hostname or "").lower(), served)
+        and origin_port in (None, port)
+    )
 
 
 def make_bridge(host: str):
@@ -70,7 +142,39 @@ def make_bridge(host: str):
                     websocket.write_message(node.animation, binary=True)
 
         def make_app(self):
-            app = super().make_app()
+            import tornado.web
+
+            bridge = self
+
+            class Guarded:
+                """Refuse (403) a request whose Host or Origin is not this machine."""
+
+                def prepare(self):
+                    headers = self.request.headers
+                    port = getattr(bridge, "fileserver_port", None)
+                    if port is None or not request_allowed(
+                        headers.get("Host"), headers.get("Origin"), host, port
+                    ):
+                        raise tornado.web.HTTPError(403)
+                    return super().prepare()
+
+            class StaticFiles(Guarded, zmqserver.StaticFileHandlerNoCache):
+                pass
+
+            class SceneSocket(Guarded, zmqserver.WebSocketHandler):
+                def check_origin(self, origin):
+                    return True  # Guarded.prepare checked it, stricter than same-origin
+
+            app = tornado.web.Application(
+                [
+                    (
+                        r"/static/(.*)",
+                        StaticFiles,
+                        {"path": zmqserver.VIEWER_ROOT, "default_filename": zmqserver.VIEWER_HTML},
+                    ),
+                    (r"/", SceneSocket, {"bridge": self}),
+                ]
+            )
             listen = app.listen
 
             def listen_on_host(port, **kwargs):
