@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
+import signal
 import sys
 
 from ..exceptions import RedundancyError
@@ -38,6 +40,9 @@ def build_parser() -> argparse.ArgumentParser:
 #: Exit status after Ctrl-C (128 + SIGINT, the shells' convention).
 EXIT_INTERRUPTED = 130
 
+#: Exit status when the reader of stdout went away (128 + SIGPIPE, as a tool killed by it).
+EXIT_BROKEN_PIPE = 128 + signal.SIGPIPE
+
 #: What an interrupted command says when it does not say more.
 INTERRUPTED_DEFAULT = "stopped before it finished, its output is incomplete; run it again"
 
@@ -47,7 +52,9 @@ def main(argv: list[str] | None = None) -> int:
 
     0 on success, 2 on a usage or input error, 130 after Ctrl-C: then one
     line, no traceback; a command says what it saved and how to resume by
-    raising ``KeyboardInterrupt(line)`` (``sweep`` does).
+    raising ``KeyboardInterrupt(line)`` (``sweep`` does). When the reader of
+    stdout closes it early (``redundancy inspect --json | head -c 300``), the
+    command stops quietly with 141, as the shell's tools do.
     """
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -55,7 +62,12 @@ def main(argv: list[str] | None = None) -> int:
         parser.print_help(sys.stderr)
         return 2
     try:
-        return int(args.run(args) or 0)
+        status = int(args.run(args) or 0)
+        sys.stdout.flush()  # a reader gone away is met here, not at the interpreter's exit
+        return status
+    except BrokenPipeError:
+        _silence_stdout()
+        return EXIT_BROKEN_PIPE
     except RedundancyError as err:
         print(f"redundancy {args.command}: error: {err}", file=sys.stderr)
         return 2
@@ -63,6 +75,16 @@ def main(argv: list[str] | None = None) -> int:
         said = err.args[0] if err.args and isinstance(err.args[0], str) else INTERRUPTED_DEFAULT
         print(f"redundancy {args.command}: interrupted: {said}", file=sys.stderr)
         return EXIT_INTERRUPTED
+
+
+def _silence_stdout() -> None:
+    """Point stdout at the null device, so the interpreter's last flush of what the closed
+    pipe did not take raises nothing more (Python's documented way, see the signal module)."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):  # a stdout without a file descriptor
+        pass
 
 
 if __name__ == "__main__":  # pragma: no cover
