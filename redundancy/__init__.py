@@ -25,6 +25,7 @@ from .exceptions import (
 )
 from .laws import LAWS, Law, LawOutput, make_law, register_law
 from .laws.alpha import ConstantAlpha, DeterminantAlpha, SpatialDeterminantAlpha
+from .laws.context import JointLimits, LawContext
 from .model.dynamics import DynamicsTerms, compute_terms, virtual_determinants
 from .model.planar_arm import planar_arm_urdf
 from .model.robot import Robot, available_robots, load_robot
@@ -48,8 +49,10 @@ __all__ = [
     "DynamicsTerms",
     "FrameNotFound",
     "InvalidInput",
+    "JointLimits",
     "LAWS",
     "Law",
+    "LawContext",
     "LawOutput",
     "Metrics",
     "MissingDependency",

@@ -456,7 +456,7 @@ class HalfAndHalf(Law):
     name = "half_and_half"
     compiled_kernel = staticmethod(compiled_kernel)
 
-    def torque(self, algebra):
+    def resolve(self, algebra):
         tau_a = algebra.inverse_dynamics(algebra.qdd_accel_min)
         return 0.5 * tau_a + 0.5 * algebra.tau_torque_min, None
 """
@@ -516,7 +516,7 @@ class NanAlpha(Law):
     has_alpha = True
     compiled_kernel = staticmethod(compiled_kernel)
 
-    def torque(self, algebra):
+    def resolve(self, algebra):
         return algebra.tau_torque_min, float("nan")
 """
 

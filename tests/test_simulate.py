@@ -301,8 +301,8 @@ class _NaNAfterStart(TorqueMin):
 
     name = "nan_after_start"
 
-    def torque(self, algebra):
-        tau, alpha = super().torque(algebra)
+    def resolve(self, algebra):
+        tau, alpha = super().resolve(algebra)
         return (tau * np.nan if np.any(algebra.terms.qd) else tau), alpha
 
 
@@ -320,7 +320,7 @@ class _HugeTorque(TorqueMin):
 
     name = "huge_torque"
 
-    def torque(self, algebra):
+    def resolve(self, algebra):
         return np.full(algebra.n, 1e99), None
 
 

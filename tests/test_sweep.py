@@ -891,7 +891,7 @@ def test_a_law_registered_in_this_process_only_is_refused_for_worker_processes(t
         name = "script_torque_min"
         summary = "torque_min, registered from a script"
 
-        def torque(self, algebra):
+        def resolve(self, algebra):
             return algebra.tau_torque_min, None
 
     register_law(ScriptLaw)

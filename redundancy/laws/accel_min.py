@@ -32,5 +32,5 @@ class AccelMin(Law):
     summary = "least ||qdd||"
     compiled_kernel = staticmethod(compiled_kernel)
 
-    def torque(self, algebra: TaskAlgebra):
+    def resolve(self, algebra: TaskAlgebra):
         return algebra.inverse_dynamics(algebra.qdd_accel_min), None

@@ -99,7 +99,7 @@ class BalancedLaw(Law):
         """The torque balanced against torque minimization."""
         raise NotImplementedError
 
-    def torque(self, algebra: TaskAlgebra):
+    def resolve(self, algebra: TaskAlgebra):
         alpha = self.alpha(algebra)
         tau = alpha * self.other_torque(algebra) + (1.0 - alpha) * algebra.tau_torque_min
         return tau, alpha

@@ -1,17 +1,33 @@
 """The interface of a redundancy-resolution law.
 
 A law maps the dynamics terms at (q, qd) and a commanded task acceleration
-``xdd`` to a joint torque ``tau``. Every law here satisfies the torque-based
+``xdd`` to a joint torque ``tau``. Every built-in law satisfies the torque-based
 task equation (4), ``Jt tau = x0dd + Jt b``, so the commanded task
 acceleration is realized exactly (to rounding) away from singularities.
 
-A law has two forms in its one module: the readable numpy form
-(:meth:`Law.torque` on a :class:`~redundancy.laws.algebra.TaskAlgebra`) and,
-where it has one, the compiled form (``compiled_torque``, a numba function on
+The smallest law, written anywhere (a file given to ``--law-file``, a script
+calling :func:`~redundancy.laws.register_law`), defines a ``name`` and
+:meth:`Law.torque`::
+
+    class MyTorqueMin(redundancy.Law):
+        name = "my_torque_min"
+
+        def torque(self, terms, xdd):
+            ...  # tau [N m], shape (n,), from terms (a DynamicsTerms) and xdd [m/s^2]
+
+Before each run the simulation calls :meth:`Law.bind` with the run's
+:class:`~redundancy.laws.context.LawContext` (robot, settings, joint limits,
+path), then :meth:`Law.reset`; each step calls :meth:`Law.torque_at` with the
+step's time, which by default ignores the time and calls the stateless form.
+
+The built-in laws implement :meth:`Law.resolve` instead, on the shared
+:class:`~redundancy.laws.algebra.TaskAlgebra`, returning the torque and the
+alpha used; beside it, where they have one, the compiled form
+(``compiled_torque``, a numba function on
 :class:`~redundancy.laws.kernels.CompiledTerms`, bound as :attr:`Law.compiled_kernel`) that the
 compiled control step runs. What compiles is declared as data:
 :meth:`Law.compiled_parameters` returns the compiled form's parameter vector,
-or None for parameter values that only the numpy form computes.
+or None for a law (or parameter values) that only the plain form computes.
 """
 
 from __future__ import annotations
@@ -21,12 +37,13 @@ from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
-from ..exceptions import RedundancyError
+from ..exceptions import InvalidInput, RedundancyError
 from ..model.dynamics import DynamicsTerms
 from .algebra import SingularityPolicy, TaskAlgebra
 
 if TYPE_CHECKING:  # typing only: the model does not import the laws
     from ..model.robot import Robot
+    from .context import LawContext
 
 
 @dataclass(slots=True)
@@ -45,7 +62,7 @@ class LawOutput:
 
 
 class Law:
-    """Base class of the laws: subclasses implement :meth:`torque`.
+    """Base class of the laws: subclasses implement :meth:`torque` (or :meth:`resolve`).
 
     Args:
         singularity: ``"raise"`` or ``"damped"``; see :mod:`redundancy.laws.algebra`.
@@ -66,6 +83,11 @@ class Law:
     #: (:mod:`redundancy.laws.control_kernel`); this is that kernel, wrapped in
     #: ``staticmethod``, or None if the law has no compiled form.
     compiled_kernel: ClassVar[Any] = None
+    #: Where a law loaded from outside the package was defined (a file, an entry point),
+    #: for error messages; "" for the built-in laws.
+    source: ClassVar[str] = ""
+    #: The run the law is bound to (:meth:`bind`); None before the first.
+    context: LawContext | None = None
 
     def __init__(self, singularity: str = "raise", threshold: float = 1e-3, damping: float = 0.05):
         self.policy = SingularityPolicy(singularity, threshold, damping)
@@ -74,22 +96,114 @@ class Law:
         """Joint torque realizing the task acceleration ``xdd`` [m/s^2] at the state of ``terms``.
 
         Raises:
-            InvalidInput: On an xdd of the wrong shape or not finite.
+            InvalidInput: On an xdd of the wrong shape or not finite, or a torque of the
+                wrong shape (naming the law).
             SingularJacobian: At a singular J with ``singularity="raise"``.
             RedundancyError: If the result (tau, qdd or alpha) is not finite (never returned).
         """
         algebra = TaskAlgebra(terms, xdd, self.policy)
-        tau, alpha = self.torque(algebra)
+        tau, alpha = self.resolve(algebra)
+        return self.output(algebra, tau, alpha)
+
+    def bind(self, context: LawContext) -> None:
+        """Bind the law to the run about to start (called once per run, before :meth:`reset`).
+
+        The default keeps it as :attr:`context`; a law that overrides this calls ``super()``.
+        """
+        self.context = context
+
+    def reset(self) -> None:
+        """Clear the state a law keeps between steps (on ``self``); called at each run's start.
+
+        The default does nothing: the built-in laws keep no state.
+        """
+
+    def torque_at(self, t: float, terms: DynamicsTerms, xdd) -> LawOutput | np.ndarray:
+        """The control step's torque at time ``t`` [s] of the run (the plain step calls this).
+
+        The default ignores ``t`` and returns ``self(terms, xdd)``. A law that looks
+        ahead overrides it and samples ``self.context.path.sample(t + s)``; it may return
+        the torque [N m] alone (checked like :meth:`torque`'s) or a :class:`LawOutput`
+        from :meth:`output`.
+        """
+        return self(terms, xdd)
+
+    def torque(self, terms: DynamicsTerms, xdd: np.ndarray) -> np.ndarray:
+        """The joint torque [N m], shape (n,), realizing ``xdd`` [m/s^2] at the state of ``terms``.
+
+        What a law written outside the package defines; the base class checks the
+        result's shape and finiteness and computes the joint acceleration it implies.
+        """
+        if type(self).resolve is Law.resolve:
+            raise NotImplementedError(
+                f"law {self.name!r} defines neither torque(self, terms, xdd) nor resolve"
+            )
+        return self(terms, xdd).tau
+
+    def resolve(self, algebra: TaskAlgebra) -> tuple[np.ndarray, float | None]:
+        """The torque [N m] and the alpha used (None if the law has none), on the shared algebra.
+
+        What the built-in laws define; the default calls :meth:`torque`.
+        """
+        return self.torque(algebra.terms, algebra.xdd), None
+
+    def output(self, algebra: TaskAlgebra, tau, alpha: float | None = None) -> LawOutput:
+        """The checked :class:`LawOutput` of a torque [N m] at the state of ``algebra``.
+
+        Raises:
+            InvalidInput: If ``tau`` is not a real vector with one entry per joint.
+            RedundancyError: If tau, the qdd it implies or alpha is not finite.
+        """
+        terms = algebra.terms
+        tau = self.checked_torque(tau, algebra.n)
         qdd = algebra.forward_dynamics(tau)
         if not (np.all(np.isfinite(tau)) and np.all(np.isfinite(qdd))):
             raise RedundancyError(
-                f"law {self.name!r} produced a non-finite torque at q={terms.q}, qd={terms.qd}"
+                f"{self.who} produced a non-finite torque at q={terms.q}, qd={terms.qd}"
             )
         if alpha is not None and not np.isfinite(alpha):
             raise RedundancyError(
-                f"law {self.name!r} produced alpha = {alpha} at q={terms.q}, qd={terms.qd}"
+                f"{self.who} produced alpha = {alpha} at q={terms.q}, qd={terms.qd}"
             )
         return LawOutput(tau=tau, qdd=qdd, alpha=alpha)
+
+    def checked_torque(self, tau, n: int) -> np.ndarray:
+        """``tau`` as a float vector of shape (n,).
+
+        Raises:
+            InvalidInput: Naming the law, what it returned and what is expected.
+        """
+        if isinstance(tau, np.ndarray) and tau.dtype == np.float64 and tau.shape == (n,):
+            return tau
+        expected = f"a real vector of shape ({n},), one torque [N m] per joint"
+        try:
+            kind = np.asarray(tau).dtype.kind
+            value = np.asarray(tau, dtype=float) if kind in "iuf" else None
+        except (TypeError, ValueError):
+            value = None
+        if value is None:
+            raise InvalidInput(
+                f"{self.who} returned {type(tau).__name__} {tau!r}; expected {expected}"
+            )
+        if value.shape != (n,):
+            raise InvalidInput(
+                f"{self.who} returned a torque of shape {value.shape}; expected {expected}"
+            )
+        return value
+
+    @classmethod
+    def defines_torque(cls) -> bool:
+        """Whether the class defines one of :meth:`torque`, :meth:`resolve`, :meth:`torque_at`."""
+        return any(
+            getattr(cls, method) is not getattr(Law, method)
+            for method in ("torque", "resolve", "torque_at")
+        )
+
+    @property
+    def who(self) -> str:
+        """``law 'my_torque_min' (from my_law.py)`` for messages."""
+        where = f" (from {self.source})" if self.source else ""
+        return f"law {self.name!r}{where}"
 
     def compiled_parameters(self) -> np.ndarray | None:
         """The compiled form's parameters (``t.params``), or None if these values do not compile.
@@ -125,10 +239,6 @@ class Law:
             for key, value in parameters.items()
         )
         return f"{self.name} ({shown})"
-
-    def torque(self, algebra: TaskAlgebra) -> tuple[np.ndarray, float | None]:
-        """The torque and the alpha used (None if the law has none)."""
-        raise NotImplementedError
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}()"

@@ -33,5 +33,5 @@ class TorqueMin(Law):
     summary = "least ||tau|| (eq. 5, psi = 0)"
     compiled_kernel = staticmethod(compiled_kernel)
 
-    def torque(self, algebra: TaskAlgebra):
+    def resolve(self, algebra: TaskAlgebra):
         return algebra.tau_torque_min, None

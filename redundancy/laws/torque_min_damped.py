@@ -63,7 +63,7 @@ class TorqueMinDamped(Law):
     def compiled_parameters(self) -> np.ndarray:
         return np.array([self.kN])
 
-    def torque(self, algebra: TaskAlgebra):
+    def resolve(self, algebra: TaskAlgebra):
         t = algebra.terms
         return algebra.tau_torque_min - self.kN * (algebra.Nt @ (t.H @ t.qd)), None
 

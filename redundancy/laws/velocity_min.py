@@ -89,7 +89,7 @@ class VelocityMin(Law):
     def compiled_parameters(self) -> np.ndarray:
         return np.array([self.null_damping])
 
-    def torque(self, algebra: TaskAlgebra):
+    def resolve(self, algebra: TaskAlgebra):
         return algebra.inverse_dynamics(qdd_velocity_min(algebra, self.null_damping)), None
 
     def __repr__(self) -> str:

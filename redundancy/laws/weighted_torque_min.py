@@ -79,7 +79,7 @@ class WeightedTorqueMin(Law):
         """Only k = 1 compiles; other k need matrix powers of H (numpy form)."""
         return np.zeros(0) if self.k == 1.0 else None
 
-    def torque(self, algebra: TaskAlgebra):
+    def resolve(self, algebra: TaskAlgebra):
         H, J = algebra.terms.H, algebra.terms.J
         if self.k == 1.0:
             left, middle = J.T, algebra.Jt @ J.T

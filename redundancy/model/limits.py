@@ -36,6 +36,7 @@ limit, or the run has no sample; a ratio above 1 means the limit was exceeded.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -75,6 +76,44 @@ def joint_limits(robot: Robot) -> dict[str, tuple[Any, np.ndarray]]:
         "velocity": (velocity, _valid(velocity)),
         "effort": (effort, _valid(effort)),
     }
+
+
+@dataclass(frozen=True, eq=False)  # arrays: compared field by field, not by ==
+class JointLimits:
+    """The robot's joint limits as bounds, one entry per joint (what a law that keeps them reads).
+
+    A joint without a limit of a kind (see the module docstring) has ``inf``
+    there (``-inf`` for ``lower``), so ``lower <= q <= upper``,
+    ``|qd| <= velocity`` and ``|tau| <= effort`` hold for it always.
+
+    Attributes:
+        lower: Lowest position [rad or m], shape (n,).
+        upper: Highest position [rad or m], shape (n,).
+        velocity: Largest speed ``|qd_i|`` [rad/s or m/s], shape (n,).
+        effort: Largest torque ``|tau_i|`` [N m or N], shape (n,).
+    """
+
+    lower: np.ndarray
+    upper: np.ndarray
+    velocity: np.ndarray
+    effort: np.ndarray
+
+    @classmethod
+    def of(cls, robot: Robot) -> JointLimits:
+        """The limits of ``robot``'s URDF (read by :func:`joint_limits`), read-only arrays."""
+        limits = joint_limits(robot)
+        (lower, upper), has_position = limits["position"]
+        velocity, has_velocity = limits["velocity"]
+        effort, has_effort = limits["effort"]
+        arrays = (
+            np.where(has_position, lower, -np.inf),
+            np.where(has_position, upper, np.inf),
+            np.where(has_velocity, velocity, np.inf),
+            np.where(has_effort, effort, np.inf),
+        )
+        for array in arrays:
+            array.flags.writeable = False
+        return cls(*arrays)
 
 
 def _fraction(beyond: np.ndarray) -> float:

@@ -8,7 +8,9 @@ middle by default, at its start with ``gravity_hold="start"``:
 integrated (:mod:`redundancy.simulation.integrators`, RK4 by default). The run starts
 at rest and lasts the path's duration (the end of motion), then optionally
 ``hold`` seconds more at the goal. The settings are a
-:class:`~redundancy.simulation.settings.SimulationSettings`.
+:class:`~redundancy.simulation.settings.SimulationSettings`. Before the first
+step the law is bound to the run (:meth:`~redundancy.laws.base.Law.bind`, a
+:class:`~redundancy.laws.context.LawContext`) and reset.
 
 There is one loop. Its control step is chosen before the loop starts: the
 plain one (:class:`PlainControl`: terms, controller, the law's numpy form)
@@ -35,7 +37,9 @@ import numpy as np
 
 from ..exceptions import InvalidInput, RedundancyError, SimulationDiverged, SingularJacobian
 from ..laws import kernels
-from ..laws.base import Law
+from ..laws.algebra import TaskAlgebra
+from ..laws.base import Law, LawOutput
+from ..laws.context import LawContext
 from ..laws.control_kernel import TORQUE_LIMIT
 from ..model.dynamics import refuse_complex
 from ..model.robot import Robot
@@ -154,15 +158,16 @@ class Log:
 
 
 class PlainControl:
-    """The plain control step: terms, the controller's command, the law's numpy form.
+    """The plain control step: terms, the controller's command, the law's plain form.
 
-    ``control(k, q, qd)`` writes row k of the log and returns "" or why the run stops.
-    With ``gravity``, the law is given the gravity term at the step's midpoint.
+    ``control(k, q, qd)`` writes row k of the log and returns "" or why the run stops;
+    the law is asked :meth:`~redundancy.laws.base.Law.torque_at` the step's time
+    ``k dt`` [s]. With ``gravity``, the law is given the gravity term at the step's midpoint.
     """
 
-    def __init__(self, robot, law, controller, ref, rotation_d, log: Log, gravity=None):
+    def __init__(self, robot, law, controller, ref, rotation_d, log: Log, dt: float, gravity=None):
         self.robot, self.law, self.controller = robot, law, controller
-        self.ref, self.rotation_d, self.log = ref, rotation_d, log
+        self.ref, self.rotation_d, self.log, self.dt = ref, rotation_d, log, dt
         self.gravity: MidpointGravity | None = gravity
 
     def __call__(self, k: int, q: np.ndarray, qd: np.ndarray) -> str:
@@ -173,7 +178,9 @@ class PlainControl:
                 terms = self.gravity.terms(terms)
             x_ref, xd_ref, xdd_ref = self.ref[k]
             xdd = self.controller.command(terms, x_ref, xd_ref, xdd_ref, self.rotation_d)
-            out = self.law(terms, xdd)
+            out = self.law.torque_at(k * self.dt, terms, xdd)
+            if not isinstance(out, LawOutput):  # a law's torque alone: checked, its qdd
+                out = self.law.output(TaskAlgebra(terms, xdd, self.law.policy), out)
         except SingularJacobian as err:
             return singular_reason(err)
         except InvalidInput:
@@ -240,6 +247,11 @@ def check_run(robot: Robot, law, path, q: np.ndarray, settings: SimulationSettin
     """
     if not isinstance(law, Law):
         raise InvalidInput(f"law must be a Law (redundancy.laws.make_law(name)); got {law!r}")
+    if not law.defines_torque():
+        raise InvalidInput(
+            f"{law.who} defines no torque: give it a method torque(self, terms, xdd) "
+            "returning the joint torque [N m]"
+        )
     if not isinstance(path, StraightLine):
         raise InvalidInput(
             f"path must be a StraightLine (line_from(robot, q0, goal)); got {path!r}"
@@ -338,7 +350,9 @@ def simulate(
     log = Log(steps + 1, robot.nv, p)
     log.x_d[:] = ref[:, 0]
     gravity = held_gravity(robot.model, robot.q_home, settings.gravity_hold, dt)
-    plain = PlainControl(robot, law, controller, ref, rotation_d, log, gravity)
+    law.bind(LawContext.of(robot, settings, path))
+    law.reset()
+    plain = PlainControl(robot, law, controller, ref, rotation_d, log, dt, gravity)
     control: PlainControl | CompiledControl = plain
     if settings.fast and not compiled_support(robot, law, controller):
         control = CompiledControl(robot, law, controller, ref, rotation_d, log, plain)

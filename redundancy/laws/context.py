@@ -1,0 +1,68 @@
+"""What a law is bound to before a run: the robot, the settings, its limits and the path.
+
+The simulation calls :meth:`~redundancy.laws.base.Law.bind` with a
+:class:`LawContext` once per run, before the first step, then
+:meth:`~redundancy.laws.base.Law.reset`. A law that needs none of it (the
+laws of Ma 1996) ignores it; a law under the robot's limits reads
+``context.limits`` and ``context.settings.dt`` [s]; a law that looks ahead
+samples ``context.path.sample(t + s)`` for the horizon s [s] it wants.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Protocol
+
+import numpy as np
+
+from ..model.limits import JointLimits
+
+if TYPE_CHECKING:  # typing only: the simulation imports the laws
+    from ..model.robot import Robot
+    from ..simulation.settings import SimulationSettings
+
+
+class TaskPath(Protocol):
+    """The desired task motion a run tracks (a :class:`~redundancy.simulation.trajectories.
+    StraightLine`)."""
+
+    @property
+    def duration(self) -> float:
+        """The end of motion T [s]."""
+        ...
+
+    def sample(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Desired position [m], velocity [m/s] and acceleration [m/s^2] at time t >= 0 [s]
+        (the goal at rest after T)."""
+        ...
+
+
+@dataclass(frozen=True, eq=False)
+class LawContext:
+    """The run a law is bound to.
+
+    Attributes:
+        robot: The robot simulated.
+        settings: The run's settings (``dt`` [s], gains, integrator, holds).
+        limits: The robot's joint limits (``JointLimits.of(robot)``).
+        path: The desired task motion, or None outside a simulation.
+    """
+
+    robot: Robot
+    settings: SimulationSettings
+    limits: JointLimits
+    path: TaskPath | None = None
+
+    @classmethod
+    def of(
+        cls, robot: Robot, settings: SimulationSettings | None = None, path: TaskPath | None = None
+    ) -> LawContext:
+        """The context of a run of ``robot`` under ``settings`` (default: the defaults)."""
+        if settings is None:
+            from ..simulation.settings import SimulationSettings
+
+            settings = SimulationSettings()
+        return cls(robot=robot, settings=settings, limits=JointLimits.of(robot), path=path)
+
+
+__all__ = ["JointLimits", "LawContext", "TaskPath"]
