@@ -300,10 +300,11 @@ def test_a_suite_for_another_arm_is_refused(capsys, tmp_path):
 
 
 def test_k_and_alpha_are_exclusive(capsys):
-    with pytest.raises(SystemExit) as exit_info:
-        main(["compare", "--k", "0.1", "--alpha", "0.5"])
-    assert exit_info.value.code == 2
-    assert "not allowed with argument" in capsys.readouterr().err
+    assert main(["compare", "--k", "0.1", "--alpha", "0.5", "--no-figures"]) == 2
+    assert capsys.readouterr().err.strip() == (
+        "redundancy compare: error: balanced_velocity: give alpha or k, not both: k = 0.1 "
+        "[1/m^2] is the gain of the rule of eq. (11) that alpha = 0.5 replaces"
+    )
 
 
 def test_progress_bar_goes_to_stderr(capsys):

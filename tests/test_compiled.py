@@ -105,30 +105,38 @@ def robot_named(name: str):
     return _ROBOTS[name]
 
 
-#: Non-default parameters per law: every parameter a registered law takes.
+#: The laws that declare a compiled form (Law.compiled_kernel): the ones these tests cover.
+COMPILED = [name for name, law in LAWS.items() if law.compiled_kernel is not None]
+
+#: Non-default values of the parameters of the compiled laws.
 NON_DEFAULT = {
     "velocity_min": [{"null_damping": 5.0}],
     "balanced_velocity": [{"alpha": 0.3}, {"k": 0.3}, {"null_damping": 5.0}],
     "balanced_accel": [{"alpha": 0.7}, {"k": 0.3}],
     "torque_min_damped": [{"kN": 2.0}],
-    "weighted_torque_min": [{"k": 1.0}],
 }
 
 #: Parameter values whose numpy form alone computes (declared by compiled_parameters).
-PLAIN_ONLY = [("weighted_torque_min", {"k": 2.0}), ("weighted_torque_min", {"k": -0.5})]
+PLAIN_ONLY = [
+    ("weighted_torque_min", {"exponent": 2.0}),
+    ("weighted_torque_min", {"exponent": -0.5}),
+]
 
 
 def law_variants():
-    """Every registered law at its defaults and at each non-default parameter it takes."""
-    return [(name, {}) for name in LAWS] + [
-        (name, params) for name in LAWS for params in NON_DEFAULT.get(name, [])
+    """Every compiled law at its defaults and at a non-default value of each parameter."""
+    return [(name, {}) for name in COMPILED] + [
+        (name, params) for name in COMPILED for params in NON_DEFAULT.get(name, [])
     ]
 
 
-def test_every_registered_law_compiles_at_its_defaults_and_the_table_covers_real_laws():
-    for name, law in LAWS.items():
-        assert law().compiled_parameters() is not None, name
-    assert set(NON_DEFAULT) <= set(LAWS)
+def test_every_law_declaring_a_compiled_form_compiles_and_each_parameter_is_covered():
+    for name in COMPILED:
+        assert make_law(name).compiled_parameters() is not None, name
+        covered = {key for params in NON_DEFAULT.get(name, []) for key in params}
+        plain = {key for law, params in PLAIN_ONLY if law == name for key in params}
+        declared = {p.name for p in LAWS[name].PARAMETERS}
+        assert declared == covered | plain, f"{name}: cover each of its parameters"
     for name, params in PLAIN_ONLY:
         assert make_law(name, **params).compiled_parameters() is None
 

@@ -54,12 +54,12 @@ LAW_VARIANTS: dict[str, Callable[[], Law]] = {
     **{name: (lambda name=name: make_law(name)) for name in LAWS},
     "weighted_torque_min(k=0)": lambda: make_law("weighted_torque_min", k=0.0),
     "weighted_torque_min(k=0.5)": lambda: make_law("weighted_torque_min", k=0.5),
-    "weighted_torque_min(k=2)": lambda: make_law("weighted_torque_min", k=2.0),
+    "weighted_torque_min(exponent=2)": lambda: make_law("weighted_torque_min", exponent=2.0),
     "balanced_velocity(alpha=0.3)": lambda: make_law("balanced_velocity", alpha=0.3),
     "balanced_accel(alpha=0.7)": lambda: make_law("balanced_accel", alpha=0.7),
     "torque_min_damped(kN=20)": lambda: make_law("torque_min_damped", kN=20.0),
-    "velocity_min(KN=5)": lambda: make_law("velocity_min", null_damping=5.0),
-    "balanced_velocity(KN=5)": lambda: make_law("balanced_velocity", null_damping=5.0),
+    "velocity_min(null_damping=5)": lambda: make_law("velocity_min", null_damping=5.0),
+    "balanced_velocity(null_damping=5)": lambda: make_law("balanced_velocity", null_damping=5.0),
 }
 
 
@@ -442,16 +442,19 @@ def test_torque_min_damped_adds_a_null_space_damping_torque(cases):
 # --- The registry --------------------------------------------------------------------------------
 
 
-def test_registry_names_and_classes():
-    assert list(LAWS) == [
-        "torque_min",
-        "accel_min",
-        "velocity_min",
-        "balanced_velocity",
-        "balanced_accel",
-        "weighted_torque_min",
-        "torque_min_damped",
-    ]
+def test_the_registry_holds_every_named_law_of_the_package_once():
+    import importlib
+    import pkgutil
+
+    import redundancy.laws
+
+    defined = set()
+    for module in pkgutil.iter_modules(redundancy.laws.__path__):
+        for value in vars(importlib.import_module(f"redundancy.laws.{module.name}")).values():
+            if isinstance(value, type) and issubclass(value, Law) and value.name:
+                defined.add(value)
+    assert set(LAWS.values()) == defined and len({law.name for law in defined}) == len(defined)
+    assert list(LAWS)[0] == "torque_min"  # tables start with the paper's first law
     for name, cls in LAWS.items():
         law = make_law(name)
         assert type(law) is cls and law.name == name and cls.summary
@@ -495,16 +498,18 @@ def test_make_law_rejects_a_wrong_parameter(name, params, message):
         ("balanced_velocity", {}, "balanced_velocity"),
         ("balanced_velocity", {"alpha": 0.5}, "balanced_velocity (alpha=0.5)"),
         ("balanced_accel", {"k": 0.01}, "balanced_accel (k=0.01)"),
-        ("weighted_torque_min", {"k": 2.0}, "weighted_torque_min (k=2)"),
+        ("weighted_torque_min", {"exponent": 2.0}, "weighted_torque_min (exponent=2)"),
+        ("weighted_torque_min", {"k": 2.0}, "weighted_torque_min (exponent=2)"),  # the alias
         ("weighted_torque_min", {"k": 1.0}, "weighted_torque_min"),
         ("torque_min_damped", {"kN": 2.0}, "torque_min_damped (kN=2)"),
         ("torque_min", {}, "torque_min"),
-        ("velocity_min", {"null_damping": 5}, "velocity_min (KN=5)"),
+        ("velocity_min", {"null_damping": 5}, "velocity_min (null_damping=5)"),
+        ("torque_min_damped", {"KN": 2.0}, "torque_min_damped (kN=2)"),  # the alias
         ("velocity_min", {"null_damping": 0.0}, "velocity_min"),
         (
             "balanced_velocity",
             {"alpha": 0.5, "null_damping": 2.5},
-            "balanced_velocity (alpha=0.5, KN=2.5)",
+            "balanced_velocity (alpha=0.5, null_damping=2.5)",
         ),
     ],
 )

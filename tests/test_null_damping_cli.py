@@ -61,5 +61,5 @@ def test_view_gives_the_gain_to_its_laws(tmp_path):
     argv = ["view", "--laws", "velocity_min,torque_min", "--null-damping", "2.5"]
     assert main([*argv, "--html", str(page), "--no-progress"]) == 0
     html = page.read_text(encoding="utf-8")
-    assert "velocity_min (KN=2.5)" in html  # damped, and labelled so
+    assert "velocity_min (null_damping=2.5)" in html  # damped, and labelled so
     assert "torque_min (KN" not in html  # a law without the option runs as printed

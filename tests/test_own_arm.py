@@ -206,7 +206,11 @@ def test_k_reaches_weighted_torque_min_and_every_label_says_what_ran(tmp_path):
     default, _ = run_json(*one_line, *laws)
     report, _ = run_json(*one_line, *laws, "--k", "2")
     labels = [row["law_label"] for row in report["runs"]]
-    assert labels == ["weighted_torque_min (k=2)", "balanced_velocity (k=2)", "velocity_min"]
+    assert labels == [
+        "weighted_torque_min (exponent=2)",  # --k reaches its exponent, the older spelling
+        "balanced_velocity (k=2)",
+        "velocity_min",
+    ]
     assert [row["law_label"] for row in default["runs"]] == [
         "weighted_torque_min",
         "balanced_velocity",

@@ -58,6 +58,7 @@ from ..laws.algebra import SingularityPolicy
 from ..model.robot import Robot
 from ..output.finite import to_json
 from ..simulation.settings import SimulationSettings
+from ..simulation.simulate import check_law_at_start
 from ..simulation.trajectories import TIMINGS, line_from, position_rows
 from ..studies.budget import add_budget_options, check_run_samples
 from ..studies.start_posture import StartChoice, choose_start, condition
@@ -71,12 +72,18 @@ from ..studies.suites_spatial import (
 )
 from ..studies.sweep_grid import law_parameters
 from .options import (
+    add_law_file_option,
+    add_law_parameter_options,
     add_law_settings,
     add_robot_options,
     add_simulation_options,
+    given_law_parameters,
+    law_keywords,
+    load_laws_from_args,
     parse_vector,
     robot_from_args,
     simulation_options,
+    takers,
 )
 from .paths import check_output_folder
 from .table import (
@@ -195,18 +202,9 @@ def add_study_options(parser: argparse.ArgumentParser, laws_default: str | None 
         help=f"comma-separated laws (default: {laws_default or 'all'}; available: "
         f"{', '.join(LAWS)})",
     )
-    balance = laws.add_mutually_exclusive_group()
-    balance.add_argument(
-        "--k",
-        type=float,
-        help="k of every law that takes one: the gain of the alpha rule, eq. (11), of the "
-        "balanced laws [1/m^2] (default 0.002) and the exponent of weighted_torque_min "
-        "(default 1), as sweep --k",
-    )
-    balance.add_argument(
-        "--alpha", type=float, help="a constant alpha in [0, 1] for the balanced laws"
-    )
+    add_law_parameter_options(laws)
     add_law_settings(laws)
+    add_law_file_option(laws)
     add_simulation_options(parser.add_argument_group("simulation"))
 
 
@@ -284,6 +282,10 @@ def study_from_args(
             max_samples=args.max_samples,
         )
     settings = SimulationSettings(**simulation_options(args))
+    first = paths[0]
+    for law in laws.values():
+        if law.source:  # a law from outside the package: its first torque checked now
+            check_law_at_start(robot, law, first.line(robot), np.array(first.q0), settings)
     return run_study(robot, paths, laws, settings, progress=not args.no_progress)
 
 
@@ -339,12 +341,15 @@ def optimum_from_args(args: argparse.Namespace, robot: Robot, runs: list[Run]) -
 
 
 def laws_from_args(args: argparse.Namespace) -> dict[str, Law]:
-    """The laws of ``--laws`` (default all), ``--k``/``--alpha`` given to the balanced ones.
+    """The laws of ``--laws`` (default all, the ``--law-file`` ones included), each given the
+    law parameters of the command line it takes (``--k``, ``--alpha``, ``--null-damping``, ...).
 
     Raises:
-        InvalidInput: On an unknown or empty law name, a bad k or alpha, or a ``--k``,
-            ``--alpha`` or ``--null-damping`` that none of the laws takes (never ignored).
+        InvalidInput: On a law file that does not load, an unknown or empty law name, a bad
+            k or alpha, or a ``--k``, ``--alpha`` or ``--null-damping`` that none of the laws
+            takes (never ignored).
     """
+    load_laws_from_args(args)
     if args.laws is None:
         names = list(LAWS)
     else:
@@ -361,23 +366,16 @@ def laws_from_args(args: argparse.Namespace) -> dict[str, Law]:
             f"unknown law{'s' if len(unknown) > 1 else ''} {', '.join(map(repr, unknown))}; "
             f"available: {', '.join(LAWS)}"
         )
-    given = {"k": args.k, "alpha": args.alpha, "null_damping": args.null_damping or None}
-    given = {key: value for key, value in given.items() if value is not None}
-    option = {"k": "--k", "alpha": "--alpha", "null_damping": "--null-damping"}
+    given = given_law_parameters(args)
     for key in given:
         if not any(key in law_parameters(name) for name in names):
-            takers = [name for name in LAWS if key in law_parameters(name)]
             raise InvalidInput(
-                f"{option[key]} reaches none of the laws run ({', '.join(names)}); it applies "
-                f"to {', '.join(takers)}"
+                f"--{key.replace('_', '-')} reaches none of the laws run ({', '.join(names)}); "
+                f"it applies to {', '.join(takers(key))}"
             )
     singularity = getattr(args, "singularity", "raise")
     return {
-        name: make_law(
-            name,
-            singularity=singularity,
-            **{key: value for key, value in given.items() if key in law_parameters(name)},
-        )
+        name: make_law(name, singularity=singularity, **law_keywords(LAWS[name], given))
         for name in names
     }
 

@@ -42,6 +42,27 @@ EXIT_INTERRUPTED = 130
 INTERRUPTED_DEFAULT = "stopped before it finished, its output is incomplete; run it again"
 
 
+def preload_laws(argv: list[str] | None) -> RedundancyError | None:
+    """Register the laws of installed packages and of every ``--law-file`` before the parser
+    is built, so that their names and parameters are options like the built-in laws'.
+
+    Returns:
+        The error of a law that did not load (the command reports it), else None.
+    """
+    from ..laws.plugins import load_entry_point_laws, load_law_file
+
+    early = argparse.ArgumentParser(add_help=False, allow_abbrev=False)
+    early.add_argument("--law-file", action="append", default=[])
+    known, _ = early.parse_known_args(sys.argv[1:] if argv is None else argv)
+    try:
+        load_entry_point_laws()
+        for path in known.law_file:
+            load_law_file(path)
+    except RedundancyError as err:
+        return err
+    return None
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; returns the exit status.
 
@@ -49,12 +70,19 @@ def main(argv: list[str] | None = None) -> int:
     line, no traceback; a command says what it saved and how to resume by
     raising ``KeyboardInterrupt(line)`` (``sweep`` does).
     """
-    parser = build_parser()
+    not_loaded = preload_laws(argv)
+    try:
+        parser = build_parser()
+    except RedundancyError as err:  # a law parameter named like an option
+        print(f"redundancy: error: {err}", file=sys.stderr)
+        return 2
     args = parser.parse_args(argv)
     if args.command is None:
         parser.print_help(sys.stderr)
         return 2
     try:
+        if not_loaded is not None:
+            raise not_loaded
         return int(args.run(args) or 0)
     except RedundancyError as err:
         print(f"redundancy {args.command}: error: {err}", file=sys.stderr)

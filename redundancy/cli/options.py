@@ -8,7 +8,10 @@ from typing import overload
 import numpy as np
 
 from ..exceptions import InvalidInput
+from ..laws import LAWS, Law
 from ..laws.algebra import SINGULARITY_MODES
+from ..laws.parameters import Parameter, takes
+from ..laws.plugins import LawFile, load_entry_point_laws, load_law_file
 from ..model.robot import TASKS, Robot, load_robot, warn
 from ..simulation.gravity_hold import GRAVITY_HOLDS
 from ..simulation.integrators import INTEGRATORS
@@ -48,22 +51,119 @@ def add_robot_options(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def add_law_file_option(group: argparse._ArgumentGroup) -> None:
+    """``--law-file PATH`` (repeatable): laws of your own, by name beside the built-in ones."""
+    group.add_argument(
+        "--law-file",
+        action="append",
+        default=[],
+        metavar="PATH",
+        help="a Python file defining laws of your own (subclasses of redundancy.Law with a "
+        "name and torque(self, terms, xdd)); they run by name like the built-in laws "
+        "(repeatable)",
+    )
+
+
+def load_laws_from_args(args: argparse.Namespace) -> list[LawFile]:
+    """Register the laws of installed packages (entry points) and of every ``--law-file``.
+
+    Raises:
+        InvalidInput: On a file that does not load or defines no law, or a name taken.
+    """
+    load_entry_point_laws()
+    files = [LawFile.read(path) for path in getattr(args, "law_file", [])]
+    for law_file in files:
+        load_law_file(law_file)
+    return files
+
+
 def add_law_settings(group: argparse._ArgumentGroup) -> None:
-    """``--singularity`` and ``--null-damping``: how every law of the run behaves."""
+    """``--singularity``: how every law of the run behaves at a singular J."""
     group.add_argument(
         "--singularity",
         choices=SINGULARITY_MODES,
         default="raise",
         help="at a singular J: stop the run (default) or use damped least squares",
     )
-    group.add_argument(
-        "--null-damping",
-        type=float,
-        default=0.0,
-        metavar="KN",
-        help="null-space velocity damping of velocity_min and balanced_velocity [1/s] "
-        "(default 0: the paper's laws)",
-    )
+
+
+def law_parameter_options(skip: tuple[str, ...] = ()) -> dict[str, tuple[Parameter, list[str]]]:
+    """The options of the registered laws' parameters: name -> (its first declaration, the
+    option strings: ``--name`` and each alias that is not another parameter's name).
+
+    A name declared by several laws is one option, reaching each of them; an alias that is
+    another parameter's name (weighted_torque_min's ``k``) is that option, reaching both.
+    """
+    declared = [p for law in LAWS.values() for p in law.PARAMETERS if p.name not in skip]
+    names = {p.name for p in declared}
+    options: dict[str, tuple[Parameter, list[str]]] = {}
+    for parameter in declared:
+        first, strings = options.setdefault(parameter.name, (parameter, []))
+        for option, spelling in zip(parameter.options(), parameter.spellings, strict=True):
+            if (spelling == parameter.name or spelling not in names) and option not in strings:
+                strings.append(option)
+    return options
+
+
+def takers(spelling: str) -> list[str]:
+    """The registered laws that take a parameter spelled ``spelling`` (by name or alias)."""
+    return [name for name, law in LAWS.items() if takes(law.PARAMETERS, spelling) is not None]
+
+
+def takers_text(spelling: str) -> str:
+    """``balanced_velocity, weighted_torque_min (as its exponent)``: who takes an option."""
+    shown = []
+    for name in takers(spelling):
+        parameter = takes(LAWS[name].PARAMETERS, spelling)
+        assert parameter is not None
+        shown.append(name if parameter.name == spelling else f"{name} (as its {parameter.name})")
+    return ", ".join(shown)
+
+
+def add_law_parameter_options(
+    group: argparse._ArgumentGroup, lists: bool = False, skip: tuple[str, ...] = ()
+) -> None:
+    """One option per law parameter (:func:`law_parameter_options`): a number, or with
+    ``lists`` comma-separated values (a sweep's axis).
+
+    Raises:
+        InvalidInput: If a parameter's name is another option's (``--dt``).
+    """
+    for name, (parameter, options) in law_parameter_options(skip).items():
+        text = parameter.describe() + f"; laws: {takers_text(name)}"
+        try:
+            group.add_argument(
+                *options,
+                dest=name,
+                type=str if lists else float,
+                metavar="LIST" if lists else "VALUE",
+                help=f"comma-separated values of: {text}" if lists else text,
+            )
+        except argparse.ArgumentError as err:
+            raise InvalidInput(
+                f"the law parameter {name!r} ({', '.join(takers(name))}) clashes with an option "
+                f"of the command: {err}; give the parameter another name"
+            ) from err
+
+
+def given_law_parameters(args: argparse.Namespace, skip: tuple[str, ...] = ()) -> dict:
+    """The law parameters given on the command line: name -> value."""
+    return {
+        name: getattr(args, name)
+        for name in law_parameter_options(skip)
+        if getattr(args, name, None) is not None
+    }
+
+
+def law_keywords(law: type[Law], given: dict) -> dict:
+    """What of ``given`` (:func:`given_law_parameters`) a law takes, as its keywords: each of
+    its parameters by name, else by an alias given."""
+    keywords = {}
+    for parameter in law.PARAMETERS:
+        spelling = next((s for s in parameter.spellings if s in given), None)
+        if spelling is not None:
+            keywords[parameter.name] = given[spelling]
+    return keywords
 
 
 def add_simulation_options(group: argparse._ArgumentGroup) -> None:

@@ -27,15 +27,18 @@ import numpy as np
 
 from ..exceptions import InvalidInput
 from ..laws import LAWS
+from ..laws.velocity_min import NULL_DAMPING
 from ..model.robot import Robot, warn
 from ..output.finite import to_json
 from ..simulation.metrics import WHIP_THRESHOLD
+from ..simulation.simulate import check_law_at_start
 from ..simulation.trajectories import TIMINGS, StraightLine, position_rows
 from ..studies.budget import MAX_JOBS, add_budget_options, check_job_count, check_run_samples
 from ..studies.executors import make_executor
 from ..studies.sweep import ENDS_MOVING_QD2, TABLE_NAME, RobotSpec, SweepSettings, run_sweep
 from ..studies.sweep_grid import (
     DEFAULT_LAWS,
+    Job,
     SweepGrid,
     default_postures,
     posture_grid,
@@ -43,22 +46,29 @@ from ..studies.sweep_grid import (
     task_directions,
 )
 from .options import (
+    add_law_file_option,
+    add_law_parameter_options,
     add_law_settings,
     add_robot_options,
     add_simulation_options,
+    law_parameter_options,
+    load_laws_from_args,
     parse_vector,
     robot_options,
     simulation_options,
+    takers_text,
 )
 from .paths import check_output_folder
 
-#: Law parameters that can be swept from the command line: option -> help.
-SWEPT_PARAMETERS = {
-    "k": "values of k: the alpha gain of the balanced laws [1/m^2] (the exponent of "
-    "weighted_torque_min)",
-    "alpha": "constant alpha values in [0, 1] of the balanced laws",
-    "kN": "null-space damping gains of torque_min_damped [1/s]",
-}
+#: Law parameters a sweep sets once for every law rather than sweeps: the one value of
+#: its settings (:class:`~redundancy.studies.sweep.SweepSettings`), ``--null-damping``.
+FIXED_PARAMETERS = ("null_damping",)
+
+
+def swept_parameters() -> list[str]:
+    """The law parameters a sweep can take as an axis (``--k 0.002,0.05``): every parameter
+    the registered laws declare, but :data:`FIXED_PARAMETERS`."""
+    return list(law_parameter_options(skip=FIXED_PARAMETERS))
 
 
 def add_parser(subparsers, name: str = "sweep") -> argparse.ArgumentParser:
@@ -138,10 +148,17 @@ def add_parser(subparsers, name: str = "sweep") -> argparse.ArgumentParser:
         help="comma-separated line lengths [m] (default 0.5,1.0)",
     )
     swept = study.add_mutually_exclusive_group()
-    for option, text in SWEPT_PARAMETERS.items():
-        swept.add_argument(f"--{option}", metavar="LIST", help=f"comma-separated {text}")
-
+    add_law_parameter_options(swept, lists=True, skip=FIXED_PARAMETERS)
     add_law_settings(study)
+    study.add_argument(
+        "--null-damping",
+        type=float,
+        default=0.0,
+        metavar="KN",
+        help=f"{NULL_DAMPING.describe()}; one value for every law that takes it: "
+        f"{takers_text('null_damping')}",
+    )
+    add_law_file_option(study)
 
     sim = parser.add_argument_group("simulation")
     add_simulation_options(sim)
@@ -203,6 +220,7 @@ def run(args: argparse.Namespace) -> int:
     if args.workers is not None and args.scheduler is not None:
         raise InvalidInput("give --workers or --scheduler, not both")
     check_output_folder(args.out, "--out")
+    load_laws_from_args(args)
     spec = RobotSpec.from_options(**robot_options(args))
     robot = spec.load()
     warn(robot.notes)
@@ -218,6 +236,7 @@ def run(args: argparse.Namespace) -> int:
     )
     grid.check(robot)
     check_longest_run(grid, settings, robot, args.max_samples)
+    check_outside_laws(grid, settings, robot)
     total = len(grid.jobs())
     try:
         with make_executor(args.workers, args.scheduler) as executor:
@@ -283,6 +302,28 @@ def check_longest_run(grid: SweepGrid, settings: SweepSettings, robot: Robot, ma
         what=f"a run of the longest line (--lengths {longest:g} m)",
         max_samples=max_samples,
     )
+
+
+def check_outside_laws(grid: SweepGrid, settings: SweepSettings, robot: Robot) -> None:
+    """Ask each law from outside the package (a ``--law-file``, an entry point) for its first
+    torque on the grid's first reachable line, before the sweep starts.
+
+    Raises:
+        InvalidInput: Naming the law and its file (see
+            :func:`~redundancy.simulation.simulate.check_law_at_start`).
+    """
+    variants = [job for job in grid.jobs() if LAWS[job.law].source]
+    first: dict[str, Job] = {}
+    for job in variants:
+        first.setdefault(job.law, job)
+    for job in first.values():
+        q0 = np.array(job.q0)
+        start = robot.joint_positions(q0)[-1][position_rows(robot)]
+        line = StraightLine(
+            start, start + job.length * np.array(job.u), settings.accel, settings.timing
+        )
+        law = job.make_law(singularity=settings.singularity, **settings.law_options(job.law))
+        check_law_at_start(robot, law, line, q0, settings.simulation())
 
 
 def interrupted_line(out: Path, total: int) -> str:
@@ -360,10 +401,10 @@ def grid_from_args(args: argparse.Namespace, robot: Robot) -> SweepGrid:
     check_job_count(count, f"--directions {count}", max_jobs)
     lengths = tuple(parse_vector(args.lengths, "lengths"))
     param, values = "", ()
-    for option in SWEPT_PARAMETERS:
-        text = getattr(args, option)
+    for name in swept_parameters():
+        text = getattr(args, name)
         if text is not None:
-            param, values = option, tuple(parse_vector(text, option))
+            param, values = name, tuple(parse_vector(text, name))
     sizes = (len(postures), count, len(lengths), len(laws), max(1, len(values)))
     check_job_count(
         math.prod(sizes),

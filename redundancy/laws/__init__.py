@@ -2,8 +2,11 @@
 
 Adding a law: one module with a :class:`~redundancy.laws.base.Law` subclass
 (its numpy form, and optionally its compiled form beside it on
-:mod:`redundancy.laws.kernels`) and one line in ``LAWS`` (or a call of
-:func:`register_law` from code outside the package).
+:mod:`redundancy.laws.kernels`) and one line in ``LAWS``; from outside the
+package, a file given to ``--law-file`` (:func:`~redundancy.laws.plugins.load_law_file`),
+an entry point of the group ``redundancy.laws``
+(:func:`~redundancy.laws.plugins.load_entry_point_laws`) or a call of
+:func:`register_law`.
 """
 
 from __future__ import annotations
@@ -14,6 +17,8 @@ from .algebra import SingularityPolicy, TaskAlgebra
 from .balanced_accel import BalancedAccel
 from .balanced_velocity import BalancedVelocity
 from .base import Law, LawOutput
+from .context import JointLimits, LawContext
+from .plugins import ENTRY_POINT_GROUP, load_entry_point_laws, load_law_file
 from .torque_min import TorqueMin
 from .torque_min_damped import TorqueMinDamped
 from .velocity_min import VelocityMin
@@ -57,6 +62,8 @@ def make_law(name: str, **params) -> Law:
     if not isinstance(name, str):
         raise InvalidInput(f"a law name must be a string (one of {', '.join(LAWS)}); got {name!r}")
     if name not in LAWS:
+        load_entry_point_laws()  # an installed package's law, asked for by name
+    if name not in LAWS:
         raise InvalidInput(f"unknown law {name!r}; available: {', '.join(LAWS)}")
     try:
         return LAWS[name](**params)
@@ -65,11 +72,14 @@ def make_law(name: str, **params) -> Law:
 
 
 __all__ = [
+    "ENTRY_POINT_GROUP",
     "LAWS",
     "AccelMin",
     "BalancedAccel",
     "BalancedVelocity",
+    "JointLimits",
     "Law",
+    "LawContext",
     "LawOutput",
     "SingularityPolicy",
     "TaskAlgebra",
@@ -77,6 +87,8 @@ __all__ = [
     "TorqueMinDamped",
     "VelocityMin",
     "WeightedTorqueMin",
+    "load_entry_point_laws",
+    "load_law_file",
     "make_law",
     "register_law",
 ]

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from ..exceptions import InvalidInput
 from . import kernels
 from .algebra import TaskAlgebra
 from .alpha import (
@@ -16,6 +17,7 @@ from .alpha import (
     make_alpha_policy,
 )
 from .base import Law
+from .parameters import Parameter, format_value
 
 #: Entries of a balanced law's compiled parameters: how alpha is made (1 a
 #: constant, 2 the determinant rule of eq. 11), the constant, the rule's k; the
@@ -43,6 +45,36 @@ def blend(t, alpha, tau_other, tau):
         tau[i] = alpha * tau_other[i] + (1.0 - alpha) * tau[i]
 
 
+def alpha_value(alpha):
+    """The ``alpha`` parameter checked: None (the rule), a number in [0, 1], or a policy.
+
+    Raises:
+        InvalidInput: On a number outside [0, 1] or not a real number.
+    """
+    if alpha is None or callable(alpha):
+        return alpha
+    return ConstantAlpha(alpha).value
+
+
+#: The parameters every balanced law takes.
+BALANCED_PARAMETERS: tuple[Parameter, ...] = (
+    Parameter(
+        "alpha",
+        None,
+        "",
+        "a constant weight alpha in [0, 1] instead of the rule of eq. (11)",
+        check=alpha_value,
+    ),
+    Parameter(
+        "k",
+        PAPER_K,
+        "1/m^2",
+        "gain of the alpha rule of eq. (11), alpha = 1 - k min |d_ij|",
+        check=lambda k: DeterminantAlpha(k).k,
+    ),
+)
+
+
 class BalancedLaw(Law):
     """Torque minimization balanced against another law by a weight alpha in [0, 1].
 
@@ -55,20 +87,26 @@ class BalancedLaw(Law):
     """
 
     has_alpha = True
+    PARAMETERS = BALANCED_PARAMETERS
 
-    def __init__(self, alpha=None, k: float = PAPER_K, **kwargs):
+    def __init__(self, **kwargs):
         super().__init__(**kwargs)
+        if self.alpha is not None and self.k != PAPER_K:
+            raise InvalidInput(
+                f"{self.name}: give alpha or k, not both: k = {self.k:g} [1/m^2] is the gain of "
+                f"the rule of eq. (11) that alpha = {format_value(self.alpha)} replaces"
+            )
         self._defaults = {
-            True: default_alpha_policy(True, k),
-            False: default_alpha_policy(False, k),
+            True: default_alpha_policy(True, self.k),
+            False: default_alpha_policy(False, self.k),
         }
-        self.k = self._defaults[True].k  # checked and made a float by the rule
-        self.alpha_policy = None if alpha is None else make_alpha_policy(alpha, self.k)
+        self.alpha_policy = None if self.alpha is None else make_alpha_policy(self.alpha, self.k)
 
     def parameters(self) -> dict[str, object]:
+        shown = super().parameters()
         if self.alpha_policy is not None:  # k matters only to the determinant rule
-            return {"alpha": getattr(self.alpha_policy, "value", self.alpha_policy)}
-        return {} if self.k == PAPER_K else {"k": float(self.k)}
+            shown.pop("k", None)
+        return shown
 
     def alpha_parameters(self) -> list[float] | None:
         """The compiled alpha's entries (ALPHA_MODE, ALPHA_VALUE, ALPHA_K), None for a callable."""
@@ -90,7 +128,7 @@ class BalancedLaw(Law):
         if isinstance(self.alpha_policy, (DeterminantAlpha, SpatialDeterminantAlpha)):
             self.alpha_policy(robot.terms(robot.q_home))
 
-    def alpha(self, algebra: TaskAlgebra) -> float:
+    def weight(self, algebra: TaskAlgebra) -> float:
         """The weight at this state."""
         policy = self.alpha_policy or self._defaults[algebra.terms.planar]
         return float(policy(algebra.terms))
@@ -100,9 +138,6 @@ class BalancedLaw(Law):
         raise NotImplementedError
 
     def resolve(self, algebra: TaskAlgebra):
-        alpha = self.alpha(algebra)
+        alpha = self.weight(algebra)
         tau = alpha * self.other_torque(algebra) + (1.0 - alpha) * algebra.tau_torque_min
         return tau, alpha
-
-    def __repr__(self) -> str:
-        return f"{type(self).__name__}(alpha={self.alpha_policy!r}, k={self.k})"

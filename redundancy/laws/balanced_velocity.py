@@ -7,10 +7,9 @@ from numba import njit
 
 from . import kernels
 from .algebra import TaskAlgebra
-from .alpha import PAPER_K
-from .balanced import BALANCED_OWN, BalancedLaw, blend, compiled_alpha
+from .balanced import BALANCED_OWN, BALANCED_PARAMETERS, BalancedLaw, blend, compiled_alpha
 from .control_kernel import control_kernel, step_kernel
-from .velocity_min import check_null_damping, compiled_qdd, qdd_velocity_min
+from .velocity_min import NULL_DAMPING, compiled_qdd, qdd_velocity_min
 
 
 @njit(cache=True, inline="always")
@@ -50,15 +49,7 @@ class BalancedVelocity(BalancedLaw):
     summary = "Ma 1996: alpha tau_V + (1 - alpha) tau_T (eq. 9)"
     compiled_kernel = staticmethod(compiled_kernel)
 
-    def __init__(self, alpha=None, k: float = PAPER_K, null_damping: float = 0.0, **kwargs):
-        super().__init__(alpha, k, **kwargs)
-        self.null_damping = check_null_damping(null_damping)
-
-    def parameters(self) -> dict[str, object]:
-        shown = super().parameters()
-        if self.null_damping != 0.0:
-            shown["KN"] = self.null_damping
-        return shown
+    PARAMETERS = (*BALANCED_PARAMETERS, NULL_DAMPING)
 
     def compiled_parameters(self) -> np.ndarray | None:
         alpha = self.alpha_parameters()

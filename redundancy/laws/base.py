@@ -40,6 +40,7 @@ import numpy as np
 from ..exceptions import InvalidInput, RedundancyError
 from ..model.dynamics import DynamicsTerms
 from .algebra import SingularityPolicy, TaskAlgebra
+from .parameters import Parameter, format_value, parameter_values
 
 if TYPE_CHECKING:  # typing only: the model does not import the laws
     from ..model.robot import Robot
@@ -68,6 +69,11 @@ class Law:
         singularity: ``"raise"`` or ``"damped"``; see :mod:`redundancy.laws.algebra`.
         threshold: Inverse condition number of J below which it counts as singular.
         damping: Damped-least-squares factor at the singularity.
+        **parameters: The law's own parameters (:attr:`PARAMETERS`), by name or alias;
+            each is checked and kept as the attribute of its name.
+
+    Raises:
+        InvalidInput: On a parameter the law does not take, or a value it refuses.
     """
 
     #: Registry name.
@@ -86,11 +92,23 @@ class Law:
     #: Where a law loaded from outside the package was defined (a file, an entry point),
     #: for error messages; "" for the built-in laws.
     source: ClassVar[str] = ""
+    #: The law's parameters, declared once (:mod:`redundancy.laws.parameters`): keywords,
+    #: CLI options, sweep axes, labels, JSON and the docs' table come from these.
+    PARAMETERS: ClassVar[tuple[Parameter, ...]] = ()
     #: The run the law is bound to (:meth:`bind`); None before the first.
     context: LawContext | None = None
 
-    def __init__(self, singularity: str = "raise", threshold: float = 1e-3, damping: float = 0.05):
+    def __init__(
+        self,
+        singularity: str = "raise",
+        threshold: float = 1e-3,
+        damping: float = 0.05,
+        **parameters,
+    ):
         self.policy = SingularityPolicy(singularity, threshold, damping)
+        values = parameter_values(self.name or type(self).__name__, self.PARAMETERS, parameters)
+        for key, value in values.items():
+            setattr(self, key, value)
 
     def __call__(self, terms: DynamicsTerms, xdd) -> LawOutput:
         """Joint torque realizing the task acceleration ``xdd`` [m/s^2] at the state of ``terms``.
@@ -221,24 +239,37 @@ class Law:
 
     def parameters(self) -> dict[str, object]:
         """The law's own parameters that differ from their defaults, name -> value."""
-        return {}
+        return {
+            p.name: getattr(self, p.name)
+            for p in self.PARAMETERS
+            if getattr(self, p.name) != p.default
+        }
+
+    def __getattr__(self, name: str):
+        """A parameter read by an older spelling (``law.k`` of weighted_torque_min's exponent)."""
+        for parameter in type(self).PARAMETERS:
+            if name in parameter.aliases:
+                return getattr(self, parameter.name)
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+
+    def parameter_values(self) -> dict[str, object]:
+        """Every parameter of the law, name -> value (the JSON's ``law_parameters``)."""
+        return {p.name: getattr(self, p.name) for p in self.PARAMETERS}
 
     @property
     def label(self) -> str:
         """What ran: the registry name with every non-default parameter.
 
-        For example ``balanced_velocity (alpha=0.5)``, ``weighted_torque_min (k=2)``;
+        For example ``balanced_velocity (alpha=0.5)``, ``weighted_torque_min (exponent=2)``;
         the plain name at the defaults. Tables, JSON (``law_label``), figures and
         the 3D legend show this.
         """
         parameters = self.parameters()
         if not parameters:
             return self.name
-        shown = ", ".join(
-            f"{key}={value:g}" if isinstance(value, float) else f"{key}={value}"
-            for key, value in parameters.items()
-        )
+        shown = ", ".join(f"{key}={format_value(value)}" for key, value in parameters.items())
         return f"{self.name} ({shown})"
 
     def __repr__(self) -> str:
-        return f"{type(self).__name__}()"
+        shown = ", ".join(f"{key}={value!r}" for key, value in self.parameter_values().items())
+        return f"{type(self).__name__}({shown})"

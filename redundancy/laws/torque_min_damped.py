@@ -10,9 +10,22 @@ from . import kernels
 from .algebra import TaskAlgebra, real_number
 from .base import Law
 from .control_kernel import control_kernel, step_kernel
+from .parameters import Parameter
 
 #: Default null-space damping gain [1/s].
 DEFAULT_KN = 5.0
+
+
+def check_gain(kN) -> float:
+    """The damping gain kN as a float [1/s].
+
+    Raises:
+        InvalidInput: Unless it is a finite real number >= 0.
+    """
+    kN = real_number(kN, "the damping gain kN [1/s]")
+    if not (np.isfinite(kN) and kN >= 0):
+        raise InvalidInput(f"the damping gain kN must be finite and >= 0 [1/s]; got {kN}")
+    return float(kN)
 
 
 @njit(cache=True, inline="always")
@@ -42,7 +55,7 @@ class TorqueMinDamped(Law):
     it damps the self-motion velocity that makes law 1 whip.
 
     Args:
-        kN: Damping gain [1/s], default 5.
+        kN: Damping gain [1/s], default 5 (``KN=`` is accepted too).
         **kwargs: Singularity options of :class:`~redundancy.laws.base.Law`.
     """
 
@@ -50,15 +63,16 @@ class TorqueMinDamped(Law):
     summary = "least ||tau|| + null-space damping -kN H qd"
     compiled_kernel = staticmethod(compiled_kernel)
 
-    def __init__(self, kN: float = DEFAULT_KN, **kwargs):
-        super().__init__(**kwargs)
-        kN = real_number(kN, "the damping gain kN [1/s]")
-        if not (np.isfinite(kN) and kN >= 0):
-            raise InvalidInput(f"the damping gain kN must be finite and >= 0 [1/s]; got {kN}")
-        self.kN = float(kN)
-
-    def parameters(self) -> dict[str, object]:
-        return {} if self.kN == DEFAULT_KN else {"kN": self.kN}
+    PARAMETERS = (
+        Parameter(
+            "kN",
+            DEFAULT_KN,
+            "1/s",
+            "null-space damping gain: the torque - kN (I - Jt+ Jt) H qd",
+            aliases=("KN",),
+            check=check_gain,
+        ),
+    )
 
     def compiled_parameters(self) -> np.ndarray:
         return np.array([self.kN])
@@ -66,6 +80,3 @@ class TorqueMinDamped(Law):
     def resolve(self, algebra: TaskAlgebra):
         t = algebra.terms
         return algebra.tau_torque_min - self.kN * (algebra.Nt @ (t.H @ t.qd)), None
-
-    def __repr__(self) -> str:
-        return f"TorqueMinDamped(kN={self.kN})"

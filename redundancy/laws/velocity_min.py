@@ -19,6 +19,7 @@ from . import kernels
 from .algebra import TaskAlgebra, real_number
 from .base import Law
 from .control_kernel import control_kernel, step_kernel
+from .parameters import Parameter
 
 
 def check_null_damping(value) -> float:
@@ -31,6 +32,16 @@ def check_null_damping(value) -> float:
     if not (np.isfinite(value) and value >= 0):
         raise InvalidInput(f"null_damping must be finite and >= 0 [1/s]; got {value}")
     return float(value)
+
+
+#: The null-space damping gain of velocity_min and balanced_velocity.
+NULL_DAMPING = Parameter(
+    "null_damping",
+    0.0,
+    "1/s",
+    "null-space velocity damping gain KN: qdd gets - KN N qd (0: the paper's law)",
+    check=check_null_damping,
+)
 
 
 def qdd_velocity_min(algebra: TaskAlgebra, null_damping: float) -> np.ndarray:
@@ -79,18 +90,10 @@ class VelocityMin(Law):
     summary = "least ||qd|| at the acceleration level (eq. 6)"
     compiled_kernel = staticmethod(compiled_kernel)
 
-    def __init__(self, null_damping: float = 0.0, **kwargs):
-        super().__init__(**kwargs)
-        self.null_damping = check_null_damping(null_damping)
-
-    def parameters(self) -> dict[str, object]:
-        return {} if self.null_damping == 0.0 else {"KN": self.null_damping}
+    PARAMETERS = (NULL_DAMPING,)
 
     def compiled_parameters(self) -> np.ndarray:
         return np.array([self.null_damping])
 
     def resolve(self, algebra: TaskAlgebra):
         return algebra.inverse_dynamics(qdd_velocity_min(algebra, self.null_damping)), None
-
-    def __repr__(self) -> str:
-        return f"VelocityMin(null_damping={self.null_damping})"

@@ -10,9 +10,28 @@ from . import kernels
 from .algebra import TaskAlgebra, real_number
 from .base import Law
 from .control_kernel import control_kernel, step_kernel
+from .parameters import Parameter
 
 #: Largest |k| of the weight H^-k.
 MAX_EXPONENT = 4.0
+
+
+def check_exponent(k) -> float:
+    """The exponent k of the weight H^-k as a float, in [-4, 4].
+
+    Raises:
+        InvalidInput: Naming the range and why.
+    """
+    k = real_number(k, "the exponent k")
+    if not np.isfinite(k):
+        raise InvalidInput(f"the exponent k must be finite; got {k}")
+    if not abs(k) <= MAX_EXPONENT:
+        raise InvalidInput(
+            f"the exponent k must lie in [-{MAX_EXPONENT:g}, {MAX_EXPONENT:g}]; got {k:g}: "
+            "beyond, J H^(k-2) J^T has the condition number of H to the power |k - 2| "
+            "and cannot be inverted in double precision"
+        )
+    return k
 
 
 @njit(cache=True, inline="always")
@@ -51,7 +70,8 @@ class WeightedTorqueMin(Law):
     Suh also found unstable on long paths; ``k = 2`` minimizes ``||qdd + H^-1 b||``.
 
     Args:
-        k: Exponent of the weight ``W = H^-k``, in [-4, 4].
+        exponent: The exponent k of the weight ``W = H^-k``, in [-4, 4], default 1
+            (``k=`` is its older spelling, still accepted).
         **kwargs: Singularity options of :class:`~redundancy.laws.base.Law`.
     """
 
@@ -59,40 +79,33 @@ class WeightedTorqueMin(Law):
     summary = "least tau^T H^-k tau (k = 1: inverse-inertia weighted)"
     compiled_kernel = staticmethod(compiled_kernel)
 
-    def __init__(self, k: float = 1.0, **kwargs):
-        super().__init__(**kwargs)
-        k = real_number(k, "the exponent k")
-        if not np.isfinite(k):
-            raise InvalidInput(f"the exponent k must be finite; got {k}")
-        if not abs(k) <= MAX_EXPONENT:
-            raise InvalidInput(
-                f"the exponent k must lie in [-{MAX_EXPONENT:g}, {MAX_EXPONENT:g}]; got {k:g}: "
-                "beyond, J H^(k-2) J^T has the condition number of H to the power |k - 2| "
-                "and cannot be inverted in double precision"
-            )
-        self.k = k
-
-    def parameters(self) -> dict[str, object]:
-        return {} if self.k == 1.0 else {"k": self.k}
+    PARAMETERS = (
+        Parameter(
+            "exponent",
+            1.0,
+            "",
+            "exponent k of the weight H^-k (0: torque_min; 1: inverse-inertia weighted)",
+            aliases=("k",),
+            check=check_exponent,
+        ),
+    )
 
     def compiled_parameters(self) -> np.ndarray | None:
-        """Only k = 1 compiles; other k need matrix powers of H (numpy form)."""
-        return np.zeros(0) if self.k == 1.0 else None
+        """Only exponent 1 compiles; others need matrix powers of H (numpy form)."""
+        return np.zeros(0) if self.exponent == 1.0 else None
 
     def resolve(self, algebra: TaskAlgebra):
         H, J = algebra.terms.H, algebra.terms.J
-        if self.k == 1.0:
+        k = self.exponent
+        if k == 1.0:
             left, middle = J.T, algebra.Jt @ J.T
         else:
-            left = _matrix_power(H, self.k - 1.0) @ J.T
-            middle = J @ _matrix_power(H, self.k - 2.0) @ J.T
+            left = _matrix_power(H, k - 1.0) @ J.T
+            middle = J @ _matrix_power(H, k - 2.0) @ J.T
         # (J H^(k-2) J^T) = A A^T with A = J H^(k/2 - 1): damp it as the Gram matrix of A.
         if algebra.singular:
-            A = J @ _matrix_power(H, self.k / 2.0 - 1.0)
+            A = J @ _matrix_power(H, k / 2.0 - 1.0)
             inverse = algebra._gram_inverse(A)
         else:
             inverse = np.linalg.inv(middle)
         return left @ (inverse @ algebra.torque_rhs), None
-
-    def __repr__(self) -> str:
-        return f"WeightedTorqueMin(k={self.k})"

@@ -265,6 +265,44 @@ def check_run(robot: Robot, law, path, q: np.ndarray, settings: SimulationSettin
     law.check_robot(robot)
 
 
+def check_law_at_start(
+    robot: Robot, law: Law, path: StraightLine, q0, settings: SimulationSettings | None = None
+) -> None:
+    """Ask a law for its torque once, at rest at ``q0`` (a run's first step), before long work.
+
+    For laws from outside the package (a ``--law-file``, an entry point): a torque of the
+    wrong shape, not finite, or an error of the law's own code is said here, naming the
+    law and its file, rather than midway through a study. A singular start is left to the run.
+
+    Raises:
+        InvalidInput: Naming the law, its source and what was wrong.
+    """
+    settings = resolve_settings(settings)
+    q, qd = robot.check_state(q0)
+    p = len(path.start)
+    terms = robot.terms(q, qd)
+    rotation_d = terms.rotation if robot.task_dim > p else None
+    x_d, xd_d, xdd_d = path.sample(0.0)
+    xdd = settings.controller().command(terms, x_d, xd_d, xdd_d, rotation_d)
+    law.bind(LawContext.of(robot, settings, path))
+    law.reset()
+    try:
+        out = law.torque_at(0.0, terms, xdd)
+        if not isinstance(out, LawOutput):
+            law.output(TaskAlgebra(terms, xdd, law.policy), out)
+    except SingularJacobian:
+        return
+    except InvalidInput:
+        raise
+    except Exception as err:  # the law's own code: named with its law and file, no traceback
+        detail = str(err) if isinstance(err, RedundancyError) else f"{type(err).__name__}: {err}"
+        raise InvalidInput(
+            f"{law.who} fails at the start posture q0 = {np.round(q, 6).tolist()} rad: {detail}"
+        ) from err
+    finally:
+        law.reset()
+
+
 def check_path_start(robot: Robot, path: StraightLine, q: np.ndarray) -> None:
     """Refuse a path of the wrong dimension or that does not start at the task position of
     ``q`` (1e-6 m): the simulation and the optimum both start there.

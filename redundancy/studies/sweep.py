@@ -71,6 +71,7 @@ import pinocchio as pin
 from ..exceptions import InvalidInput, RedundancyError, RobotLoadError, Unreachable
 from ..laws import LAWS
 from ..laws.algebra import SINGULARITY_MODES
+from ..laws.plugins import ENTRY_POINT_SOURCE, law_file_of
 from ..laws.velocity_min import check_null_damping
 from ..model.robot import Robot
 from ..output.finite import first_non_finite, to_json
@@ -477,15 +478,26 @@ def check_laws_reach_workers(laws: Iterable[str], executor: Executor | None) -> 
         InvalidInput: Naming the laws and what would run them.
     """
     in_process = isinstance(executor, LocalExecutor) and executor.workers == 1
-    local_only = [name for name in laws if not LAWS[name].__module__.startswith("redundancy.")]
+    local_only = [name for name in laws if not reaches_workers(name)]
     if local_only and not in_process:
         raise InvalidInput(
             f"law {', '.join(map(repr, local_only))} is registered in this process only "
             "(register_law): a worker process started fresh (spawned, or on Dask) does not "
             "know it, so a sweep on workers would depend on how they start; run the sweep in "
-            "this process (executor=LocalExecutor(1), --workers 1) or add the law to "
-            "redundancy/laws"
+            "this process (executor=LocalExecutor(1), --workers 1) or load it from a file "
+            "(--law-file, redundancy.laws.load_law_file)"
         )
+
+
+def reaches_workers(name: str) -> bool:
+    """Whether a fresh worker process knows the law: a built-in one, one from a file (its
+    jobs carry the file) or from an installed package's entry point (found by name)."""
+    law = LAWS[name]
+    return (
+        law.__module__.startswith("redundancy.")
+        or law_file_of(name) is not None
+        or law.source.startswith(ENTRY_POINT_SOURCE)
+    )
 
 
 def _sweep_locked(spec, grid, robot, out, settings, executor, resume, progress, figure, parquet):

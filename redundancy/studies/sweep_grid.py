@@ -25,15 +25,15 @@ run again: a sweep killed midway resumes where it stopped
 from __future__ import annotations
 
 import hashlib
-import inspect
 import itertools
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..exceptions import InvalidInput
 from ..laws import LAWS, make_law
+from ..laws.plugins import LawFile, law_file_of, load_law_file
 from ..model.robot import Robot
 from ..simulation.trajectories import position_rows
 
@@ -54,6 +54,8 @@ class Job:
         direction: Index of the direction in the grid.
         u: Unit direction in the task's position coordinates.
         length: Line length [m].
+        law_file: The file the law came from (``--law-file``), loaded by a worker that
+            does not know the law yet; None for the other laws. Not part of the key.
     """
 
     law: str
@@ -64,6 +66,7 @@ class Job:
     direction: int
     u: tuple[float, ...]
     length: float
+    law_file: LawFile | None = field(default=None, compare=False, repr=False)
 
     @property
     def key(self) -> str:
@@ -106,27 +109,20 @@ class Job:
     def make_law(self, **options):
         """The law instance of this job (``options``: e.g. ``singularity="damped"``)."""
         params = {} if self.value is None else {self.param: self.value}
+        if self.law_file is not None:  # a worker started fresh: the file's laws, once
+            load_law_file(self.law_file)
         return make_law(self.law, **params, **options)
 
 
 def law_parameters(name: str) -> set[str]:
-    """The keyword parameters a law's constructor takes (``alpha``, ``k``, ``kN``, ...).
+    """The parameters a law declares (``alpha``, ``k``, ``kN``, ...), by name and alias.
 
     Raises:
         InvalidInput: On an unknown law.
     """
     if name not in LAWS:
         raise InvalidInput(f"unknown law {name!r}; available: {', '.join(LAWS)}")
-    names: set[str] = set()
-    for cls in LAWS[name].__mro__:
-        if "__init__" in vars(cls):
-            signature = inspect.signature(vars(cls)["__init__"])
-            names.update(
-                p.name
-                for p in signature.parameters.values()
-                if p.name != "self" and p.kind not in (p.VAR_KEYWORD, p.VAR_POSITIONAL)
-            )
-    return names
+    return {spelling for p in LAWS[name].PARAMETERS for spelling in p.spellings}
 
 
 @dataclass(frozen=True)
@@ -225,7 +221,7 @@ class SweepGrid:
         """Every job, posture-major, then direction, length and law variant."""
         variants = self.law_variants()
         return [
-            Job(law, param, value, i, q0, j, u, length)
+            Job(law, param, value, i, q0, j, u, length, law_file_of(law))
             for (i, q0), (j, u), length, (law, param, value) in itertools.product(
                 enumerate(self.postures), enumerate(self.directions), self.lengths, variants
             )
@@ -262,6 +258,14 @@ class SweepGrid:
             "param": self.param,
             "values": list(self.values),
             "axes": list(self.axes),
+            # A file's laws are known by its text: an edited file is another sweep.
+            **({"law_files": files} if (files := self.law_files()) else {}),
+        }
+
+    def law_files(self) -> dict[str, str]:
+        """The laws of the grid that came from a file: name -> SHA-256 of its text."""
+        return {
+            law: law_file.digest for law in self.laws if (law_file := law_file_of(law)) is not None
         }
 
 
