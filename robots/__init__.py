@@ -1,1 +1,1 @@
-"""URDF files shipped with the toolkit (installed as ``redundancy.robots``)."""
+"""Robot files shipped with the toolkit, URDF and MJCF (installed as ``redundancy.robots``)."""

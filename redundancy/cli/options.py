@@ -10,13 +10,15 @@ import numpy as np
 from ..exceptions import InvalidInput
 from ..laws.algebra import SINGULARITY_MODES
 from ..model.robot import TASKS, Robot, load_robot, warn
+from ..model.xacro_files import parse_xacro_args
 from ..simulation.gravity_hold import GRAVITY_HOLDS
 from ..simulation.integrators import INTEGRATORS
 from ..simulation.settings import SimulationSettings
 
 
 def add_robot_options(parser: argparse.ArgumentParser) -> None:
-    """``--robot NAME | --urdf PATH``, ``--frame``, ``--task``, ``--no-gravity``, mesh folders."""
+    """``--robot NAME | --urdf PATH | --mjcf PATH``, ``--xacro-arg``, ``--frame``, ``--task``,
+    ``--no-gravity``, mesh folders."""
     group = parser.add_argument_group("robot")
     source = group.add_mutually_exclusive_group()
     source.add_argument(
@@ -25,7 +27,20 @@ def add_robot_options(parser: argparse.ArgumentParser) -> None:
         help="built-in robot (planar_rrr, the default) or an example-robot-data name "
         "(panda, ur5, xarm7, ...)",
     )
-    source.add_argument("--urdf", metavar="PATH", help="a URDF file of your own")
+    source.add_argument(
+        "--urdf",
+        metavar="PATH",
+        help="a URDF file of your own (a .xacro file, or one in the xacro namespace, is "
+        "expanded first)",
+    )
+    source.add_argument("--mjcf", metavar="PATH", help="a MuJoCo model (MJCF .xml) of your own")
+    group.add_argument(
+        "--xacro-arg",
+        action="append",
+        default=[],
+        metavar="NAME:=VALUE",
+        help="an argument of the xacro file, $(arg NAME) (repeatable)",
+    )
     group.add_argument("--frame", metavar="F", help="end-effector frame (default: inferred)")
     group.add_argument(
         "--task", choices=TASKS, help="task: planar (x, y), position (x, y, z) or pose (6D)"
@@ -38,8 +53,9 @@ def add_robot_options(parser: argparse.ArgumentParser) -> None:
         action="append",
         default=[],
         metavar="DIR",
-        help="folder resolving package:// mesh paths (repeatable); meshes are read only "
-        "under these, the URDF's folder and example-robot-data's tree",
+        help="folder resolving package:// mesh paths and xacro's $(find PKG) (repeatable); "
+        "meshes are read only under these, the URDF's or MJCF's folder and "
+        "example-robot-data's tree",
     )
     group.add_argument(
         "--strict-meshes",
@@ -133,6 +149,8 @@ def robot_options(args: argparse.Namespace) -> dict:
         "gravity": not args.no_gravity,
         "package_dirs": args.package_dir,
         "strict_meshes": args.strict_meshes,
+        "mjcf": args.mjcf,
+        "xacro_args": parse_xacro_args(args.xacro_arg),
     }
 
 

@@ -9,6 +9,7 @@ whether it is planar, a comfortable home configuration.
 from __future__ import annotations
 
 import sys
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -21,7 +22,7 @@ from .dynamics import MIN_LINK_LENGTH as MIN_LINK_LENGTH  # re-exported: its old
 from .dynamics import DynamicsTerms, compute_terms
 from .frames import frame_index, infer_frame
 from .mesh_paths import RefusedMesh, allowed_mesh_roots, confine_meshes, mesh_notes
-from .urdf_checks import CONTINUOUS_LIMIT, CheckedUrdf, check_urdf
+from .urdf_checks import CONTINUOUS_LIMIT, check_urdf
 
 #: Rows of a 6D LOCAL_WORLD_ALIGNED frame Jacobian (linear first) per task.
 TASKS = ("planar", "position", "pose")
@@ -196,6 +197,8 @@ def load_robot(
     gravity: bool = True,
     package_dirs: list[str] | None = None,
     strict_meshes: bool = False,
+    mjcf: str | Path | None = None,
+    xacro_args: Mapping[str, str] | None = None,
 ) -> Robot:
     """Load a robot as a fixed-base serial chain with an end-effector task.
 
@@ -217,6 +220,11 @@ def load_robot(
             example-robot-data's tree (:mod:`redundancy.model.mesh_paths`);
             any other is not read, and a note names it.
         strict_meshes: Refuse the robot if a mesh is not read, instead of a note.
+        mjcf: A MuJoCo model file (:mod:`redundancy.model.mjcf`). Exclusive with
+            ``robot`` and ``urdf``.
+        xacro_args: Arguments of a xacro ``urdf`` file (``$(arg NAME)``); a file
+            ending in ``.xacro`` or declaring the xacro namespace is expanded
+            first (:mod:`redundancy.model.xacro_files`).
 
     Returns:
         The loaded robot.
@@ -226,10 +234,16 @@ def load_robot(
     """
     if robot is not None and urdf is not None:
         raise InvalidInput("give either a robot name or a URDF, not both")
+    if mjcf is not None and (robot is not None or urdf is not None):
+        raise InvalidInput("give either an MJCF file or a robot name or URDF, not both")
     package_dirs = list(package_dirs or [])
     user_dirs, urdf_file, erd_dirs = list(package_dirs), None, []
     notes: list[str] = []
     reference = None
+    if xacro_args and (urdf is None or str(urdf).lstrip().startswith("<")):
+        raise InvalidInput("xacro arguments (--xacro-arg) apply to a xacro file given as --urdf")
+    if mjcf is not None:
+        return _mjcf_robot(mjcf, frame, task, gravity, package_dirs, strict_meshes)
     if urdf is not None:
         xml, source, name = _read_urdf(urdf)
         default_frame, default_task = None, None
@@ -237,6 +251,7 @@ def load_robot(
             # Only the URDF's own folder: its parents are not the user's choice.
             urdf_file = Path(urdf)
             package_dirs.append(str(urdf_file.resolve().parent))
+            xml, name = _expand_xacro(urdf_file, xml, name, xacro_args, user_dirs)
     else:
         robot = DEFAULT_ROBOT if robot is None else robot
         if robot in BUILTIN_ROBOTS:
@@ -268,15 +283,54 @@ def load_robot(
         raise RobotLoadError(f"{source}: {'; '.join(mesh_notes(refused))} (--strict-meshes)")
     notes += mesh_notes(refused)
     visual, collision = _build_geometry(full_model, geometry_xml, package_dirs, source, notes)
-    reference = _reference_configuration(full_model, reference)
-    model, visual, collision, locked = _reduce_to_chain(
-        full_model, visual, collision, frame, reference
+    return _chain_robot(
+        name,
+        source,
+        full_model,
+        visual,
+        collision,
+        frame=frame,
+        task=task or default_task,
+        gravity=gravity,
+        reference=reference,
+        xml=checked.xml,
+        mimic_joints=checked.mimic_joints,
+        continuous_joints=checked.continuous_joints,
+        package_dirs=package_dirs,
+        refused=refused,
+        notes=notes,
     )
+
+
+def _chain_robot(
+    name: str,
+    source: str,
+    full_model: pin.Model,
+    visual: pin.GeometryModel,
+    collision: pin.GeometryModel,
+    *,
+    frame: str,
+    task: str | None,
+    gravity: bool,
+    reference: dict | None,
+    xml: str,
+    mimic_joints: dict[str, str],
+    continuous_joints: list[str],
+    package_dirs: list[str],
+    refused: list[RefusedMesh],
+    notes: list[str],
+) -> Robot:
+    """The robot: the model reduced to the chain to ``frame``, checked, its task and home."""
+    q_reference = _reference_configuration(full_model, reference)
+    model, visual, collision, locked = _reduce_to_chain(
+        full_model, visual, collision, frame, q_reference
+    )
+    locked = [j for j in locked if full_model.joints[full_model.getJointId(j)].nq == 1]
     if locked:
         notes.append(f"locked joints not on the chain to {frame!r}: {', '.join(locked)}")
-    _check_mimic(model, checked, source)
-    _check_chain(model, checked, source)
-    for jname in checked.continuous_joints:
+    _check_mimic(model, mimic_joints, source)
+    _check_chain(model, source)
+    for jname in continuous_joints:
         if model.existJointName(jname):
             idx = model.joints[model.getJointId(jname)].idx_q
             model.lowerPositionLimit[idx] = -np.inf
@@ -284,9 +338,9 @@ def load_robot(
     if not gravity:
         model.gravity.linear = np.zeros(3)
     axis = _planar_axis(model, frame)
-    task = task or default_task or ("planar" if axis is not None else "position")
+    task = task or ("planar" if axis is not None else "position")
     rows = _task_rows(task, axis, model.nv, source)
-    q_home = _home(model, full_model, reference)
+    q_home = _home(model, full_model, q_reference)
     joint_names = [model.names[j] for j in range(1, model.njoints)]
     frame_id = frame_index(model, frame)
     if frame_id is None:  # the chain's reduction keeps the frame: a bug if it did not
@@ -303,12 +357,12 @@ def load_robot(
         joint_names=joint_names,
         planar_axis=axis,
         q_home=q_home,
-        urdf_xml=checked.xml,
+        urdf_xml=xml,
         package_dirs=package_dirs,
         refused_meshes=refused,
-        continuous_joints=[j for j in checked.continuous_joints if j in joint_names],
+        continuous_joints=[j for j in continuous_joints if j in joint_names],
         locked_configuration={
-            jname: float(reference[full_model.joints[full_model.getJointId(jname)].idx_q])
+            jname: float(q_reference[full_model.joints[full_model.getJointId(jname)].idx_q])
             for jname in locked
         },
         notes=notes,
@@ -330,6 +384,52 @@ def _read_urdf(urdf: str | Path) -> tuple[str, str, str]:
     if not path.is_file():
         raise RobotLoadError(f"URDF file not found: {path} (working directory {Path.cwd()})")
     return path.read_text(), str(path), path.stem
+
+
+def _expand_xacro(
+    path: Path, xml: str, name: str, args: Mapping[str, str] | None, package_dirs: list[str]
+) -> tuple[str, str]:
+    """The URDF text of a xacro file (and its name without ``.urdf``), else the text as read."""
+    from .xacro_files import expand_xacro, is_xacro
+
+    if not is_xacro(path, xml):
+        if args:
+            raise InvalidInput(
+                f"{path}: --xacro-arg given, but the file is not xacro (no .xacro suffix, no "
+                "xacro namespace)"
+            )
+        return xml, name
+    return expand_xacro(path, args, package_dirs), name.removesuffix(".urdf")
+
+
+def _mjcf_robot(mjcf, frame, task, gravity, package_dirs, strict_meshes) -> Robot:
+    """A robot from an MJCF file (:func:`redundancy.model.mjcf.read_mjcf`)."""
+    from .mjcf import read_mjcf
+
+    loaded = read_mjcf(mjcf, frame, package_dirs)
+    source = str(mjcf)
+    if loaded.refused and strict_meshes:
+        raise RobotLoadError(f"{source}: {'; '.join(mesh_notes(loaded.refused))} (--strict-meshes)")
+    frame = frame or loaded.frame
+    if frame is None or frame_index(loaded.model, frame) is None:
+        raise FrameNotFound(str(frame), [f.name for f in loaded.model.frames])
+    return _chain_robot(
+        loaded.name,
+        source,
+        loaded.model,
+        loaded.visual,
+        loaded.collision,
+        frame=frame,
+        task=task,
+        gravity=gravity,
+        reference=loaded.reference,
+        xml=loaded.xml,
+        mimic_joints={},
+        continuous_joints=[],
+        package_dirs=package_dirs + [str(Path(mjcf).resolve().parent)],
+        refused=loaded.refused,
+        notes=loaded.notes + mesh_notes(loaded.refused),
+    )
 
 
 def _example_robot(name: str):
@@ -401,9 +501,9 @@ def _build_geometry(model, xml, package_dirs, source, notes):
     return tuple(geometries)
 
 
-def _check_mimic(model: pin.Model, checked: CheckedUrdf, source: str) -> None:
+def _check_mimic(model: pin.Model, mimic_joints: dict[str, str], source: str) -> None:
     """Refuse a mimic joint on the chain: it is coupled to another, not a degree of freedom."""
-    for joint, mimicked in checked.mimic_joints.items():
+    for joint, mimicked in mimic_joints.items():
         if model.existJointName(joint) or model.existJointName(mimicked):
             raise RobotLoadError(
                 f"{source}: joint {joint!r} mimics joint {mimicked!r} (<mimic>) on the chain to "
@@ -417,13 +517,19 @@ def _reference_configuration(model: pin.Model, reference: dict | None) -> np.nda
     q = pin.neutral(model)
     for j in range(1, model.njoints):
         if reference and model.names[j] in reference:
-            q[model.joints[j].idx_q] = reference[model.names[j]]
+            joint = model.joints[j]
+            q[joint.idx_q : joint.idx_q + joint.nq] = reference[model.names[j]]
     return q
 
 
 def _reduce_to_chain(model, visual, collision, frame, reference):
     chain = set(model.supports[model.frames[frame_index(model, frame)].parentJoint])
-    locked = [j for j in range(1, model.njoints) if j not in chain]
+    # A free joint (an MJCF floating base) is locked even on the chain: the base fixed.
+    locked = [
+        j
+        for j in range(1, model.njoints)
+        if j not in chain or model.joints[j].shortname() == "JointModelFreeFlyer"
+    ]
     if not locked:
         return model, visual, collision, []
     names = [model.names[j] for j in locked]
@@ -445,7 +551,7 @@ def _reduce_to_chain(model, visual, collision, frame, reference):
     return reduced, visual, collision, names
 
 
-def _check_chain(model: pin.Model, checked: CheckedUrdf, source: str) -> None:
+def _check_chain(model: pin.Model, source: str) -> None:
     if model.nv == 0:
         raise RobotLoadError(f"{source}: the chain to the end-effector has no moving joint")
     for j in range(1, model.njoints):

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import hashlib
 import threading
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -36,6 +36,7 @@ class RobotSpec:
         gravity: Keep the model's gravity.
         package_dirs: Folders resolving ``package://`` meshes (meshes are not
             needed for the dynamics; a worker that lacks them loads without).
+        mjcf: An MJCF file's absolute path, or None (a worker reads the file).
     """
 
     robot: str | None = None
@@ -44,6 +45,7 @@ class RobotSpec:
     task: str | None = None
     gravity: bool = True
     package_dirs: tuple[str, ...] = ()
+    mjcf: str | None = None
 
     @classmethod
     def from_options(
@@ -55,6 +57,8 @@ class RobotSpec:
         gravity: bool = True,
         package_dirs: Sequence[str] = (),
         strict_meshes: bool = False,
+        mjcf: str | Path | None = None,
+        xacro_args: Mapping[str, str] | None = None,
     ) -> RobotSpec:
         """Load the robot with ``load_robot``'s options and keep what a worker needs.
 
@@ -76,8 +80,13 @@ class RobotSpec:
             gravity=gravity,
             package_dirs=list(package_dirs),
             strict_meshes=strict_meshes,
+            mjcf=mjcf,
+            xacro_args=xacro_args,
         )
-        if urdf is None:
+        if mjcf is not None:  # Pinocchio reads MJCF from a file only: the workers read it too
+            mjcf_file = str(Path(mjcf).resolve())
+            spec = cls(None, None, frame, task, bool(gravity), tuple(package_dirs), mjcf_file)
+        elif urdf is None:
             spec = cls(robot, None, frame, task, bool(gravity), tuple(package_dirs))
         else:
             spec = cls(
@@ -97,21 +106,25 @@ class RobotSpec:
                 task=self.task,
                 gravity=self.gravity,
                 package_dirs=list(self.package_dirs),
+                mjcf=self.mjcf,
             )
         return cache[self]
 
     def identity(self) -> dict:
-        """What identifies the robot in the manifest (the URDF by its SHA-256)."""
+        """What identifies the robot in the manifest (the URDF or MJCF by its SHA-256)."""
         digest = None
         if self.urdf_xml is not None:
             digest = hashlib.sha256(self.urdf_xml.encode()).hexdigest()
-        return {
+        identity = {
             "robot": self.robot,
             "urdf_sha256": digest,
             "frame": self.frame,
             "task": self.task,
             "gravity": self.gravity,
         }
+        if self.mjcf is not None:  # the key only then: manifests of URDF sweeps are unchanged
+            identity["mjcf_sha256"] = hashlib.sha256(Path(self.mjcf).read_bytes()).hexdigest()
+        return identity
 
 
 def _cache() -> dict:
