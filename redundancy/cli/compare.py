@@ -85,6 +85,7 @@ from .table import (
     format_table,
     table_rows,
 )
+from .video_options import add_video_options, video_from_args, write_path_videos
 
 #: Default output folder, relative to the working directory.
 DEFAULT_OUT = "redundancy-out"
@@ -140,6 +141,7 @@ def add_parser(subparsers, name: str = "compare") -> argparse.ArgumentParser:
         "--no-3d", action="store_true", help="write no 3D page (<path>_3d.html) per path"
     )
     output.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    add_video_options(output, per_path=True)
     add_optimum_option(parser)
     output.add_argument(
         "--json",
@@ -218,6 +220,9 @@ def run(args: argparse.Namespace) -> int:
     """
     if not args.no_figures:
         check_output_folder(args.out, "--out")  # before any simulation
+    elif args.video is not None:
+        raise InvalidInput("--video writes into --out, beside the report; drop --no-figures")
+    video = video_from_args(args, per_path=True)
     laws = laws_from_args(args)
     robot = robot_from_args(args)
     plan = plan_from_args(args, robot)
@@ -240,6 +245,8 @@ def run(args: argparse.Namespace) -> int:
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
         pages = [] if args.no_3d else write_path_pages(out, robot, runs)
+        if video is not None:
+            pages += write_path_videos(out, robot, runs, video, progress=not args.no_progress)
         report = write_report(
             out,
             robot,

@@ -5,11 +5,14 @@ simulation options as ``compare``), then either serves the motion on
 localhost and plays it (Enter replays, ``q`` or Ctrl-C quits; the meshcat
 server listens on 127.0.0.1 only, unless ``--host`` names another address,
 and always ends with the command, even when that is killed), or, with
-``--html FILE``, writes one self-contained page that plays offline. Examples::
+``--html FILE``, writes one self-contained page that plays offline, or, with
+``--video FILE`` (``.mp4``, ``.webm``, ``.gif``), a video of the same scene
+(:mod:`redundancy.output.video`). Examples::
 
     redundancy view                                   # the paper's first path, three laws
     redundancy view --path climb --laws torque_min,balanced_velocity
     redundancy view --robot panda --html panda.html
+    redundancy view --video paper.mp4 --fps 30 --size 1280x720
 
 By default the laws are the paper's comparison (its figures 2 to 4):
 ``torque_min``, ``balanced_velocity`` and ``balanced_accel``.
@@ -24,6 +27,7 @@ from ..output.live import LOOPBACK, check_host
 from .compare import add_study_options, laws_from_args, paths_from_args, study_from_args
 from .options import robot_from_args
 from .paths import check_output_file
+from .video_options import add_video_options, video_from_args
 
 #: The laws shown when ``--laws`` is not given: the paper's figures 2 to 4.
 DEFAULT_VIEW_LAWS = "torque_min,balanced_velocity,balanced_accel"
@@ -61,6 +65,7 @@ def add_parser(subparsers, name: str = "view") -> argparse.ArgumentParser:
         "another address lets anyone who reaches it load the scene)",
     )
     view.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    add_video_options(parser.add_argument_group("video"), per_path=False)
     parser.set_defaults(run=run)
     return parser
 
@@ -71,11 +76,13 @@ def run(args: argparse.Namespace) -> int:
     Raises:
         RedundancyError: On a bad option, robot, law or path (the CLI prints it, exit 2).
     """
+    from ..output.video import render_video
     from ..output.viewer import export_html, watch
 
     host = check_host(args.host)
     if args.html is not None:
         check_output_file(args.html, "--html")  # before any simulation
+    video = video_from_args(args, per_path=False)
     laws = laws_from_args(args)
     robot = robot_from_args(args)
     paths = paths_from_args(args, robot)
@@ -95,17 +102,26 @@ def run(args: argparse.Namespace) -> int:
                 f"({run.result.reason}); it holds its last posture"
             )
     dt, points = runs[0].result.dt, runs[0].line.points()
+    title = f"{robot.name}: {paths[0].name}"
     if args.html is not None:
-        export_html(
+        export_html(robot, motions, dt, points, args.html, layout=args.layout, title=title)
+        print(f"page written to {args.html} ({paths[0].name}: {', '.join(motions)})")
+    if video is not None:
+        frames = render_video(
             robot,
             motions,
             dt,
             points,
-            args.html,
+            video.target,
+            fps=video.fps,
+            size=video.size,
+            speed=video.speed,
             layout=args.layout,
-            title=f"{robot.name}: {paths[0].name}",
+            title=title,
+            progress=not args.no_progress,
         )
-        print(f"page written to {args.html} ({paths[0].name}: {', '.join(motions)})")
+        print(f"video written to {video.target} ({frames} frames at {video.fps:g} frames/s)")
+    if args.html is not None or video is not None:
         return 0
     watch(robot, motions, dt, points, layout=args.layout, open_browser=args.open, host=host)
     return 0

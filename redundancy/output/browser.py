@@ -36,10 +36,10 @@ CHROMIUM_FLAGS = (
 class BrowserNotFound(RedundancyError, FileNotFoundError):
     """Chromium is not installed (or not where it was looked for)."""
 
-    def __init__(self, looked: list[str]):
+    def __init__(self, looked: list[str], feature: str = "headless screenshots"):
         self.looked = list(looked)
         super().__init__(
-            "headless screenshots need Chromium, which was not found (looked for "
+            f"{feature} need Chromium, which was not found (looked for "
             + ", ".join(self.looked)
             + "); install it with: apt-get install chromium "
             "(or set REDUNDANCY_CHROMIUM to its path)"
@@ -50,8 +50,11 @@ class ScreenshotFailed(RedundancyError):
     """Chromium ran but wrote no screenshot."""
 
 
-def find_chromium() -> str:
+def find_chromium(feature: str = "headless screenshots") -> str:
     """Path of the Chromium executable.
+
+    Args:
+        feature: What needs it (plural), for the message when it is missing.
 
     Raises:
         BrowserNotFound: If neither ``$REDUNDANCY_CHROMIUM`` nor a candidate exists.
@@ -64,7 +67,7 @@ def find_chromium() -> str:
         found = shutil.which(candidate)
         if found:
             return found
-    raise BrowserNotFound(candidates)
+    raise BrowserNotFound(candidates, feature)
 
 
 def screenshot(

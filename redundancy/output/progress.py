@@ -38,6 +38,7 @@ def progress_bar(
     file: IO[str] | None = None,
     settle_runs: int = SETTLE_RUNS,
     settle_seconds: float = SETTLE_SECONDS,
+    unit: str = "run",
     **options,
 ):
     """A tqdm bar counting runs on stderr, its remaining time hidden until the rate settles.
@@ -49,6 +50,7 @@ def progress_bar(
         file: Where to write (default ``sys.stderr``).
         settle_runs: Runs to finish after the first before an estimate is shown.
         settle_seconds: Seconds [s] after the first finished run before an estimate is shown.
+        unit: What is counted (``run``; ``frame`` for a video).
         **options: Passed on to tqdm (``dynamic_ncols``, ``mininterval``, ...).
 
     Returns:
@@ -105,7 +107,7 @@ def progress_bar(
         initial=initial,
         leave=leave,
         file=file if file is not None else sys.stderr,
-        unit="run",
+        unit=unit,
         **options,
     )
 
