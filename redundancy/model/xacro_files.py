@@ -107,7 +107,7 @@ def expand_xacro(
     except Exception as err:  # xacro raises XacroException, and also bare XML errors
         cause = _own_error(err)
         where = " ".join(line.strip() for line in location.getvalue().splitlines() if line)
-        detail = str(cause) if cause is not None else f"{err}".strip()
+        detail = " ".join(str(cause if cause is not None else err).split())  # one line
         raise RobotLoadError(
             f"{path}: xacro could not expand it: {detail}" + (f" ({where})" if where else "")
         ) from err

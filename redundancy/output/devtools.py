@@ -75,7 +75,9 @@ class Chromium:
             executable,
             *CHROMIUM_FLAGS,
             f"--user-data-dir={self._profile.name}",
-            f"--window-size={self.size[0]},{self.size[1]}",
+            # The page's viewport is set to ``size`` below; a window smaller than about
+            # 640 x 480 px makes the first screenshot wait for ever (Chromium 156).
+            f"--window-size={max(self.size[0], 640)},{max(self.size[1], 480)}",
             "--remote-debugging-pipe",
             "about:blank",
         ]
@@ -199,10 +201,8 @@ class Chromium:
         return result.get("result", {}).get("value")
 
     def screenshot(self) -> bytes:
-        """The page as PNG bytes, ``size`` pixels."""
-        width, height = self.size
-        clip = {"x": 0, "y": 0, "width": width, "height": height, "scale": 1}
-        data = self.send("Page.captureScreenshot", format="png", clip=clip)["data"]
+        """The page's viewport as PNG bytes, ``size`` pixels."""
+        data = self.send("Page.captureScreenshot", format="png")["data"]
         return base64.b64decode(data)
 
     def close(self) -> None:

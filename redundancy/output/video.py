@@ -159,11 +159,14 @@ def import_ffmpeg():
 
 
 def frame_times(duration: float, fps: float, speed: float = 1.0) -> np.ndarray:
-    """The animation times [s] of a video's frames: one every ``speed / fps`` seconds of
-    motion, the first at 0 and the last at ``duration`` (so the video lasts
-    ``duration / speed`` seconds)."""
-    count = max(1, round(duration / speed * fps)) + 1
-    return np.minimum(np.arange(count) * speed / fps, duration)
+    """The animation times [s] of a video's frames, evenly spaced from 0 to ``duration``.
+
+    There are ``round(duration / speed * fps)`` of them (at least 2), so that the
+    video, each frame shown ``1 / fps`` seconds, lasts ``duration / speed`` to
+    within half a frame, and its last frame shows the motion's end.
+    """
+    count = max(2, round(duration / speed * fps))
+    return np.linspace(0.0, duration, count)
 
 
 def render_video(
