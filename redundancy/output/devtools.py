@@ -202,7 +202,8 @@ class Chromium:
 
     def screenshot(self) -> bytes:
         """The page's viewport as PNG bytes, ``size`` pixels."""
-        data = self.send("Page.captureScreenshot", format="png")["data"]
+        # Still lossless; the PNG is decoded at once, so its size does not matter.
+        data = self.send("Page.captureScreenshot", format="png", optimizeForSpeed=True)["data"]
         return base64.b64decode(data)
 
     def close(self) -> None:
