@@ -327,3 +327,21 @@ def test_one_robot_source_at_a_time(capsys):
         main(["inspect", "--q=0,0,0", "--urdf", "a.urdf", "--mjcf", "b.xml"])
     assert stop.value.code == 2
     assert "not allowed with argument" in capsys.readouterr().err
+
+
+def test_sweep_workers_load_the_same_robot_from_a_xacro_or_mjcf_spec(tmp_path, rng):
+    from redundancy.studies.sweep_robot import RobotSpec
+
+    xacro_spec = RobotSpec.from_options(urdf=write_xacro(tmp_path), xacro_args={"mass": "4"})
+    assert xacro_spec.urdf_xml is not None and 'value="4"' in xacro_spec.urdf_xml
+    mjcf_file = tmp_path / "chain.xml"
+    mjcf_file.write_text(mjcf_chain([1, 1, 1], [4, 4, 4]))
+    mjcf_spec = RobotSpec.from_options(mjcf=str(mjcf_file))
+    assert mjcf_spec.mjcf == str(mjcf_file.resolve()) and "mjcf_sha256" in mjcf_spec.identity()
+    q, qd = random_state(rng, 3)
+    for spec in (xacro_spec, mjcf_spec):
+        fresh = load_robot(
+            urdf=spec.urdf_xml, mjcf=spec.mjcf, package_dirs=list(spec.package_dirs)
+        )  # as a worker in another process loads it
+        assert_close(fresh.terms(q, qd).H, spec.load().terms(q, qd).H, tol=1e-12)
+        assert_close(fresh.model.inertias[1].mass, 4.0)

@@ -32,8 +32,9 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from ..exceptions import RobotLoadError
-from .mesh_paths import RefusedMesh, allowed_mesh_roots
+from ..exceptions import FrameNotFound, RobotLoadError
+from .frames import frame_index
+from .mesh_paths import RefusedMesh, allowed_mesh_roots, mesh_notes
 
 #: Actuators the toolkit's torque command stands for: a motor on a joint.
 JOINT_MOTOR = "motor"
@@ -54,7 +55,7 @@ class MjcfModel:
         xml: The MJCF text.
         name: The model's name (``<mujoco model=...>``, else the file's stem).
         reference: Joint name -> its entries of the model's ``qpos0`` [rad or m].
-        frame: The end-effector frame inferred (None if one was given).
+        frame: The end-effector frame (the one asked for, else the one inferred).
         refused: Meshes not read.
         notes: What was ignored or inferred, for the user to read.
     """
@@ -65,25 +66,29 @@ class MjcfModel:
     xml: str
     name: str
     reference: dict[str, np.ndarray]
-    frame: str | None
+    frame: str
     refused: list[RefusedMesh] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
 
 
-def read_mjcf(path: str | Path, frame: str | None, package_dirs: list[str]) -> MjcfModel:
-    """Read an MJCF file into a fixed-base Pinocchio model with its geometry.
+def read_mjcf(
+    path: str | Path, frame: str | None, package_dirs: list[str], strict_meshes: bool = False
+) -> MjcfModel:
+    """Read an MJCF file into a Pinocchio model with its geometry.
 
     Args:
         path: The MJCF file.
         frame: The end-effector frame asked for, or None to infer it.
         package_dirs: Further folders meshes may be read from (``--package-dir``).
+        strict_meshes: Refuse the model if a mesh may not be read, instead of a note.
 
     Returns:
         The model and what was learnt (see :class:`MjcfModel`).
 
     Raises:
-        RobotLoadError: On a missing or malformed file, equality constraints, or a
-            model Pinocchio cannot build.
+        RobotLoadError: On a missing or malformed file, equality constraints, a
+            model Pinocchio cannot build, or a refused mesh with ``strict_meshes``.
+        FrameNotFound: If ``frame`` is not a frame of the model.
     """
     path = Path(path)
     if not path.is_file():
@@ -103,6 +108,9 @@ def read_mjcf(path: str | Path, frame: str | None, package_dirs: list[str]) -> M
     except (ValueError, RuntimeError) as err:
         raise RobotLoadError(f"{source}: Pinocchio could not build a model: {err}") from err
     refused = _refused_meshes(root, path, package_dirs)
+    if refused and strict_meshes:
+        raise RobotLoadError(f"{source}: {'; '.join(mesh_notes(refused))} (--strict-meshes)")
+    notes += mesh_notes(refused)
     visual, collision = _geometry(model, absolute, source, bool(refused), notes)
     qpos0 = _qpos0(model)
     reference = {
@@ -115,7 +123,10 @@ def read_mjcf(path: str | Path, frame: str | None, package_dirs: list[str]) -> M
             f"{source}: free joint {', '.join(map(repr, free))} (a floating base) studied with "
             "the base fixed in the world, where the model's qpos0 puts it"
         )
-    inferred = infer_mjcf_frame(model, source, notes) if frame is None else None
+    if frame is None:
+        frame = infer_mjcf_frame(model, source, notes)
+    elif frame_index(model, frame) is None:
+        raise FrameNotFound(frame, [f.name for f in model.frames])
     return MjcfModel(
         model=model,
         visual=visual,
@@ -123,7 +134,7 @@ def read_mjcf(path: str | Path, frame: str | None, package_dirs: list[str]) -> M
         xml=text,
         name=root.get("model") or path.stem,
         reference=reference,
-        frame=inferred,
+        frame=frame,
         refused=refused,
         notes=notes,
     )

@@ -23,6 +23,7 @@ from .dynamics import DynamicsTerms, compute_terms
 from .frames import frame_index, infer_frame
 from .mesh_paths import RefusedMesh, allowed_mesh_roots, confine_meshes, mesh_notes
 from .urdf_checks import CONTINUOUS_LIMIT, check_urdf
+from .xacro_files import expand_if_xacro
 
 #: Rows of a 6D LOCAL_WORLD_ALIGNED frame Jacobian (linear first) per task.
 TASKS = ("planar", "position", "pose")
@@ -251,7 +252,7 @@ def load_robot(
             # Only the URDF's own folder: its parents are not the user's choice.
             urdf_file = Path(urdf)
             package_dirs.append(str(urdf_file.resolve().parent))
-            xml, name = _expand_xacro(urdf_file, xml, name, xacro_args, user_dirs)
+            xml, name = expand_if_xacro(urdf_file, xml, name, xacro_args, user_dirs)
     else:
         robot = DEFAULT_ROBOT if robot is None else robot
         if robot in BUILTIN_ROBOTS:
@@ -386,40 +387,18 @@ def _read_urdf(urdf: str | Path) -> tuple[str, str, str]:
     return path.read_text(), str(path), path.stem
 
 
-def _expand_xacro(
-    path: Path, xml: str, name: str, args: Mapping[str, str] | None, package_dirs: list[str]
-) -> tuple[str, str]:
-    """The URDF text of a xacro file (and its name without ``.urdf``), else the text as read."""
-    from .xacro_files import expand_xacro, is_xacro
-
-    if not is_xacro(path, xml):
-        if args:
-            raise InvalidInput(
-                f"{path}: --xacro-arg given, but the file is not xacro (no .xacro suffix, no "
-                "xacro namespace)"
-            )
-        return xml, name
-    return expand_xacro(path, args, package_dirs), name.removesuffix(".urdf")
-
-
 def _mjcf_robot(mjcf, frame, task, gravity, package_dirs, strict_meshes) -> Robot:
     """A robot from an MJCF file (:func:`redundancy.model.mjcf.read_mjcf`)."""
     from .mjcf import read_mjcf
 
-    loaded = read_mjcf(mjcf, frame, package_dirs)
-    source = str(mjcf)
-    if loaded.refused and strict_meshes:
-        raise RobotLoadError(f"{source}: {'; '.join(mesh_notes(loaded.refused))} (--strict-meshes)")
-    frame = frame or loaded.frame
-    if frame is None or frame_index(loaded.model, frame) is None:
-        raise FrameNotFound(str(frame), [f.name for f in loaded.model.frames])
+    loaded = read_mjcf(mjcf, frame, package_dirs, strict_meshes)
     return _chain_robot(
         loaded.name,
-        source,
+        str(mjcf),
         loaded.model,
         loaded.visual,
         loaded.collision,
-        frame=frame,
+        frame=loaded.frame,
         task=task,
         gravity=gravity,
         reference=loaded.reference,
@@ -428,7 +407,7 @@ def _mjcf_robot(mjcf, frame, task, gravity, package_dirs, strict_meshes) -> Robo
         continuous_joints=[],
         package_dirs=package_dirs + [str(Path(mjcf).resolve().parent)],
         refused=loaded.refused,
-        notes=loaded.notes + mesh_notes(loaded.refused),
+        notes=loaded.notes,
     )
 
 

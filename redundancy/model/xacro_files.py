@@ -115,6 +115,26 @@ def expand_xacro(
         substitution._eval_find = ros_find
 
 
+def expand_if_xacro(
+    path: Path, xml: str, name: str, args: Mapping[str, str] | None, package_dirs: Sequence[str]
+) -> tuple[str, str]:
+    """The URDF text of a xacro file and its robot's name (the file's, without ``.urdf``);
+    a plain URDF as it was read.
+
+    Raises:
+        InvalidInput: On xacro arguments for a file that is not xacro.
+        RobotLoadError, MissingDependency: As :func:`expand_xacro`.
+    """
+    if not is_xacro(path, xml):
+        if args:
+            raise InvalidInput(
+                f"{path}: --xacro-arg given, but the file is not xacro (no .xacro suffix, no "
+                "xacro namespace)"
+            )
+        return xml, name
+    return expand_xacro(path, args, package_dirs), name.removesuffix(".urdf")
+
+
 def _own_error(err: BaseException | None) -> RobotLoadError | None:
     """The toolkit's own error (a package not found) that xacro wrapped, if any."""
     seen = 0
@@ -126,4 +146,4 @@ def _own_error(err: BaseException | None) -> RobotLoadError | None:
     return None
 
 
-__all__ = ["expand_xacro", "find_package", "is_xacro", "parse_xacro_args"]
+__all__ = ["expand_if_xacro", "expand_xacro", "find_package", "is_xacro", "parse_xacro_args"]
