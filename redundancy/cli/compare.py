@@ -95,6 +95,13 @@ from .table import (
     format_table,
     table_rows,
 )
+from .video_options import (
+    VideoOptions,
+    add_video_options,
+    video_from_args,
+    video_name,
+    write_path_videos,
+)
 
 #: Default output folder, relative to the working directory.
 DEFAULT_OUT = "redundancy-out"
@@ -156,6 +163,7 @@ def add_parser(subparsers, name: str = "compare") -> argparse.ArgumentParser:
         "--no-3d", action="store_true", help="write no 3D page (<path>_3d.html) per path"
     )
     output.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    add_video_options(output, per_path=True)
     add_optimum_option(parser)
     output.add_argument(
         "--json",
@@ -231,6 +239,9 @@ def run(args: argparse.Namespace) -> int:
     """
     if not args.no_figures:
         check_output_folder(args.out, "--out")  # before any simulation
+    elif args.video is not None:
+        raise InvalidInput("--video writes into --out, beside the report; drop --no-figures")
+    video = video_from_args(args, per_path=True)
     laws = laws_from_args(args)
     robot = robot_from_args(args)
     plan = plan_from_args(args, robot)
@@ -243,14 +254,14 @@ def run(args: argparse.Namespace) -> int:
         )
     with folder or contextlib.nullcontext():
         if folder is not None:
-            folder.check_free(output_files(args, plan.paths, laws))  # before removing any
+            folder.check_free(output_files(args, plan.paths, laws, video))  # before removing any
             folder.remove_previous_run()  # the last run's files there (its manifest's)
         start = time.perf_counter()
         runs = study_from_args(args, robot, plan.paths, laws)
         if args.optimum:
             runs = optimum_from_args(args, robot, runs)
         elapsed = time.perf_counter() - start
-        report = None if folder is None else write_outputs(args, folder, robot, runs, plan)
+        report = None if folder is None else write_outputs(args, folder, robot, runs, plan, video)
     if args.json:
         print(to_json(json_report(robot, runs, plan.skipped), "compare --json"))
         if report is not None:
@@ -271,24 +282,37 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def output_files(args: argparse.Namespace, paths: list[PathSpec], laws: dict[str, Law]) -> list:
+def output_files(
+    args: argparse.Namespace,
+    paths: list[PathSpec],
+    laws: dict[str, Law],
+    video: VideoOptions | None = None,
+) -> list:
     """The names of every file the report and the 3D pages may write (checked before the runs)."""
     from ..output.report import page_name, report_files
 
     names = [spec.name for spec in paths]
     pages = [] if args.no_3d else [page_name(name) for name in names]
-    return [*report_files(names, list(laws), per_run=args.per_run_figures), *pages]
+    videos = [] if video is None else [video_name(name, video) for name in names]
+    return [*report_files(names, list(laws), per_run=args.per_run_figures), *pages, *videos]
 
 
 def write_outputs(
-    args: argparse.Namespace, folder: OutputFolder, robot: Robot, runs: list[Run], plan: StudyPlan
+    args: argparse.Namespace,
+    folder: OutputFolder,
+    robot: Robot,
+    runs: list[Run],
+    plan: StudyPlan,
+    video: VideoOptions | None = None,
 ) -> Path:
-    """The 3D pages (unless ``--no-3d``) and the report into the open ``folder``; the report's
-    ``index.html``."""
+    """The 3D pages (unless ``--no-3d``), the videos (``--video``) and the report into the open
+    ``folder``; the report's ``index.html``."""
     from ..output.report import write_report
 
     if not args.no_3d:
         write_path_pages(folder, robot, runs)
+    if video is not None:
+        write_path_videos(folder, robot, runs, video, progress=not args.no_progress)
     return write_report(
         folder,
         robot,
