@@ -14,7 +14,7 @@ import pytest
 from conftest import assert_close
 
 from redundancy.exceptions import InvalidInput
-from redundancy.laws import LAWS, BalancedAccel, BalancedVelocity, VelocityMin, make_law
+from redundancy.laws import BalancedAccel, BalancedVelocity, VelocityMin, limitless_laws, make_law
 from redundancy.laws.alpha import (
     PAPER_K,
     ConstantAlpha,
@@ -189,7 +189,7 @@ def test_the_gain_k_of_a_balanced_law_reaches_its_alpha(arm, rng):
 
 def test_law_output_alpha_is_none_for_the_unbalanced_laws(arm, rng):
     terms = random_terms(arm, rng, 1)[0]
-    for name in LAWS:
+    for name in limitless_laws():
         out = make_law(name)(terms, np.array([0.2, 0.1]))
         if name.startswith("balanced"):
             assert out.alpha is not None

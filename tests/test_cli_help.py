@@ -30,5 +30,9 @@ def test_view_help_gives_one_default_for_the_laws_and_view_runs_those(capsys, tm
     assert f"page written to {page} (custom: {DEFAULT_VIEW_LAWS.replace(',', ', ')})" in out
 
 
-def test_compare_help_still_defaults_to_every_law(capsys):
-    assert "(default: all; available: torque_min," in help_text(capsys, "compare")
+def test_compare_help_defaults_to_every_law_that_keeps_no_limits(capsys):
+    from redundancy.laws import limitless_laws
+
+    text = " ".join(help_text(capsys, "compare").split())
+    assert f"(default: every law that keeps no limits: {', '.join(limitless_laws())};" in text
+    assert "qp_torque_min" in text

@@ -10,7 +10,7 @@ from conftest import assert_close
 
 from redundancy.cli.inspect import format_report, pair_key, terms_report
 from redundancy.cli.main import main
-from redundancy.laws import LAWS
+from redundancy.laws import limitless_laws
 from redundancy.model.dynamics import compute_terms
 from redundancy.model.planar_arm import planar_arm_urdf
 from redundancy.model.robot import load_robot
@@ -170,7 +170,7 @@ def test_report_is_extensible(paper_arm):
 
 def test_the_json_output_is_strict_json_with_every_law_torque(capsys):
     report = run_json(capsys, "--q=0.1,0.2,0.3", "--qd=0.5,-1,2", "--xdd=0.3,-0.2")
-    assert set(report["tau"]) == set(LAWS)
+    assert set(report["tau"]) == set(limitless_laws())
     assert all(np.all(np.isfinite(tau)) for tau in report["tau"].values())
 
 
@@ -226,12 +226,12 @@ def test_q_is_required(capsys):
 
 
 def test_xdd_adds_alpha_and_every_laws_torque(capsys):
-    from redundancy.laws import LAWS, make_law
+    from redundancy.laws import limitless_laws, make_law
 
     q, qd, xdd = [-0.5, 1.5, 1.0], [0.3, -0.2, 0.1], [0.5, 0.2]
     report = run_json(capsys, f"--q={','.join(map(str, q))}", "--qd=0.3,-0.2,0.1", "--xdd=0.5,0.2")
     terms = compute_terms(load_robot(), q, qd)
-    assert set(report["tau"]) == set(LAWS)
+    assert set(report["tau"]) == set(limitless_laws())
     for name, tau in report["tau"].items():
         assert_close(tau, make_law(name)(terms, xdd).tau, tol=1e-12, what=name)
     expected_alpha = 1 - 0.002 * min(abs(np.sin(1.5)), abs(np.sin(1.0)), abs(np.sin(2.5)))

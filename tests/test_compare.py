@@ -18,7 +18,7 @@ import pytest
 from redundancy.cli.compare import DEFAULT_OUT
 from redundancy.cli.main import build_parser, main
 from redundancy.cli.table import format_table
-from redundancy.laws import LAWS
+from redundancy.laws import limitless_laws
 from redundancy.model.planar_arm import planar_arm_urdf
 from redundancy.model.robot import load_robot
 from redundancy.simulation.metrics import WHIP_THRESHOLD
@@ -107,7 +107,7 @@ def test_the_default_study_is_every_law_on_every_path(study, suite):
     assert study["robot"] == "planar_rrr"
     rows = study["runs"]
     assert [(row["path"], row["law"]) for row in rows] == [
-        (path, law) for path in suite for law in LAWS
+        (path, law) for path in suite for law in limitless_laws()
     ]
     for row in rows:
         assert ROW_KEYS <= set(row)

@@ -32,7 +32,7 @@ import pytest
 from conftest import assert_close, random_state
 
 from redundancy.exceptions import InvalidInput, SingularJacobian
-from redundancy.laws import LAWS, kernels, make_law
+from redundancy.laws import LAWS, keeps_limits, kernels, limitless_laws, make_law
 from redundancy.laws.algebra import inverse_condition
 from redundancy.laws.alpha import DeterminantAlpha
 from redundancy.model.planar_arm import planar_arm_urdf
@@ -120,14 +120,14 @@ PLAIN_ONLY = [("weighted_torque_min", {"k": 2.0}), ("weighted_torque_min", {"k":
 
 def law_variants():
     """Every registered law at its defaults and at each non-default parameter it takes."""
-    return [(name, {}) for name in LAWS] + [
-        (name, params) for name in LAWS for params in NON_DEFAULT.get(name, [])
+    return [(name, {}) for name in limitless_laws()] + [
+        (name, params) for name in limitless_laws() for params in NON_DEFAULT.get(name, [])
     ]
 
 
 def test_every_registered_law_compiles_at_its_defaults_and_the_table_covers_real_laws():
-    for name, law in LAWS.items():
-        assert law().compiled_parameters() is not None, name
+    for name, law in LAWS.items():  # the QP laws have no compiled form: they run plain
+        assert (law().compiled_parameters() is None) == keeps_limits(name), name
     assert set(NON_DEFAULT) <= set(LAWS)
     for name, params in PLAIN_ONLY:
         assert make_law(name, **params).compiled_parameters() is None

@@ -53,7 +53,7 @@ from pathlib import Path
 import numpy as np
 
 from ..exceptions import InvalidInput, SingularJacobian
-from ..laws import LAWS, Law, make_law
+from ..laws import LAWS, Law, limitless_laws, make_law
 from ..laws.algebra import SingularityPolicy
 from ..model.robot import Robot
 from ..output.finite import to_json
@@ -192,8 +192,10 @@ def add_study_options(parser: argparse.ArgumentParser, laws_default: str | None 
         "--laws",
         metavar="LIST",
         default=laws_default,
-        help=f"comma-separated laws (default: {laws_default or 'all'}; available: "
-        f"{', '.join(LAWS)})",
+        help="comma-separated laws (default: "
+        f"{laws_default or 'every law that keeps no limits: ' + ', '.join(limitless_laws())}; "
+        f"available: {', '.join(LAWS)}; the qp_ laws keep the robot's limits and need "
+        "proxsuite, the 'qp' extra)",
     )
     balance = laws.add_mutually_exclusive_group()
     balance.add_argument(
@@ -339,14 +341,15 @@ def optimum_from_args(args: argparse.Namespace, robot: Robot, runs: list[Run]) -
 
 
 def laws_from_args(args: argparse.Namespace) -> dict[str, Law]:
-    """The laws of ``--laws`` (default all), ``--k``/``--alpha`` given to the balanced ones.
+    """The laws of ``--laws`` (default: those that keep no limits), ``--k``/``--alpha`` given
+    to the balanced ones.
 
     Raises:
         InvalidInput: On an unknown or empty law name, a bad k or alpha, or a ``--k``,
             ``--alpha`` or ``--null-damping`` that none of the laws takes (never ignored).
     """
     if args.laws is None:
-        names = list(LAWS)
+        names = limitless_laws()
     else:
         names = [name.strip() for name in args.laws.split(",")]
         if not args.laws.strip() or any(not name for name in names):

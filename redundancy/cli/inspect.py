@@ -172,15 +172,18 @@ def terms_report(robot: Robot, terms: DynamicsTerms) -> dict:
 
 
 def law_torques(terms: DynamicsTerms, xdd: np.ndarray, singularity: str = "raise") -> dict:
-    """``xdd``, ``alpha`` and ``tau`` (law name -> torques [N m]) for every registered law.
+    """``xdd``, ``alpha`` and ``tau`` (law name -> torques [N m]) for every registered law
+    that keeps no limits (a QP law needs a run: its limits and step).
 
     Raises:
         InvalidInput: On an xdd of the wrong size.
         SingularJacobian: At a singular configuration (laws use ``singularity="raise"``).
     """
-    from ..laws import LAWS, make_law
+    from ..laws import limitless_laws, make_law
 
-    outputs = {name: make_law(name, singularity=singularity)(terms, xdd) for name in LAWS}
+    outputs = {
+        name: make_law(name, singularity=singularity)(terms, xdd) for name in limitless_laws()
+    }
     return {
         "xdd": [float(v) for v in xdd],
         "alpha": outputs["balanced_velocity"].alpha,

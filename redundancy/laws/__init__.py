@@ -14,6 +14,10 @@ from .algebra import SingularityPolicy, TaskAlgebra
 from .balanced_accel import BalancedAccel
 from .balanced_velocity import BalancedVelocity
 from .base import Law, LawOutput
+from .qp import Constrained, ConstrainedLaw, constrained
+from .qp_balanced import QPBalanced
+from .qp_torque_min import QPTorqueMin
+from .qp_velocity_min import QPVelocityMin
 from .torque_min import TorqueMin
 from .torque_min_damped import TorqueMinDamped
 from .velocity_min import VelocityMin
@@ -30,8 +34,23 @@ LAWS: dict[str, type[Law]] = {
         BalancedAccel,
         WeightedTorqueMin,
         TorqueMinDamped,
+        QPTorqueMin,
+        QPVelocityMin,
+        QPBalanced,
     )
 }
+
+
+def keeps_limits(name: str) -> bool:
+    """Whether the registered law ``name`` keeps the robot's limits (a QP law, which needs
+    proxsuite and a run to be bound to: :mod:`redundancy.laws.qp`)."""
+    return issubclass(LAWS[name], ConstrainedLaw)
+
+
+def limitless_laws() -> list[str]:
+    """The registered laws that keep no limits (Ma 1996's and their peers), in table order:
+    the default of ``compare``."""
+    return [name for name in LAWS if not keeps_limits(name)]
 
 
 def register_law(law: type[Law]) -> type[Law]:
@@ -69,14 +88,22 @@ __all__ = [
     "AccelMin",
     "BalancedAccel",
     "BalancedVelocity",
+    "Constrained",
+    "ConstrainedLaw",
     "Law",
     "LawOutput",
+    "QPBalanced",
+    "QPTorqueMin",
+    "QPVelocityMin",
     "SingularityPolicy",
     "TaskAlgebra",
     "TorqueMin",
     "TorqueMinDamped",
     "VelocityMin",
     "WeightedTorqueMin",
+    "constrained",
+    "keeps_limits",
+    "limitless_laws",
     "make_law",
     "register_law",
 ]

@@ -37,11 +37,17 @@ class LawOutput:
         tau: Joint torques [N m], shape (n,).
         qdd: The joint acceleration they imply, ``H^-1 (tau - b)`` [rad/s^2].
         alpha: The weighting factor used (balanced laws), else None.
+        relaxed: For a law that keeps limits (:mod:`redundancy.laws.qp`): True when the
+            task could not be met within them and was relaxed; None for the other laws.
+        slack: The relaxed task's error ``||J qdd - x0dd||`` [m/s^2] (0 when not
+            relaxed), or None for a law that keeps no limits.
     """
 
     tau: np.ndarray
     qdd: np.ndarray
     alpha: float | None = None
+    relaxed: bool | None = None
+    slack: float | None = None
 
 
 class Law:

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..exceptions import InvalidInput
-from ..laws import LAWS, Law, make_law
+from ..laws import Law, limitless_laws, make_law
 from ..model.robot import Robot
 from ..simulation.control import ResolvedAcceleration
 from ..simulation.simulate import SimulationResult, simulate
@@ -85,7 +85,7 @@ def simulate_laws(
 ) -> dict[str, SimulationResult]:
     """Every law's run on ``path`` (default: every law of the registry with its defaults)."""
     if laws is None:
-        laws = {name: make_law(name) for name in LAWS}
+        laws = {name: make_law(name) for name in limitless_laws()}
     return {
         law.label: simulate(robot, law, path, q0, dt=dt, controller=controller)
         for law in laws.values()

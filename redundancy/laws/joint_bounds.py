@@ -1,0 +1,131 @@
+"""Joint position and velocity limits as bounds on the joint acceleration over one step.
+
+The discrete-time form of Del Prete, "Joint position and velocity bounds in
+discrete-time acceleration/torque control of robot manipulators", IEEE RA-L
+3(1), 2018 (the bounds TSID's ``TaskJointPosVelAccBounds`` imposes). With the
+acceleration ``qdd`` held over a step ``dt``, ``qd' = qd + dt qdd`` and
+``q' = q + dt qd + dt^2 / 2 qdd``:
+
+- velocity, ``|qd'| <= qd_max``: ``(-qd_max - qd) / dt <= qdd <= (qd_max - qd) / dt``;
+- position, ``q' <= q_max``: ``qdd <= 2 (q_max - q - dt qd) / dt^2`` (the paper's
+  ``qdd_max_3``). A joint moving towards the bound whose deceleration brings it to a
+  stop inside the step would reach its farthest point between two samples: then
+  the bound is the one that stops it exactly at ``q_max``,
+  ``qdd <= -qd^2 / (2 (q_max - q))`` (``qdd_max_2``), and never more than
+  ``-qd / dt``, the deceleration that stops it at the next sample. The lower
+  bound is the mirror image.
+- viability (optional, with a largest joint deceleration ``a_max`` [rad/s^2]):
+  the state after the step must be able to stop before ``q_max`` at ``a_max``,
+  ``qd'^2 <= 2 a_max (q_max - q')``, a quadratic inequality in ``qdd``.
+
+Where the position and the velocity bounds cross (a state the bounds cannot
+keep), the position bound wins, as in TSID.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def velocity_bounds(
+    qd: np.ndarray, velocity: np.ndarray, dt: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Acceleration bounds [rad/s^2] keeping ``|qd + dt qdd| <= velocity`` [rad/s]."""
+    return (-velocity - qd) / dt, (velocity - qd) / dt
+
+
+def position_bounds(
+    q: np.ndarray, qd: np.ndarray, lower: np.ndarray, upper: np.ndarray, dt: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Acceleration bounds [rad/s^2] keeping ``lower <= q <= upper`` [rad] over the step.
+
+    Del Prete (2018), Algorithm 1: the position reached at the next sample, and for a
+    joint that stops inside the step, the farthest position between the samples.
+    ``-inf`` / ``inf`` where a joint has no such limit.
+    """
+    stop = -qd / dt
+    with np.errstate(invalid="ignore", divide="ignore"):
+        hi_3 = 2.0 * (upper - q - dt * qd) / dt**2
+        lo_3 = 2.0 * (lower - q - dt * qd) / dt**2
+        room_up, room_down = upper - q, q - lower
+        hi_2 = np.where(room_up > 0, -(qd**2) / (2.0 * room_up), 0.0)
+        lo_2 = np.where(room_down > 0, qd**2 / (2.0 * room_down), 0.0)
+    moving_up, moving_down = qd > 0, qd <= 0
+    hi = np.where(moving_up & ~(hi_3 > stop), np.minimum(hi_2, stop), hi_3)
+    lo = np.where(moving_down & ~(lo_3 < stop), np.maximum(lo_2, stop), lo_3)
+    hi = np.where(np.isfinite(upper), hi, np.inf)
+    lo = np.where(np.isfinite(lower), lo, -np.inf)
+    return lo, hi
+
+
+def viability_bounds(
+    q: np.ndarray,
+    qd: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    a_max: np.ndarray,
+    dt: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Acceleration bounds [rad/s^2] after which the joint can still stop inside its limits.
+
+    ``(qd + dt qdd)^2 <= 2 a_max (upper - q - dt qd - dt^2 qdd / 2)``: the larger root of
+    ``dt^2 qdd^2 + (2 dt qd + a_max dt^2) qdd + qd^2 - 2 a_max (upper - q - dt qd) = 0``,
+    never below ``-qd / dt`` (Del Prete 2018, eq. 14); the mirror image for ``lower``.
+    """
+    stop = -qd / dt
+    a = dt**2
+    with np.errstate(invalid="ignore"):
+        b_up = 2.0 * dt * qd + a_max * a
+        c_up = qd**2 - 2.0 * a_max * (upper - q - dt * qd)
+        delta_up = b_up**2 - 4.0 * a * c_up
+        root_up = np.where(
+            delta_up >= 0, (-b_up + np.sqrt(np.maximum(delta_up, 0))) / (2 * a), stop
+        )
+        b_down = 2.0 * dt * qd - a_max * a
+        c_down = qd**2 - 2.0 * a_max * (q + dt * qd - lower)
+        delta_down = b_down**2 - 4.0 * a * c_down
+        root_down = np.where(
+            delta_down >= 0, (-b_down - np.sqrt(np.maximum(delta_down, 0))) / (2 * a), stop
+        )
+    hi = np.where(np.isfinite(upper) & np.isfinite(a_max), np.maximum(root_up, stop), np.inf)
+    lo = np.where(np.isfinite(lower) & np.isfinite(a_max), np.minimum(root_down, stop), -np.inf)
+    return lo, hi
+
+
+def acceleration_bounds(
+    q: np.ndarray,
+    qd: np.ndarray,
+    dt: float,
+    *,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    velocity: np.ndarray,
+    stopping_accel: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The tightest acceleration bounds [rad/s^2] from the position and velocity limits.
+
+    Args:
+        q, qd: The state [rad], [rad/s], shape (n,).
+        dt: The step [s] over which the acceleration is held.
+        lower, upper: Position limits [rad]; -inf / inf for none.
+        velocity: Velocity limits [rad/s]; inf for none.
+        stopping_accel: The largest deceleration [rad/s^2] the viability bound may count
+            on, per joint; None (default) or inf for no viability bound.
+
+    Returns:
+        ``(lo, hi)``, shape (n,), with ``lo <= hi`` (where the position and the velocity
+        bounds cross, the position bound is kept).
+    """
+    lo_p, hi_p = position_bounds(q, qd, lower, upper, dt)
+    lo_v, hi_v = velocity_bounds(qd, velocity, dt)
+    lo, hi = np.maximum(lo_p, lo_v), np.minimum(hi_p, hi_v)
+    if stopping_accel is not None:
+        lo_s, hi_s = viability_bounds(q, qd, lower, upper, np.asarray(stopping_accel, float), dt)
+        lo, hi = np.maximum(lo, lo_s), np.minimum(hi, hi_s)
+    crossed = lo > hi
+    if crossed.any():
+        # Keep the position bound: the one that keeps the joint inside its range.
+        keep_hi = crossed & (hi == hi_p)
+        lo = np.where(keep_hi, hi, lo)
+        hi = np.where(crossed & ~keep_hi, lo, hi)
+    return lo, hi

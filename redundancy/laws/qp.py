@@ -1,0 +1,180 @@
+"""Laws that keep the robot's limits: a law's objective as a quadratic program.
+
+A constrained law minimizes its unconstrained law's own objective at the
+acceleration level, ``1/2 ||A qdd - a||^2`` (the torque ``tau = H qdd + b``,
+eq. 3, is affine in qdd), subject to the task ``J qdd = x0dd`` (eq. 1) while
+it is feasible, the torque bounds ``|tau| <= effort`` and the joint position
+and velocity limits turned into acceleration bounds over the step
+(:mod:`redundancy.laws.joint_bounds`); the program and its relaxation are in
+:mod:`redundancy.laws.qp_solver`. With no bound active the minimizer is the
+unconstrained law's own acceleration, so its torque is the unconstrained
+law's (to the solver's tolerance).
+
+The limits are those of the run the law is bound to (``context.limits``,
+the robot's, which :meth:`~redundancy.model.robot.Robot.with_limits` changes)
+and the step ``context.settings.dt`` [s]. Each step's output carries
+``relaxed`` and the task ``slack`` [m/s^2] of the relaxation.
+
+Any law can be constrained the same way (:func:`constrained`): its objective
+is then the distance to its own torque, ``||tau - tau_law||^2``, whose
+minimizer with no bound active is that torque.
+
+The QP laws have no compiled form: they run on the plain control step.
+"""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+import numpy as np
+
+from ..exceptions import InvalidInput
+from .algebra import TaskAlgebra, real_number
+from .base import Law, LawOutput
+from .joint_bounds import acceleration_bounds
+from .qp_solver import AccelerationQP, QPStep, import_proxsuite
+
+
+def check_stopping_accel(value) -> float | None:
+    """The viability bound's deceleration [rad/s^2] as a float, or None for no such bound.
+
+    Raises:
+        InvalidInput: Unless None or a positive real number.
+    """
+    if value is None:
+        return None
+    value = real_number(value, "stopping_accel [rad/s^2]")
+    if not value > 0:
+        raise InvalidInput(f"stopping_accel must be positive [rad/s^2] (or None); got {value}")
+    return value
+
+
+class ConstrainedLaw(Law):
+    """Base class of the QP laws: subclasses give :meth:`objective`.
+
+    Args:
+        stopping_accel: The deceleration [rad/s^2] the viability bound may count on
+            (Del Prete 2018's acceleration bound), default None: no viability bound, only
+            the position and velocity bounds over the step.
+        **kwargs: Singularity options of :class:`~redundancy.laws.base.Law`.
+
+    Raises:
+        MissingDependency: Without proxsuite (``pip install 'redundancy[qp]'``).
+    """
+
+    #: Whether the law keeps limits (reports relaxed steps and slack per step).
+    keeps_limits: ClassVar[bool] = True
+
+    def __init__(self, stopping_accel: float | None = None, **kwargs):
+        super().__init__(**kwargs)
+        import_proxsuite()  # refuse now, not at the first step
+        self.stopping_accel = check_stopping_accel(stopping_accel)
+        self.qp = AccelerationQP()
+
+    def parameters(self) -> dict[str, object]:
+        shown = super().parameters()
+        if self.stopping_accel is not None:
+            shown["stop"] = self.stopping_accel
+        return shown
+
+    def reset(self) -> None:
+        """Forget the solver's warm start (a new run)."""
+        super().reset()
+        self.qp.reset()
+
+    def objective(self, algebra: TaskAlgebra) -> tuple[np.ndarray, np.ndarray]:
+        """``(A, a)`` of the objective ``1/2 ||A qdd - a||^2`` at this state."""
+        raise NotImplementedError
+
+    def alpha(self, algebra: TaskAlgebra) -> float | None:
+        """The weight reported with the torque (the balanced laws), else None."""
+        return None
+
+    def solve(self, algebra: TaskAlgebra) -> QPStep:
+        """The QP's solution at the state and command of ``algebra``.
+
+        Raises:
+            InvalidInput: If the law is not bound to a run (:meth:`bind`).
+        """
+        context = self.context
+        if context is None:
+            raise InvalidInput(
+                f"{self.who} keeps the robot's limits: bind it to a run first "
+                "(law.bind(LawContext.of(robot, settings)); simulate does this)"
+            )
+        t, limits = algebra.terms, context.limits
+        lo, hi = acceleration_bounds(
+            t.q,
+            t.qd,
+            context.settings.dt,
+            lower=limits.lower,
+            upper=limits.upper,
+            velocity=limits.velocity,
+            stopping_accel=None
+            if self.stopping_accel is None
+            else np.full(algebra.n, self.stopping_accel),
+        )
+        A, a = self.objective(algebra)
+        return self.qp.solve(A, a, t.J, algebra.x0dd, t.H, t.b, limits.effort, lo, hi)
+
+    def resolve(self, algebra: TaskAlgebra) -> tuple[np.ndarray, float | None]:
+        out, alpha = self.step(algebra)
+        return out.tau, alpha
+
+    def step(self, algebra: TaskAlgebra) -> tuple[LawOutput, float | None]:
+        """The checked output of one step with its extras, and the alpha."""
+        solution = self.solve(algebra)
+        alpha = self.alpha(algebra)
+        out = self.output(algebra, algebra.inverse_dynamics(solution.qdd), alpha)
+        out.relaxed, out.slack = solution.relaxed, solution.slack
+        return out, alpha
+
+    def __call__(self, terms, xdd) -> LawOutput:
+        """As :meth:`Law.__call__`, with ``relaxed`` and ``slack`` [m/s^2] on the output."""
+        return self.step(TaskAlgebra(terms, xdd, self.policy))[0]
+
+
+class Constrained(ConstrainedLaw):
+    """Any law under the robot's limits: the torque nearest its own, ``min ||tau - tau_law||^2``.
+
+    Args:
+        law: The law to constrain (a :class:`~redundancy.laws.base.Law` instance).
+        stopping_accel: As :class:`ConstrainedLaw`.
+    """
+
+    summary = "the given law's torque, nearest within the limits (QP)"
+
+    def __init__(self, law: Law, stopping_accel: float | None = None):
+        if not isinstance(law, Law):
+            raise InvalidInput(f"constrained() takes a Law instance; got {law!r}")
+        super().__init__(stopping_accel, singularity=law.policy.mode)
+        self.policy = law.policy
+        self.law = law
+        self.name = f"qp({law.name})"  # type: ignore[misc]  # an instance's own name
+        self.has_alpha = law.has_alpha  # type: ignore[misc]
+        self._alpha: float | None = None
+
+    def bind(self, context) -> None:
+        super().bind(context)
+        self.law.bind(context)
+
+    def reset(self) -> None:
+        super().reset()
+        self.law.reset()
+
+    def objective(self, algebra: TaskAlgebra) -> tuple[np.ndarray, np.ndarray]:
+        out = self.law(algebra.terms, algebra.xdd)
+        self._alpha = out.alpha
+        return algebra.terms.H, out.tau - algebra.terms.b
+
+    def alpha(self, algebra: TaskAlgebra) -> float | None:
+        return self._alpha
+
+    @property
+    def label(self) -> str:
+        return f"qp({self.law.label})"
+
+
+def constrained(law: Law, stopping_accel: float | None = None) -> Constrained:
+    """``law`` under the robot's limits (see :class:`Constrained`)."""
+    return Constrained(law, stopping_accel)

@@ -1,0 +1,195 @@
+"""The acceleration-level quadratic program of the constrained laws, solved by proxsuite.
+
+Variables ``qdd`` [rad/s^2] (the torque ``tau = H qdd + b`` [N m] is affine in them, eq. 3).
+The problem at one step::
+
+    minimize    1/2 ||A qdd - a||^2                      (the law's own objective)
+    subject to  J qdd = x0dd                             (the task, eq. 1)
+                -effort <= H qdd + b <= effort           (torque bounds)
+                lo <= qdd <= hi                          (position and velocity limits
+                                                          over the step, joint_bounds)
+
+When no ``qdd`` meets the task within the bounds, the task is relaxed to a
+least-squares term at a large weight (:data:`TASK_WEIGHT`, relative to the
+objective's scale)::
+
+    minimize    1/2 ||A qdd - a||^2 + w/2 ||J qdd - x0dd||^2   subject to the bounds
+
+(solved divided by w, so that the solver's absolute tolerance applies to the task error)
+
+and the step says so (``relaxed``, with the task error ``slack`` [m/s^2]). When
+the torque bounds and the joint bounds cannot both hold (a state the joint
+bounds cannot keep at the available torque), the joint bounds are dropped
+for that step and the torque bounds kept: the actuators cannot do more.
+
+Dense ProxQP (proxsuite), each of the three problems built once and
+warm-started from its previous solution; :meth:`AccelerationQP.reset` forgets them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..exceptions import MissingDependency, RedundancyError
+
+#: Weight of the relaxed task, relative to the objective's scale ``trace(A^T A) / trace(J^T J)``.
+TASK_WEIGHT = 1e6
+
+#: The solver's absolute tolerance (its default, 1e-5, is too loose to compare with a law).
+EPS_ABS = 1e-10
+
+#: Iterations allowed to the problem with the task as an equality before it counts as infeasible.
+HARD_MAX_ITER = 200
+
+#: A bound beyond this magnitude counts as none (proxsuite's own convention for infinity).
+NO_BOUND = 1e20
+
+
+def import_proxsuite():
+    """The proxsuite module.
+
+    Raises:
+        MissingDependency: Naming the ``qp`` extra, when proxsuite is not installed.
+    """
+    try:
+        import proxsuite
+    except ImportError as err:
+        raise MissingDependency(
+            "proxsuite", "the QP laws (qp_torque_min, ...)", extra="qp"
+        ) from err
+    return proxsuite
+
+
+@dataclass(frozen=True)
+class QPStep:
+    """One step's solution.
+
+    Attributes:
+        qdd: The joint acceleration [rad/s^2], shape (n,).
+        relaxed: True if the task could not be met within the bounds.
+        slack: The task error ``||J qdd - x0dd||`` [m/s^2] (0 when not relaxed).
+        joint_bounds_dropped: True if even the relaxed problem had no solution within the
+            joint bounds at the available torque, so they were dropped for this step.
+        iterations: The solver's iterations over the problems solved.
+    """
+
+    qdd: np.ndarray
+    relaxed: bool
+    slack: float
+    joint_bounds_dropped: bool = False
+    iterations: int = 0
+
+
+def finite_bounds(lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``lo, hi`` with infinities replaced by :data:`NO_BOUND`."""
+    return np.clip(lo, -NO_BOUND, NO_BOUND), np.clip(hi, -NO_BOUND, NO_BOUND)
+
+
+class _Problem:
+    """One proxsuite dense QP, built on its first solve and warm-started afterwards."""
+
+    def __init__(self, n: int, n_eq: int, n_in: int, max_iter: int):
+        proxsuite = import_proxsuite()
+        self.module = proxsuite.proxqp
+        self.qp = proxsuite.proxqp.dense.QP(n, n_eq, n_in)
+        self.shape = (n, n_eq, n_in)
+        settings = self.qp.settings
+        settings.eps_abs = EPS_ABS
+        settings.eps_rel = 0.0
+        settings.max_iter = max_iter
+        settings.initial_guess = self.module.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+        self.built = False
+
+    def solve(self, P, g, A, b, C, l, u) -> tuple[bool, np.ndarray, int]:
+        """(solved, x, iterations)."""
+        qp = self.qp
+        if not self.built:
+            qp.init(P, g, A, b, C, l, u)
+            self.built = True
+        else:
+            qp.update(P, g, A, b, C, l, u)
+        qp.solve()
+        info = qp.results.info
+        solved = info.status == self.module.QPSolverOutput.PROXQP_SOLVED
+        return solved, np.array(qp.results.x), int(info.iter)
+
+
+class AccelerationQP:
+    """The constrained laws' quadratic program at each step (see the module docstring).
+
+    State kept between steps: the three proxsuite problems and their last solutions
+    (the warm start); :meth:`reset` forgets them.
+    """
+
+    def __init__(self) -> None:
+        self.problems: dict[str, _Problem] = {}
+
+    def reset(self) -> None:
+        """Forget the warm start (a new run)."""
+        self.problems = {}
+
+    def _problem(self, kind: str, n: int, n_eq: int, n_in: int, max_iter: int) -> _Problem:
+        problem = self.problems.get(kind)
+        if problem is None or problem.shape != (n, n_eq, n_in):
+            problem = self.problems[kind] = _Problem(n, n_eq, n_in, max_iter)
+        return problem
+
+    def solve(
+        self,
+        A: np.ndarray,
+        a: np.ndarray,
+        J: np.ndarray,
+        x0dd: np.ndarray,
+        H: np.ndarray,
+        b: np.ndarray,
+        effort: np.ndarray,
+        qdd_lo: np.ndarray,
+        qdd_hi: np.ndarray,
+    ) -> QPStep:
+        """Solve one step.
+
+        Args:
+            A, a: The objective ``1/2 ||A qdd - a||^2``, A (r, n), a (r,).
+            J: Task Jacobian (m, n). x0dd: ``xdd - Jd qd`` [m/s^2], (m,).
+            H: Inertia matrix (n, n). b: Nonlinear effects [N m], (n,).
+            effort: Torque limits [N m], (n,), inf for none.
+            qdd_lo, qdd_hi: Joint acceleration bounds [rad/s^2], (n,), -inf / inf for none.
+
+        Raises:
+            RedundancyError: If not even the torque bounds alone leave a solution.
+        """
+        n, m = H.shape[0], J.shape[0]
+        P = A.T @ A
+        g = -A.T @ a
+        C = np.vstack([H, np.eye(n)])
+        tau_lo, tau_hi = finite_bounds(-effort - b, effort - b)
+        lo, hi = finite_bounds(qdd_lo, qdd_hi)
+        l, u = np.concatenate([tau_lo, lo]), np.concatenate([tau_hi, hi])
+        hard = self._problem("hard", n, m, 2 * n, HARD_MAX_ITER)
+        solved, qdd, iterations = hard.solve(P, g, J, x0dd, C, l, u)
+        if solved:
+            return QPStep(qdd=qdd, relaxed=False, slack=0.0, iterations=iterations)
+        scale = np.trace(P) / max(np.trace(J.T @ J), 1e-300)
+        weight = TASK_WEIGHT * scale
+        # Divided by the weight, so that the solver's absolute tolerance keeps its meaning.
+        P_relaxed = P / weight + J.T @ J
+        g_relaxed = g / weight - J.T @ x0dd
+        relaxed = self._problem("relaxed", n, 0, 2 * n, 10_000)
+        solved, qdd, more = relaxed.solve(P_relaxed, g_relaxed, None, None, C, l, u)
+        iterations += more
+        dropped = False
+        if not solved:
+            free = np.full(n, NO_BOUND)
+            l, u = np.concatenate([tau_lo, -free]), np.concatenate([tau_hi, free])
+            solved, qdd, more = relaxed.solve(P_relaxed, g_relaxed, None, None, C, l, u)
+            iterations += more
+            dropped = True
+        if not solved:
+            raise RedundancyError(
+                "the QP has no solution even within the torque bounds alone "
+                f"(effort {effort.tolist()} N m, b {np.round(b, 6).tolist()} N m)"
+            )
+        slack = float(np.linalg.norm(J @ qdd - x0dd))
+        return QPStep(qdd, True, slack, joint_bounds_dropped=dropped, iterations=iterations)
