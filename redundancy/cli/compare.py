@@ -55,8 +55,11 @@ import numpy as np
 from ..exceptions import InvalidInput, SingularJacobian
 from ..laws import LAWS, Law, limitless_laws, make_law
 from ..laws.algebra import SingularityPolicy
+from ..model.limits import limits_held
 from ..model.robot import Robot
 from ..output.finite import to_json
+from ..output.run_series import trajectory
+from ..simulation.control import ResolvedAcceleration
 from ..simulation.settings import SimulationSettings
 from ..simulation.trajectories import TIMINGS, line_from, position_rows
 from ..studies.budget import add_budget_options, check_run_samples
@@ -80,6 +83,7 @@ from .options import (
 )
 from .paths import check_output_folder
 from .table import (
+    format_limits,
     format_paths,
     format_skipped,
     format_table,
@@ -146,6 +150,13 @@ def add_parser(subparsers, name: str = "compare") -> argparse.ArgumentParser:
         action="store_true",
         help="print only one JSON object on stdout: {robot, runs: [rows]}; units as in the "
         "table (max_err [m], max_qd2 [rad^2/s^2], int_tau2 [N^2 m^2 s], ...)",
+    )
+    output.add_argument(
+        "--trajectories",
+        action="store_true",
+        help="with --json: each run's row gains its series per step, t [s], q [rad], "
+        "qd [rad/s], tau [N m], the commanded task acceleration xdd [m/s^2] (and relaxed, "
+        "slack [m/s^2] for the qp_ laws)",
     )
     parser.set_defaults(run=run)
     return parser
@@ -218,6 +229,8 @@ def run(args: argparse.Namespace) -> int:
     Raises:
         RedundancyError: On a bad option, robot, law, suite or path (the CLI prints it, exit 2).
     """
+    if getattr(args, "trajectories", False) and not args.json:
+        raise InvalidInput("--trajectories adds the series to the JSON rows: give --json too")
     if not args.no_figures:
         check_output_folder(args.out, "--out")  # before any simulation
     laws = laws_from_args(args)
@@ -252,7 +265,9 @@ def run(args: argparse.Namespace) -> int:
             settings=SimulationSettings(**simulation_options(args)),
         )
     if args.json:
-        print(to_json(json_report(robot, runs, plan.skipped), "compare --json"))
+        settings = SimulationSettings(**simulation_options(args))
+        controller = settings.controller() if args.trajectories else None
+        print(to_json(json_report(robot, runs, plan.skipped, controller), "compare --json"))
         if report is not None:
             print(f"report: {report}", file=sys.stderr)
         return 0
@@ -261,6 +276,7 @@ def run(args: argparse.Namespace) -> int:
         f"{len(runs)} runs in {elapsed:.1f} s"
     )
     print(format_paths(runs))
+    print(format_limits(limits_held(robot)))
     print()
     print(format_table(table_rows(runs)))
     if plan.skipped:
@@ -527,11 +543,32 @@ def suite_for(robot: Robot, name: str | None) -> list[PathSpec]:
     return list(suite)
 
 
-def json_report(robot: Robot, runs: list[Run], skipped: Sequence[SkippedPath] = ()) -> dict:
-    """The ``--json`` object: ``{"robot": NAME, "runs": [Run.as_row(), ...], "skipped":
-    [{"path": NAME, "reason": TEXT}, ...]}`` (``skipped`` empty when every path ran)."""
+def json_report(
+    robot: Robot,
+    runs: list[Run],
+    skipped: Sequence[SkippedPath] = (),
+    controller: ResolvedAcceleration | None = None,
+) -> dict:
+    """The ``--json`` object: ``{"robot": NAME, "limits": LIMITS, "runs": [Run.as_row(), ...],
+    "skipped": [{"path": NAME, "reason": TEXT}, ...]}`` (``skipped`` empty when every path ran).
+
+    ``limits`` is :func:`~redundancy.model.limits.limits_held`: the joint limits every run
+    was checked against and the QP laws (rows with ``"keeps_limits": true``) were held to.
+    With a ``controller`` (``--trajectories``) each simulated run's row gains
+    ``"trajectory"``: ``t`` [s], ``q`` [rad], ``qd`` [rad/s], ``tau`` [N m] and the
+    commanded task acceleration ``xdd`` [m/s^2] per step, and ``relaxed`` for a QP law.
+    """
+    rows = []
+    for run in runs:
+        row = run.as_row()
+        if row["law"] != "optimum":
+            row["keeps_limits"] = run.result.relaxed is not None
+            if controller is not None:
+                row["trajectory"] = trajectory(robot, run, controller)
+        rows.append(row)
     return {
         "robot": robot.name,
-        "runs": [run.as_row() for run in runs],
+        "limits": limits_held(robot),
+        "runs": rows,
         "skipped": [path.as_row() for path in skipped],
     }

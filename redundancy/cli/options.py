@@ -9,6 +9,7 @@ import numpy as np
 
 from ..exceptions import InvalidInput
 from ..laws.algebra import SINGULARITY_MODES
+from ..model.limits import POSITION_LIMITS
 from ..model.robot import TASKS, Robot, load_robot, warn
 from ..simulation.gravity_hold import GRAVITY_HOLDS
 from ..simulation.integrators import INTEGRATORS
@@ -45,6 +46,37 @@ def add_robot_options(parser: argparse.ArgumentParser) -> None:
         "--strict-meshes",
         action="store_true",
         help="refuse a URDF naming a mesh outside those folders (default: not read, a note)",
+    )
+    add_limit_options(parser)
+
+
+def add_limit_options(parser: argparse.ArgumentParser) -> None:
+    """``--effort``, ``--velocity-limit``, ``--position-limits``, ``--limits-scale``: the joint
+    limits the QP laws keep, the reports check and the optimum honours."""
+    group = parser.add_argument_group("joint limits (kept by the qp_ laws, checked for all)")
+    group.add_argument(
+        "--effort",
+        metavar="N_M",
+        help="torque limits [N m]: one value for every joint or one per joint, comma-separated "
+        "(default: the URDF's)",
+    )
+    group.add_argument(
+        "--velocity-limit",
+        metavar="RAD_S",
+        help="joint velocity limits [rad/s], one value or one per joint (default: the URDF's)",
+    )
+    group.add_argument(
+        "--position-limits",
+        choices=POSITION_LIMITS,
+        default="urdf",
+        help="joint position limits from the URDF (default) or none",
+    )
+    group.add_argument(
+        "--limits-scale",
+        type=float,
+        default=1.0,
+        metavar="S",
+        help="factor on the URDF's effort and velocity limits, e.g. 0.5 (default 1)",
     )
 
 
@@ -137,10 +169,31 @@ def robot_options(args: argparse.Namespace) -> dict:
 
 
 def robot_from_args(args: argparse.Namespace) -> Robot:
-    """Load the robot the options name; print the loader's notes on stderr."""
+    """Load the robot the options name, held to the limits they set; print the loader's notes
+    on stderr.
+
+    Raises:
+        InvalidInput: On a limit that is not positive or not one value or one per joint.
+    """
     robot = load_robot(**robot_options(args))
     warn(robot.notes)
-    return robot
+    limits = limit_options(args)
+    return robot.with_limits(**limits) if limits else robot
+
+
+def limit_options(args: argparse.Namespace) -> dict:
+    """The limit options given (:func:`add_limit_options`) as keyword arguments of
+    :meth:`~redundancy.model.robot.Robot.with_limits`; empty for the URDF's limits."""
+    given: dict = {}
+    if getattr(args, "effort", None) is not None:
+        given["effort"] = parse_vector(args.effort, "effort")
+    if getattr(args, "velocity_limit", None) is not None:
+        given["velocity"] = parse_vector(args.velocity_limit, "velocity-limit")
+    if getattr(args, "position_limits", "urdf") != "urdf":
+        given["position"] = args.position_limits
+    if getattr(args, "limits_scale", 1.0) != 1.0:
+        given["scale"] = args.limits_scale
+    return given
 
 
 @overload

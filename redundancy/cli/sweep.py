@@ -46,6 +46,7 @@ from .options import (
     add_law_settings,
     add_robot_options,
     add_simulation_options,
+    limit_options,
     parse_vector,
     robot_options,
     simulation_options,
@@ -203,7 +204,7 @@ def run(args: argparse.Namespace) -> int:
     if args.workers is not None and args.scheduler is not None:
         raise InvalidInput("give --workers or --scheduler, not both")
     check_output_folder(args.out, "--out")
-    spec = RobotSpec.from_options(**robot_options(args))
+    spec = RobotSpec.from_options(**robot_options(args), limits=limit_options(args))
     robot = spec.load()
     warn(robot.notes)
     grid = grid_from_args(args, robot)

@@ -66,6 +66,8 @@ COLUMNS: dict[str, Column] = {
     "max_tau2": Column("max_tau2", "[N^2 m^2]"),
     "max_err": Column("max_err", "[m]"),
     "diverged": Column("diverged", "(time: why)", _diverged, left=True),
+    "relaxed_fraction": Column("relaxed", "(of steps)"),
+    "max_slack": Column("max_slack", "[m/s^2]"),
     "limit_violations": Column(
         "beyond limits",
         "q qd tau (max |tau|/effort)",
@@ -93,7 +95,7 @@ OPTIMUM_COLUMNS = {
 COLUMNS.update(OPTIMUM_COLUMNS)
 
 #: Keys of the optimum's row that the table leaves out (its trajectory, its solver detail).
-OPTIMUM_NOT_IN_TABLE = ("t", "q", "qd", "tau", "iterations", "reason")
+OPTIMUM_NOT_IN_TABLE = ("t", "q", "qd", "tau", "iterations", "reason", "trajectory")
 
 
 def table_rows(runs: list[Run]) -> list[dict]:
@@ -152,3 +154,31 @@ def format_table(rows: list[dict]) -> str:
             lines.append("")  # a blank line between paths
         lines.append(line(texts))
     return "\n".join(lines)
+
+
+def format_limits(held: dict) -> str:
+    """The joint limits of a study, one line (:func:`~redundancy.model.limits.limits_held`):
+    ``joint limits (urdf): effort [87, ...] N m, velocity [2.175, ...] rad/s, position [..]``."""
+
+    def values(key: str) -> str:
+        entries = held[key]
+        if all(value is None for value in entries):
+            return "none"
+        return "[" + ", ".join("-" if v is None else f"{v:.4g}" for v in entries) + "]"
+
+    setting = held["set"]
+    how = setting if isinstance(setting, str) else ", ".join(f"{k} {v}" for k, v in setting.items())
+    position = (
+        "none"
+        if all(v is None for v in held["lower"])
+        else "["
+        + ", ".join(
+            "-" if lo is None else f"{lo:.3g}..{hi:.3g}"
+            for lo, hi in zip(held["lower"], held["upper"], strict=True)
+        )
+        + "]"
+    )
+    return (
+        f"joint limits ({how}): effort {values('effort')} N m, velocity {values('velocity')} "
+        f"rad/s, position {position} rad"
+    )

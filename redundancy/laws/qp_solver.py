@@ -82,9 +82,10 @@ class QPStep:
     iterations: int = 0
 
 
-def finite_bounds(lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``lo, hi`` with infinities replaced by :data:`NO_BOUND`."""
-    return np.clip(lo, -NO_BOUND, NO_BOUND), np.clip(hi, -NO_BOUND, NO_BOUND)
+def clipped_into(out: np.ndarray, values: np.ndarray) -> None:
+    """``out[:] = values`` with infinities (and beyond) replaced by +-:data:`NO_BOUND`."""
+    np.minimum(values, NO_BOUND, out=out)
+    np.maximum(out, -NO_BOUND, out=out)
 
 
 class _Problem:
@@ -125,6 +126,14 @@ class AccelerationQP:
 
     def __init__(self) -> None:
         self.problems: dict[str, _Problem] = {}
+        self.n = -1
+
+    def _buffers(self, n: int) -> None:
+        """The inequality rows ``C = [H; I]`` and their bounds, allocated once per size."""
+        if self.n != n:
+            self.n = n
+            self.C = np.vstack([np.zeros((n, n)), np.eye(n)])
+            self.l, self.u = np.zeros(2 * n), np.zeros(2 * n)
 
     def reset(self) -> None:
         """Forget the warm start (a new run)."""
@@ -163,10 +172,13 @@ class AccelerationQP:
         n, m = H.shape[0], J.shape[0]
         P = A.T @ A
         g = -A.T @ a
-        C = np.vstack([H, np.eye(n)])
-        tau_lo, tau_hi = finite_bounds(-effort - b, effort - b)
-        lo, hi = finite_bounds(qdd_lo, qdd_hi)
-        l, u = np.concatenate([tau_lo, lo]), np.concatenate([tau_hi, hi])
+        self._buffers(n)
+        C, l, u = self.C, self.l, self.u
+        C[:n] = H
+        clipped_into(l[:n], -effort - b)
+        clipped_into(u[:n], effort - b)
+        clipped_into(l[n:], qdd_lo)
+        clipped_into(u[n:], qdd_hi)
         hard = self._problem("hard", n, m, 2 * n, HARD_MAX_ITER)
         solved, qdd, iterations = hard.solve(P, g, J, x0dd, C, l, u)
         if solved:
@@ -181,8 +193,8 @@ class AccelerationQP:
         iterations += more
         dropped = False
         if not solved:
-            free = np.full(n, NO_BOUND)
-            l, u = np.concatenate([tau_lo, -free]), np.concatenate([tau_hi, free])
+            l, u = l.copy(), u.copy()
+            l[n:], u[n:] = -NO_BOUND, NO_BOUND
             solved, qdd, more = relaxed.solve(P_relaxed, g_relaxed, None, None, C, l, u)
             iterations += more
             dropped = True

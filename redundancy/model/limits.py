@@ -36,10 +36,13 @@ limit, or the run has no sample; a ratio above 1 means the limit was exceeded.
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
+import pinocchio as pin
 
+from ..exceptions import InvalidInput
 from .robot import Robot
 from .urdf_checks import CONTINUOUS_LIMIT
 
@@ -146,3 +149,93 @@ def format_limit_violations(report: dict) -> str:
     ratio = report["max_effort_ratio"]
     tail = "" if ratio is None else f" (max {ratio:.2f})"
     return " ".join(cell(k, l) for k, l in zip(LIMIT_KINDS, ("q", "qd", "tau"), strict=True)) + tail
+
+
+#: How a position limit may be held: the URDF's, or none.
+POSITION_LIMITS = ("urdf", "off")
+
+
+def _per_joint(value, what: str, unit: str, n: int) -> np.ndarray | None:
+    """``value`` (None, one number or one per joint) as a positive vector of n entries."""
+    if value is None:
+        return None
+    array = np.atleast_1d(np.asarray(value, dtype=float))
+    if array.shape == (1,):
+        array = np.full(n, array[0])
+    if array.shape != (n,) or not np.all(array > 0) or not np.all(np.isfinite(array)):
+        raise InvalidInput(
+            f"{what} must be one positive number or one per joint ({n}) [{unit}]; got {value!r}"
+        )
+    return array
+
+
+def with_limits(
+    robot: Robot,
+    *,
+    effort=None,
+    velocity=None,
+    position: str = "urdf",
+    scale: float = 1.0,
+) -> Robot:
+    """A copy of ``robot`` held to other joint limits (its model's limits replaced).
+
+    Everything that reads the robot's limits follows: the QP laws (through the run's
+    :class:`~redundancy.laws.context.LawContext`), :func:`limit_violations` and the
+    whole-path optimum's bounds, so a comparison stays fair.
+
+    Args:
+        robot: The robot.
+        effort: Torque limits [N m]: one value for every joint or one per joint;
+            None keeps the URDF's (times ``scale``).
+        velocity: Velocity limits [rad/s], the same way.
+        position: ``"urdf"`` (the URDF's position limits) or ``"off"`` (none).
+        scale: Factor on the URDF's effort and velocity limits (not on values given
+            here, nor on position limits), e.g. 0.5 for half of them.
+
+    Raises:
+        InvalidInput: On a non-positive or mis-sized limit, an unknown ``position`` or a
+            non-positive scale.
+    """
+    if position not in POSITION_LIMITS:
+        raise InvalidInput(f"position limits must be one of {POSITION_LIMITS}; got {position!r}")
+    if not (isinstance(scale, (int, float)) and np.isfinite(scale) and scale > 0):
+        raise InvalidInput(f"the limits' scale must be a positive number; got {scale!r}")
+    n = robot.nv
+    given_effort = _per_joint(effort, "effort", "N m", n)
+    given_velocity = _per_joint(velocity, "velocity limit", "rad/s", n)
+    model = pin.Model(robot.model)
+    model.effortLimit = given_effort if given_effort is not None else scale * model.effortLimit
+    model.velocityLimit = (
+        given_velocity if given_velocity is not None else scale * model.velocityLimit
+    )
+    if position == "off":
+        model.lowerPositionLimit = np.full(model.nq, -np.inf)
+        model.upperPositionLimit = np.full(model.nq, np.inf)
+    held = {
+        "effort": "urdf" if given_effort is None else given_effort.tolist(),
+        "velocity": "urdf" if given_velocity is None else given_velocity.tolist(),
+        "position": position,
+        "scale": float(scale),
+    }
+    return replace(robot, model=model, limits_held=held)
+
+
+def limits_held(robot: Robot) -> dict:
+    """Which limits a run on ``robot`` is held to, JSON-ready.
+
+    ``{"effort": [...] , "velocity": [...], "lower": [...], "upper": [...]}`` per joint
+    (None where a joint has none), and ``"set"``: how they were set (``"urdf"``, or what
+    :func:`with_limits` was given).
+    """
+    limits = JointLimits.of(robot)
+
+    def listed(values: np.ndarray) -> list[float | None]:
+        return [float(v) if np.isfinite(v) else None for v in values]
+
+    return {
+        "effort": listed(limits.effort),
+        "velocity": listed(limits.velocity),
+        "lower": listed(limits.lower),
+        "upper": listed(limits.upper),
+        "set": robot.limits_held or "urdf",
+    }

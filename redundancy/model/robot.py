@@ -85,6 +85,8 @@ class Robot:
         continuous_joints: Joints that were continuous in the URDF (unbounded revolute here).
         locked_configuration: Joints off the chain and the values they are locked at [rad or m].
         notes: What the loader inferred, for the user to read.
+        limits_held: How :meth:`with_limits` set the model's joint limits, None for the
+            URDF's own.
     """
 
     name: str
@@ -104,6 +106,7 @@ class Robot:
     continuous_joints: list[str] = field(default_factory=list)
     locked_configuration: dict[str, float] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
+    limits_held: dict | None = None
 
     def __post_init__(self) -> None:
         self.data = self.model.createData()
@@ -153,6 +156,12 @@ class Robot:
     def link_vectors(self, q) -> np.ndarray:
         """Link vectors ``r_i`` [m] from joint i to joint i + 1 (the last to the frame), (n, 3)."""
         return np.diff(self.joint_positions(q), axis=0)
+
+    def with_limits(self, *, effort=None, velocity=None, position="urdf", scale=1.0) -> Robot:
+        """A copy held to other joint limits: :func:`redundancy.model.limits.with_limits`."""
+        from .limits import with_limits  # the limits module reads the robot
+
+        return with_limits(self, effort=effort, velocity=velocity, position=position, scale=scale)
 
     def describe(self) -> str:
         """A few lines saying what was loaded."""

@@ -78,3 +78,28 @@ class ResolvedAcceleration:
             xdd,
         )
         return xdd
+
+
+def commanded_accelerations(robot, controller: ResolvedAcceleration, path, result) -> np.ndarray:
+    """The task acceleration [m/s^2] each sample of a run commanded, (K, m), recomputed from
+    its states (the command depends on the state and the reference alone, so this is what
+    every control step, plain or compiled, gave the law).
+
+    Args:
+        robot: The robot of the run.
+        controller: Its controller.
+        path: Its path (a :class:`~redundancy.simulation.trajectories.StraightLine`).
+        result: The run (its ``t`` [s], ``q`` [rad], ``qd`` [rad/s]).
+    """
+    samples = len(result.t)
+    xdd = np.zeros((samples, robot.task_dim))
+    if not samples:
+        return xdd
+    reference = path.samples(np.asarray(result.t, dtype=float))
+    p = len(path.start)
+    rotation_d = robot.terms(result.q[0]).rotation if robot.task_dim > p else None
+    for k in range(samples):
+        terms = robot.terms(result.q[k], result.qd[k])
+        x_ref, xd_ref, xdd_ref = reference[k]
+        xdd[k] = controller.command(terms, x_ref, xd_ref, xdd_ref, rotation_d)
+    return xdd

@@ -77,6 +77,9 @@ class SimulationResult:
         metrics: The run's metrics.
         law_label: What ran, :attr:`~redundancy.laws.base.Law.label` (e.g.
             ``velocity_min (KN=5)``); a result built without one takes ``law``.
+        relaxed: For a law that keeps limits (the QP laws), whether each sample's task was
+            relaxed, (K,) bool; None for the other laws.
+        slack: For such a law, each sample's task error [m/s^2], (K,); else None.
     """
 
     law: str
@@ -95,6 +98,19 @@ class SimulationResult:
     reason: str = ""
     metrics: Metrics = field(default=None)  # type: ignore[assignment]  # set by simulate
     law_label: str = ""
+    relaxed: np.ndarray | None = None
+    slack: np.ndarray | None = None
+
+    def relaxation(self) -> dict | None:
+        """``{"relaxed_fraction": ..., "max_slack": ...}``: the fraction of samples whose task
+        was relaxed and the largest task error [m/s^2]; None for a law that keeps no limits."""
+        if self.relaxed is None or self.slack is None:
+            return None
+        fraction = float(self.relaxed.mean()) if len(self.relaxed) else 0.0
+        return {
+            "relaxed_fraction": fraction,
+            "max_slack": float(self.slack.max()) if len(self.slack) else 0.0,
+        }
 
     def __post_init__(self) -> None:
         self.law_label = self.law_label or self.law
@@ -142,7 +158,8 @@ def state_reason(q: np.ndarray, qd: np.ndarray, max_speed: float, health=None) -
 class Log:
     """The series of a run, row k written by the control step at step k.
 
-    ``series`` holds q, qd, qdd, tau, shape (4, K, n); ``q``, ``qd``, ``qdd``, ``tau`` are views.
+    ``series`` holds q, qd, qdd, tau, shape (4, K, n); ``q``, ``qd``, ``qdd``, ``tau`` are views;
+    ``relaxed`` and ``slack`` [m/s^2] are a QP law's (``has_relaxed``).
     """
 
     def __init__(self, samples: int, n: int, p: int):
@@ -151,6 +168,9 @@ class Log:
         self.x, self.x_d = np.zeros((samples, p)), np.zeros((samples, p))
         self.alpha = np.zeros(samples)
         self.has_alpha = False
+        self.relaxed = np.zeros(samples, dtype=bool)
+        self.slack = np.zeros(samples)
+        self.has_relaxed = False
 
 
 class PlainControl:
@@ -186,6 +206,8 @@ class PlainControl:
         log.x[k] = terms.x[: log.x.shape[1]]
         if out.alpha is not None:
             log.alpha[k], log.has_alpha = out.alpha, True
+        if out.relaxed is not None:
+            log.relaxed[k], log.slack[k], log.has_relaxed = out.relaxed, out.slack, True
         return ""
 
 
@@ -377,6 +399,8 @@ def simulate(
         diverged_at=diverged_at,
         reason=reason,
         law_label=law.label,
+        relaxed=log.relaxed[:kept] if log.has_relaxed else None,
+        slack=log.slack[:kept] if log.has_relaxed else None,
     )
     result.metrics = compute_metrics(result, end_step)
     return result

@@ -87,6 +87,7 @@ class Run:
             **self.result.metrics.as_dict(),
             "diverged_reason": self.result.reason if self.result.diverged else "",
             **({} if self.limits is None else {"limit_violations": self.limits}),
+            **(self.result.relaxation() or {}),
         }
 
 

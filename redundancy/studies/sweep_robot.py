@@ -16,9 +16,14 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from ..model.robot import Robot, load_robot
 
 _WORKER_CACHE = threading.local()
+
+#: The limit options that are vectors (one value per joint).
+VECTORS = ("effort", "velocity")
 
 
 @dataclass(frozen=True)
@@ -36,6 +41,9 @@ class RobotSpec:
         gravity: Keep the model's gravity.
         package_dirs: Folders resolving ``package://`` meshes (meshes are not
             needed for the dynamics; a worker that lacks them loads without).
+        limits: The joint limits set (:meth:`~redundancy.model.robot.Robot.with_limits`'s
+            keyword arguments as sorted (name, value) pairs, vectors as tuples); () for the
+            URDF's.
     """
 
     robot: str | None = None
@@ -44,6 +52,7 @@ class RobotSpec:
     task: str | None = None
     gravity: bool = True
     package_dirs: tuple[str, ...] = ()
+    limits: tuple = ()
 
     @classmethod
     def from_options(
@@ -55,6 +64,7 @@ class RobotSpec:
         gravity: bool = True,
         package_dirs: Sequence[str] = (),
         strict_meshes: bool = False,
+        limits: dict | None = None,
     ) -> RobotSpec:
         """Load the robot with ``load_robot``'s options and keep what a worker needs.
 
@@ -77,11 +87,19 @@ class RobotSpec:
             package_dirs=list(package_dirs),
             strict_meshes=strict_meshes,
         )
+        held = tuple(
+            sorted(
+                (key, tuple(np.atleast_1d(value).tolist()) if key in VECTORS else value)
+                for key, value in (limits or {}).items()
+            )
+        )
+        if held:
+            loaded = loaded.with_limits(**dict(held))
         if urdf is None:
-            spec = cls(robot, None, frame, task, bool(gravity), tuple(package_dirs))
+            spec = cls(robot, None, frame, task, bool(gravity), tuple(package_dirs), held)
         else:
             spec = cls(
-                None, loaded.urdf_xml, frame, task, bool(gravity), tuple(loaded.package_dirs)
+                None, loaded.urdf_xml, frame, task, bool(gravity), tuple(loaded.package_dirs), held
             )
         _cache()[spec] = loaded
         return spec
@@ -98,6 +116,8 @@ class RobotSpec:
                 gravity=self.gravity,
                 package_dirs=list(self.package_dirs),
             )
+            if self.limits:
+                cache[self] = cache[self].with_limits(**dict(self.limits))
         return cache[self]
 
     def identity(self) -> dict:
@@ -111,6 +131,7 @@ class RobotSpec:
             "frame": self.frame,
             "task": self.task,
             "gravity": self.gravity,
+            "limits": {key: list(v) if key in VECTORS else v for key, v in self.limits} or "urdf",
         }
 
 
