@@ -153,6 +153,12 @@ class Constrained(ConstrainedLaw):
         self.name = f"qp({law.name})"  # type: ignore[misc]  # an instance's own name
         self.has_alpha = law.has_alpha  # type: ignore[misc]
         self._alpha: float | None = None
+        self._t = 0.0
+
+    def torque_at(self, t: float, terms, xdd) -> LawOutput:
+        """The step at time ``t`` [s]: the constrained law sees the same time."""
+        self._t = t
+        return self(terms, xdd)
 
     def bind(self, context) -> None:
         super().bind(context)
@@ -163,7 +169,9 @@ class Constrained(ConstrainedLaw):
         self.law.reset()
 
     def objective(self, algebra: TaskAlgebra) -> tuple[np.ndarray, np.ndarray]:
-        out = self.law(algebra.terms, algebra.xdd)
+        out = self.law.torque_at(self._t, algebra.terms, algebra.xdd)
+        if not isinstance(out, LawOutput):  # a law's torque alone
+            out = self.law.output(algebra, out)
         self._alpha = out.alpha
         return algebra.terms.H, out.tau - algebra.terms.b
 
