@@ -23,6 +23,7 @@ For the paper's arm (``planar_rrr``) and Panda, it measures:
   (:mod:`redundancy.simulation.gravity_hold`; ``gravity_us``), next to
   ``sim_step_us``, the measured cost of one simulated step (``loop_ratio`` =
   ``sim_step_us / loop_floor_us``); ``loop_floor_calls`` names them.
+- For each QP law (:mod:`qp_step`), ``qp_step_us``, ``qp_floor_us``, ``qp_ratio``.
 - For each law, ``step_us``: one control step, dynamics terms plus law, on
   the fast path (:class:`redundancy.simulation.compiled_step.CompiledStep`); ``ratio`` =
   ``step_us / floor_us``; ``plain_step_us`` and ``plain_ratio``: the plain
@@ -79,7 +80,9 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from redundancy.laws import LAWS, make_law
+from qp_step import qp_items, qp_report
+
+from redundancy.laws import limitless_laws, make_law
 from redundancy.model.robot import Robot, load_robot
 from redundancy.simulation.compiled_step import CompiledStep
 from redundancy.simulation.gravity_hold import held_gravity
@@ -229,6 +232,7 @@ def bench_robot(name: str, laws, loop_s: float, repeat: int, sim_repeat: int) ->
         fast(q, qd, xdd)  # compile (or load the cached kernels) before timing
         items[f"fast.{law_name}"] = lambda fast=fast: fast(q, qd, xdd)
         items[f"plain.{law_name}"] = lambda law=law: law(robot.terms(q, qd), xdd)
+    items.update(qp_items(robot, q, qd, xdd))
     best = best_times(items, loop_s, repeat)
     floor = sum(best[f"pin.{call}"] for call in FLOOR_CALLS)
     law = make_law(SIM_LAW)
@@ -264,6 +268,7 @@ def bench_robot(name: str, laws, loop_s: float, repeat: int, sim_repeat: int) ->
             }
             for law_name in laws
         },
+        "qp": qp_report(best, floor),
         "sim_law": SIM_LAW,
         "sim_path": path_name,
         "sim_steps": steps,
@@ -380,6 +385,11 @@ def table(report: dict) -> str:
                 f"  {law:<22}{t['step_us']:>9.2f}{t['ratio_to_fast_calls']:>8.2f}"
                 f"{t['plain_step_us']:>10.2f}{t['plain_ratio']:>8.1f}"
             )
+        for law, t in r["qp"].items():
+            lines.append(
+                f"  {law:<22}plain step {t['qp_step_us']:.2f} us, floor {t['qp_floor_us']:.2f} "
+                f"us (proxsuite {t['solve_us']:.2f}): ratio {t['qp_ratio']:.2f}"
+            )
         lines.append(
             f"  simulation of {r['sim_path']} ({r['sim_steps']} steps, {r['sim_law']}): "
             f"fast {r['sim_path_s'] * 1e3:.1f} ms ({r['sim_step_us']:.1f} us/step, "
@@ -409,7 +419,9 @@ def main(argv=None) -> int:
     parser.add_argument("--json", action="store_true", help="print the report as JSON")
     parser.add_argument("--out", type=Path, help="also write the JSON report to this file")
     parser.add_argument("--robots", nargs="+", default=list(ROBOTS), help="robots to benchmark")
-    parser.add_argument("--laws", nargs="+", default=list(LAWS), help="laws to time")
+    parser.add_argument(
+        "--laws", nargs="+", default=limitless_laws(), help="laws to time (compiled form)"
+    )
     parser.add_argument(
         "--loop-ms", type=float, default=0.5, help="duration of one timing loop [ms]"
     )

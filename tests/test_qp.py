@@ -194,7 +194,9 @@ def test_the_kkt_conditions_hold_at_random_panda_states(panda, rng):
         terms, xdd = panda.terms(q, qd), rng.uniform(-3, 3, 3)
         tau_free = make_law("torque_min")(terms, xdd).tau
         effort = tightened(tau_free, 2)
-        robot = panda.with_limits(effort=effort, velocity=1.2)
+        # Far position and velocity limits: their bounds are corrected near a limit by the
+        # run's integrator (ConstrainedLaw.step_error), which this check does not redo.
+        robot = panda.with_limits(effort=effort, velocity=1e9, position="off")
         out = bound(law, robot)(terms, xdd)
         if out.relaxed:
             continue
@@ -263,3 +265,42 @@ def test_limits_are_checked_where_they_enter(paper_arm):
         "position": "urdf",
         "scale": 0.5,
     }
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("qp_name", "name"), PAIRS)
+def test_far_from_every_bound_each_qp_law_runs_as_its_law_on_the_paper_suite(
+    paper_arm, qp_name, name
+):
+    from redundancy.simulation.simulate import simulate
+    from redundancy.studies.suites import get_suite
+
+    robot = far(paper_arm)
+    for spec in get_suite("paper"):
+        line, q0 = spec.line(robot), np.array(spec.q0)
+        run = simulate(robot, make_law(qp_name), line, q0)
+        expected = simulate(robot, make_law(name), line, q0, fast=False)
+        assert len(run.t) == len(expected.t) and not run.relaxed.any()
+        assert relative(run.tau, expected.tau) < 1e-6, (spec.name, qp_name)
+
+
+@pytest.mark.slow
+def test_every_qp_run_keeps_panda_within_its_limits_and_reports_its_relaxed_steps():
+    from redundancy.model.limits import limit_violations
+    from redundancy.simulation.simulate import simulate
+    from redundancy.studies.suites import DEFAULT_SUITE, get_suite
+
+    robot = load_robot("panda")
+    for spec in get_suite(DEFAULT_SUITE["panda"]):
+        line, q0 = spec.line(robot), np.array(spec.q0)
+        for qp_name, _ in PAIRS:
+            run = simulate(robot, make_law(qp_name), line, q0)
+            report = limit_violations(robot, run)
+            dropped = run.relaxed.any()  # a relaxed step may give up a joint bound: reported
+            assert not run.diverged, (spec.name, qp_name, run.reason)
+            assert report["effort"] == 0.0, (spec.name, qp_name)
+            if not dropped:
+                assert report["velocity"] == report["position"] == 0.0, (spec.name, qp_name)
+            relaxation = run.relaxation()
+            assert relaxation is not None
+            assert relaxation["relaxed_fraction"] == pytest.approx(run.relaxed.mean())

@@ -29,10 +29,33 @@ from typing import ClassVar
 import numpy as np
 
 from ..exceptions import InvalidInput
+from ..model.limits import JointLimits
 from .algebra import TaskAlgebra, real_number
 from .base import Law, LawOutput
 from .joint_bounds import acceleration_bounds
 from .qp_solver import AccelerationQP, QPStep, import_proxsuite
+
+#: How far inside its limits a QP law aims, relative to each limit (see :func:`inset`).
+INSET = 1e-7
+
+#: Most re-solves of a step whose integrated state lands beyond a position or velocity limit.
+REFINEMENTS = 8
+
+#: The fraction of a velocity limit (or of a position range from its ends) from which a
+#: step is integrated to check where it lands (:meth:`ConstrainedLaw.step_error`).
+NEAR = 0.9
+
+
+def inset(limits: JointLimits) -> JointLimits:
+    """The limits moved inside by :data:`INSET` of themselves (of the range for positions), so
+    that the solver's tolerance never puts a sample past the limit itself."""
+    span = np.where(np.isfinite(limits.upper - limits.lower), limits.upper - limits.lower, 0.0)
+    return JointLimits(
+        lower=limits.lower + INSET * span,
+        upper=limits.upper - INSET * span,
+        velocity=(1 - INSET) * limits.velocity,
+        effort=(1 - INSET) * limits.effort,
+    )
 
 
 def check_stopping_accel(value) -> float | None:
@@ -70,12 +93,20 @@ class ConstrainedLaw(Law):
         import_proxsuite()  # refuse now, not at the first step
         self.stopping_accel = check_stopping_accel(stopping_accel)
         self.qp = AccelerationQP()
+        self.integrate = None
 
     def parameters(self) -> dict[str, object]:
         shown = super().parameters()
         if self.stopping_accel is not None:
             shown["stop"] = self.stopping_accel
         return shown
+
+    def bind(self, context) -> None:
+        """Bind to a run: its limits, its step and its integrator (:meth:`step_error`)."""
+        super().bind(context)
+        from ..simulation.integrators import Integrator  # the simulation imports the laws
+
+        self.integrate = Integrator(context.robot.model, context.settings.integrator)
 
     def reset(self) -> None:
         """Forget the solver's warm start (a new run)."""
@@ -102,20 +133,62 @@ class ConstrainedLaw(Law):
                 f"{self.who} keeps the robot's limits: bind it to a run first "
                 "(law.bind(LawContext.of(robot, settings)); simulate does this)"
             )
-        t, limits = algebra.terms, context.limits
-        lo, hi = acceleration_bounds(
-            t.q,
-            t.qd,
-            context.settings.dt,
-            lower=limits.lower,
-            upper=limits.upper,
-            velocity=limits.velocity,
-            stopping_accel=None
-            if self.stopping_accel is None
-            else np.full(algebra.n, self.stopping_accel),
-        )
+        t, limits, dt = algebra.terms, inset(context.limits), context.settings.dt
+        stopping = None if self.stopping_accel is None else np.full(algebra.n, self.stopping_accel)
+
+        def bounds(q_error, qd_error):
+            return acceleration_bounds(
+                t.q + q_error,
+                t.qd + qd_error,
+                dt,
+                lower=limits.lower,
+                upper=limits.upper,
+                velocity=limits.velocity,
+                stopping_accel=stopping,
+            )
+
         A, a = self.objective(algebra)
-        return self.qp.solve(A, a, t.J, algebra.x0dd, t.H, t.b, limits.effort, lo, hi)
+        zero = np.zeros(algebra.n)
+        step = self.qp.solve(A, a, t.J, algebra.x0dd, t.H, t.b, limits.effort, *bounds(zero, zero))
+        for _ in range(REFINEMENTS):
+            q_error, qd_error = self.step_error(t, step.qdd, dt)
+            if q_error is None:
+                break
+            lo, hi = bounds(q_error, qd_error)
+            step = self.qp.solve(A, a, t.J, algebra.x0dd, t.H, t.b, limits.effort, lo, hi)
+        return step
+
+    def step_error(self, terms, qdd: np.ndarray, dt: float):
+        """How far the run's integrator lands from the constant-``qdd`` step the bounds assume,
+        ``(q_error, qd_error)`` [rad, rad/s]; ``(None, None)`` when that step stays clear of the
+        position and velocity limits (then nothing needs correcting).
+
+        The bounds (Del Prete 2018) take ``qdd`` constant over the step; the run holds the
+        torque ``tau = H qdd + b`` instead, and the acceleration drifts within the step
+        (most on light, fast distal joints: 0.02 rad/s on Panda's wrist at its velocity
+        limit). One step of the run's own integrator from this state under that torque
+        gives the error, which the next solve adds to the bounds' prediction; a few such
+        refinements put the state the run reaches on the bound, not past it.
+        """
+        limits = self.context.limits
+        q_step = terms.q + dt * terms.qd + 0.5 * dt**2 * qdd
+        qd_step = terms.qd + dt * qdd
+        near = (np.abs(qd_step) > NEAR * limits.velocity) | (
+            np.minimum(q_step - limits.lower, limits.upper - q_step)
+            < (1 - NEAR) * (limits.upper - limits.lower)
+        )
+        if self.integrate is None or not near.any():
+            return None, None
+        tau = terms.H @ qdd + terms.b
+        as_float = np.ascontiguousarray
+        q_next, qd_next, _ = self.integrate(
+            as_float(terms.q, dtype=float), as_float(terms.qd, dtype=float), tau, dt
+        )
+        velocity_ok = np.all(np.abs(qd_next) <= limits.velocity)
+        position_ok = np.all(q_next >= limits.lower) and np.all(q_next <= limits.upper)
+        if velocity_ok and position_ok:
+            return None, None
+        return q_next - q_step, qd_next - qd_step
 
     def resolve(self, algebra: TaskAlgebra) -> tuple[np.ndarray, float | None]:
         out, alpha = self.step(algebra)
@@ -147,9 +220,9 @@ class Constrained(ConstrainedLaw):
     def __init__(self, law: Law, stopping_accel: float | None = None):
         if not isinstance(law, Law):
             raise InvalidInput(f"constrained() takes a Law instance; got {law!r}")
+        self.law = law  # before the base class resets it
         super().__init__(stopping_accel, singularity=law.policy.mode)
         self.policy = law.policy
-        self.law = law
         self.name = f"qp({law.name})"  # type: ignore[misc]  # an instance's own name
         self.has_alpha = law.has_alpha  # type: ignore[misc]
         self._alpha: float | None = None
@@ -158,7 +231,7 @@ class Constrained(ConstrainedLaw):
     def torque_at(self, t: float, terms, xdd) -> LawOutput:
         """The step at time ``t`` [s]: the constrained law sees the same time."""
         self._t = t
-        return self(terms, xdd)
+        return super().torque_at(t, terms, xdd)
 
     def bind(self, context) -> None:
         super().bind(context)

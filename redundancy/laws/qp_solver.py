@@ -43,6 +43,10 @@ EPS_ABS = 1e-10
 #: Iterations allowed to the problem with the task as an equality before it counts as infeasible.
 HARD_MAX_ITER = 200
 
+#: The relaxed problem's tolerance: its task term, J^T J of rank m, leaves it ill-conditioned
+#: along the null space (only the objective divided by the large weight acts there).
+RELAXED_EPS_ABS = 1e-8
+
 #: A bound beyond this magnitude counts as none (proxsuite's own convention for infinity).
 NO_BOUND = 1e20
 
@@ -91,20 +95,22 @@ def clipped_into(out: np.ndarray, values: np.ndarray) -> None:
 class _Problem:
     """One proxsuite dense QP, built on its first solve and warm-started afterwards."""
 
-    def __init__(self, n: int, n_eq: int, n_in: int, max_iter: int):
+    def __init__(self, n: int, n_eq: int, n_in: int, max_iter: int, eps_abs: float = EPS_ABS):
         proxsuite = import_proxsuite()
         self.module = proxsuite.proxqp
         self.qp = proxsuite.proxqp.dense.QP(n, n_eq, n_in)
         self.shape = (n, n_eq, n_in)
         settings = self.qp.settings
-        settings.eps_abs = EPS_ABS
+        settings.eps_abs = eps_abs
+        self.eps_abs = eps_abs
         settings.eps_rel = 0.0
         settings.max_iter = max_iter
         settings.initial_guess = self.module.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
         self.built = False
 
     def solve(self, P, g, A, b, C, l, u) -> tuple[bool, np.ndarray, int]:
-        """(solved, x, iterations)."""
+        """(solved, x, iterations); the data is kept as :attr:`last` (for benchmarks)."""
+        self.last = (P, g, A, b, C, l, u)
         qp = self.qp
         if not self.built:
             qp.init(P, g, A, b, C, l, u)
@@ -113,7 +119,13 @@ class _Problem:
             qp.update(P, g, A, b, C, l, u)
         qp.solve()
         info = qp.results.info
-        solved = info.status == self.module.QPSolverOutput.PROXQP_SOLVED
+        output = self.module.QPSolverOutput
+        solved = info.status == output.PROXQP_SOLVED or (
+            # at the iteration cap, feasible and stationary to a looser tolerance
+            info.status == output.PROXQP_MAX_ITER_REACHED
+            and info.pri_res <= 10 * self.eps_abs
+            and info.dua_res <= 1e3 * self.eps_abs
+        )
         return solved, np.array(qp.results.x), int(info.iter)
 
 
@@ -139,10 +151,12 @@ class AccelerationQP:
         """Forget the warm start (a new run)."""
         self.problems = {}
 
-    def _problem(self, kind: str, n: int, n_eq: int, n_in: int, max_iter: int) -> _Problem:
+    def _problem(
+        self, kind: str, n: int, n_eq: int, n_in: int, max_iter: int, eps_abs: float = EPS_ABS
+    ) -> _Problem:
         problem = self.problems.get(kind)
         if problem is None or problem.shape != (n, n_eq, n_in):
-            problem = self.problems[kind] = _Problem(n, n_eq, n_in, max_iter)
+            problem = self.problems[kind] = _Problem(n, n_eq, n_in, max_iter, eps_abs)
         return problem
 
     def solve(
@@ -188,7 +202,7 @@ class AccelerationQP:
         # Divided by the weight, so that the solver's absolute tolerance keeps its meaning.
         P_relaxed = P / weight + J.T @ J
         g_relaxed = g / weight - J.T @ x0dd
-        relaxed = self._problem("relaxed", n, 0, 2 * n, 10_000)
+        relaxed = self._problem("relaxed", n, 0, 2 * n, 10_000, RELAXED_EPS_ABS)
         solved, qdd, more = relaxed.solve(P_relaxed, g_relaxed, None, None, C, l, u)
         iterations += more
         dropped = False
