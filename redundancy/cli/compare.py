@@ -54,12 +54,14 @@ from pathlib import Path
 import numpy as np
 
 from ..exceptions import InvalidInput, SingularJacobian
-from ..laws import LAWS, Law, make_law
+from ..laws import LAWS, Law, limitless_laws, make_law
 from ..laws.algebra import SingularityPolicy
-from ..model.limits import check_within_limits
+from ..model.limits import check_within_limits, limits_held
 from ..model.robot import Robot
 from ..output.finite import to_json
 from ..output.folder import OutputFolder
+from ..output.run_series import trajectory
+from ..simulation.control import ResolvedAcceleration
 from ..simulation.settings import SimulationSettings
 from ..simulation.simulate import check_law_at_start
 from ..simulation.trajectories import TIMINGS, line_from, position_rows
@@ -90,6 +92,7 @@ from .options import (
 )
 from .paths import check_output_folder
 from .table import (
+    format_limits,
     format_paths,
     format_skipped,
     format_table,
@@ -171,6 +174,13 @@ def add_parser(subparsers, name: str = "compare") -> argparse.ArgumentParser:
         help="print only one JSON object on stdout: {robot, runs: [rows]}; units as in the "
         "table (max_err [m], max_qd2 [rad^2/s^2], int_tau2 [N^2 m^2 s], ...)",
     )
+    output.add_argument(
+        "--trajectories",
+        action="store_true",
+        help="with --json: each run's row gains its series per step, t [s], q [rad], "
+        "qd [rad/s], tau [N m], the commanded task acceleration xdd [m/s^2] (and relaxed, "
+        "slack [m/s^2] for the qp_ laws)",
+    )
     parser.set_defaults(run=run)
     return parser
 
@@ -216,8 +226,10 @@ def add_study_options(parser: argparse.ArgumentParser, laws_default: str | None 
         "--laws",
         metavar="LIST",
         default=laws_default,
-        help=f"comma-separated laws (default: {laws_default or 'all'}; available: "
-        f"{', '.join(LAWS)})",
+        help="comma-separated laws (default: "
+        f"{laws_default or 'every law that keeps no limits: ' + ', '.join(limitless_laws())}; "
+        f"available: {', '.join(LAWS)}; the qp_ laws keep the robot's limits and need "
+        "proxsuite, the 'qp' extra)",
     )
     add_law_parameter_options(laws)
     add_law_settings(laws)
@@ -237,6 +249,8 @@ def run(args: argparse.Namespace) -> int:
         RedundancyError: On a bad option, robot, law, suite, path or output folder (the CLI
             prints it, exit 2).
     """
+    if getattr(args, "trajectories", False) and not args.json:
+        raise InvalidInput("--trajectories adds the series to the JSON rows: give --json too")
     if not args.no_figures:
         check_output_folder(args.out, "--out")  # before any simulation
     elif args.video is not None:
@@ -263,7 +277,9 @@ def run(args: argparse.Namespace) -> int:
         elapsed = time.perf_counter() - start
         report = None if folder is None else write_outputs(args, folder, robot, runs, plan, video)
     if args.json:
-        print(to_json(json_report(robot, runs, plan.skipped), "compare --json"))
+        settings = SimulationSettings(**simulation_options(args))
+        controller = settings.controller() if args.trajectories else None
+        print(to_json(json_report(robot, runs, plan.skipped, controller), "compare --json"))
         if report is not None:
             print(f"report: {report}", file=sys.stderr)
         return 0
@@ -272,6 +288,7 @@ def run(args: argparse.Namespace) -> int:
         f"{len(runs)} runs in {elapsed:.1f} s"
     )
     print(format_paths(runs))
+    print(format_limits(limits_held(robot)))
     print()
     print(format_table(table_rows(runs)))
     if plan.skipped:
@@ -418,8 +435,9 @@ def optimum_from_args(args: argparse.Namespace, robot: Robot, runs: list[Run]) -
 
 
 def laws_from_args(args: argparse.Namespace) -> dict[str, Law]:
-    """The laws of ``--laws`` (default all, the ``--law-file`` ones included), each given the
-    law parameters of the command line it takes (``--k``, ``--alpha``, ``--null-damping``, ...).
+    """The laws of ``--laws`` (default: every law that keeps no limits, the ``--law-file`` ones
+    included), each given the law parameters of the command line it takes (``--k``,
+    ``--alpha``, ``--null-damping``, ...).
 
     Raises:
         InvalidInput: On a law file that does not load, an unknown or empty law name, a bad
@@ -428,7 +446,7 @@ def laws_from_args(args: argparse.Namespace) -> dict[str, Law]:
     """
     load_laws_from_args(args)
     if args.laws is None:
-        names = list(LAWS)
+        names = limitless_laws()
     else:
         names = [name.strip() for name in args.laws.split(",")]
         if not args.laws.strip() or any(not name for name in names):
@@ -600,11 +618,32 @@ def suite_for(robot: Robot, name: str | None) -> list[PathSpec]:
     return list(suite)
 
 
-def json_report(robot: Robot, runs: list[Run], skipped: Sequence[SkippedPath] = ()) -> dict:
-    """The ``--json`` object: ``{"robot": NAME, "runs": [Run.as_row(), ...], "skipped":
-    [{"path": NAME, "reason": TEXT}, ...]}`` (``skipped`` empty when every path ran)."""
+def json_report(
+    robot: Robot,
+    runs: list[Run],
+    skipped: Sequence[SkippedPath] = (),
+    controller: ResolvedAcceleration | None = None,
+) -> dict:
+    """The ``--json`` object: ``{"robot": NAME, "limits": LIMITS, "runs": [Run.as_row(), ...],
+    "skipped": [{"path": NAME, "reason": TEXT}, ...]}`` (``skipped`` empty when every path ran).
+
+    ``limits`` is :func:`~redundancy.model.limits.limits_held`: the joint limits every run
+    was checked against and the QP laws (rows with ``"keeps_limits": true``) were held to.
+    With a ``controller`` (``--trajectories``) each simulated run's row gains
+    ``"trajectory"``: ``t`` [s], ``q`` [rad], ``qd`` [rad/s], ``tau`` [N m] and the
+    commanded task acceleration ``xdd`` [m/s^2] per step, and ``relaxed`` for a QP law.
+    """
+    rows = []
+    for run in runs:
+        row = run.as_row()
+        if row["law"] != "optimum":
+            row["keeps_limits"] = run.result.relaxed is not None
+            if controller is not None:
+                row["trajectory"] = trajectory(robot, run, controller)
+        rows.append(row)
     return {
         "robot": robot.name,
-        "runs": [run.as_row() for run in runs],
+        "limits": limits_held(robot),
+        "runs": rows,
         "skipped": [path.as_row() for path in skipped],
     }

@@ -59,6 +59,7 @@ from .options import (
     add_robot_options,
     add_simulation_options,
     law_parameter_options,
+    limit_options,
     load_laws_from_args,
     parse_vector,
     robot_options,
@@ -228,7 +229,7 @@ def run(args: argparse.Namespace) -> int:
         raise InvalidInput("give --workers or --scheduler, not both")
     check_output_folder(args.out, "--out")
     load_laws_from_args(args)
-    spec = RobotSpec.from_options(**robot_options(args))
+    spec = RobotSpec.from_options(**robot_options(args), limits=limit_options(args))
     robot = spec.load()
     warn(robot.notes)
     grid = grid_from_args(args, robot)

@@ -19,6 +19,10 @@ from .balanced_velocity import BalancedVelocity
 from .base import Law, LawOutput
 from .context import JointLimits, LawContext
 from .plugins import ENTRY_POINT_GROUP, load_entry_point_laws, load_law_file
+from .qp import Constrained, ConstrainedLaw, constrained
+from .qp_balanced import QPBalanced
+from .qp_torque_min import QPTorqueMin
+from .qp_velocity_min import QPVelocityMin
 from .torque_min import TorqueMin
 from .torque_min_damped import TorqueMinDamped
 from .velocity_min import VelocityMin
@@ -35,8 +39,23 @@ LAWS: dict[str, type[Law]] = {
         BalancedAccel,
         WeightedTorqueMin,
         TorqueMinDamped,
+        QPTorqueMin,
+        QPVelocityMin,
+        QPBalanced,
     )
 }
+
+
+def keeps_limits(name: str) -> bool:
+    """Whether the registered law ``name`` keeps the robot's limits (a QP law, which needs
+    proxsuite and a run to be bound to: :mod:`redundancy.laws.qp`)."""
+    return issubclass(LAWS[name], ConstrainedLaw)
+
+
+def limitless_laws() -> list[str]:
+    """The registered laws that keep no limits (Ma 1996's and their peers), in table order:
+    the default of ``compare``."""
+    return [name for name in LAWS if not keeps_limits(name)]
 
 
 def register_law(law: type[Law]) -> type[Law]:
@@ -72,21 +91,29 @@ def make_law(name: str, **params) -> Law:
 
 
 __all__ = [
-    "ENTRY_POINT_GROUP",
-    "LAWS",
     "AccelMin",
     "BalancedAccel",
     "BalancedVelocity",
+    "Constrained",
+    "ConstrainedLaw",
+    "ENTRY_POINT_GROUP",
     "JointLimits",
+    "LAWS",
     "Law",
     "LawContext",
     "LawOutput",
+    "QPBalanced",
+    "QPTorqueMin",
+    "QPVelocityMin",
     "SingularityPolicy",
     "TaskAlgebra",
     "TorqueMin",
     "TorqueMinDamped",
     "VelocityMin",
     "WeightedTorqueMin",
+    "constrained",
+    "keeps_limits",
+    "limitless_laws",
     "load_entry_point_laws",
     "load_law_file",
     "make_law",
