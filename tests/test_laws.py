@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 import pytest
 from conftest import SEED, assert_close
+from law_oracle import Oracle
 
 from redundancy.exceptions import InvalidInput
 from redundancy.laws import (
@@ -23,13 +24,11 @@ from redundancy.laws import (
     BalancedAccel,
     BalancedVelocity,
     Law,
-    TaskAlgebra,
     TorqueMin,
     VelocityMin,
     WeightedTorqueMin,
     make_law,
 )
-from redundancy.laws.balanced_velocity import torque_eq8
 from redundancy.model.dynamics import DynamicsTerms
 from redundancy.model.planar_arm import planar_arm_urdf
 from redundancy.model.robot import Robot, load_robot
@@ -342,10 +341,10 @@ def test_eq8_with_psi_from_eq7_equals_eq9(cases, rng):
         alpha = float(rng.uniform(0.0, 1.0))
         law = BalancedVelocity(alpha=alpha)(case.terms, case.xdd)
         assert law.alpha == alpha
-        eq8 = torque_eq8(TaskAlgebra(case.terms, case.xdd), alpha)
+        eq8 = Oracle(case.terms, case.xdd).torque_eq8(alpha)
         forms = _eq8_and_eq9_from_numpy(case, alpha)
         for name, tau in [
-            ("torque_eq8", eq8),
+            ("the oracle's eq. (8)", eq8),
             ("eq. (8), first line", forms["eq8_first"]),
             ("eq. (8), second line", forms["eq8_second"]),
             ("eq. (9) from numpy", forms["eq9"]),

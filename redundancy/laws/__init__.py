@@ -1,9 +1,10 @@
 """The redundancy-resolution laws, one per module, and their registry.
 
 Adding a law: one module with a :class:`~redundancy.laws.base.Law` subclass
-(its numpy form, and optionally its compiled form beside it on
-:mod:`redundancy.laws.kernels`) and one line in ``LAWS`` (or a call of
-:func:`register_law` from code outside the package).
+(its math written once on the primitives of :mod:`redundancy.laws.kernels`,
+run by the compiled and the plain step alike, or a plain ``torque`` of its
+own) and one line in ``LAWS`` (or a call of :func:`register_law` from code
+outside the package).
 """
 
 from __future__ import annotations

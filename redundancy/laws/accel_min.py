@@ -2,17 +2,14 @@
 
 from __future__ import annotations
 
-from numba import njit
-
 from . import kernels
-from .algebra import TaskAlgebra
 from .base import Law
-from .control_kernel import control_kernel, step_kernel
+from .control_kernel import control_kernel, law_torque, step_kernel
 
 
-@njit(cache=True, inline="always")
+@law_torque
 def compiled_torque(t, tau):
-    """The compiled form: ``qdd = J+ x0dd``, ``tau = H qdd + b``."""
+    """The law: ``qdd = J+ x0dd``, ``tau = H qdd + b``."""
     qdd = t.scratch[4, : t.H.shape[0]]
     kernels.qdd_accel_min(t, qdd)
     kernels.inverse_dynamics(t, qdd, tau)
@@ -31,6 +28,4 @@ class AccelMin(Law):
     name = "accel_min"
     summary = "least ||qdd||"
     compiled_kernel = staticmethod(compiled_kernel)
-
-    def torque(self, algebra: TaskAlgebra):
-        return algebra.inverse_dynamics(algebra.qdd_accel_min), None
+    law_torque = staticmethod(compiled_torque)

@@ -1,4 +1,4 @@
-"""The linear algebra every law shares, computed once per state.
+"""The plain path's terms at one state: the singularity policy, then the compiled primitives' terms.
 
 Notation of Ma (1996): ``x0dd = xdd - Jd qd`` (eq. 1), the inertia-based
 Jacobian ``Jt = J H^-1`` (eq. 4), pseudoinverses of full-row-rank matrices
@@ -15,17 +15,24 @@ variable damping of Chiaverini (1997),
 is zero at the threshold (so the result is continuous) and
 ``damping * sigma_max(M)`` at the singularity (default damping 0.05). Damped
 results are finite but no longer satisfy the task exactly.
+
+The terms themselves (``H^-1``, the Gram inverses, ``Jt``, ``x0dd``, eq. 4's
+right-hand side) are computed by :func:`redundancy.laws.kernels.prepare_terms`,
+the function the compiled step runs: the plain path decides the policy from
+the SVD (the compiled path defers near the threshold) and passes the damping on.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
+from typing import Any
 
 import numpy as np
 
-from ..exceptions import InvalidInput, SingularJacobian
+from ..exceptions import InvalidInput, RedundancyError, SingularJacobian
 from ..model.dynamics import DynamicsTerms, refuse_complex
+from . import kernels
 
 SINGULARITY_MODES = ("raise", "damped")
 
@@ -75,17 +82,33 @@ def inverse_condition(M: np.ndarray) -> tuple[float, float]:
     return float(s[-1] / s[0]), float(s[0])
 
 
+#: The chain row of the plain path: no determinants read, no deferring on the conditioning.
+_PLAIN_CHAIN = np.zeros(kernels.CHAIN_SIZE)
+#: No weight matrix (the laws other than a weighted one at k != 1).
+NO_WEIGHT = np.zeros((0, 0))
+_NO_PARAMS = np.zeros(0)
+
+
+def _vector(value) -> np.ndarray:
+    return np.ascontiguousarray(value, dtype=float)
+
+
 class TaskAlgebra:
-    """Shared quantities of the laws at one state and commanded task acceleration.
+    """The terms a law's math reads at one state and commanded task acceleration (plain path).
 
     Args:
         terms: The dynamics terms at (q, qd).
         xdd: Commanded task acceleration (m,) [m/s^2].
         policy: The singularity policy.
 
+    Attributes:
+        compiled: The :class:`~redundancy.laws.kernels.CompiledTerms` (no law parameters yet).
+        ratio: Inverse condition number of J; ``singular``: whether it is below the threshold.
+
     Raises:
         InvalidInput: If xdd has the wrong shape or is not finite.
         SingularJacobian: If J is singular and the policy says raise.
+        RedundancyError: If H is not positive definite (or J has no rank left to damp).
     """
 
     def __init__(self, terms: DynamicsTerms, xdd, policy: SingularityPolicy = SingularityPolicy()):
@@ -102,67 +125,100 @@ class TaskAlgebra:
         self.policy = policy
         self.n = n
         self.xdd = xdd
-        self.x0dd = xdd - terms.Jd @ terms.qd
-        self.ratio, sigma_max = inverse_condition(terms.J)
+        self.ratio, _ = inverse_condition(terms.J)
         self.singular = self.ratio < policy.threshold
         if self.singular and policy.mode == "raise":
             raise SingularJacobian(terms.q, self.ratio, policy.threshold)
-
-    def _gram_inverse(self, M: np.ndarray) -> np.ndarray:
-        """``(M M^T + lambda^2 I)^-1``, lambda = 0 unless damped near a singularity."""
-        gram = M @ M.T
+        # Damped least squares (Chiaverini 1997): lambda^2 = (1 - (ratio / threshold)^2)
+        # (damping sigma_max(M))^2 for every Gram matrix M M^T inverted. The schedule follows
+        # J's measure, the one that switched damping on, so that lambda vanishes at the
+        # threshold for every M (J, Jt = J H^-1, ...): M's own measure can be smaller than
+        # J's there, and lambda would jump.
+        damping = 0.0
         if self.singular:
-            # The schedule follows J's measure, the one that switched damping on, so that
-            # lambda vanishes at the threshold for every M (J, Jt = J H^-1, ...): M's own
-            # measure can be smaller than J's there, and lambda would jump.
-            _, sigma_max = inverse_condition(M)
-            lam2 = (1.0 - (self.ratio / self.policy.threshold) ** 2) * (
-                self.policy.damping * sigma_max
-            ) ** 2
-            gram = gram + lam2 * np.eye(len(gram))
-        return np.linalg.inv(gram)
+            damping = (1.0 - (self.ratio / policy.threshold) ** 2) * policy.damping**2
+        work = np.empty((kernels.terms_rows(n, m), max(n, m)))
+        points = np.zeros((n + 1, 3))
+        self.compiled, status = kernels.prepare_terms(
+            *(_vector(v) for v in (terms.H, terms.b, terms.J, terms.Jd, terms.qd, terms.xd)),
+            xdd,
+            points,
+            _PLAIN_CHAIN,
+            _NO_PARAMS,
+            NO_WEIGHT,
+            damping,
+            work,
+        )
+        if status != kernels.OK:
+            raise RedundancyError(
+                f"the terms at q={terms.q} have no inverse: H is not positive definite or J "
+                "has no rank"
+            )
 
-    @cached_property
+    def run(self, torque: Any, params, weight=None) -> tuple[np.ndarray, float]:
+        """A law's math ``torque(t, tau) -> (status, alpha)`` (numba) on these terms.
+
+        Args:
+            torque: The law's :func:`~redundancy.laws.control_kernel.law_torque`.
+            params: Its parameter vector (``t.params``).
+            weight: Its weight matrix term (``t.weight``), if it takes one.
+
+        Raises:
+            RedundancyError: If the law's math refuses the state (a status other than OK).
+        """
+        t = self.compiled._replace(
+            params=_vector(params), weight=NO_WEIGHT if weight is None else _vector(weight)
+        )
+        tau = np.empty(self.n)
+        status, alpha = torque(t, tau)
+        if status != kernels.OK:
+            raise RedundancyError(f"the law's math refused the state q={self.terms.q}")
+        return tau, float(alpha)
+
+    def _primitive(self, primitive) -> np.ndarray:
+        out = np.empty(self.n)
+        primitive(self.compiled, out)
+        return out
+
+    @property
+    def x0dd(self) -> np.ndarray:
+        """``xdd - Jd qd``, eq. (1) [m/s^2]."""
+        return self.compiled.x0dd
+
+    @property
     def H_inv(self) -> np.ndarray:
-        """``H^-1`` (Cholesky-based)."""
-        L = np.linalg.cholesky(self.terms.H)
-        L_inv = np.linalg.solve(L, np.eye(self.n))
-        return L_inv.T @ L_inv
+        """``H^-1``."""
+        return self.compiled.H_inv
 
-    @cached_property
+    @property
     def JJt_inv(self) -> np.ndarray:
         """``(J J^T)^-1`` (damped near a singularity)."""
-        return self._gram_inverse(self.terms.J)
+        return self.compiled.JJt_inv
 
-    @cached_property
-    def J_pinv(self) -> np.ndarray:
-        """``J+ = J^T (J J^T)^-1``, eq. (10)."""
-        return self.terms.J.T @ self.JJt_inv
-
-    @cached_property
-    def N(self) -> np.ndarray:
-        """``I - J+ J``, the projector onto the null space of J."""
-        return np.eye(self.n) - self.J_pinv @ self.terms.J
-
-    @cached_property
+    @property
     def Jt(self) -> np.ndarray:
         """The inertia-based Jacobian ``Jt = J H^-1``, eq. (4)."""
-        return self.terms.J @ self.H_inv
+        return self.compiled.Jt
 
-    @cached_property
-    def Jt_pinv(self) -> np.ndarray:
-        """``Jt+``, eq. (10) applied to Jt."""
-        return self.Jt.T @ self._gram_inverse(self.Jt)
-
-    @cached_property
-    def Nt(self) -> np.ndarray:
-        """``I - Jt+ Jt``, the projector onto the null space of Jt (torques with no task effect)."""
-        return np.eye(self.n) - self.Jt_pinv @ self.Jt
-
-    @cached_property
+    @property
     def torque_rhs(self) -> np.ndarray:
         """``x0dd + Jt b``, the right-hand side of eq. (4)."""
-        return self.x0dd + self.Jt @ self.terms.b
+        return self.compiled.rhs
+
+    @cached_property
+    def tau_torque_min(self) -> np.ndarray:
+        """Law 1's torque, :func:`redundancy.laws.kernels.tau_torque_min`."""
+        return self._primitive(kernels.tau_torque_min)
+
+    @cached_property
+    def qdd_accel_min(self) -> np.ndarray:
+        """Law 2's acceleration, :func:`redundancy.laws.kernels.qdd_accel_min`."""
+        return self._primitive(kernels.qdd_accel_min)
+
+    @cached_property
+    def qdd_velocity_min(self) -> np.ndarray:
+        """Law 3's acceleration, eq. (6), :func:`redundancy.laws.kernels.qdd_velocity_min`."""
+        return self._primitive(kernels.qdd_velocity_min)
 
     def inverse_dynamics(self, qdd: np.ndarray) -> np.ndarray:
         """``tau = H qdd + b``, eq. (3)."""
@@ -171,24 +227,3 @@ class TaskAlgebra:
     def forward_dynamics(self, tau: np.ndarray) -> np.ndarray:
         """``qdd = H^-1 (tau - b)``."""
         return self.H_inv @ (tau - self.terms.b)
-
-    @cached_property
-    def tau_torque_min(self) -> np.ndarray:
-        """Law 1: ``tau_T = Jt+ (x0dd + Jt b)``, eq. (5) with psi = 0."""
-        return self.Jt_pinv @ self.torque_rhs
-
-    @cached_property
-    def qdd_accel_min(self) -> np.ndarray:
-        """Law 2: ``qdd = J+ x0dd``."""
-        return self.J_pinv @ self.x0dd
-
-    @cached_property
-    def qdd_velocity_min(self) -> np.ndarray:
-        """Law 3, eq. (6): ``qdd = J+ x0dd + N Jd^T (J J^T)^-1 xd`` (``N Jd+ xd`` reduced)."""
-        t = self.terms
-        return self.qdd_accel_min + self.N @ (t.Jd.T @ (self.JJt_inv @ t.xd))
-
-    @cached_property
-    def Jd_pinv(self) -> np.ndarray:
-        """``d/dt J+ = N Jd^T (J J^T)^-1 - J+ Jd J+`` (after eq. 6)."""
-        return self.N @ self.terms.Jd.T @ self.JJt_inv - self.J_pinv @ self.terms.Jd @ self.J_pinv

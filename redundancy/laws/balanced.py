@@ -81,9 +81,17 @@ class BalancedLaw(Law):
             return [_DETERMINANT, 0.0, policy.k]
         return None  # a user's callable: the numpy form alone runs it
 
+    def own_parameters(self) -> list[float]:
+        """The law's own entries of its parameter vector, from BALANCED_OWN on."""
+        return []
+
     def compiled_parameters(self) -> np.ndarray | None:
         alpha = self.alpha_parameters()
-        return None if alpha is None else np.array(alpha)
+        return None if alpha is None else np.array([*alpha, *self.own_parameters()])
+
+    def plain_inputs(self, algebra: TaskAlgebra) -> tuple[np.ndarray, None]:
+        """The weight of this state (:meth:`alpha`), given to the law's math as a constant."""
+        return np.array([_CONSTANT, self.alpha(algebra), 0.0, *self.own_parameters()]), None
 
     def check_robot(self, robot) -> None:
         """Refuse a determinant rule given for the wrong kind of chain (its own error)."""
@@ -94,15 +102,6 @@ class BalancedLaw(Law):
         """The weight at this state."""
         policy = self.alpha_policy or self._defaults[algebra.terms.planar]
         return float(policy(algebra.terms))
-
-    def other_torque(self, algebra: TaskAlgebra) -> np.ndarray:
-        """The torque balanced against torque minimization."""
-        raise NotImplementedError
-
-    def torque(self, algebra: TaskAlgebra):
-        alpha = self.alpha(algebra)
-        tau = alpha * self.other_torque(algebra) + (1.0 - alpha) * algebra.tau_torque_min
-        return tau, alpha
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}(alpha={self.alpha_policy!r}, k={self.k})"

@@ -9,18 +9,14 @@ analogy with eq. (9) this toolkit reads it as
 
 from __future__ import annotations
 
-import numpy as np
-from numba import njit
-
 from . import kernels
-from .algebra import TaskAlgebra
 from .balanced import BalancedLaw, blend, compiled_alpha
-from .control_kernel import control_kernel, step_kernel
+from .control_kernel import control_kernel, law_torque, step_kernel
 
 
-@njit(cache=True, inline="always")
+@law_torque
 def compiled_torque(t, tau):
-    """The compiled form."""
+    """The law: ``alpha tau_A + (1 - alpha) tau_T``, alpha from ``t.params``."""
     alpha = compiled_alpha(t)
     if alpha < 0.0:
         return kernels.DEFER, alpha
@@ -44,6 +40,4 @@ class BalancedAccel(BalancedLaw):
     name = "balanced_accel"
     summary = "ref. 7: alpha tau_A + (1 - alpha) tau_T"
     compiled_kernel = staticmethod(compiled_kernel)
-
-    def other_torque(self, algebra: TaskAlgebra) -> np.ndarray:
-        return algebra.inverse_dynamics(algebra.qdd_accel_min)
+    law_torque = staticmethod(compiled_torque)

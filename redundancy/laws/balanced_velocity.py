@@ -2,20 +2,16 @@
 
 from __future__ import annotations
 
-import numpy as np
-from numba import njit
-
 from . import kernels
-from .algebra import TaskAlgebra
 from .alpha import PAPER_K
 from .balanced import BALANCED_OWN, BalancedLaw, blend, compiled_alpha
-from .control_kernel import control_kernel, step_kernel
-from .velocity_min import check_null_damping, compiled_qdd, qdd_velocity_min
+from .control_kernel import control_kernel, law_torque, step_kernel
+from .velocity_min import check_null_damping, compiled_qdd
 
 
-@njit(cache=True, inline="always")
+@law_torque
 def compiled_torque(t, tau):
-    """The compiled form; ``t.params[BALANCED_OWN]`` is KN of the velocity part."""
+    """The law: ``alpha tau_V + (1 - alpha) tau_T``; ``t.params[BALANCED_OWN]`` is KN of tau_V."""
     alpha = compiled_alpha(t)
     if alpha < 0.0:
         return kernels.DEFER, alpha
@@ -49,6 +45,7 @@ class BalancedVelocity(BalancedLaw):
     name = "balanced_velocity"
     summary = "Ma 1996: alpha tau_V + (1 - alpha) tau_T (eq. 9)"
     compiled_kernel = staticmethod(compiled_kernel)
+    law_torque = staticmethod(compiled_torque)
 
     def __init__(self, alpha=None, k: float = PAPER_K, null_damping: float = 0.0, **kwargs):
         super().__init__(alpha, k, **kwargs)
@@ -60,24 +57,5 @@ class BalancedVelocity(BalancedLaw):
             shown["KN"] = self.null_damping
         return shown
 
-    def compiled_parameters(self) -> np.ndarray | None:
-        alpha = self.alpha_parameters()
-        return None if alpha is None else np.array([*alpha, self.null_damping])
-
-    def other_torque(self, algebra: TaskAlgebra) -> np.ndarray:
-        return algebra.inverse_dynamics(qdd_velocity_min(algebra, self.null_damping))
-
-
-def torque_eq8(algebra: TaskAlgebra, alpha: float) -> np.ndarray:
-    """The same torque written as eq. (8): ``tau_T + alpha (I - Jt+ Jt) psi``, psi from eq. (7).
-
-    The paper prints ``(I - Jt+ J)`` in eq. (8) where ``(I - Jt+ Jt)`` is
-    meant. Kept for verification: it must equal eq. (9).
-    """
-    t, Nt = algebra.terms, algebra.Nt
-    psi = (
-        Nt @ t.H @ algebra.J_pinv @ algebra.x0dd
-        + Nt @ t.H @ algebra.N @ algebra.Jd_pinv @ t.xd
-        + Nt @ t.b
-    )
-    return algebra.tau_torque_min + alpha * Nt @ psi
+    def own_parameters(self) -> list[float]:
+        return [self.null_damping]

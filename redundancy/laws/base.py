@@ -5,13 +5,17 @@ A law maps the dynamics terms at (q, qd) and a commanded task acceleration
 task equation (4), ``Jt tau = x0dd + Jt b``, so the commanded task
 acceleration is realized exactly (to rounding) away from singularities.
 
-A law has two forms in its one module: the readable numpy form
-(:meth:`Law.torque` on a :class:`~redundancy.laws.algebra.TaskAlgebra`) and,
-where it has one, the compiled form (``compiled_torque``, a numba function on
-:class:`~redundancy.laws.kernels.CompiledTerms`, bound as :attr:`Law.compiled_kernel`) that the
-compiled control step runs. What compiles is declared as data:
-:meth:`Law.compiled_parameters` returns the compiled form's parameter vector,
-or None for parameter values that only the numpy form computes.
+A built-in law's math is written once, in its module: a numba function
+``compiled_torque(t, tau) -> (status, alpha)`` on the primitives of
+:mod:`redundancy.laws.kernels` (:attr:`Law.law_torque`). The compiled control
+step inlines it into the law's step kernel (:attr:`Law.compiled_kernel`); the
+plain step calls the same function from Python on the terms that
+:class:`~redundancy.laws.algebra.TaskAlgebra` prepares (with the singularity
+policy, and whatever :meth:`Law.plain_inputs` adds). With
+``NUMBA_DISABLE_JIT=1`` both run it as Python. A law of another kind
+overrides :meth:`Law.torque` instead. What compiles is declared as data:
+:meth:`Law.compiled_parameters` returns the compiled step's parameter vector,
+or None for parameter values that only the plain step computes.
 """
 
 from __future__ import annotations
@@ -66,6 +70,11 @@ class Law:
     #: (:mod:`redundancy.laws.control_kernel`); this is that kernel, wrapped in
     #: ``staticmethod``, or None if the law has no compiled form.
     compiled_kernel: ClassVar[Any] = None
+    #: The law's math, ``compiled_torque(t, tau) -> (status, alpha)`` (a
+    #: :func:`~redundancy.laws.control_kernel.law_torque`), wrapped in ``staticmethod``:
+    #: the default :meth:`torque` runs it on the plain path. None for a law that
+    #: overrides :meth:`torque`.
+    law_torque: ClassVar[Any] = None
 
     def __init__(self, singularity: str = "raise", threshold: float = 1e-3, damping: float = 0.05):
         self.policy = SingularityPolicy(singularity, threshold, damping)
@@ -126,9 +135,27 @@ class Law:
         )
         return f"{self.name} ({shown})"
 
+    def plain_inputs(self, algebra: TaskAlgebra) -> tuple[np.ndarray, np.ndarray | None]:
+        """What :attr:`law_torque` reads on the plain path beside the terms: its parameter vector
+        (``t.params``) and its weight matrix (``t.weight``, None if it takes none).
+
+        The default: :meth:`compiled_parameters` and no weight.
+        """
+        params = self.compiled_parameters()
+        if params is None:
+            raise NotImplementedError(f"law {self.name!r}: no plain inputs for {self.label}")
+        return params, None
+
     def torque(self, algebra: TaskAlgebra) -> tuple[np.ndarray, float | None]:
-        """The torque and the alpha used (None if the law has none)."""
-        raise NotImplementedError
+        """The torque and the alpha used (None if the law has none).
+
+        The default runs the law's math, :attr:`law_torque`, on the plain path's terms.
+        """
+        if self.law_torque is None:
+            raise NotImplementedError(f"law {self.name!r} defines neither law_torque nor torque")
+        params, weight = self.plain_inputs(algebra)
+        tau, alpha = algebra.run(self.law_torque, params, weight)
+        return tau, (alpha if self.has_alpha else None)
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}()"

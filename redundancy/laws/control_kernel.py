@@ -54,25 +54,46 @@ from . import kernels
 #:   would never fire.
 _KERNEL_OPTIONS: dict[str, Any] = {"_nrt": False, "error_model": "numpy"}
 
-#: A hash of the sources of every module of ``redundancy.laws`` (the kernels inline them).
-LAWS_SOURCE_STAMP = hashlib.sha256(
-    b"".join(path.read_bytes() for path in sorted(Path(__file__).parent.glob("*.py")))
-).hexdigest()
+#: The modules a law's kernel inlines: every module of ``redundancy.laws``, and eq. (11)'s.
+_INLINED = [
+    *sorted(Path(__file__).parent.glob("*.py")),
+    Path(__file__).parent.parent / "model" / "determinants.py",
+]
+
+#: A hash of the sources of the modules the kernels inline.
+LAWS_SOURCE_STAMP = hashlib.sha256(b"".join(path.read_bytes() for path in _INLINED)).hexdigest()
 
 
-def step_kernel(function):
-    """``function`` compiled by numba with :data:`_KERNEL_OPTIONS`, cached on disk under a key that
-    holds :data:`LAWS_SOURCE_STAMP` beside numba's hash of the function's own file.
+def _stamped(kernel):
+    """``kernel`` cached on disk under a key that holds :data:`LAWS_SOURCE_STAMP` beside numba's
+    hash of the function's own file.
 
     (The key is the stamp numba's cache index compares, ``_source_stamp``: numba
     has no public option for a source the function depends on.)
     """
-    kernel = njit(cache=True, **_KERNEL_OPTIONS)(function)
     cache = getattr(kernel, "_cache", None)  # none where NUMBA_DISABLE_JIT=1 keeps Python
     if cache is not None:
         index = cache._cache_file
         index._source_stamp = (index._source_stamp, LAWS_SOURCE_STAMP)
     return kernel
+
+
+def step_kernel(function):
+    """``function`` compiled by numba with :data:`_KERNEL_OPTIONS`, cached on disk under the laws'
+    source stamp (a change to any module of ``redundancy.laws`` compiles it again)."""
+    return _stamped(njit(cache=True, **_KERNEL_OPTIONS)(function))
+
+
+def law_torque(function):
+    """A law's math, ``torque(t, tau) -> (status, alpha)`` on
+    :class:`~redundancy.laws.kernels.CompiledTerms`, compiled by numba.
+
+    Both steps run it: the compiled step inlines it into the law's step kernel,
+    the plain step calls it from Python on the terms the plain path prepared
+    (:class:`~redundancy.laws.algebra.TaskAlgebra`). Cached on disk under the
+    laws' source stamp, with numpy's division rules as in the step kernel.
+    """
+    return _stamped(njit(cache=True, inline="always", error_model="numpy")(function))
 
 
 #: Kernel statuses beyond the laws' OK and DEFER: a torque above MAX_TORQUE; an input
@@ -202,8 +223,9 @@ def unit_stride(v):
 
 @njit(cache=True, inline="always")
 def run_law(torque, state, H, b, J, Jd, qd, xd, xdd, points, work, tau, qdd):
+    no_weight = state[CHAIN:CHAIN, :0]  # only the plain path computes a weight matrix
     t, status = kernels.prepare_terms(
-        H, b, J, Jd, qd, xd, xdd, points, state[CHAIN], state[PARAMS], work
+        H, b, J, Jd, qd, xd, xdd, points, state[CHAIN], state[PARAMS], no_weight, 0.0, work
     )
     if status != kernels.OK:
         return status, 0.0

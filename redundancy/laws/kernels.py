@@ -28,6 +28,8 @@ from collections import namedtuple
 
 from numba import njit
 
+from ..model.determinants import pair_determinant
+
 #: Kernel statuses.
 OK, DEFER = 0, 1
 
@@ -39,13 +41,17 @@ OK, DEFER = 0, 1
 #: - ``Jt``: ``J H^-1`` (eq. 4); ``JtJtt_inv``: ``(Jt Jt^T)^-1``; ``rhs``: ``x0dd + Jt b``;
 #: - ``points``: joint origins and frame position [m] (n + 1, 3) from the chain's kinematics;
 #: - ``chain``: the robot's row (planar flag, axis, MIN_LINK_LENGTH, ...), ``params``: the
-#:   law's :meth:`~redundancy.laws.base.Law.compiled_parameters`;
+#:   law's parameter vector (:meth:`~redundancy.laws.base.Law.compiled_parameters`);
+#: - ``weight``: a matrix term of the law's own that only the plain path computes (the
+#:   weighted law's ``H^(k-1)``), else (0, 0);
+#: - ``damping``: the scale ``s`` of the damped Gram inverses, ``lambda^2 = s lambda_max(G)``
+#:   (docs/math.md, singularities): 0 (undamped) on the compiled path;
 #: - ``scratch``: rows 0-1 (m entries) and 2-3 (n entries) are the helpers' temporaries
 #:   (clobbered by every helper), rows 4-7 (n entries) are the law's own, and so are
 #:   the rows from :data:`SCRATCH_BLOCKS` on: four (m, m) blocks (:func:`take` them).
 CompiledTerms = namedtuple(
     "CompiledTerms",
-    "H b J Jd qd xd x0dd H_inv JJt_inv Jt JtJtt_inv rhs points chain params scratch",
+    "H b J Jd qd xd x0dd H_inv JJt_inv Jt JtJtt_inv rhs points chain params weight damping scratch",
 )
 
 #: The first row of the law's (m, m) blocks in ``scratch``.
@@ -118,6 +124,63 @@ def spd_inverse(A, out, L, Li):
 
 
 @njit(cache=True, inline="always")
+def largest_eigenvalue(A, B):
+    """The largest eigenvalue of a symmetric A, by cyclic Jacobi rotations of its copy ``B``.
+
+    Accurate to rounding relative to the largest eigenvalue (as ``numpy.linalg.svd``'s
+    ``sigma_max^2`` of M for ``A = M M^T``), for the small matrices of the damped
+    Gram inverses (the plain path near a singularity).
+    """
+    m = A.shape[0]
+    for i in range(m):
+        for j in range(m):
+            B[i, j] = A[i, j]
+    for _ in range(60):
+        off, diagonal = 0.0, 0.0
+        for i in range(m):
+            diagonal += B[i, i] * B[i, i]
+            for j in range(i + 1, m):
+                off += B[i, j] * B[i, j]
+        if not off > 1e-36 * diagonal:
+            break
+        for p in range(m):
+            for q in range(p + 1, m):
+                if B[p, q] == 0.0:
+                    continue
+                theta = (B[q, q] - B[p, p]) / (2.0 * B[p, q])
+                t = 1.0 / (abs(theta) + math.sqrt(theta * theta + 1.0))
+                t = t if theta >= 0.0 else -t
+                c = 1.0 / math.sqrt(t * t + 1.0)
+                s = t * c
+                for k in range(m):  # B <- B P, then P^T B: B[p, q] becomes 0
+                    bkp, bkq = B[k, p], B[k, q]
+                    B[k, p], B[k, q] = c * bkp - s * bkq, s * bkp + c * bkq
+                for k in range(m):
+                    bpk, bqk = B[p, k], B[q, k]
+                    B[p, k], B[q, k] = c * bpk - s * bqk, s * bpk + c * bqk
+    largest = B[0, 0]
+    for i in range(1, m):
+        largest = max(largest, B[i, i])
+    return largest
+
+
+@njit(cache=True, inline="always")
+def gram_inverse(G, out, L, Li, damping):
+    """``(G + lambda^2 I)^-1`` of a Gram matrix G, ``lambda^2 = damping lambda_max(G)``; else False.
+
+    ``damping`` is 0 away from a singularity (and always on the compiled path, which
+    defers there): then it is :func:`spd_inverse`. Near one, the plain path's
+    schedule of Chiaverini (1997) (:mod:`redundancy.laws.algebra`) sets it. G is
+    changed (its diagonal) when damped; ``L`` and ``Li`` are scratch of G's shape.
+    """
+    if damping > 0.0:
+        lam2 = damping * largest_eigenvalue(G, L)
+        for i in range(G.shape[0]):
+            G[i, i] += lam2
+    return spd_inverse(G, out, L, Li)
+
+
+@njit(cache=True, inline="always")
 def frobenius_squared(A):
     """The squared Frobenius norm of A."""
     s = 0.0
@@ -159,6 +222,20 @@ def gram(A, B, out):
 
 
 @njit(cache=True, inline="always")
+def weighted_gram(A, P, B, out):
+    """``out = A P B^T``."""
+    for i in range(A.shape[0]):
+        for j in range(B.shape[0]):
+            s = 0.0
+            for k in range(A.shape[1]):
+                u = 0.0
+                for l in range(B.shape[1]):
+                    u += P[k, l] * B[j, l]
+                s += A[i, k] * u
+            out[i, j] = s
+
+
+@njit(cache=True, inline="always")
 def matmul(A, B, out):
     """``out = A B``."""
     for i in range(A.shape[0]):
@@ -181,42 +258,17 @@ def determinant_alpha(smallest, k):
 
 @njit(cache=True, inline="always")
 def smallest_determinant(points, chain):
-    """``min |d_ij|`` over the virtual 2-DOF manipulators (docs/math.md, eq. 11); -1 if none.
-
-    ``d_ij = a . (r_i x r_j)`` on a planar chain, ``|r_i x r_j|`` over the
-    links longer than MIN_LINK_LENGTH on a spatial one, as
-    :func:`redundancy.model.dynamics.virtual_determinants`.
-    """
+    """``min |d_ij|`` over the virtual 2-DOF manipulators (docs/math.md, eq. 11); -1 if none."""
     n = points.shape[0] - 1
     planar = chain[CHAIN_PLANAR] != 0.0
-    ax, ay, az = chain[CHAIN_AXIS], chain[CHAIN_AXIS + 1], chain[CHAIN_AXIS + 2]
-    shortest = chain[CHAIN_MIN_LINK] * chain[CHAIN_MIN_LINK]  # lengths compared squared
-    smallest = math.inf  # |d_ij| on a planar chain, |d_ij|^2 (one root at the end) otherwise
-    found = False
+    axis = chain[CHAIN_AXIS : CHAIN_AXIS + 3]
+    smallest = math.inf
     for i in range(n):
-        rx = points[i + 1, 0] - points[i, 0]
-        ry = points[i + 1, 1] - points[i, 1]
-        rz = points[i + 1, 2] - points[i, 2]
-        if not planar and rx * rx + ry * ry + rz * rz <= shortest:
-            continue
         for j in range(i + 1, n):
-            sx = points[j + 1, 0] - points[j, 0]
-            sy = points[j + 1, 1] - points[j, 1]
-            sz = points[j + 1, 2] - points[j, 2]
-            if not planar and sx * sx + sy * sy + sz * sz <= shortest:
-                continue
-            cx = ry * sz - rz * sy
-            cy = rz * sx - rx * sz
-            cz = rx * sy - ry * sx
-            if planar:
-                d = abs(ax * cx + ay * cy + az * cz)
-            else:
-                d = cx * cx + cy * cy + cz * cz
-            smallest = min(smallest, d)
-            found = True
-    if not found:
-        return -1.0
-    return smallest if planar else math.sqrt(smallest)
+            d = abs(pair_determinant(points, i, j, axis, planar, chain[CHAIN_MIN_LINK]))
+            if d == d:  # not NaN: both links long enough
+                smallest = min(smallest, d)
+    return smallest if smallest < math.inf else -1.0
 
 
 def terms_rows(n, m):
@@ -225,10 +277,12 @@ def terms_rows(n, m):
 
 
 @njit(cache=True, inline="always")
-def prepare_terms(H, b, J, Jd, qd, xd, xdd, points, chain, params, work):
+def prepare_terms(H, b, J, Jd, qd, xd, xdd, points, chain, params, weight, damping, work):
     """The :class:`CompiledTerms` at one state, and a status.
 
-    Defers (docs/math.md, "the compiled path") when an input is not finite,
+    The plain path calls it too, with ``damping`` > 0 near a singularity
+    (:func:`gram_inverse`) and a zero CHAIN_DEFER_RATIO. The compiled path
+    defers (docs/math.md, "the compiled path") when an input is not finite,
     when H or a Gram matrix is not positive definite, or when J is near
     singular: ``1 / (|G|_F |G^-1|_F)`` with ``G = J J^T`` lies between
     ``ratio^2 / m`` and ``ratio^2`` (``ratio`` the inverse condition number of
@@ -267,15 +321,17 @@ def prepare_terms(H, b, J, Jd, qd, xd, xdd, points, chain, params, work):
         points,
         chain,
         params,
+        weight,
+        damping,
         scratch,
     )
     for i in range(m):
         if not math.isfinite(xdd[i]):
             return t, DEFER
     gram(J, J, G)
-    if not (spd_inverse(H, H_inv, Ln, Lin) and spd_inverse(G, JJt_inv, Lm, Lim)):
-        return t, DEFER
     limit_squared = chain[CHAIN_DEFER_RATIO] ** 2  # every factor squared: no roots
+    if not (spd_inverse(H, H_inv, Ln, Lin) and gram_inverse(G, JJt_inv, Lm, Lim, damping)):
+        return t, DEFER
     if not frobenius_squared(G) * frobenius_squared(JJt_inv) * limit_squared**2 <= 1.0:
         return t, DEFER
     matvec(Jd, qd, x0dd)  # eq. (1): x0dd = xdd - Jd qd
@@ -283,7 +339,7 @@ def prepare_terms(H, b, J, Jd, qd, xd, xdd, points, chain, params, work):
         x0dd[i] = xdd[i] - x0dd[i]
     matmul(J, H_inv, Jt)  # eq. (4)
     gram(Jt, Jt, Gt)
-    if not spd_inverse(Gt, JtJtt_inv, Lm, Lim):
+    if not gram_inverse(Gt, JtJtt_inv, Lm, Lim, damping):
         return t, DEFER
     matvec(Jt, b, rhs)
     for i in range(m):

@@ -2,17 +2,14 @@
 
 from __future__ import annotations
 
-from numba import njit
-
 from . import kernels
-from .algebra import TaskAlgebra
 from .base import Law
-from .control_kernel import control_kernel, step_kernel
+from .control_kernel import control_kernel, law_torque, step_kernel
 
 
-@njit(cache=True, inline="always")
+@law_torque
 def compiled_torque(t, tau):
-    """The compiled form: ``tau = Jt+ (x0dd + Jt b)``."""
+    """The law: ``tau = Jt+ (x0dd + Jt b)``."""
     kernels.tau_torque_min(t, tau)
     return kernels.OK, 0.0
 
@@ -32,6 +29,4 @@ class TorqueMin(Law):
     name = "torque_min"
     summary = "least ||tau|| (eq. 5, psi = 0)"
     compiled_kernel = staticmethod(compiled_kernel)
-
-    def torque(self, algebra: TaskAlgebra):
-        return algebra.tau_torque_min, None
+    law_torque = staticmethod(compiled_torque)

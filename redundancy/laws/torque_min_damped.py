@@ -3,21 +3,20 @@
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
 from ..exceptions import InvalidInput
 from . import kernels
-from .algebra import TaskAlgebra, real_number
+from .algebra import real_number
 from .base import Law
-from .control_kernel import control_kernel, step_kernel
+from .control_kernel import control_kernel, law_torque, step_kernel
 
 #: Default null-space damping gain [1/s].
 DEFAULT_KN = 5.0
 
 
-@njit(cache=True, inline="always")
+@law_torque
 def compiled_torque(t, tau):
-    """The compiled form: ``tau_T - kN (I - Jt+ Jt) H qd``; ``t.params[0]`` is kN."""
+    """The law: ``tau_T - kN (I - Jt+ Jt) H qd``; ``t.params[0]`` is kN."""
     n = t.H.shape[0]
     y, ny = t.scratch[4, :n], t.scratch[5, :n]
     kernels.tau_torque_min(t, tau)
@@ -49,6 +48,7 @@ class TorqueMinDamped(Law):
     name = "torque_min_damped"
     summary = "least ||tau|| + null-space damping -kN H qd"
     compiled_kernel = staticmethod(compiled_kernel)
+    law_torque = staticmethod(compiled_torque)
 
     def __init__(self, kN: float = DEFAULT_KN, **kwargs):
         super().__init__(**kwargs)
@@ -62,10 +62,6 @@ class TorqueMinDamped(Law):
 
     def compiled_parameters(self) -> np.ndarray:
         return np.array([self.kN])
-
-    def torque(self, algebra: TaskAlgebra):
-        t = algebra.terms
-        return algebra.tau_torque_min - self.kN * (algebra.Nt @ (t.H @ t.qd)), None
 
     def __repr__(self) -> str:
         return f"TorqueMinDamped(kN={self.kN})"

@@ -16,9 +16,9 @@ from numba import njit
 
 from ..exceptions import InvalidInput
 from . import kernels
-from .algebra import TaskAlgebra, real_number
+from .algebra import real_number
 from .base import Law
-from .control_kernel import control_kernel, step_kernel
+from .control_kernel import control_kernel, law_torque, step_kernel
 
 
 def check_null_damping(value) -> float:
@@ -33,24 +33,16 @@ def check_null_damping(value) -> float:
     return float(value)
 
 
-def qdd_velocity_min(algebra: TaskAlgebra, null_damping: float) -> np.ndarray:
-    """Eq. (6)'s ``qdd``, minus ``KN N qd`` when ``null_damping`` KN [1/s] is not 0."""
-    qdd = algebra.qdd_velocity_min
-    if null_damping == 0.0:
-        return qdd
-    return qdd - null_damping * (algebra.N @ algebra.terms.qd)
-
-
 @njit(cache=True, inline="always")
 def compiled_qdd(t, null_damping, qdd):
-    """The compiled :func:`qdd_velocity_min` into ``qdd``."""
+    """Eq. (6)'s ``qdd`` minus ``KN N qd`` (``null_damping`` KN [1/s]), into ``qdd``."""
     kernels.qdd_velocity_min(t, qdd)
     kernels.add_null_damping(t, null_damping, qdd)
 
 
-@njit(cache=True, inline="always")
+@law_torque
 def compiled_torque(t, tau):
-    """The compiled form; ``t.params[0]`` is KN."""
+    """The law: eq. (6)'s ``qdd`` (null damping KN = ``t.params[0]``), ``tau = H qdd + b``."""
     qdd = t.scratch[4, : t.H.shape[0]]
     compiled_qdd(t, t.params[0], qdd)
     kernels.inverse_dynamics(t, qdd, tau)
@@ -78,6 +70,7 @@ class VelocityMin(Law):
     name = "velocity_min"
     summary = "least ||qd|| at the acceleration level (eq. 6)"
     compiled_kernel = staticmethod(compiled_kernel)
+    law_torque = staticmethod(compiled_torque)
 
     def __init__(self, null_damping: float = 0.0, **kwargs):
         super().__init__(**kwargs)
@@ -88,9 +81,6 @@ class VelocityMin(Law):
 
     def compiled_parameters(self) -> np.ndarray:
         return np.array([self.null_damping])
-
-    def torque(self, algebra: TaskAlgebra):
-        return algebra.inverse_dynamics(qdd_velocity_min(algebra, self.null_damping)), None
 
     def __repr__(self) -> str:
         return f"VelocityMin(null_damping={self.null_damping})"

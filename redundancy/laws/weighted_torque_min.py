@@ -3,36 +3,49 @@
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
 from ..exceptions import InvalidInput
 from . import kernels
 from .algebra import TaskAlgebra, real_number
 from .base import Law
-from .control_kernel import control_kernel, step_kernel
+from .control_kernel import control_kernel, law_torque, step_kernel
 
 #: Largest |k| of the weight H^-k.
 MAX_EXPONENT = 4.0
 
 
-@njit(cache=True, inline="always")
+@law_torque
 def compiled_torque(t, tau):
-    """The compiled form at k = 1: ``tau = J^T (J H^-1 J^T)^-1 (x0dd + J H^-1 b)``."""
-    m = t.J.shape[0]
+    """The law: ``tau = P J^T (Jt P J^T)^-1 (x0dd + Jt b)`` with ``P = H^(k-1)`` (``t.weight``).
+
+    ``Jt P J^T = J H^(k-2) J^T``. At k = 1 (``t.weight`` empty, the compiled
+    step's case) P is the identity: ``tau = J^T (J H^-1 J^T)^-1 (x0dd + J H^-1 b)``.
+    """
+    n, m = t.H.shape[0], t.J.shape[0]
     G, o = kernels.take(t.scratch, kernels.SCRATCH_BLOCKS, m, m)
     G_inv, o = kernels.take(t.scratch, o, m, m)
     L, o = kernels.take(t.scratch, o, m, m)
     L_inv, o = kernels.take(t.scratch, o, m, m)
-    kernels.gram(t.Jt, t.J, G)
-    if not kernels.spd_inverse(G, G_inv, L, L_inv):
+    weighted = t.weight.shape[0] == n
+    if weighted:
+        kernels.weighted_gram(t.Jt, t.weight, t.J, G)
+    else:
+        kernels.gram(t.Jt, t.J, G)
+    if not kernels.gram_inverse(G, G_inv, L, L_inv, t.damping):
         return kernels.DEFER, 0.0
     w = t.scratch[0, :m]
     kernels.matvec(G_inv, t.rhs, w)
-    kernels.matvec_t(t.J, w, tau)
+    if weighted:
+        v = t.scratch[4, :n]
+        kernels.matvec_t(t.J, w, v)
+        kernels.matvec(t.weight, v, tau)
+    else:
+        kernels.matvec_t(t.J, w, tau)
     return kernels.OK, 0.0
 
 
-def _matrix_power(H: np.ndarray, p: float) -> np.ndarray:
+def matrix_power(H: np.ndarray, p: float) -> np.ndarray:
+    """``H^p`` of a symmetric positive-definite H, from its eigendecomposition."""
     w, V = np.linalg.eigh(H)
     return (V * w**p) @ V.T
 
@@ -58,6 +71,7 @@ class WeightedTorqueMin(Law):
     name = "weighted_torque_min"
     summary = "least tau^T H^-k tau (k = 1: inverse-inertia weighted)"
     compiled_kernel = staticmethod(compiled_kernel)
+    law_torque = staticmethod(compiled_torque)
 
     def __init__(self, k: float = 1.0, **kwargs):
         super().__init__(**kwargs)
@@ -76,23 +90,15 @@ class WeightedTorqueMin(Law):
         return {} if self.k == 1.0 else {"k": self.k}
 
     def compiled_parameters(self) -> np.ndarray | None:
-        """Only k = 1 compiles; other k need matrix powers of H (numpy form)."""
+        """Only k = 1 compiles; other k need the matrix power ``H^(k-1)`` (the plain step's)."""
         return np.zeros(0) if self.k == 1.0 else None
 
-    def torque(self, algebra: TaskAlgebra):
-        H, J = algebra.terms.H, algebra.terms.J
+    def plain_inputs(self, algebra: TaskAlgebra) -> tuple[np.ndarray, np.ndarray | None]:
+        """No parameters; the weight ``H^(k-1)`` unless k = 1 (numba has no eigendecomposition
+        without SciPy's LAPACK)."""
         if self.k == 1.0:
-            left, middle = J.T, algebra.Jt @ J.T
-        else:
-            left = _matrix_power(H, self.k - 1.0) @ J.T
-            middle = J @ _matrix_power(H, self.k - 2.0) @ J.T
-        # (J H^(k-2) J^T) = A A^T with A = J H^(k/2 - 1): damp it as the Gram matrix of A.
-        if algebra.singular:
-            A = J @ _matrix_power(H, self.k / 2.0 - 1.0)
-            inverse = algebra._gram_inverse(A)
-        else:
-            inverse = np.linalg.inv(middle)
-        return left @ (inverse @ algebra.torque_rhs), None
+            return np.zeros(0), None
+        return np.zeros(0), matrix_power(algebra.terms.H, self.k - 1.0)
 
     def __repr__(self) -> str:
         return f"WeightedTorqueMin(k={self.k})"

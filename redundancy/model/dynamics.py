@@ -15,6 +15,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..exceptions import InvalidInput
+from .determinants import MIN_LINK_LENGTH, pair_determinants
 
 
 class RobotLike(Protocol):
@@ -31,11 +32,8 @@ class RobotLike(Protocol):
 
     def check_state(self, q, qd=None) -> tuple[np.ndarray, np.ndarray]: ...
 
-    def link_vectors(self, q) -> np.ndarray: ...
+    def joint_positions(self, q) -> np.ndarray: ...
 
-
-#: Links shorter than this [m] count as zero length (no virtual determinant).
-MIN_LINK_LENGTH = 1e-6
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -162,18 +160,15 @@ def virtual_determinants(robot: RobotLike, q) -> dict[tuple[int, int], float]:
     Returns:
         ``{(i, j): d_ij}`` with 1-based link indices.
     """
-    r = robot.link_vectors(q)
-    n = len(r)
-    if robot.is_planar:
-        axis = robot.planar_axis
-        return {
-            (i + 1, j + 1): float(axis @ np.cross(r[i], r[j]))
-            for i in range(n)
-            for j in range(i + 1, n)
-        }
-    long = [i for i in range(n) if np.linalg.norm(r[i]) > MIN_LINK_LENGTH]
+    points = np.ascontiguousarray(robot.joint_positions(q), dtype=float)
+    n = len(points) - 1
+    planar = robot.is_planar
+    axis = np.asarray(robot.planar_axis if planar else np.zeros(3), dtype=float)
+    d = np.full((n, n), np.nan)
+    pair_determinants(points, axis, planar, MIN_LINK_LENGTH, d)
     return {
-        (i + 1, j + 1): float(np.linalg.norm(np.cross(r[i], r[j])))
-        for a, i in enumerate(long)
-        for j in long[a + 1 :]
+        (i + 1, j + 1): float(d[i, j])
+        for i in range(n)
+        for j in range(i + 1, n)
+        if not np.isnan(d[i, j])
     }
