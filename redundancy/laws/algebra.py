@@ -139,8 +139,16 @@ class TaskAlgebra:
             damping = (1.0 - (self.ratio / policy.threshold) ** 2) * policy.damping**2
         work = np.empty((kernels.terms_rows(n, m), max(n, m)))
         points = np.zeros((n + 1, 3))
+        H, b, J, Jd, qd, xd = (
+            _vector(v) for v in (terms.H, terms.b, terms.J, terms.Jd, terms.qd, terms.xd)
+        )
         self.compiled, status = kernels.prepare_terms(
-            *(_vector(v) for v in (terms.H, terms.b, terms.J, terms.Jd, terms.qd, terms.xd)),
+            H,
+            b,
+            J,
+            Jd,
+            qd,
+            xd,
             xdd,
             points,
             _PLAIN_CHAIN,

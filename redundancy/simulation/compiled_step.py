@@ -1,8 +1,9 @@
 """The compiled control step: Pinocchio's calls, then one numba kernel with the law's compiled form.
 
 The plain control step is :func:`redundancy.model.dynamics.compute_terms`, the
-controller, and a law's numpy form. The compiled step computes the same
-torque ``tau`` (and ``qdd = H^-1 (tau - b)``, and alpha) in two parts:
+controller, and the law's math called from Python on the terms the plain path
+prepares (:class:`~redundancy.laws.algebra.TaskAlgebra`). The compiled step
+computes the same torque ``tau`` (and ``qdd = H^-1 (tau - b)``, and alpha) in two parts:
 
 1. Five Pinocchio calls from Python (:func:`kernel_inputs`): ``crba``, ``nonLinearEffects``,
    ``computeJointJacobiansTimeVariation`` (which fills ``data.J`` and

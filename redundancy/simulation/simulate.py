@@ -13,7 +13,7 @@ step the law is bound to the run (:meth:`~redundancy.laws.base.Law.bind`, a
 :class:`~redundancy.laws.context.LawContext`) and reset.
 
 There is one loop. Its control step is chosen before the loop starts: the
-plain one (:class:`PlainControl`: terms, controller, the law's numpy form)
+plain one (:class:`PlainControl`: terms, controller, the law called from Python)
 or, with ``fast=True`` where the law and the chain declare a compiled form
 (:func:`~redundancy.simulation.compiled_step.compiled_support`), the compiled
 one (:class:`CompiledControl`), equal to rounding.
