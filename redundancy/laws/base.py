@@ -20,14 +20,17 @@ Before each run the simulation calls :meth:`Law.bind` with the run's
 path), then :meth:`Law.reset`; each step calls :meth:`Law.torque_at` with the
 step's time, which by default ignores the time and calls the stateless form.
 
-The built-in laws implement :meth:`Law.resolve` instead, on the shared
-:class:`~redundancy.laws.algebra.TaskAlgebra`, returning the torque and the
-alpha used; beside it, where they have one, the compiled form
-(``compiled_torque``, a numba function on
-:class:`~redundancy.laws.kernels.CompiledTerms`, bound as :attr:`Law.compiled_kernel`) that the
-compiled control step runs. What compiles is declared as data:
-:meth:`Law.compiled_parameters` returns the compiled form's parameter vector,
-or None for a law (or parameter values) that only the plain form computes.
+A built-in law's math is written once, in its module: a numba function
+``compiled_torque(t, tau) -> (status, alpha)`` on the primitives of
+:mod:`redundancy.laws.kernels` (:attr:`Law.law_torque`). The compiled control
+step inlines it into the law's step kernel (:attr:`Law.compiled_kernel`); the
+plain step calls the same function from Python on the terms that
+:class:`~redundancy.laws.algebra.TaskAlgebra` prepares (with the singularity
+policy, and whatever :meth:`Law.plain_inputs` adds). With
+``NUMBA_DISABLE_JIT=1`` both run it as Python (the default :meth:`Law.resolve`
+runs it). What compiles is declared as data: :meth:`Law.compiled_parameters`
+returns the compiled step's parameter vector, or None for a law (or parameter
+values) that only the plain step computes.
 """
 
 from __future__ import annotations
@@ -95,6 +98,11 @@ class Law:
     #: (:mod:`redundancy.laws.control_kernel`); this is that kernel, wrapped in
     #: ``staticmethod``, or None if the law has no compiled form.
     compiled_kernel: ClassVar[Any] = None
+    #: The law's math, ``compiled_torque(t, tau) -> (status, alpha)`` (a
+    #: :func:`~redundancy.laws.control_kernel.law_torque`), wrapped in ``staticmethod``:
+    #: the default :meth:`resolve` runs it on the plain path. None for a law that
+    #: defines :meth:`torque` (or :meth:`resolve`) instead.
+    law_torque: ClassVar[Any] = None
     #: Where a law loaded from outside the package was defined (a file, an entry point),
     #: for error messages; "" for the built-in laws.
     source: ClassVar[str] = ""
@@ -158,7 +166,7 @@ class Law:
         What a law written outside the package defines; the base class checks the
         result's shape and finiteness and computes the joint acceleration it implies.
         """
-        if type(self).resolve is Law.resolve:
+        if type(self).resolve is Law.resolve and self.law_torque is None:
             raise NotImplementedError(
                 f"law {self.name!r} defines neither torque(self, terms, xdd) nor resolve"
             )
@@ -167,9 +175,14 @@ class Law:
     def resolve(self, algebra: TaskAlgebra) -> tuple[np.ndarray, float | None]:
         """The torque [N m] and the alpha used (None if the law has none), on the shared algebra.
 
-        What the built-in laws define; the default calls :meth:`torque`.
+        The default runs the law's math, :attr:`law_torque`, on the plain path's terms (the
+        built-in laws), or else calls :meth:`torque`.
         """
-        return self.torque(algebra.terms, algebra.xdd), None
+        if self.law_torque is None:
+            return self.torque(algebra.terms, algebra.xdd), None
+        params, weight = self.plain_inputs(algebra)
+        tau, alpha = algebra.run(self.law_torque, params, weight)
+        return tau, (alpha if self.has_alpha else None)
 
     def output(self, algebra: TaskAlgebra, tau, alpha: float | None = None) -> LawOutput:
         """The checked :class:`LawOutput` of a torque [N m] at the state of ``algebra``.
@@ -217,8 +230,9 @@ class Law:
 
     @classmethod
     def defines_torque(cls) -> bool:
-        """Whether the class defines one of :meth:`torque`, :meth:`resolve`, :meth:`torque_at`."""
-        return any(
+        """Whether the class defines its math (:attr:`law_torque`) or one of :meth:`torque`,
+        :meth:`resolve`, :meth:`torque_at`."""
+        return cls.law_torque is not None or any(
             getattr(cls, method) is not getattr(Law, method)
             for method in ("torque", "resolve", "torque_at")
         )
@@ -275,6 +289,17 @@ class Law:
             return self.name
         shown = ", ".join(f"{key}={format_value(value)}" for key, value in parameters.items())
         return f"{self.name} ({shown})"
+
+    def plain_inputs(self, algebra: TaskAlgebra) -> tuple[np.ndarray, np.ndarray | None]:
+        """What :attr:`law_torque` reads on the plain path beside the terms: its parameter vector
+        (``t.params``) and its weight matrix (``t.weight``, None if it takes none).
+
+        The default: :meth:`compiled_parameters` and no weight.
+        """
+        params = self.compiled_parameters()
+        if params is None:
+            raise NotImplementedError(f"law {self.name!r}: no plain inputs for {self.label}")
+        return params, None
 
     def __repr__(self) -> str:
         shown = ", ".join(f"{key}={value!r}" for key, value in self.parameter_values().items())

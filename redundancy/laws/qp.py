@@ -33,6 +33,7 @@ from ..model.limits import JointLimits
 from .algebra import TaskAlgebra, real_number
 from .base import Law, LawOutput
 from .joint_bounds import acceleration_bounds
+from .parameters import Parameter
 from .qp_solver import AccelerationQP, QPStep, import_proxsuite
 
 #: How far inside its limits a QP law aims, relative to each limit (see :func:`inset`).
@@ -72,6 +73,17 @@ def check_stopping_accel(value) -> float | None:
     return value
 
 
+#: The viability bound's deceleration, a parameter of every QP law.
+STOPPING_ACCEL = Parameter(
+    "stopping_accel",
+    None,
+    "rad/s^2",
+    "deceleration a joint can always brake at, bounding the acceleration so it can stop "
+    "inside its position limits (Del Prete 2018); none by default",
+    check=check_stopping_accel,
+)
+
+
 class ConstrainedLaw(Law):
     """Base class of the QP laws: subclasses give :meth:`objective`.
 
@@ -88,18 +100,13 @@ class ConstrainedLaw(Law):
     #: Whether the law keeps limits (reports relaxed steps and slack per step).
     keeps_limits: ClassVar[bool] = True
 
-    def __init__(self, stopping_accel: float | None = None, **kwargs):
+    PARAMETERS: ClassVar[tuple[Parameter, ...]] = (STOPPING_ACCEL,)
+
+    def __init__(self, **kwargs):
         super().__init__(**kwargs)
         import_proxsuite()  # refuse now, not at the first step
-        self.stopping_accel = check_stopping_accel(stopping_accel)
         self.qp = AccelerationQP()
         self.integrate = None
-
-    def parameters(self) -> dict[str, object]:
-        shown = super().parameters()
-        if self.stopping_accel is not None:
-            shown["stop"] = self.stopping_accel
-        return shown
 
     def bind(self, context) -> None:
         """Bind to a run: its limits, its step and its integrator (:meth:`step_error`)."""
@@ -117,7 +124,7 @@ class ConstrainedLaw(Law):
         """``(A, a)`` of the objective ``1/2 ||A qdd - a||^2`` at this state."""
         raise NotImplementedError
 
-    def alpha(self, algebra: TaskAlgebra) -> float | None:
+    def reported_alpha(self, algebra: TaskAlgebra) -> float | None:
         """The weight reported with the torque (the balanced laws), else None."""
         return None
 
@@ -197,7 +204,7 @@ class ConstrainedLaw(Law):
     def step(self, algebra: TaskAlgebra) -> tuple[LawOutput, float | None]:
         """The checked output of one step with its extras, and the alpha."""
         solution = self.solve(algebra)
-        alpha = self.alpha(algebra)
+        alpha = self.reported_alpha(algebra)
         out = self.output(algebra, algebra.inverse_dynamics(solution.qdd), alpha)
         out.relaxed, out.slack = solution.relaxed, solution.slack
         return out, alpha
@@ -221,7 +228,7 @@ class Constrained(ConstrainedLaw):
         if not isinstance(law, Law):
             raise InvalidInput(f"constrained() takes a Law instance; got {law!r}")
         self.law = law  # before the base class resets it
-        super().__init__(stopping_accel, singularity=law.policy.mode)
+        super().__init__(stopping_accel=stopping_accel, singularity=law.policy.mode)
         self.policy = law.policy
         self.name = f"qp({law.name})"  # type: ignore[misc]  # an instance's own name
         self.has_alpha = law.has_alpha  # type: ignore[misc]
@@ -248,7 +255,7 @@ class Constrained(ConstrainedLaw):
         self._alpha = out.alpha
         return algebra.terms.H, out.tau - algebra.terms.b
 
-    def alpha(self, algebra: TaskAlgebra) -> float | None:
+    def reported_alpha(self, algebra: TaskAlgebra) -> float | None:
         return self._alpha
 
     @property

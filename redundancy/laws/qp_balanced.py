@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 
 from .algebra import TaskAlgebra
-from .alpha import PAPER_K
+from .balanced import BALANCED_PARAMETERS
 from .balanced_velocity import BalancedVelocity
-from .qp import ConstrainedLaw
+from .qp import STOPPING_ACCEL, ConstrainedLaw
 
 
 class QPBalanced(ConstrainedLaw):
@@ -28,21 +28,27 @@ class QPBalanced(ConstrainedLaw):
     summary = "Ma 1996's eq. 9 within the limits (QP)"
     has_alpha = True
 
-    def __init__(self, alpha=None, k: float = PAPER_K, stopping_accel=None, **kwargs):
-        super().__init__(stopping_accel, **kwargs)
-        self.balanced = BalancedVelocity(alpha, k, **kwargs)
+    PARAMETERS = (*BALANCED_PARAMETERS, STOPPING_ACCEL)
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        own = {key: kwargs[key] for key in ("singularity", "threshold", "damping") if key in kwargs}
+        self.balanced = BalancedVelocity(alpha=self.alpha, k=self.k, **own)
         self._alpha = 0.0
 
     def parameters(self) -> dict[str, object]:
-        return {**self.balanced.parameters(), **super().parameters()}
+        shown = super().parameters()
+        if self.alpha is not None:  # k matters only to the determinant rule
+            shown.pop("k", None)
+        return shown
 
     def check_robot(self, robot) -> None:
         self.balanced.check_robot(robot)
 
     def objective(self, algebra: TaskAlgebra) -> tuple[np.ndarray, np.ndarray]:
-        self._alpha = self.balanced.alpha(algebra)
-        tau_v = self.balanced.other_torque(algebra)
+        self._alpha = self.balanced.weight(algebra)
+        tau_v = algebra.inverse_dynamics(algebra.qdd_velocity_min)
         return algebra.terms.H, self._alpha * tau_v - algebra.terms.b
 
-    def alpha(self, algebra: TaskAlgebra) -> float | None:
+    def reported_alpha(self, algebra: TaskAlgebra) -> float | None:
         return self._alpha

@@ -3,13 +3,12 @@
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
 from ..exceptions import InvalidInput
 from . import kernels
-from .algebra import TaskAlgebra, real_number
+from .algebra import real_number
 from .base import Law
-from .control_kernel import control_kernel, step_kernel
+from .control_kernel import control_kernel, law_torque, step_kernel
 from .parameters import Parameter
 
 #: Default null-space damping gain [1/s].
@@ -28,9 +27,9 @@ def check_gain(kN) -> float:
     return float(kN)
 
 
-@njit(cache=True, inline="always")
+@law_torque
 def compiled_torque(t, tau):
-    """The compiled form: ``tau_T - kN (I - Jt+ Jt) H qd``; ``t.params[0]`` is kN."""
+    """The law: ``tau_T - kN (I - Jt+ Jt) H qd``; ``t.params[0]`` is kN."""
     n = t.H.shape[0]
     y, ny = t.scratch[4, :n], t.scratch[5, :n]
     kernels.tau_torque_min(t, tau)
@@ -62,6 +61,7 @@ class TorqueMinDamped(Law):
     name = "torque_min_damped"
     summary = "least ||tau|| + null-space damping -kN H qd"
     compiled_kernel = staticmethod(compiled_kernel)
+    law_torque = staticmethod(compiled_torque)
 
     PARAMETERS = (
         Parameter(
@@ -76,7 +76,3 @@ class TorqueMinDamped(Law):
 
     def compiled_parameters(self) -> np.ndarray:
         return np.array([self.kN])
-
-    def resolve(self, algebra: TaskAlgebra):
-        t = algebra.terms
-        return algebra.tau_torque_min - self.kN * (algebra.Nt @ (t.H @ t.qd)), None
