@@ -122,10 +122,87 @@ def limit_bounds(robot: Robot, margin: float) -> tuple[np.ndarray, np.ndarray, n
     return np.concatenate([low, -speed]), np.concatenate([high, speed]), torque
 
 
-def build_problem(
-    robot: Robot, path: StraightLine, q0: np.ndarray, settings: OptimumSettings
-) -> PathProblem:
-    """The shooting problem of ``path`` from rest at ``q0`` (see the module docstring).
+@dataclass
+class NodeCosts:
+    """The pieces every node of a path problem is built from (the costs of the module docstring).
+
+    Built once per problem by :func:`node_costs`; :meth:`node` makes one node. The
+    whole-path problem and the receding window (:mod:`redundancy.optimum.window`)
+    both build their nodes here, so they minimize the same objective.
+    """
+
+    crocoddyl: Any
+    robot: Robot
+    state: Any
+    actuation: Any
+    selected: np.ndarray
+    rotation_0: np.ndarray | None
+    barrier: Any
+    effort_barrier: Any
+    start: np.ndarray
+    settings: OptimumSettings
+
+    @property
+    def on_line(self) -> tuple[str, ...]:
+        """Names of the cost items that hold the frame on the path."""
+        return ("path", "orientation") if self.rotation_0 is not None else ("path",)
+
+    def at_rest(self):
+        """The cost item ``|qd|^2 / 2`` (at rest)."""
+        crocoddyl, nv = self.crocoddyl, self.robot.nv
+        return crocoddyl.CostModelResidual(
+            self.state,
+            crocoddyl.ActivationModelWeightedQuad(np.concatenate([np.zeros(nv), np.ones(nv)])),
+            crocoddyl.ResidualModelState(self.state, self.actuation.nu),
+        )
+
+    def node(self, reference: np.ndarray, dt: float, terminal: bool, weight: float):
+        """One node: its integrated action model and its cost sum.
+
+        Args:
+            reference: The frame's desired world position [m] at the node.
+            dt: The node's step [s] (ignored for a terminal node).
+            terminal: A terminal node (no torque; at rest at ``settings.end_weight``).
+            weight: The path weight ``w_path``.
+        """
+        crocoddyl, state, nu = self.crocoddyl, self.state, self.actuation.nu
+        settings = self.settings
+        costs = crocoddyl.CostModelSum(state, nu)
+        on_line = crocoddyl.CostModelResidual(
+            state,
+            crocoddyl.ActivationModelWeightedQuad(self.selected),
+            crocoddyl.ResidualModelFrameTranslation(state, self.robot.frame_id, reference, nu),
+        )
+        costs.addCost("path", on_line, weight)
+        if self.rotation_0 is not None:
+            held = crocoddyl.CostModelResidual(
+                state,
+                crocoddyl.ResidualModelFrameRotation(
+                    state, self.robot.frame_id, self.rotation_0, nu
+                ),
+            )
+            costs.addCost("orientation", held, weight)
+        limits = crocoddyl.CostModelResidual(
+            state, self.barrier, crocoddyl.ResidualModelState(state, nu)
+        )
+        if terminal:
+            costs.addCost("at_rest", self.at_rest(), settings.end_weight)
+            costs.addCost("limits", limits, settings.limit_weight * dt)
+        else:
+            # weight 2 on |tau|^2 / 2: the running cost is dt |tau|^2 after Euler.
+            torque = crocoddyl.CostModelResidual(state, crocoddyl.ResidualModelControl(state, nu))
+            costs.addCost("torque", torque, 2.0)
+            effort = crocoddyl.CostModelResidual(
+                state, self.effort_barrier, crocoddyl.ResidualModelControl(state, nu)
+            )
+            costs.addCost("effort", effort, settings.limit_weight)
+            costs.addCost("limits", limits, settings.limit_weight)
+        dynamics = crocoddyl.DifferentialActionModelFreeFwdDynamics(state, self.actuation, costs)
+        return crocoddyl.IntegratedActionModelEuler(dynamics, 0.0 if terminal else dt), costs
+
+
+def node_costs(robot: Robot, q0: np.ndarray, settings: OptimumSettings) -> NodeCosts:
+    """The node pieces of a path problem from rest at ``q0``.
 
     Raises:
         MissingDependency: Without crocoddyl.
@@ -133,11 +210,9 @@ def build_problem(
     crocoddyl = import_crocoddyl()
     import pinocchio as pin
 
-    dt = settings.dt
     model = robot.model
     state = crocoddyl.StateMultibody(model)
     actuation = crocoddyl.ActuationModelFull(state)
-    nu = actuation.nu
     selected = np.zeros(3)
     selected[position_rows(robot)] = 1.0
     rotation_0 = None
@@ -149,63 +224,50 @@ def build_problem(
     effort_barrier = crocoddyl.ActivationModelQuadraticBarrier(
         crocoddyl.ActivationBounds(-torque_bound, torque_bound)
     )
-    weight = settings.path_weight
     start = robot.joint_positions(q0)[-1]
+    return NodeCosts(
+        crocoddyl,
+        robot,
+        state,
+        actuation,
+        selected,
+        rotation_0,
+        barrier,
+        effort_barrier,
+        start,
+        settings,
+    )
 
-    def node(t: float, terminal: bool):
-        costs = crocoddyl.CostModelSum(state, nu)
-        on_line = crocoddyl.CostModelResidual(
-            state,
-            crocoddyl.ActivationModelWeightedQuad(selected),
-            crocoddyl.ResidualModelFrameTranslation(
-                state, robot.frame_id, position_reference(robot, path, start, t), nu
-            ),
-        )
-        costs.addCost("path", on_line, weight)
-        if rotation_0 is not None:
-            held = crocoddyl.CostModelResidual(
-                state, crocoddyl.ResidualModelFrameRotation(state, robot.frame_id, rotation_0, nu)
-            )
-            costs.addCost("orientation", held, weight)
-        limits = crocoddyl.CostModelResidual(
-            state, barrier, crocoddyl.ResidualModelState(state, nu)
-        )
-        if terminal:
-            at_rest = crocoddyl.CostModelResidual(
-                state,
-                crocoddyl.ActivationModelWeightedQuad(
-                    np.concatenate([np.zeros(robot.nv), np.ones(robot.nv)])
-                ),
-                crocoddyl.ResidualModelState(state, nu),
-            )
-            costs.addCost("at_rest", at_rest, settings.end_weight)
-            costs.addCost("limits", limits, settings.limit_weight * dt)
-        else:
-            # weight 2 on |tau|^2 / 2: the running cost is dt |tau|^2 after Euler.
-            torque = crocoddyl.CostModelResidual(state, crocoddyl.ResidualModelControl(state, nu))
-            costs.addCost("torque", torque, 2.0)
-            effort = crocoddyl.CostModelResidual(
-                state, effort_barrier, crocoddyl.ResidualModelControl(state, nu)
-            )
-            costs.addCost("effort", effort, settings.limit_weight)
-            costs.addCost("limits", limits, settings.limit_weight)
-        dynamics = crocoddyl.DifferentialActionModelFreeFwdDynamics(state, actuation, costs)
-        return crocoddyl.IntegratedActionModelEuler(dynamics, 0.0 if terminal else dt), costs
 
-    on_line = ("path", "orientation") if rotation_0 is not None else ("path",)
+def build_problem(
+    robot: Robot, path: StraightLine, q0: np.ndarray, settings: OptimumSettings
+) -> PathProblem:
+    """The shooting problem of ``path`` from rest at ``q0`` (see the module docstring).
+
+    Raises:
+        MissingDependency: Without crocoddyl.
+    """
+    parts = node_costs(robot, q0, settings)
+    dt, weight = settings.dt, settings.path_weight
+
+    def reference(t: float) -> np.ndarray:
+        return position_reference(robot, path, parts.start, t)
+
     steps = end_step(path, dt)
     running: list[Any] = []
     running_costs: list[Any] = []
     for k in range(steps):
-        action, costs = node(k * dt, terminal=False)
+        action, costs = parts.node(reference(k * dt), dt, False, weight)
         running.append(action)
-        running_costs.extend(costs.costs[name] for name in on_line)
-    terminal, costs = node(steps * dt, terminal=True)
+        running_costs.extend(costs.costs[name] for name in parts.on_line)
+    terminal, costs = parts.node(reference(steps * dt), dt, True, weight)
     x0 = np.concatenate([q0, np.zeros(robot.nv)])
-    problem = crocoddyl.ShootingProblem(x0, running, terminal)
+    problem = parts.crocoddyl.ShootingProblem(x0, running, terminal)
     # OpenMP threads were several times slower on a loaded 2-core machine; and with no
     # OpenMP region run, forking the starts' workers (redundancy.optimum.parallel) is safe.
     problem.nthreads = 1
-    built = PathProblem(problem, running_costs, [costs.costs[name] for name in on_line], 0.0, dt)
+    built = PathProblem(
+        problem, running_costs, [costs.costs[name] for name in parts.on_line], 0.0, dt
+    )
     built.set_path_weight(weight)
     return built
