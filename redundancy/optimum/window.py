@@ -1,0 +1,201 @@
+"""The receding window: the whole-path optimum's problem over a window ahead of the measured state.
+
+At time t the window holds M nodes of ``node_dt`` at ``t + j node_dt`` (j = 0..M), built
+once from the same node pieces as the whole-path problem
+(:func:`~redundancy.optimum.problem.node_costs`), so it minimizes the same objective:
+``sum dt |tau|^2``, the frame on the path at every node, the joint limits. Each step
+updates it in place instead of rebuilding it:
+
+- the start state ``x0`` becomes the measured state;
+- each node's path reference becomes the path's point at the node's time;
+- a node at or after the end of motion T holds the arm at rest at the goal (its
+  ``at_rest`` cost on, its torque cost at a residual weight), so a window that
+  reaches T ends the motion at rest as the whole-path problem does;
+- the terminal node of a window that ends before T carries the chosen terminal
+  term (:data:`TERMINAL_TERMS`) at its weight.
+
+The solution of the last step, shifted to the new times, is the warm start.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+
+from ..model.robot import Robot
+from ..simulation.trajectories import position_rows
+from .problem import NodeCosts, end_step, node_costs
+from .settings import OptimumSettings
+
+#: The terminal terms: none, joint velocity ``|qd|^2 / 2``, or null-space velocity
+#: ``|(I - J+ J) qd|^2 / 2`` (the self-motion the task does not need).
+TERMINAL_TERMS = ("none", "qd", "null_qd")
+
+#: Weight of ``|tau|^2`` on nodes after the end of motion, relative to before: small,
+#: so that holding the goal costs next to nothing, and not zero, so that the control
+#: Hessian of those nodes stays positive definite.
+HOLD_TORQUE_WEIGHT = 1e-6
+
+
+def null_velocity_residual(parts: NodeCosts):
+    """The residual ``(I - J+ J) qd`` of the frame's task Jacobian, as a crocoddyl residual.
+
+    Its derivative in qd is the projector; in q it is taken by central differences
+    (one terminal node per window, so the cost is small).
+    """
+    import pinocchio as pin
+
+    crocoddyl, robot = parts.crocoddyl, parts.robot
+    nq, nv = robot.model.nq, robot.nv
+
+    def projector(q: np.ndarray) -> np.ndarray:
+        J = robot.terms(q).J
+        return np.eye(nv) - np.linalg.pinv(J) @ J
+
+    class NullVelocity(crocoddyl.ResidualModelAbstract):
+        def __init__(self):
+            crocoddyl.ResidualModelAbstract.__init__(
+                self, parts.state, nv, parts.actuation.nu, True, True, False
+            )
+
+        def calc(self, data, x, u=None):
+            data.r[:] = projector(x[:nq]) @ x[nq:]
+
+        def calcDiff(self, data, x, u=None):
+            q, qd = x[:nq], x[nq:]
+            step = 1e-6
+            for i in range(nv):
+                dq = np.zeros(nv)
+                dq[i] = step
+                ahead = projector(pin.integrate(robot.model, q, dq)) @ qd
+                behind = projector(pin.integrate(robot.model, q, -dq)) @ qd
+                data.Rx[:, i] = (ahead - behind) / (2 * step)
+            data.Rx[:, nv:] = projector(q)
+
+    return NullVelocity()
+
+
+class RecedingWindow:
+    """The window problem of one run, built once, updated and solved at each control step.
+
+    Args:
+        robot: The robot.
+        path: The desired motion (``duration`` [s], ``sample(t)``).
+        q0: The run's start posture [rad] (fixes the held orientation of a pose task).
+        settings: The optimum's settings (weights, limits, iteration cap of the first solve).
+        nodes: M, the window's running nodes.
+        node_dt: Their spacing [s].
+        terminal: One of :data:`TERMINAL_TERMS`.
+        terminal_weight: Its weight.
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        path,
+        q0: np.ndarray,
+        settings: OptimumSettings,
+        nodes: int,
+        node_dt: float,
+        terminal: str,
+        terminal_weight: float,
+    ):
+        self.robot, self.path, self.settings = robot, path, settings
+        self.node_dt = node_dt
+        self.end = end_step(path, node_dt) * node_dt
+        parts = node_costs(robot, q0, settings)
+        self.start = parts.start
+        self.rows = position_rows(robot)
+        crocoddyl = parts.crocoddyl
+        weight = settings.path_weight
+        self.running_costs: list[Any] = []
+        running = []
+        for _ in range(nodes):
+            action, costs = parts.node(parts.start, node_dt, False, weight)
+            costs.addCost("at_rest", parts.at_rest(), settings.end_weight / node_dt, False)
+            running.append(action)
+            self.running_costs.append(costs)
+        terminal_action, self.terminal_costs = parts.node(parts.start, node_dt, True, weight)
+        if terminal != "none":
+            residual = (
+                null_velocity_residual(parts)
+                if terminal == "null_qd"
+                else crocoddyl.ResidualModelState(parts.state, parts.actuation.nu)
+            )
+            activation = (
+                crocoddyl.ActivationModelWeightedQuad(
+                    np.concatenate([np.zeros(robot.nv), np.ones(robot.nv)])
+                )
+                if terminal == "qd"
+                else crocoddyl.ActivationModelQuad(robot.nv)
+            )
+            term = crocoddyl.CostModelResidual(parts.state, activation, residual)
+            self.terminal_costs.addCost("terminal", term, terminal_weight)
+        self.terminal = terminal
+        x0 = np.concatenate([q0, np.zeros(robot.nv)])
+        self.problem = crocoddyl.ShootingProblem(x0, running, terminal_action)
+        self.problem.nthreads = 1
+        self.solver = crocoddyl.SolverFDDP(self.problem)
+        self.solver.th_stop = settings.stop_threshold
+        self.time: float | None = None
+        self.xs: np.ndarray | None = None
+        self.us: np.ndarray | None = None
+
+    @property
+    def nodes(self) -> int:
+        """M, the window's running nodes."""
+        return self.problem.T
+
+    def node_times(self, t: float) -> np.ndarray:
+        """The times [s] of the window's nodes at time t, shape (M + 1,)."""
+        return t + self.node_dt * np.arange(self.nodes + 1)
+
+    def update(self, t: float, x: np.ndarray) -> None:
+        """Move the window to time t [s] and the measured state ``x = (q, qd)``."""
+        times = self.node_times(t)
+        self.problem.x0 = x
+        after_end = times >= self.end - 1e-9
+        references = np.tile(self.start, (len(times), 1))
+        references[:, self.rows] = self.path.samples(times)[:, 0]
+        for costs, reference, past in zip(
+            self.running_costs, references[:-1], after_end[:-1], strict=True
+        ):
+            costs.costs["path"].cost.residual.reference = reference
+            costs.costs["torque"].weight = 2.0 * (HOLD_TORQUE_WEIGHT if past else 1.0)
+            costs.changeCostStatus("at_rest", bool(past))
+        self.terminal_costs.costs["path"].cost.residual.reference = references[-1]
+        self.terminal_costs.changeCostStatus("at_rest", bool(after_end[-1]))
+        if self.terminal != "none":
+            self.terminal_costs.changeCostStatus("terminal", not bool(after_end[-1]))
+
+    def warm_start(self, t: float, x: np.ndarray) -> tuple[list, list]:
+        """The last solution moved to the nodes of time t: each new node takes the state
+        interpolated at its time and the torque held there; the first state is ``x``."""
+        if self.xs is None or self.us is None or self.time is None:
+            xs = [x.copy() for _ in range(self.nodes + 1)]
+            return xs, list(self.problem.quasiStatic(xs[:-1]))
+        old = self.node_times(self.time)
+        new = self.node_times(t)
+        xs = np.array([np.interp(new, old, column) for column in self.xs.T]).T
+        held = np.clip(np.searchsorted(old, new[:-1], side="right") - 1, 0, self.nodes - 1)
+        xs[0] = x
+        return list(xs), list(self.us[held])
+
+    def solve(self, t: float, x: np.ndarray, iterations: int) -> tuple[np.ndarray, float, int]:
+        """Solve the window at time t from the measured state x.
+
+        Returns:
+            The first torque [N m], the solve's wall time [s] (update, warm start and
+            FDDP) and the iterations FDDP ran.
+        """
+        clock = time.perf_counter()
+        first = self.xs is None
+        xs, us = self.warm_start(t, x)
+        self.update(t, x)
+        limit = self.settings.max_iterations if first else iterations
+        self.solver.solve(xs, us, limit, False)
+        self.xs, self.us = np.array(self.solver.xs), np.array(self.solver.us)
+        self.time = t
+        return self.us[0].copy(), time.perf_counter() - clock, int(self.solver.iter)

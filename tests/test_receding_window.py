@@ -1,0 +1,121 @@
+"""The receding window (redundancy.optimum.window): updated in place, warm-started, and the
+whole-path problem when it reaches the end of motion."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from redundancy.model.robot import load_robot
+from redundancy.optimum.problem import build_problem, end_step, node_costs
+from redundancy.optimum.settings import OptimumSettings
+from redundancy.optimum.window import RecedingWindow, null_velocity_residual
+from redundancy.simulation.trajectories import line_from
+from redundancy.studies.suites import ahead
+
+DT = 0.005
+Q0_DEG = (-30.0, 90.0, 60.0)
+
+
+@pytest.fixture(scope="module")
+def arm():
+    return load_robot()
+
+
+@pytest.fixture(scope="module")
+def line(arm):
+    return line_from(arm, np.radians(Q0_DEG), np.array(ahead(Q0_DEG, 200.0, 0.6)))
+
+
+def window(arm, line, nodes: int, terminal: str = "none", weight: float = 0.0) -> RecedingWindow:
+    return RecedingWindow(
+        arm, line, np.radians(Q0_DEG), OptimumSettings(), nodes, DT, terminal, weight
+    )
+
+
+def test_a_window_over_the_whole_path_solves_the_whole_path_problem(arm, line):
+    """At t = 0 a window of N nodes is the whole-path problem: the same optimal cost of torque."""
+    q0 = np.radians(Q0_DEG)
+    nodes = end_step(line, DT)
+    whole = build_problem(arm, line, q0, OptimumSettings())
+    import crocoddyl
+
+    solver = crocoddyl.SolverFDDP(whole.problem)
+    solver.th_stop = 1e-9
+    xs = [whole.problem.x0] * (nodes + 1)
+    solver.solve(xs, whole.problem.quasiStatic(xs[:-1]), 500, False)
+    expected = DT * float(np.sum(np.array(solver.us) ** 2))
+
+    ahead_window = window(arm, line, nodes)
+    ahead_window.solver.th_stop = 1e-9
+    ahead_window.solve(0.0, np.concatenate([q0, np.zeros(3)]), 500)
+    got = DT * float(np.sum(ahead_window.us**2))
+    assert got == pytest.approx(expected, rel=1e-3)
+
+
+def test_the_window_is_updated_in_place_not_rebuilt(arm, line):
+    ahead_window = window(arm, line, 10)
+    problem, models = ahead_window.problem, list(ahead_window.problem.runningModels)
+    x = np.concatenate([np.radians(Q0_DEG), np.zeros(3)])
+    ahead_window.solve(0.0, x, 5)
+    ahead_window.solve(DT, x, 1)
+    assert ahead_window.problem is problem
+    assert all(a is b for a, b in zip(ahead_window.problem.runningModels, models, strict=True))
+    reference = ahead_window.running_costs[3].costs["path"].cost.residual.reference
+    assert reference[:2] == pytest.approx(line.sample(DT + 3 * DT)[0])
+
+
+def test_nodes_after_the_end_hold_the_arm_at_rest(arm, line):
+    ahead_window = window(arm, line, 20)
+    t = line.duration - 5 * DT
+    ahead_window.update(t, np.concatenate([np.radians(Q0_DEG), np.zeros(3)]))
+    on = [costs.costs["at_rest"].active for costs in ahead_window.running_costs]
+    torque = [costs.costs["torque"].weight for costs in ahead_window.running_costs]
+    # node 5 is at T itself; from node 6 on every node lies after the last node of the path
+    assert not any(on[:5]) and all(on[6:])
+    assert torque[:5] == [2.0] * 5 and max(torque[6:]) < 1e-5
+    assert ahead_window.terminal_costs.costs["at_rest"].active
+
+
+def test_the_warm_start_takes_fewer_iterations_than_a_cold_start(arm, line):
+    """The shifted last solution is near the next window's optimum; a cold start is not."""
+    q0 = np.concatenate([np.radians(Q0_DEG), np.zeros(3)])
+    warm = window(arm, line, 40)
+    warm.solver.th_stop = 1e-8
+    warm.solve(0.0, q0, 500)
+    x_next = np.array(warm.xs[1])
+    xs, us = warm.warm_start(DT, x_next)
+    warm.update(DT, x_next)
+    warm.solver.solve(xs, us, 500, False)
+    warm_iterations = warm.solver.iter
+
+    cold = window(arm, line, 40)
+    cold.solver.th_stop = 1e-8
+    cold.solve(DT, x_next, 500)
+    assert warm_iterations < cold.solver.iter
+    assert warm.solver.cost == pytest.approx(cold.solver.cost, rel=1e-4)
+
+
+def test_the_null_space_velocity_residual_and_its_derivatives(arm, rng):
+    """(I - J+ J) qd against numpy, and its derivatives against central differences."""
+    import crocoddyl
+
+    parts = node_costs(arm, np.radians(Q0_DEG), OptimumSettings())
+    residual = null_velocity_residual(parts)
+    data = residual.createData(crocoddyl.DataCollectorMultibody(arm.model.createData()))
+    q, qd = rng.uniform(-np.pi, np.pi, 3), rng.normal(size=3)
+    x = np.concatenate([q, qd])
+    residual.calc(data, x)
+    J = arm.terms(q).J
+    assert np.allclose(data.r, (np.eye(3) - np.linalg.pinv(J) @ J) @ qd, atol=1e-12)
+    residual.calcDiff(data, x)
+    numeric = np.zeros((3, 6))
+    for i in range(6):
+        step = np.zeros(6)
+        step[i] = 1e-6
+        residual.calc(data, x + step)
+        ahead_r = np.array(data.r)
+        residual.calc(data, x - step)
+        numeric[:, i] = (ahead_r - np.array(data.r)) / 2e-6
+    residual.calcDiff(data, x)
+    assert np.allclose(data.Rx, numeric, atol=1e-6)
