@@ -19,6 +19,7 @@ COMMANDS = {
     "compare": "compare",
     "view": "view",
     "sweep": "sweep",
+    "horizon": "horizon",
 }
 
 

@@ -76,7 +76,10 @@ COLUMNS: dict[str, Column] = {
 
 #: Row keys the table leaves out: they describe the path (listed above the
 #: table) or are shown in another column.
-NOT_IN_TABLE = ("q0", "goal", "duration", "diverged_at", "law_label", "diverged_reason")
+NOT_IN_TABLE = (
+    "q0", "goal", "duration", "diverged_at", "law_label", "diverged_reason",
+    "solve_ms_p99", "realtime_factor", "seed_ms",
+)  # fmt: skip
 
 
 #: Table columns of the optimum's keys (:mod:`redundancy.optimum.study`).
@@ -91,6 +94,9 @@ OPTIMUM_COLUMNS = {
     "starts_agreeing": Column("starts", "agreeing"),
 }
 COLUMNS.update(OPTIMUM_COLUMNS)
+
+#: The receding-horizon law's column (:meth:`~redundancy.laws.base.Law.run_figures`).
+COLUMNS["solve_ms_median"] = Column("solve/step", "median [ms]")
 
 #: Keys of the optimum's row that the table leaves out (its trajectory, its solver detail).
 OPTIMUM_NOT_IN_TABLE = ("t", "q", "qd", "tau", "iterations", "reason")

@@ -205,6 +205,13 @@ class Law:
         where = f" (from {self.source})" if self.source else ""
         return f"law {self.name!r}{where}"
 
+    def run_figures(self) -> dict[str, float]:
+        """The law's own figures of the run just simulated, name -> number (finite).
+
+        Rows of tables and JSON show them beside the run's metrics; the default has none.
+        """
+        return {}
+
     def compiled_parameters(self) -> np.ndarray | None:
         """The compiled form's parameters (``t.params``), or None if these values do not compile.
 

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..exceptions import InvalidInput
-from ..laws import LAWS, Law, make_law
+from ..laws import Law, make_law
 from ..model.robot import Robot
 from ..simulation.control import ResolvedAcceleration
 from ..simulation.simulate import SimulationResult, simulate
@@ -22,6 +22,18 @@ from ..simulation.trajectories import StraightLine
 
 #: The label of the start at rest.
 COLD = "cold"
+
+#: The local laws whose runs are starts when none are given: the laws of Ma (1996) and its
+#: peers, which keep no state and need no optional package.
+START_LAWS = (
+    "torque_min",
+    "accel_min",
+    "velocity_min",
+    "balanced_velocity",
+    "balanced_accel",
+    "weighted_torque_min",
+    "torque_min_damped",
+)
 
 #: Largest joint distance [rad] over the path under which two laws' runs count as one start
 #: (velocity minimization and its balanced form often run within it): solving from both
@@ -56,8 +68,8 @@ def cold_start(q0: np.ndarray, nodes: int) -> Start:
     return Start(COLD, [x0] * (nodes + 1), None)
 
 
-def law_start(label: str, result: SimulationResult, nodes: int, dt: float) -> Start:
-    """The first N + 1 samples of a law's run as a start.
+def check_fits(label: str, result: SimulationResult, nodes: int, dt: float) -> None:
+    """Refuse a law's run that cannot start N nodes of ``dt``.
 
     Raises:
         InvalidInput: If the run's step is not ``dt`` or it is shorter than N + 1 samples.
@@ -71,8 +83,6 @@ def law_start(label: str, result: SimulationResult, nodes: int, dt: float) -> St
             f"the run of {label!r} has {len(result.t)} samples; a start needs {nodes + 1} "
             "(the path's end of motion)"
         )
-    states = np.hstack([result.q[: nodes + 1], result.qd[: nodes + 1]])
-    return Start(label, list(states), list(result.tau[:nodes]))
 
 
 def simulate_laws(
@@ -83,29 +93,51 @@ def simulate_laws(
     laws: Mapping[str, Law] | None = None,
     controller: ResolvedAcceleration | None = None,
 ) -> dict[str, SimulationResult]:
-    """Every law's run on ``path`` (default: every law of the registry with its defaults)."""
+    """Every law's run on ``path`` (default: the :data:`START_LAWS` with their defaults)."""
     if laws is None:
-        laws = {name: make_law(name) for name in LAWS}
+        laws = {name: make_law(name) for name in START_LAWS}
     return {
         law.label: simulate(robot, law, path, q0, dt=dt, controller=controller)
         for law in laws.values()
     }
 
 
-def starts_from(
-    runs: Mapping[str, SimulationResult], q0: np.ndarray, nodes: int, dt: float, cold: bool
-) -> list[Start]:
-    """The cold start (if ``cold``) and one start per stable run, less runs within
+def resampled_start(label: str, result: SimulationResult, times: np.ndarray) -> Start:
+    """A law's run at other node ``times`` [s]: states interpolated, torques held, both
+    clamped to the run's last sample after its end."""
+    states = np.hstack([result.q, result.qd])
+    xs = np.array([np.interp(times, result.t, column) for column in states.T]).T
+    held = np.clip(np.searchsorted(result.t, times[:-1], side="right") - 1, 0, len(result.t) - 1)
+    return Start(label, list(xs), list(result.tau[held]))
+
+
+def distinct_stable_starts(runs: Mapping[str, SimulationResult], times: np.ndarray) -> list[Start]:
+    """One start per stable run at the node ``times`` [s], less runs within
     :data:`SAME_START` of a start already kept."""
-    starts = [cold_start(q0, nodes)] if cold else []
-    kept: list[np.ndarray] = []
+    starts: list[Start] = []
     for label, result in runs.items():
         if not is_stable(result):
             continue
-        start = law_start(label, result, nodes, dt)
-        q = result.q[: nodes + 1]
-        if any(np.max(np.abs(q - other)) < SAME_START for other in kept):
+        start = resampled_start(label, result, times)
+        n = result.q.shape[1]
+        q = np.array(start.xs)[:, :n]
+        if any(np.max(np.abs(q - np.array(other.xs)[:, :n])) < SAME_START for other in starts):
             continue
-        kept.append(q)
         starts.append(start)
     return starts
+
+
+def starts_from(
+    runs: Mapping[str, SimulationResult], q0: np.ndarray, nodes: int, dt: float, cold: bool
+) -> list[Start]:
+    """The cold start (if ``cold``) and one start per stable run (its first N + 1 samples),
+    less runs within :data:`SAME_START` of a start already kept.
+
+    Raises:
+        InvalidInput: If a stable run's step is not ``dt`` or it is shorter than N + 1 samples.
+    """
+    for label, result in runs.items():
+        if is_stable(result):
+            check_fits(label, result, nodes, dt)
+    starts = [cold_start(q0, nodes)] if cold else []
+    return starts + distinct_stable_starts(runs, dt * np.arange(nodes + 1))

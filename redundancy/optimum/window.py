@@ -183,6 +183,30 @@ class RecedingWindow:
         xs[0] = x
         return list(xs), list(self.us[held])
 
+    def seed(self, x: np.ndarray, starts: list[tuple[list, list | None]]) -> int:
+        """The window's first solve, at t = 0 from the state ``x``: from every start
+        ``(xs, us)`` (None for the solver's quasi-static torques) to convergence, keeping the
+        converged solution of least cost (the whole-path problem has local minima, as the
+        optimum's several starts do, :mod:`redundancy.optimum.starts`).
+
+        Returns:
+            The FDDP iterations of every solve.
+        """
+        self.update(0.0, x)
+        best, iterations = None, 0
+        for xs, us in starts:
+            xs = [x, *xs[1:]]
+            us = us if us is not None else list(self.problem.quasiStatic(xs[:-1]))
+            converged = self.solver.solve(xs, us, self.settings.max_iterations, False)
+            iterations += self.solver.iter
+            key = (not converged, self.solver.cost)
+            if best is None or key < best[0]:
+                best = (key, np.array(self.solver.xs), np.array(self.solver.us))
+        assert best is not None, "seed needs at least one start"
+        _, self.xs, self.us = best
+        self.time = 0.0
+        return iterations
+
     def solve(self, t: float, x: np.ndarray, iterations: int) -> tuple[np.ndarray, float, int]:
         """Solve the window at time t from the measured state x.
 

@@ -31,7 +31,7 @@ from __future__ import annotations
 import csv
 import html
 import re
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 
 from ..exceptions import InvalidInput, RedundancyError
@@ -292,7 +292,22 @@ def _metrics_table(by_path: Mapping[str, list[Run]], colours: Mapping[str, str])
                 f"<td class='name'>{html.escape(row['diverged_reason'])}</td></tr>"
             )
     lines.append("</table>")
+    lines += _law_figure_lines(run for group in by_path.values() for run in group)
     return "\n".join(lines)
+
+
+def _law_figure_lines(runs: Iterable[Run]) -> list[str]:
+    """One line per run that has law figures (:meth:`~redundancy.laws.base.Law.run_figures`,
+    e.g. the receding-horizon law's solve time per control step)."""
+    return [
+        f"<p>{html.escape(run.law_label)} on {html.escape(run.path.name)}: "
+        + ", ".join(
+            f"{html.escape(key)} {_number(value)}" for key, value in run.result.law_figures.items()
+        )
+        + "</p>"
+        for run in runs
+        if run.result.law_figures
+    ]
 
 
 def _tradeoff_table(points: Sequence[TradeoffPoint]) -> str:

@@ -81,6 +81,8 @@ class SimulationResult:
         metrics: The run's metrics.
         law_label: What ran, :attr:`~redundancy.laws.base.Law.label` (e.g.
             ``velocity_min (KN=5)``); a result built without one takes ``law``.
+        law_figures: The law's own figures of the run (:meth:`~redundancy.laws.base.Law.
+            run_figures`, e.g. the receding-horizon law's solve times), name -> number.
     """
 
     law: str
@@ -99,6 +101,7 @@ class SimulationResult:
     reason: str = ""
     metrics: Metrics = field(default=None)  # type: ignore[assignment]  # set by simulate
     law_label: str = ""
+    law_figures: dict[str, float] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         self.law_label = self.law_label or self.law
@@ -391,6 +394,7 @@ def simulate(
         diverged_at=diverged_at,
         reason=reason,
         law_label=law.label,
+        law_figures=law.run_figures(),
     )
     result.metrics = compute_metrics(result, end_step)
     return result

@@ -85,6 +85,7 @@ class Run:
             "law": self.result.law,
             "law_label": self.law_label,
             **self.result.metrics.as_dict(),
+            **self.result.law_figures,
             "diverged_reason": self.result.reason if self.result.diverged else "",
             **({} if self.limits is None else {"limit_violations": self.limits}),
         }

@@ -1,0 +1,240 @@
+"""``redundancy horizon``: the receding-horizon law at horizons from a few nodes to ``full``.
+
+For each path of a suite (the study options of ``compare``): the local laws, the
+whole-path optimum, and ``receding_horizon`` at each horizon of ``--horizons``
+(:mod:`redundancy.optimum.horizon_study`). It prints one row per path and horizon
+(``tau_ratio`` against the optimum, ``end_qd2``, the path error, the solve time per
+control step), the answer to the study's question (the shortest horizon at which every
+path ends at rest within 1.2 times the optimum's torque), and the ``compare`` command
+that reproduces each point; it writes ``horizon.png`` and ``horizon.json`` into
+``--out``. Examples::
+
+    redundancy horizon
+    redundancy horizon --horizons 0.05,0.2,full --terminal qd --terminal-weight 1e4
+    redundancy horizon --robot panda --horizon-dt 0.02 --json
+"""
+
+from __future__ import annotations
+
+import argparse
+import shlex
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from ..exceptions import InvalidInput
+from ..optimum.horizon_study import AT_REST, TORQUE_FACTOR, HorizonPoint, shortest_good_horizon
+from ..optimum.receding_horizon import check_horizon
+from ..optimum.window import TERMINAL_TERMS
+from ..output.finite import to_json
+from ..simulation.settings import SimulationSettings
+from .compare import add_study_options, laws_from_args, plan_from_args
+from .options import robot_from_args, simulation_options
+from .paths import check_output_folder
+
+#: Default horizons [s]: from 2 nodes of 5 ms to the whole path.
+DEFAULT_HORIZONS = "0.01,0.05,0.1,0.2,0.4,0.8,full"
+
+#: Default output folder of the study.
+DEFAULT_OUT = "redundancy-horizon"
+
+#: The local laws the study compares with by default (the paper's and the stable ones).
+DEFAULT_LOCAL_LAWS = "torque_min,velocity_min,balanced_velocity"
+
+
+def add_receding_options(group: argparse._ArgumentGroup) -> None:
+    """``--horizon-dt``, ``--horizon-iterations``, ``--terminal``, ``--terminal-weight``."""
+    group.add_argument(
+        "--horizon-dt",
+        type=float,
+        metavar="DT",
+        help="node step of the window [s] (default: the control step --dt); coarser sees "
+        "farther at the same cost",
+    )
+    group.add_argument(
+        "--horizon-iterations",
+        type=int,
+        default=1,
+        metavar="N",
+        help="solver iterations per control step (default 1; the first step solves to convergence)",
+    )
+    group.add_argument(
+        "--terminal",
+        choices=TERMINAL_TERMS,
+        default="none",
+        help="terminal term at the window's end: none, joint velocity |qd|^2 or null-space "
+        "velocity |(I - J+ J) qd|^2 (default none)",
+    )
+    group.add_argument(
+        "--terminal-weight",
+        type=float,
+        default=1e3,
+        metavar="W",
+        help="weight of the terminal term (default 1e3)",
+    )
+
+
+def receding_options(args: argparse.Namespace) -> dict:
+    """The receding-horizon options as keyword arguments of the law."""
+    return {
+        "horizon_dt": args.horizon_dt,
+        "iterations": args.horizon_iterations,
+        "terminal": args.terminal,
+        "terminal_weight": args.terminal_weight,
+    }
+
+
+def add_parser(subparsers, name: str = "horizon") -> argparse.ArgumentParser:
+    """Register ``horizon`` on the CLI's subparsers."""
+    parser = subparsers.add_parser(
+        name,
+        help="the receding-horizon law at several horizons against the whole-path optimum",
+        description=(
+            "Simulate the receding-horizon law (MPC on the whole-path problem) at each "
+            "horizon on every path of a suite, rate it against the whole-path optimum "
+            "(tau_ratio) and by its end velocity, print the table and the shortest horizon "
+            "that ends every path at rest within 1.2x the optimum's torque, and write "
+            "horizon.png. Needs crocoddyl (pip install 'redundancy[optimum]')."
+        ),
+    )
+    add_study_options(parser, laws_default=DEFAULT_LOCAL_LAWS)
+    window = parser.add_argument_group("receding horizon")
+    window.add_argument(
+        "--horizons",
+        default=DEFAULT_HORIZONS,
+        metavar="LIST",
+        help=f"comma-separated horizons [s], or 'full' (default {DEFAULT_HORIZONS})",
+    )
+    add_receding_options(window)
+    output = parser.add_argument_group("output")
+    output.add_argument(
+        "--out",
+        default=DEFAULT_OUT,
+        metavar="DIR",
+        help=f"folder for horizon.png and horizon.json (default ./{DEFAULT_OUT})",
+    )
+    output.add_argument("--no-figures", action="store_true", help="write nothing; print only")
+    output.add_argument("--json", action="store_true", help="print only one JSON object on stdout")
+    parser.set_defaults(run=run)
+    return parser
+
+
+def horizons_from(text: str) -> list[float | str]:
+    """``--horizons`` as checked horizons, in the order given, each once.
+
+    Raises:
+        InvalidInput: On an empty list or a bad entry.
+    """
+    entries = [entry.strip() for entry in text.split(",")]
+    if not text.strip() or any(not entry for entry in entries):
+        raise InvalidInput(f"--horizons must be comma-separated seconds or 'full'; got {text!r}")
+    return list(dict.fromkeys(check_horizon(entry) for entry in entries))
+
+
+def reproduce(args: argparse.Namespace, robot_name: str, point: HorizonPoint, spec) -> str:
+    """The ``compare`` command that reproduces ``point`` (the law, the optimum, its path)."""
+    words = ["redundancy", "compare", "--robot", robot_name]
+    words += [f"--q0={','.join(f'{np.degrees(v):.10g}' for v in spec.q0)}", "--deg"]
+    words += [f"--goal={','.join(f'{v:.10g}' for v in spec.goal)}"]
+    words += ["--timing", spec.timing, "--accel", f"{spec.accel:g}"]
+    words += ["--laws", "receding_horizon", "--horizon", str(point.horizon)]
+    if args.horizon_dt is not None:
+        words += ["--horizon-dt", f"{args.horizon_dt:g}"]
+    if args.horizon_iterations != 1:
+        words += ["--horizon-iterations", str(args.horizon_iterations)]
+    if args.terminal != "none":
+        words += ["--terminal", args.terminal, "--terminal-weight", f"{args.terminal_weight:g}"]
+    words += ["--dt", f"{args.dt:g}", "--optimum", "--json", "--no-figures"]
+    return shlex.join(words)
+
+
+def format_points(points: list[HorizonPoint]) -> str:
+    """The study's table, one row per path and horizon."""
+    header = (
+        f"{'path':<12} {'H [s]':>7} {'tau_ratio':>9} {'end_qd2':>9} {'max_err':>8} "
+        f"{'solve ms':>8} {'p99 ms':>7} {'x real':>6}  status"
+    )
+    lines = [header, f"{'':<12} {'':>7} {'':>9} {'[rad2/s2]':>9} {'[mm]':>8}"]
+    for p in points:
+        ratio = "-" if p.tau_ratio is None else f"{p.tau_ratio:.3f}"
+        status = "diverged" if p.diverged else ("ok" if p.good() else "")
+        lines.append(
+            f"{p.path:<12} {str(p.horizon):>7} {ratio:>9} {p.end_qd2:>9.2e} "
+            f"{1e3 * p.max_err:>8.3f} {p.solve_ms_median:>8.2f} {p.solve_ms_p99:>7.2f} "
+            f"{p.realtime_factor:>6.2f}  {status}"
+        )
+    return "\n".join(lines)
+
+
+def answer(points: list[HorizonPoint]) -> dict:
+    """The study's answer: the shortest good horizon and its median solve time [ms]."""
+    best = shortest_good_horizon(points)
+    at = [p for p in points if p.horizon == best]
+    return {
+        "shortest_horizon": best,
+        "at_rest_below": AT_REST,
+        "torque_factor": TORQUE_FACTOR,
+        "solve_ms_median": float(np.median([p.solve_ms_median for p in at])) if at else None,
+    }
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the study; returns 0.
+
+    Raises:
+        RedundancyError: On a bad option (before any simulation; the CLI prints it, exit 2).
+    """
+    from ..optimum.horizon_study import horizon_study
+    from ..optimum.problem import import_crocoddyl
+
+    horizons = horizons_from(args.horizons)
+    import_crocoddyl()
+    if not args.no_figures:
+        check_output_folder(args.out, "--out")
+    local_laws = laws_from_args(args)
+    robot = robot_from_args(args)
+    plan = plan_from_args(args, robot)
+    settings = SimulationSettings(**simulation_options(args))
+    study = horizon_study(
+        robot, plan.paths, horizons, local_laws, settings, **receding_options(args)
+    )
+    specs = {spec.name: spec for spec in plan.paths}
+    report = {
+        "robot": robot.name,
+        "points": [
+            {**vars(p), "compare": reproduce(args, robot.name, p, specs[p.path])}
+            for p in study.points
+        ],
+        "references": [run.as_row() for run in study.references],
+        "answer": answer(study.points),
+    }
+    if not args.no_figures:
+        from ..output.horizon_figure import horizon_figure
+
+        out = Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        horizon_figure(study, out / "horizon.png", title=f"{robot.name}: receding horizon")
+        (out / "horizon.json").write_text(to_json(report, "horizon --json") + "\n")
+    if args.json:
+        print(to_json(report, "horizon --json"))
+        return 0
+    print(format_points(study.points))
+    said = report["answer"]
+    if said["shortest_horizon"] is None:
+        print(
+            f"\nno horizon tried ends every path at rest (end_qd2 < {AT_REST:g}) within "
+            f"{TORQUE_FACTOR}x the optimum's torque"
+        )
+    else:
+        print(
+            f"\nshortest horizon ending every path at rest (end_qd2 < {AT_REST:g}) within "
+            f"{TORQUE_FACTOR}x the optimum's torque: H = {said['shortest_horizon']} "
+            f"({said['solve_ms_median']:.2f} ms median solve per step)"
+        )
+    print("\nreproduce a point with:")
+    for row in report["points"][: len(horizons)]:
+        print(f"  {row['compare']}")
+    if not args.no_figures:
+        print(f"\nwritten: {Path(args.out) / 'horizon.png'}", file=sys.stderr)
+    return 0

@@ -1,0 +1,217 @@
+"""The receding-horizon law: the whole-path optimum's problem solved again at every control step
+over a window ahead (model-predictive control), its first torque applied.
+
+Between the local laws, which look at one instant, and the whole-path optimum
+(:func:`~redundancy.optimum.solve.optimum`), which sees the entire motion: at each
+control step, from the measured state, minimize over the next ``horizon`` seconds
+
+    sum_j node_dt |tau_j|^2 + the path, limit and at-rest terms of the optimum
+    + the terminal term at the window's end (none, ``|qd|^2 / 2`` or ``|(I - J+ J) qd|^2 / 2``)
+
+(:class:`~redundancy.optimum.window.RecedingWindow`), apply the first torque over the
+step, and keep the solution, shifted, as the next warm start. ``horizon="full"``
+reaches the end of motion from the first step (then the part before the end shrinks,
+and the law tends to the whole-path optimum, closed loop).
+
+The commanded task acceleration ``xdd`` of resolved acceleration control is not used:
+the window follows the path itself, from the reference ahead (``context.path``).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import replace
+
+import numpy as np
+
+from ..exceptions import InvalidInput
+from ..laws import make_law
+from ..laws.algebra import real_number
+from ..laws.base import Law
+from ..model.dynamics import DynamicsTerms
+from ..simulation.simulate import simulate
+from .problem import import_crocoddyl
+from .settings import OptimumSettings
+from .starts import START_LAWS, cold_start, distinct_stable_starts
+from .window import TERMINAL_TERMS, RecedingWindow
+
+#: ``horizon`` meaning "up to the end of motion".
+FULL = "full"
+
+#: Most running nodes of one window (a larger one would take seconds per control step).
+MAX_WINDOW_NODES = 20_000
+
+
+def check_horizon(horizon) -> float | str:
+    """``horizon`` as a positive number of seconds, or ``"full"``.
+
+    Raises:
+        InvalidInput: On anything else (0, negative, NaN, inf, a word other than full).
+    """
+    if isinstance(horizon, str) and horizon.strip().lower() == FULL:
+        return FULL
+    value = real_number(horizon, "the horizon [s] (or 'full')")
+    if not (math.isfinite(value) and value > 0):
+        raise InvalidInput(
+            f"the horizon must be a positive number of seconds or 'full'; got {horizon!r}"
+        )
+    return value
+
+
+class RecedingHorizon(Law):
+    """Model-predictive torque minimization over a window ahead (see the module docstring).
+
+    Args:
+        horizon: Window length H [s], or ``"full"`` (to the end of motion), default 0.1.
+        horizon_dt: Node step of the window [s]; None (default) for the control step.
+            A coarser one sees farther at the same cost.
+        iterations: FDDP iterations per control step (the first step solves to
+            convergence), default 1.
+        terminal: Terminal term at the window's end: ``"none"`` (default), ``"qd"`` or
+            ``"null_qd"``.
+        terminal_weight: Its weight, default 1e3.
+        settings: The optimum's weights and limits (default :class:`OptimumSettings`: the
+            whole-path problem's first path weight, its limit barriers and end weight).
+        **kwargs: Singularity options of :class:`~redundancy.laws.base.Law` (unused).
+
+    Raises:
+        InvalidInput: On a bad parameter.
+        MissingDependency: Without crocoddyl (``pip install 'redundancy[optimum]'``).
+    """
+
+    name = "receding_horizon"
+    summary = "least sum dt |tau|^2 over a window ahead, re-solved each step (MPC)"
+
+    def __init__(
+        self,
+        horizon=0.1,
+        horizon_dt: float | None = None,
+        iterations: int = 1,
+        terminal: str = "none",
+        terminal_weight: float = 1e3,
+        settings: OptimumSettings | None = None,
+        **kwargs,
+    ):
+        super().__init__(**kwargs)
+        import_crocoddyl()  # before any work: without it, the error names the extra
+        self.horizon = check_horizon(horizon)
+        if horizon_dt is not None:
+            horizon_dt = real_number(horizon_dt, "the window's node step horizon_dt [s]")
+            if not (math.isfinite(horizon_dt) and horizon_dt > 0):
+                raise InvalidInput(
+                    f"horizon_dt must be a positive number of seconds; got {horizon_dt!r}"
+                )
+        self.horizon_dt = horizon_dt
+        if isinstance(iterations, bool) or not isinstance(iterations, int) or iterations < 1:
+            raise InvalidInput(
+                f"iterations must be a positive whole number (1 or 2 is usual); got {iterations!r}"
+            )
+        self.iterations = iterations
+        if terminal not in TERMINAL_TERMS:
+            raise InvalidInput(
+                f"unknown terminal term {terminal!r}; expected one of {', '.join(TERMINAL_TERMS)}"
+            )
+        self.terminal = terminal
+        weight = real_number(terminal_weight, "the terminal weight")
+        if not (math.isfinite(weight) and weight >= 0):
+            raise InvalidInput(f"the terminal weight must be finite and >= 0; got {weight!r}")
+        self.terminal_weight = float(weight)
+        self.optimum_settings = settings or OptimumSettings()
+        self.window: RecedingWindow | None = None
+        self.solve_times: list[float] = []
+        self.solve_iterations: list[int] = []
+        self.seed_seconds = 0.0
+
+    def window_nodes(self, dt: float, duration: float) -> tuple[int, float]:
+        """The window's running nodes and node step [s] for a control step dt and a motion
+        of ``duration`` seconds.
+
+        Raises:
+            InvalidInput: If the window would hold more than :data:`MAX_WINDOW_NODES`.
+        """
+        node_dt = self.horizon_dt or dt
+        span = duration if self.horizon == FULL else float(self.horizon)
+        nodes = max(1, math.ceil(span / node_dt - 1e-9))
+        if nodes > MAX_WINDOW_NODES:
+            raise InvalidInput(
+                f"a horizon of {span:g} s at {node_dt:g} s per node is {nodes:,} nodes, more "
+                f"than {MAX_WINDOW_NODES:,}; shorten the horizon or coarsen horizon_dt"
+            )
+        return nodes, node_dt
+
+    def bind(self, context) -> None:
+        super().bind(context)
+        self.window_nodes(context.settings.dt, context.path.duration)  # refuse before the run
+
+    def reset(self) -> None:
+        self.window = None
+        self.solve_times = []
+        self.solve_iterations = []
+        self.seed_seconds = 0.0
+
+    def torque_at(self, t: float, terms: DynamicsTerms, xdd) -> np.ndarray:
+        x = np.concatenate([terms.q, terms.qd])
+        if self.window is None:
+            self.window = self.seeded_window(x)
+        tau, seconds, iterations = self.window.solve(t, x, self.iterations)
+        self.solve_times.append(seconds)
+        self.solve_iterations.append(iterations)
+        return tau
+
+    def seeded_window(self, x: np.ndarray) -> RecedingWindow:
+        """The run's window, solved at its start from the optimum's starts: at rest, and the
+        stable runs of the local laws (:data:`~redundancy.optimum.starts.START_LAWS`) on the
+        path, so that the first window lands in the basin the whole-path optimum finds.
+        The seconds this takes are :attr:`seed_seconds`, apart from the steps' solves."""
+        clock = time.perf_counter()
+        context = self.context
+        robot, path, settings = context.robot, context.path, context.settings
+        nodes, node_dt = self.window_nodes(settings.dt, path.duration)
+        q0 = x[: robot.nv]
+        window = RecedingWindow(
+            robot, path, q0, replace(self.optimum_settings, dt=node_dt), nodes, node_dt,
+            self.terminal, self.terminal_weight,
+        )  # fmt: skip
+        laws = {name: make_law(name) for name in START_LAWS}
+        runs = {
+            law.label: simulate(robot, law, path, q0, replace(settings, fast=True, hold=0.0))
+            for law in laws.values()
+        }
+        starts = [(cold_start(q0, nodes).xs, None)] + [
+            (start.xs, start.us) for start in distinct_stable_starts(runs, window.node_times(0.0))
+        ]
+        window.seed(x, starts)
+        self.seed_seconds = time.perf_counter() - clock
+        return window
+
+    def torque(self, terms: DynamicsTerms, xdd) -> np.ndarray:
+        raise InvalidInput(
+            "receding_horizon needs the time and the path ahead: run it in a simulation "
+            "(redundancy.simulate), which binds it to the path"
+        )
+
+    def run_figures(self) -> dict[str, float]:
+        """The last run's solve figures: ``solve_ms_median``, ``solve_ms_p99`` [ms] per control
+        step, ``realtime_factor`` (the control step over the median solve time) and
+        ``seed_ms`` [ms], the first window's solve from every start before the motion."""
+        if not self.solve_times:
+            return {}
+        ms = 1e3 * np.asarray(self.solve_times)
+        median = float(np.median(ms))
+        return {
+            "solve_ms_median": median,
+            "solve_ms_p99": float(np.percentile(ms, 99)),
+            "realtime_factor": 1e3 * self.context.settings.dt / median,
+            "seed_ms": 1e3 * self.seed_seconds,
+        }
+
+    def parameters(self) -> dict[str, object]:
+        shown: dict[str, object] = {"H": self.horizon}
+        if self.horizon_dt is not None:
+            shown["H_dt"] = self.horizon_dt
+        if self.iterations != 1:
+            shown["iterations"] = self.iterations
+        if self.terminal != "none":
+            shown[self.terminal] = self.terminal_weight
+        return shown
