@@ -36,6 +36,10 @@ from .laws.context import JointLimits, LawContext
 from .model.dynamics import DynamicsTerms, compute_terms, virtual_determinants
 from .model.planar_arm import planar_arm_urdf
 from .model.robot import Robot, available_robots, load_robot
+
+# The receding-horizon law lives with the optimum whose problem it solves (above the laws,
+# so the laws do not import it); registered here, it is a built-in law like the others.
+from .optimum.receding_horizon import RecedingHorizon
 from .simulation.control import ResolvedAcceleration
 from .simulation.metrics import Metrics
 from .simulation.settings import SimulationSettings
@@ -44,6 +48,8 @@ from .simulation.trajectories import StraightLine, line_from
 from .studies.study import PathSpec, Run, run_study
 from .studies.suites import SUITES, get_suite
 from .studies.sweep import RobotSpec, SweepGrid, SweepSettings, run_sweep
+
+register_law(RecedingHorizon)
 
 try:  # the version lives in pyproject.toml alone
     __version__ = version("redundancy")
@@ -65,6 +71,7 @@ __all__ = [
     "MissingDependency",
     "OutputError",
     "PathSpec",
+    "RecedingHorizon",
     "RedundancyError",
     "ResolvedAcceleration",
     "Robot",

@@ -21,6 +21,7 @@ COMMANDS = {
     "compare": "compare",
     "view": "view",
     "sweep": "sweep",
+    "horizon": "horizon",
 }
 
 

@@ -184,7 +184,7 @@ def add_law_parameter_options(
             group.add_argument(
                 *options,
                 dest=name,
-                type=str if lists else float,
+                type=str if lists or parameter.text else float,
                 metavar="LIST" if lists else "VALUE",
                 help=f"comma-separated values of: {text}" if lists else text,
             )

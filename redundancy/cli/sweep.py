@@ -392,7 +392,7 @@ def grid_from_args(args: argparse.Namespace, robot: Robot) -> SweepGrid:
     for name in swept_parameters():
         text = getattr(args, name)
         if text is not None:
-            param, values = name, tuple(parse_vector(text, name))
+            param, values = name, parameter_values_of(name, text)
     sizes = (len(postures), count, len(lengths), len(laws), max(1, len(values)))
     check_job_count(
         math.prod(sizes),
@@ -444,6 +444,25 @@ def _postures(args: argparse.Namespace, robot: Robot, max_jobs: int = MAX_JOBS):
         spread = float(np.deg2rad(spread)) if args.deg and args.spread is not None else spread
         return random_postures(robot, args.random, spread, args.seed), ()
     return default_postures(robot)
+
+
+def parameter_values_of(name: str, text: str) -> tuple:
+    """A swept parameter's comma-separated values: numbers, or words for a parameter the
+    command line passes as text (``--horizon 0.05,0.1,full``), each checked by its law.
+
+    Raises:
+        InvalidInput: On an entry that is not a number (a numeric parameter) or that the
+            parameter's check refuses.
+    """
+    parameter, _ = law_parameter_options(skip=FIXED_PARAMETERS)[name]
+    if not parameter.text:
+        return tuple(parse_vector(text, name))
+    words = tuple(word.strip() for word in text.split(","))
+    if not text.strip() or any(not word for word in words):
+        raise InvalidInput(
+            f"--{name.replace('_', '-')} must be comma-separated values; got {text!r}"
+        )
+    return tuple(parameter.checked(word) for word in words)
 
 
 def parse_joint_values(

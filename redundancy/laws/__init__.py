@@ -53,9 +53,10 @@ def keeps_limits(name: str) -> bool:
 
 
 def limitless_laws() -> list[str]:
-    """The registered laws that keep no limits (Ma 1996's and their peers), in table order:
-    the default of ``compare``."""
-    return [name for name in LAWS if not keeps_limits(name)]
+    """The registered laws that keep no limits and run without being named (Ma 1996's, their
+    peers, the user's own; not the :attr:`~redundancy.laws.base.Law.optional` ones), in table
+    order: the default of ``compare``."""
+    return [name for name in LAWS if not keeps_limits(name) and not LAWS[name].optional]
 
 
 def register_law(law: type[Law]) -> type[Law]:

@@ -103,6 +103,10 @@ class Law:
     #: the default :meth:`resolve` runs it on the plain path. None for a law that
     #: defines :meth:`torque` (or :meth:`resolve`) instead.
     law_torque: ClassVar[Any] = None
+    #: Run only when named (``--laws``): a law that needs an optional package or costs far
+    #: more per step than a local law (the QP laws, receding_horizon). The default set of
+    #: ``compare`` (:func:`~redundancy.laws.limitless_laws`) leaves it out.
+    optional: ClassVar[bool] = False
     #: Where a law loaded from outside the package was defined (a file, an entry point),
     #: for error messages; "" for the built-in laws.
     source: ClassVar[str] = ""
@@ -242,6 +246,13 @@ class Law:
         """``law 'my_torque_min' (from my_law.py)`` for messages."""
         where = f" (from {self.source})" if self.source else ""
         return f"law {self.name!r}{where}"
+
+    def run_figures(self) -> dict[str, float]:
+        """The law's own figures of the run just simulated, name -> number (finite).
+
+        Rows of tables and JSON show them beside the run's metrics; the default has none.
+        """
+        return {}
 
     def compiled_parameters(self) -> np.ndarray | None:
         """The compiled form's parameters (``t.params``), or None if these values do not compile.

@@ -43,6 +43,8 @@ class Parameter:
         check: ``check(value) -> value`` raising InvalidInput on a bad value, for a
             parameter that is not a plain number (default: a finite real number, at
             least ``minimum``).
+        text: The command line passes the option's text to ``check`` (a word such as
+            ``full`` or ``null_qd``) instead of a number.
     """
 
     name: str
@@ -52,6 +54,7 @@ class Parameter:
     aliases: tuple[str, ...] = ()
     minimum: float | None = None
     check: Callable[[Any], Any] | None = None
+    text: bool = False
 
     def checked(self, value: Any) -> Any:
         """``value`` checked (a float unless ``check`` says otherwise).

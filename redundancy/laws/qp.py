@@ -99,6 +99,7 @@ class ConstrainedLaw(Law):
 
     #: Whether the law keeps limits (reports relaxed steps and slack per step).
     keeps_limits: ClassVar[bool] = True
+    optional = True
 
     PARAMETERS: ClassVar[tuple[Parameter, ...]] = (STOPPING_ACCEL,)
 

@@ -85,6 +85,8 @@ class SimulationResult:
         relaxed: For a law that keeps limits (the QP laws), whether each sample's task was
             relaxed, (K,) bool; None for the other laws.
         slack: For such a law, each sample's task error [m/s^2], (K,); else None.
+        law_figures: The law's own figures of the run (:meth:`~redundancy.laws.base.Law.
+            run_figures`, e.g. the receding-horizon law's solve times), name -> number.
     """
 
     law: str
@@ -116,6 +118,8 @@ class SimulationResult:
             "relaxed_fraction": fraction,
             "max_slack": float(self.slack.max()) if len(self.slack) else 0.0,
         }
+
+    law_figures: dict[str, float] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         self.law_label = self.law_label or self.law
@@ -485,6 +489,7 @@ def simulate(
         law_label=law.label,
         relaxed=log.relaxed[:kept] if log.has_relaxed else None,
         slack=log.slack[:kept] if log.has_relaxed else None,
+        law_figures=law.run_figures(),
     )
     result.metrics = compute_metrics(result, end_step)
     return result
