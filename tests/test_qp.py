@@ -130,7 +130,7 @@ def objective_in_torque(name: str, algebra: TaskAlgebra):
         H_inv = np.linalg.inv(t.H)
         return H_inv, r + H_inv @ t.b
     balanced = make_law("balanced_velocity")
-    alpha = balanced.alpha(algebra)
+    alpha = balanced.weight(algebra)
     tau_v = make_law("velocity_min")(t, algebra.xdd).tau
     return np.eye(n), alpha * tau_v
 

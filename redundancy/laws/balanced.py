@@ -128,8 +128,8 @@ class BalancedLaw(Law):
         return None if alpha is None else np.array([*alpha, *self.own_parameters()])
 
     def plain_inputs(self, algebra: TaskAlgebra) -> tuple[np.ndarray, None]:
-        """The weight of this state (:meth:`alpha`), given to the law's math as a constant."""
-        return np.array([_CONSTANT, self.alpha(algebra), 0.0, *self.own_parameters()]), None
+        """The weight of this state (:meth:`weight`), given to the law's math as a constant."""
+        return np.array([_CONSTANT, self.weight(algebra), 0.0, *self.own_parameters()]), None
 
     def check_robot(self, robot) -> None:
         """Refuse a determinant rule given for the wrong kind of chain (its own error)."""

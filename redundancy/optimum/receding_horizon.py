@@ -45,13 +45,22 @@ MAX_WINDOW_NODES = 20_000
 
 
 def check_horizon(horizon) -> float | str:
-    """``horizon`` as a positive number of seconds, or ``"full"``.
+    """``horizon`` as a positive number of seconds, or ``"full"`` (a word from the command line
+    is read as either).
 
     Raises:
         InvalidInput: On anything else (0, negative, NaN, inf, a word other than full).
     """
-    if isinstance(horizon, str) and horizon.strip().lower() == FULL:
-        return FULL
+    if isinstance(horizon, str):
+        word = horizon.strip().lower()
+        if word == FULL:
+            return FULL
+        try:
+            horizon = float(word)
+        except ValueError:
+            raise InvalidInput(
+                f"the horizon must be a positive number of seconds or 'full'; got {horizon!r}"
+            ) from None
     value = real_number(horizon, "the horizon [s] (or 'full')")
     if not (math.isfinite(value) and value > 0):
         raise InvalidInput(
