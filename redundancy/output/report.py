@@ -33,6 +33,7 @@ import html
 import io
 import re
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 from ..exceptions import InvalidInput, RedundancyError
@@ -190,17 +191,9 @@ def write_report(
         OutputError: If an output's place holds a link or a file the toolkit did not write,
             or a file cannot be written (what was written is in the manifest).
     """
-    options = {
-        "tradeoff": tradeoff,
-        "per_run": per_run,
-        "extra_links": extra_links,
-        "alphas": alphas,
-        "ks": ks,
-        "title": title,
-        "dpi": dpi,
-        "skipped": skipped,
-        "settings": settings,
-    }
+    options = _Options(
+        tradeoff, per_run, dict(extra_links or {}), alphas, ks, title, dpi, skipped, settings
+    )
     if not runs:
         raise InvalidInput("write_report needs at least one run")
     if isinstance(out_dir, OutputFolder):  # the caller's, open
@@ -209,12 +202,27 @@ def write_report(
         return _write_report(folder, robot, runs, also_written, options)
 
 
+@dataclass(frozen=True)
+class _Options:
+    """What :func:`write_report` draws beside the runs (its keyword arguments)."""
+
+    tradeoff: bool
+    per_run: bool
+    extra_links: dict[str, str]
+    alphas: Sequence[float]
+    ks: Sequence[float]
+    title: str | None
+    dpi: int
+    skipped: Sequence
+    settings: SimulationSettings | None
+
+
 def _write_report(
     folder: OutputFolder,
     robot: Robot,
     runs: list[Run],
     also_written: Sequence[str | Path],
-    options: dict,
+    options: _Options,
 ) -> Path:
     """The body of :func:`write_report`, every file claimed in ``folder`` before it is written."""
     for file in also_written:
@@ -226,7 +234,7 @@ def _write_report(
     specs = [group[0].path for group in by_path.values()]
     laws = list(dict.fromkeys(run.result.law for run in runs))
     colours = law_colours(laws)
-    dpi = options["dpi"]
+    dpi = options.dpi
 
     suite_png = suite_figure(robot, specs, folder.claim(SUITE_FIGURE), dpi=dpi)
     grids = {
@@ -234,7 +242,7 @@ def _write_report(
         for name, group in by_path.items()
     }
     run_pngs: dict[tuple[str, str], Path] = {}
-    if options["per_run"]:
+    if options.per_run:
         for run in runs:
             run_pngs[run.path.name, run.result.law] = run_figure(
                 robot,
@@ -246,16 +254,16 @@ def _write_report(
     metrics_csv = _write_metrics(folder.claim(METRICS_TABLE), runs)
 
     tradeoff_png, points, tradeoff_note = None, [], ""
-    spec = tradeoff_path(runs) if options["tradeoff"] else None
+    spec = tradeoff_path(runs) if options.tradeoff else None
     if spec is not None:
         try:
             points = tradeoff_data(
                 robot,
                 spec,
-                options["alphas"],
-                options["ks"],
+                options.alphas,
+                options.ks,
                 law=TRADEOFF_LAW,
-                settings=options["settings"],
+                settings=options.settings,
             )
         except RedundancyError as err:
             tradeoff_note = (
@@ -271,7 +279,7 @@ def _write_report(
             tradeoff_note = _tradeoff_reason(by_path[spec.name], spec)
 
     page = _page(
-        options["title"] or f"Redundancy resolution study on {robot.name}",
+        options.title or f"Redundancy resolution study on {robot.name}",
         robot,
         by_path,
         laws,
@@ -284,8 +292,8 @@ def _write_report(
         tradeoff_png,
         points,
         tradeoff_note,
-        dict(options["extra_links"] or {}),
-        options["skipped"],
+        options.extra_links,
+        options.skipped,
     )
     return write_file(folder.claim(REPORT_PAGE), page)
 
