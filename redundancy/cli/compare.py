@@ -49,7 +49,6 @@ import sys
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
-from pathlib import Path
 
 import numpy as np
 
@@ -72,6 +71,7 @@ from ..studies.suites_spatial import (
     plan_default_suite,
 )
 from ..studies.sweep_grid import law_parameters
+from .compare_output import output_files, write_outputs
 from .options import (
     add_law_settings,
     add_robot_options,
@@ -251,7 +251,7 @@ def run(args: argparse.Namespace) -> int:
         if args.optimum:
             runs = optimum_from_args(args, robot, runs)
         elapsed = time.perf_counter() - start
-        report = None if folder is None else write_outputs(args, folder, robot, runs, plan)
+        report = None if folder is None else write_outputs(args, folder, robot, runs, plan.skipped)
     if args.json:
         print(to_json(json_report(robot, runs, plan.skipped), "compare --json"))
         if report is not None:
@@ -272,34 +272,6 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def output_files(args: argparse.Namespace, paths: list[PathSpec], laws: dict[str, Law]) -> list:
-    """The names of every file the report and the 3D pages may write (checked before the runs)."""
-    from ..output.report import page_name, report_files
-
-    names = [spec.name for spec in paths]
-    pages = [] if args.no_3d else [page_name(name) for name in names]
-    return [*report_files(names, list(laws), per_run=args.per_run_figures), *pages]
-
-
-def write_outputs(
-    args: argparse.Namespace, folder: OutputFolder, robot: Robot, runs: list[Run], plan: StudyPlan
-) -> Path:
-    """The 3D pages (unless ``--no-3d``) and the report into the open ``folder``; the report's
-    ``index.html``."""
-    from ..output.report import write_report
-
-    if not args.no_3d:
-        write_path_pages(folder, robot, runs)
-    return write_report(
-        folder,
-        robot,
-        runs,
-        per_run=args.per_run_figures,
-        skipped=plan.skipped,
-        settings=SimulationSettings(**simulation_options(args)),
-    )
-
-
 def study_from_args(
     args: argparse.Namespace, robot: Robot, paths: list[PathSpec], laws: dict[str, Law]
 ) -> list[Run]:
@@ -316,30 +288,6 @@ def study_from_args(
         )
     settings = SimulationSettings(**simulation_options(args))
     return run_study(robot, paths, laws, settings, progress=not args.no_progress)
-
-
-def write_path_pages(folder: OutputFolder, robot: Robot, runs: list[Run]) -> list[Path]:
-    """One self-contained 3D page per path, ``<path>_3d.html``, every law's arm side by side.
-
-    The report links each page from its path's section.
-    """
-    from ..output.report import page_name
-    from ..output.viewer import export_html
-
-    pages = []
-    for name in dict.fromkeys(run.path.name for run in runs):
-        group = [run for run in runs if run.path.name == name]
-        page = folder.claim(page_name(name))
-        export_html(
-            robot,
-            {run.law_label: run.motion() for run in group},
-            group[0].result.dt,
-            path_points=group[0].line.points(),
-            file=page,
-            title=f"{robot.name}: {name}",
-        )
-        pages.append(page)
-    return pages
 
 
 def add_optimum_option(parser: argparse.ArgumentParser) -> None:

@@ -1,0 +1,75 @@
+"""``redundancy compare``'s files: the 3D page of each path and the report, into ``--out``.
+
+The names are checked before any simulation (:func:`output_files`, every file
+the run may write), then written through the open
+:class:`~redundancy.output.folder.OutputFolder` (:func:`write_outputs`).
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Sequence
+from pathlib import Path
+
+from ..laws import Law
+from ..model.robot import Robot
+from ..output.folder import OutputFolder
+from ..simulation.settings import SimulationSettings
+from ..studies.study import PathSpec, Run
+from .options import simulation_options
+
+
+def output_files(args: argparse.Namespace, paths: list[PathSpec], laws: dict[str, Law]) -> list:
+    """The names of every file the report and the 3D pages may write (checked before the runs)."""
+    from ..output.report import page_name, report_files
+
+    names = [spec.name for spec in paths]
+    pages = [] if args.no_3d else [page_name(name) for name in names]
+    return [*report_files(names, list(laws), per_run=args.per_run_figures), *pages]
+
+
+def write_outputs(
+    args: argparse.Namespace,
+    folder: OutputFolder,
+    robot: Robot,
+    runs: list[Run],
+    skipped: Sequence = (),
+) -> Path:
+    """The 3D pages (unless ``--no-3d``) and the report into the open ``folder``; the report's
+    ``index.html``."""
+    from ..output.report import write_report
+
+    if not args.no_3d:
+        write_path_pages(folder, robot, runs)
+    return write_report(
+        folder,
+        robot,
+        runs,
+        per_run=args.per_run_figures,
+        skipped=skipped,
+        settings=SimulationSettings(**simulation_options(args)),
+    )
+
+
+def write_path_pages(folder: OutputFolder, robot: Robot, runs: list[Run]) -> list[Path]:
+    """One self-contained 3D page per path, ``<path>_3d.html``, every law's arm side by side.
+
+    The report links each page from its path's section.
+    """
+    from ..output.report import page_name
+    from ..output.viewer import export_html
+
+    pages = []
+    for name in dict.fromkeys(run.path.name for run in runs):
+        group = [run for run in runs if run.path.name == name]
+        page = folder.claim(page_name(name))
+        export_html(
+            robot,
+            {run.law_label: run.motion() for run in group},
+            group[0].result.dt,
+            path_points=group[0].line.points(),
+            file=page,
+            title=f"{robot.name}: {name}",
+        )
+        pages.append(page)
+    return pages
