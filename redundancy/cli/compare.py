@@ -49,7 +49,6 @@ import sys
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
-from pathlib import Path
 
 import numpy as np
 
@@ -76,6 +75,7 @@ from ..studies.suites_spatial import (
     plan_default_suite,
 )
 from ..studies.sweep_grid import law_parameters
+from .compare_output import output_files, write_outputs
 from .options import (
     add_law_file_option,
     add_law_parameter_options,
@@ -99,11 +99,8 @@ from .table import (
     table_rows,
 )
 from .video_options import (
-    VideoOptions,
     add_video_options,
     video_from_args,
-    video_name,
-    write_path_videos,
 )
 
 #: Default output folder, relative to the working directory.
@@ -275,7 +272,11 @@ def run(args: argparse.Namespace) -> int:
         if args.optimum:
             runs = optimum_from_args(args, robot, runs)
         elapsed = time.perf_counter() - start
-        report = None if folder is None else write_outputs(args, folder, robot, runs, plan, video)
+        report = (
+            None
+            if folder is None
+            else write_outputs(args, folder, robot, runs, plan.skipped, video)
+        )
     if args.json:
         settings = SimulationSettings(**simulation_options(args))
         controller = settings.controller() if args.trajectories else None
@@ -299,47 +300,6 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def output_files(
-    args: argparse.Namespace,
-    paths: list[PathSpec],
-    laws: dict[str, Law],
-    video: VideoOptions | None = None,
-) -> list:
-    """The names of every file the report and the 3D pages may write (checked before the runs)."""
-    from ..output.report import page_name, report_files
-
-    names = [spec.name for spec in paths]
-    pages = [] if args.no_3d else [page_name(name) for name in names]
-    videos = [] if video is None else [video_name(name, video) for name in names]
-    return [*report_files(names, list(laws), per_run=args.per_run_figures), *pages, *videos]
-
-
-def write_outputs(
-    args: argparse.Namespace,
-    folder: OutputFolder,
-    robot: Robot,
-    runs: list[Run],
-    plan: StudyPlan,
-    video: VideoOptions | None = None,
-) -> Path:
-    """The 3D pages (unless ``--no-3d``), the videos (``--video``) and the report into the open
-    ``folder``; the report's ``index.html``."""
-    from ..output.report import write_report
-
-    if not args.no_3d:
-        write_path_pages(folder, robot, runs)
-    if video is not None:
-        write_path_videos(folder, robot, runs, video, progress=not args.no_progress)
-    return write_report(
-        folder,
-        robot,
-        runs,
-        per_run=args.per_run_figures,
-        skipped=plan.skipped,
-        settings=SimulationSettings(**simulation_options(args)),
-    )
-
-
 def study_from_args(
     args: argparse.Namespace, robot: Robot, paths: list[PathSpec], laws: dict[str, Law]
 ) -> list[Run]:
@@ -360,30 +320,6 @@ def study_from_args(
         progress=not args.no_progress,
         max_samples=args.max_samples,
     )
-
-
-def write_path_pages(folder: OutputFolder, robot: Robot, runs: list[Run]) -> list[Path]:
-    """One self-contained 3D page per path, ``<path>_3d.html``, every law's arm side by side.
-
-    The report links each page from its path's section.
-    """
-    from ..output.report import page_name
-    from ..output.viewer import export_html
-
-    pages = []
-    for name in dict.fromkeys(run.path.name for run in runs):
-        group = [run for run in runs if run.path.name == name]
-        page = folder.claim(page_name(name))
-        export_html(
-            robot,
-            {run.law_label: run.motion() for run in group},
-            group[0].result.dt,
-            path_points=group[0].line.points(),
-            file=page,
-            title=f"{robot.name}: {name}",
-        )
-        pages.append(page)
-    return pages
 
 
 def add_optimum_option(parser: argparse.ArgumentParser) -> None:
