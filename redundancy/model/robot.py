@@ -80,7 +80,7 @@ class Robot:
         joint_names: The chain's joint names, one per degree of freedom.
         planar_axis: Unit axis shared by all joints if the chain is planar, else None.
         q_home: A home configuration [rad or m].
-        urdf_xml: The URDF text the model was built from.
+        urdf_xml: The URDF text the model was built from (for an MJCF model, its MJCF text).
         package_dirs: Folders that resolve ``package://`` mesh paths.
         refused_meshes: Meshes not read (outside the allowed folders, see
             :mod:`redundancy.model.mesh_paths`); their links have no geometry.
