@@ -345,3 +345,21 @@ def test_sweep_workers_load_the_same_robot_from_a_xacro_or_mjcf_spec(tmp_path, r
         )  # as a worker in another process loads it
         assert_close(fresh.terms(q, qd).H, spec.load().terms(q, qd).H, tol=1e-12)
         assert_close(fresh.model.inertias[1].mass, 4.0)
+
+
+def test_an_included_file_outside_the_models_folder_reads_no_mesh(tmp_path):
+    (tmp_path / "model").mkdir()
+    trimesh.creation.box((0.2, 0.05, 0.05)).export(tmp_path / "secret.stl")
+    (tmp_path / "assets.xml").write_text(
+        '<mujoco><asset><mesh name="beam" file="secret.stl"/></asset></mujoco>'
+    )
+    file = tmp_path / "model" / "arm.xml"
+    file.write_text(
+        mjcf_chain([1, 1, 1], [1, 1, 1]).replace(
+            '<compiler angle="radian"/>',
+            '<compiler angle="radian"/><include file="../assets.xml"/>',
+        )
+    )
+    robot = load_robot(mjcf=file)
+    assert robot.refused_meshes and "included file not read" in robot.refused_meshes[0].reason
+    assert not any(g.meshPath.endswith(".stl") for g in robot.visual_model.geometryObjects)

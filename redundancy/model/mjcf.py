@@ -182,8 +182,8 @@ def _refused_meshes(root: ET.Element, path: Path, package_dirs: list[str]) -> li
     base = folder / (meshdir or assetdir or "")
     roots = allowed_mesh_roots(path, package_dirs)
     allowed = ", ".join(str(r) for r in roots)
-    refused = []
-    for mesh in root.iter("mesh"):
+    refused: list[RefusedMesh] = []
+    for mesh in _with_includes(root, folder, roots, refused):
         name = mesh.get("file")
         if name is None:
             continue
@@ -196,6 +196,39 @@ def _refused_meshes(root: ET.Element, path: Path, package_dirs: list[str]) -> li
             continue
         refused.append(RefusedMesh(mesh.get("name") or name, "visual", name, reason))
     return refused
+
+
+#: Most ``<include>`` levels followed when looking for meshes.
+MAX_INCLUDE_DEPTH = 8
+
+
+def _with_includes(
+    root: ET.Element, folder: Path, roots: list[Path], refused: list[RefusedMesh]
+) -> list[ET.Element]:
+    """The ``<mesh>`` assets of the file and of the files it includes (``<include file>``).
+
+    An included file outside the allowed folders (or missing, or not XML) is not
+    opened here; it is recorded in ``refused``, so that no mesh is read.
+    """
+    meshes: list[ET.Element] = []
+    pending, seen = [(root, 0)], set()
+    while pending:
+        element, depth = pending.pop()
+        meshes.extend(element.iter("mesh"))
+        for include in element.iter("include"):
+            name = include.get("file", "")
+            file = (folder / name).resolve()
+            if file in seen:
+                continue
+            seen.add(file)
+            try:
+                inside = any(file.is_relative_to(r) for r in roots) and depth < MAX_INCLUDE_DEPTH
+                if not inside:
+                    raise OSError("outside the allowed folders or included too deeply")
+                pending.append((ET.fromstring(file.read_text()), depth + 1))
+            except (OSError, ET.ParseError) as err:
+                refused.append(RefusedMesh(name, "visual", name, f"included file not read ({err})"))
+    return meshes
 
 
 def _geometry(model: pin.Model, file: str, source: str, refused: bool, notes: list[str]):
