@@ -9,6 +9,7 @@ The rendering tests need Chromium (``apt-get install chromium``) and are slow.
 from __future__ import annotations
 
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -200,7 +201,7 @@ def test_chromium_ends_with_the_process_that_drives_it(tmp_path):
         "import sys, time\n"
         "from redundancy.output.devtools import Chromium\n"
         "browser = Chromium((64, 64))\n"
-        "print(browser.pid, flush=True)\n"
+        "print(browser.pid, browser._profile.name, flush=True)\n"
         "time.sleep(600)\n"
     )
     owner = subprocess.Popen(
@@ -208,9 +209,10 @@ def test_chromium_ends_with_the_process_that_drives_it(tmp_path):
         stdout=subprocess.PIPE,
         env=dict(os.environ, PYTHONPATH=str(ROOT)),
     )
-    group = None
+    group, profile = None, None
     try:
-        group = int(owner.stdout.readline())
+        pid, profile = owner.stdout.readline().split()
+        group = int(pid)
         assert _group_alive(group)
         owner.kill()  # no clean-up code runs
         owner.wait()
@@ -223,6 +225,8 @@ def test_chromium_ends_with_the_process_that_drives_it(tmp_path):
         owner.wait()
         if group is not None and _group_alive(group):
             os.killpg(group, signal.SIGKILL)
+        if profile is not None:  # the killed owner could not remove its browser's profile
+            shutil.rmtree(profile, ignore_errors=True)
 
 
 def _group_alive(group: int) -> bool:
