@@ -157,9 +157,10 @@ def test_jobs_cover_the_grid_and_a_parameter_only_for_the_laws_taking_it():
     assert jobs[1].make_law().k == 0.002
 
 
-def test_law_parameters_are_read_from_the_constructors():
-    assert {"alpha", "k"} <= law_parameters("balanced_velocity")
-    assert "kN" in law_parameters("torque_min_damped")
+def test_law_parameters_are_the_declared_ones_with_their_aliases():
+    assert law_parameters("balanced_velocity") == {"alpha", "k", "null_damping"}
+    assert law_parameters("torque_min_damped") == {"kN", "KN"}
+    assert law_parameters("weighted_torque_min") == {"exponent", "k"}
     assert "k" not in law_parameters("torque_min")
     with pytest.raises(InvalidInput, match="unknown law 'nope'; available: torque_min"):
         law_parameters("nope")

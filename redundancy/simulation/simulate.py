@@ -80,7 +80,7 @@ class SimulationResult:
         reason: Why it stopped, else "".
         metrics: The run's metrics.
         law_label: What ran, :attr:`~redundancy.laws.base.Law.label` (e.g.
-            ``velocity_min (KN=5)``); a result built without one takes ``law``.
+            ``velocity_min (null_damping=5)``); a result built without one takes ``law``.
     """
 
     law: str
