@@ -65,7 +65,7 @@ class Run:
 
     @property
     def law_label(self) -> str:
-        """The law as it ran, e.g. ``velocity_min (null_damping=5)`` (the result's ``law_label``)."""
+        """The law as it ran, e.g. ``velocity_min (null_damping=5)``: the result's ``law_label``."""
         return self.result.law_label
 
     def motion(self) -> np.ndarray:
