@@ -1,16 +1,23 @@
-"""Shared fixtures and helpers: robots, random states, the one tolerance check.
+"""Shared fixtures and helpers: robots, random states, the one tolerance check, the tiers.
 
 Test modules import the plain helpers directly (``from conftest import
-assert_close, random_state``); the robots come as fixtures.
+assert_close, random_state, shared_robot``); the robots come as fixtures too.
+
+The tiers (docs/testing.md): ``pytest`` runs the fast tier, every test not
+marked ``slow``; ``pytest -m "slow or not slow"`` runs them all. A test of
+one of the slow kinds (:data:`SLOW_KINDS`, registered in pyproject.toml) is
+marked ``slow`` here, so its kind says why it waits for the full tier.
 """
 
 from __future__ import annotations
 
 import contextlib
+import functools
 import os
 import signal
 import subprocess
 import sys
+import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
@@ -32,10 +39,16 @@ REQUIRE_BROWSER = "REDUNDANCY_REQUIRE_BROWSER"
 _BROWSER_SKIPS: dict[str, str] = {}
 
 
-def pytest_configure(config: pytest.Config) -> None:
-    config.addinivalue_line(
-        "markers", "slow: a test that takes minutes (it still runs by default, and in CI)"
-    )
+#: The markers of the slow kinds of test (pyproject.toml describes each): each implies ``slow``.
+SLOW_KINDS = ("suite", "subprocess", "browser", "install", "optimum", "compile")
+
+
+@pytest.hookimpl(tryfirst=True)  # before ``-m`` selects on the markers
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Mark ``slow`` every test of a slow kind."""
+    for item in items:
+        if any(item.get_closest_marker(kind) for kind in SLOW_KINDS):
+            item.add_marker(pytest.mark.slow)
 
 
 def browser_required() -> bool:
@@ -122,10 +135,33 @@ def rng() -> np.random.Generator:
     return np.random.default_rng(SEED)
 
 
-@pytest.fixture
+@functools.cache
+def shared_robot(name: str | None = None, **load_kwargs) -> Robot:
+    """``load_robot(name, **load_kwargs)``, loaded once per test session.
+
+    Loading Panda takes about a second; the tests share each robot. No test
+    may change a shared robot (its model, limits or notes): a test that needs
+    another one loads its own.
+    """
+    return load_robot(name, **load_kwargs)
+
+
+@pytest.fixture(scope="session")
 def paper_arm() -> Robot:
-    """The paper's planar 3R arm (the built-in robot, ``load_robot()``)."""
-    return load_robot()
+    """The paper's planar 3R arm (the built-in robot, ``load_robot()``), shared."""
+    return shared_robot()
+
+
+@pytest.fixture(scope="session")
+def panda() -> Robot:
+    """example-robot-data's Panda, position task (its default), shared."""
+    return shared_robot("panda")
+
+
+@pytest.fixture(scope="session")
+def panda_pose() -> Robot:
+    """Panda with the 6D pose task, shared."""
+    return shared_robot("panda", task="pose")
 
 
 @pytest.fixture
@@ -183,6 +219,42 @@ def reaped(process: subprocess.Popen):
         with contextlib.suppress(ProcessLookupError):
             os.killpg(process.pid, signal.SIGKILL)
         process.wait()
+
+
+def wait_for(condition: Callable[[], bool], process: subprocess.Popen, timeout: float = 600.0):
+    """Poll until ``condition()`` holds while ``process`` runs.
+
+    The timeout only ends a hung test: a busy machine makes the wait longer,
+    never the verdict different.
+    """
+    deadline = time.monotonic() + timeout
+    while not condition() and process.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert process.poll() is None, "the command ended before the test could act on it"
+    assert condition(), f"the command did not get there in {timeout:.0f} s"
+
+
+def signal_when(
+    condition: Callable[[], bool], process: subprocess.Popen, sig: int, *, group: bool = False
+) -> None:
+    """Send ``sig`` to ``process`` (its whole group with ``group``) in a state where
+    ``condition()`` holds, whatever the machine's load.
+
+    Once the condition is seen, the process (or group) is stopped with SIGSTOP
+    and the condition checked again there; ``sig`` is then sent to processes
+    that cannot have moved on (it is pending until they continue, and SIGKILL
+    needs no continuing). A test that races a signal against the work must go
+    through here, never through a sleep or a CPU-time threshold.
+    """
+    wait_for(condition, process)
+    kill = os.killpg if group else os.kill
+    kill(process.pid, signal.SIGSTOP)
+    try:
+        assert process.poll() is None and condition(), "the command moved on before it stopped"
+        kill(process.pid, sig)
+    finally:
+        with contextlib.suppress(ProcessLookupError):
+            kill(process.pid, signal.SIGCONT)
 
 
 def table_rows(path: Path) -> int:

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import assert_close
+from conftest import assert_close, shared_robot
 
 from redundancy.exceptions import InvalidInput
 from redundancy.laws import LAWS, BalancedAccel, BalancedVelocity, VelocityMin, make_law
@@ -66,7 +66,7 @@ def arm_4r():
 
 @pytest.fixture(scope="module")
 def panda():
-    return load_robot("panda")
+    return shared_robot("panda")
 
 
 def random_terms(robot, rng, count: int, min_inverse_condition: float = 1e-2):

@@ -69,6 +69,7 @@ LINE = (
 
 
 @pytest.mark.parametrize("require", [None, "0"])
+@pytest.mark.subprocess
 def test_a_missing_browser_skips_with_one_line(tmp_path, require):
     done = run_without_chromium(tmp_path, require)
     assert done.returncode == 0, done.stdout + done.stderr
@@ -77,6 +78,7 @@ def test_a_missing_browser_skips_with_one_line(tmp_path, require):
     assert "1 skipped" in lines[-1] and "passed" not in lines[-1] and "failed" not in lines[-1]
 
 
+@pytest.mark.subprocess
 def test_a_missing_browser_fails_when_required(tmp_path):
     done = run_without_chromium(tmp_path, "1")
     assert done.returncode == 1, done.stdout + done.stderr

@@ -6,7 +6,7 @@ import json
 
 import numpy as np
 import pytest
-from conftest import assert_close
+from conftest import assert_close, shared_robot
 
 from redundancy.cli.inspect import format_report, pair_key, terms_report
 from redundancy.cli.main import main
@@ -113,14 +113,14 @@ def test_spatial_arm_shows_the_determinants_alpha_uses(capsys):
     q = [0.0, -0.3, 0.0, -2.0, 0.0, 1.8, 0.8]
     report = run_json(capsys, "--robot", "panda", "--q=" + ",".join(map(str, q)))
     # |r_i x r_j| from the joint positions (a second way to the link vectors), as alpha uses it.
-    r = np.diff(load_robot("panda").joint_positions(np.array(q)), axis=0)
+    r = np.diff(shared_robot("panda").joint_positions(np.array(q)), axis=0)
     assert report["d"] and report["d_rule"].startswith("d_ij = |r_i x r_j|")
     for pair, value in report["d"].items():
         i, j = (int(c) - 1 for c in pair)
         assert_close(value, np.linalg.norm(np.cross(r[i], r[j])), tol=1e-9, what=pair)
     assert report["frame"] == "panda_hand_tcp" and report["task"] == "position"
     assert np.shape(report["J"]) == (3, 7)
-    assert_report_matches(report, compute_terms(load_robot("panda"), q))
+    assert_report_matches(report, compute_terms(shared_robot("panda"), q))
     assert (
         main(["inspect", "--robot", "panda", "--task", "pose", "--q=" + ",".join(map(str, q))]) == 0
     )

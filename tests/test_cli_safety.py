@@ -3,15 +3,14 @@
 from __future__ import annotations
 
 import os
+import re
 import signal
 import subprocess
 import sys
-import time
 import tracemalloc
-from pathlib import Path
 
 import pytest
-from conftest import ROOT, SWEEP_96, reaped, start, table_rows
+from conftest import ROOT, SWEEP_96, reaped, signal_when, start, table_rows, wait_for
 
 from redundancy.cli.main import main
 from redundancy.studies.sweep import read_table
@@ -20,58 +19,72 @@ from redundancy.studies.sweep import read_table
 SWEEP_ARGS = ["sweep", *SWEEP_96, "--no-progress"]
 
 
-def wait_for(condition, process: subprocess.Popen, timeout: float = 120.0) -> None:
-    deadline = time.monotonic() + timeout
-    while not condition() and process.poll() is None and time.monotonic() < deadline:
-        time.sleep(0.05)
-    assert process.poll() is None, "the command ended before the test could act on it"
-    assert condition(), "the command did not get there in time"
+#: 48 postures x 8 directions x 2 lengths x 2 laws = 1,536 runs: half a minute of work or
+#: more, stopped after its first rows, so it cannot finish between two polls of its table.
+BIG_SWEEP = [
+    "sweep",
+    "--grid",
+    "2=10:170:48",
+    "--grid",
+    "3=60",
+    "--deg",
+    "--directions",
+    "8",
+    "--lengths",
+    "0.2,0.3",
+    "--laws",
+    "torque_min,balanced_velocity",
+    "--no-figure",
+    "--no-progress",
+]
 
 
 # --- Ctrl-C -------------------------------------------------------------------------------
 
 
+@pytest.mark.subprocess
 def test_ctrl_c_during_a_sweep_says_what_was_saved_and_exits_130(tmp_path):
     out, err = tmp_path / "s", tmp_path / "err.txt"
-    with reaped(start([*SWEEP_ARGS, "--out", str(out), "--workers", "2"], err)) as process:
-        wait_for(lambda: table_rows(out / "sweep.csv") >= 3, process)
-        os.killpg(process.pid, signal.SIGINT)  # what Ctrl-C in a terminal does: the whole group
-        assert process.wait(timeout=60) == 130
+    total = 1536
+    with reaped(start([*BIG_SWEEP, "--out", str(out), "--workers", "2"], err)) as process:
+        condition = lambda: 3 <= table_rows(out / "sweep.csv") < total  # noqa: E731
+        signal_when(condition, process, signal.SIGINT, group=True)  # Ctrl-C: the whole group
+        assert process.wait(timeout=600) == 130
     text = err.read_text()
     assert "Traceback" not in text
     lines = text.splitlines()
-    assert lines[0] == f"sweep: 96 runs into {out} on the local executor, 2 worker(s)"
+    assert lines[0] == f"sweep: {total} runs into {out} on the local executor, 2 worker(s)"
     saved = table_rows(out / "sweep.csv")
     assert lines[1:] == [
-        f"redundancy sweep: interrupted: {saved} of 96 runs saved in {out / 'sweep.csv'}; run "
-        "the same command again to resume (the saved runs are kept)"
+        f"redundancy sweep: interrupted: {saved} of {total} runs saved in {out / 'sweep.csv'}; "
+        "run the same command again to resume (the saved runs are kept)"
     ]
-    assert 3 <= saved < 96
+    assert 3 <= saved < total
+    assert len(read_table(out / "sweep.csv")) == saved  # every saved row reads back whole
 
 
-def cpu_seconds(pid: int) -> float:
-    """User plus system CPU time a process has used [s] (from /proc/PID/stat)."""
-    fields = Path(f"/proc/{pid}/stat").read_text().rpartition(")")[2].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
-
-
+@pytest.mark.subprocess
 def test_ctrl_c_during_compare_prints_one_line_and_exits_130(tmp_path):
     err = tmp_path / "err.txt"
+    # 56 runs of 20 s each, a minute of work; the progress bar shows "1/56" after the first.
     argv = ["compare", "--hold", "20", "--out", str(tmp_path / "c"), "--no-figures"]
-    with reaped(start([*argv, "--no-progress"], err)) as process:
-        # Start-up takes about 2 s of CPU; the 56 runs of 20 s each take a minute.
-        wait_for(lambda: cpu_seconds(process.pid) > 6, process)
-        os.killpg(process.pid, signal.SIGINT)
-        assert process.wait(timeout=60) == 130
-    assert err.read_text() == (
+    with reaped(start(argv, err)) as process:
+        first_done = lambda: "| 1/56 " in err.read_text(errors="replace")  # noqa: E731
+        signal_when(first_done, process, signal.SIGINT, group=True)
+        assert process.wait(timeout=600) == 130
+    text = err.read_text()
+    assert "Traceback" not in text
+    said = [part for part in re.split(r"[\r\n]", text) if part.strip() and "/56 " not in part]
+    assert said == [
         "redundancy compare: interrupted: stopped before it finished, its output is "
-        "incomplete; run it again\n"
-    )
+        "incomplete; run it again"
+    ]
 
 
 # --- one sweep per folder -----------------------------------------------------------------
 
 
+@pytest.mark.subprocess
 def test_a_second_sweep_into_the_same_folder_exits_2_naming_the_first(tmp_path):
     out, err = tmp_path / "s", tmp_path / "err.txt"
     with reaped(start([*SWEEP_ARGS, "--out", str(out), "--workers", "1"], err)) as first:

@@ -110,6 +110,7 @@ def start_live_view() -> tuple[subprocess.Popen, psutil.Process, int]:
     return view, server, port
 
 
+@pytest.mark.subprocess
 def test_live_view_listens_on_loopback_only():
     view, server, port = start_live_view()
     try:
@@ -125,6 +126,7 @@ def test_live_view_listens_on_loopback_only():
 
 
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGHUP, signal.SIGKILL])
+@pytest.mark.subprocess
 def test_live_server_dies_with_its_killed_parent(sig):
     view, server, port = start_live_view()
     try:

@@ -103,6 +103,7 @@ def test_the_suite_is_short_enough_for_a_quick_compare(suite):
 # --- the study ----------------------------------------------------------------
 
 
+@pytest.mark.suite
 def test_the_default_study_is_every_law_on_every_path(study, suite):
     assert study["robot"] == "planar_rrr"
     rows = study["runs"]
@@ -116,6 +117,7 @@ def test_the_default_study_is_every_law_on_every_path(study, suite):
         assert row["duration"] == pytest.approx(line.duration)
 
 
+@pytest.mark.suite
 def test_torque_min_whips_on_every_long_path(study, suite):
     torque, balanced = by_path(study, "torque_min"), by_path(study, "balanced_velocity")
     long_paths = [name for name, (_, line) in suite.items() if line.length >= LONG_PATH]
@@ -127,6 +129,7 @@ def test_torque_min_whips_on_every_long_path(study, suite):
     assert torque["nudge_left"]["max_qd2"] < WHIP_THRESHOLD
 
 
+@pytest.mark.suite
 def test_balanced_velocity_stays_bounded_and_ends_every_path_at_rest(study):
     for name, row in by_path(study, "balanced_velocity").items():
         assert not row["diverged"], name
@@ -134,6 +137,7 @@ def test_balanced_velocity_stays_bounded_and_ends_every_path_at_rest(study):
         assert row["end_qd2"] < 1e-3, f"{name}: end_qd2 = {row['end_qd2']}"
 
 
+@pytest.mark.suite
 def test_balanced_accel_leaves_the_joints_moving_on_some_path(study):
     accel, balanced = by_path(study, "balanced_accel"), by_path(study, "balanced_velocity")
     moving = [
@@ -145,6 +149,7 @@ def test_balanced_accel_leaves_the_joints_moving_on_some_path(study):
     assert "up_right" in moving  # end_qd2 about 0.1 against 6e-6
 
 
+@pytest.mark.suite
 def test_every_run_that_does_not_whip_tracks_within_a_millimetre(study):
     calm = [row for row in study["runs"] if row["max_qd2"] < WHIP_THRESHOLD]
     assert len(calm) > len(study["runs"]) // 2
@@ -153,6 +158,7 @@ def test_every_run_that_does_not_whip_tracks_within_a_millimetre(study):
         assert row["max_err"] < 1e-3, f"{row['path']}/{row['law']}: {row['max_err']} m"
 
 
+@pytest.mark.suite
 def test_a_run_that_diverges_reports_its_time(study):
     diverged = [row for row in study["runs"] if row["diverged"]]
     assert diverged  # torque_min runs away on 'climb'
@@ -360,6 +366,7 @@ def test_figures_go_to_redundancy_out_by_default(capsys, tmp_path, monkeypatch):
     assert (tmp_path / "redundancy-out" / "suite.png").stat().st_size > 1000
 
 
+@pytest.mark.suite
 def test_rows_report_limit_violations(capsys):
     status = main(
         [
@@ -384,6 +391,7 @@ def test_rows_report_limit_violations(capsys):
     assert by[("climb", "balanced_velocity")]["effort"] == 0.0
 
 
+@pytest.mark.suite
 def test_per_run_figures_on_request(tmp_path, capsys):
     out = tmp_path / "out"
     args = ["compare", "--no-progress", "--no-3d", "--out", str(out), "--suite", "paper"]

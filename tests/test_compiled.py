@@ -29,7 +29,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 import pytest
-from conftest import assert_close, random_state
+from conftest import assert_close, random_state, shared_robot
 
 from redundancy.exceptions import InvalidInput, SingularJacobian
 from redundancy.laws import LAWS, kernels, make_law
@@ -99,9 +99,9 @@ def robot_named(name: str):
             urdf = planar_arm_urdf([1.0, 1.0, 1.0], [10.0, 10.0, 10.0], plane="xz")
             _ROBOTS[name] = load_robot(urdf=urdf)
         elif name == "panda_pose":
-            _ROBOTS[name] = load_robot("panda", task="pose")
+            _ROBOTS[name] = shared_robot("panda", task="pose")
         else:
-            _ROBOTS[name] = load_robot(name)
+            _ROBOTS[name] = shared_robot(name)
     return _ROBOTS[name]
 
 
@@ -118,10 +118,25 @@ NON_DEFAULT = {
 PLAIN_ONLY = [("weighted_torque_min", {"k": 2.0}), ("weighted_torque_min", {"k": -0.5})]
 
 
+#: The laws whose kernels the fast tier compiles (20 to 60 s each on a fresh clone): the
+#: fastest, and the paper's, which the sweeps' tests compile anyway. The others' compiled forms
+#: run as Python there (``NUMBA_DISABLE_JIT``) and compiled in the full tier (``compile``).
+FAST_TIER_LAWS = ("torque_min", "balanced_velocity")
+
+
 def law_variants():
-    """Every registered law at its defaults and at each non-default parameter it takes."""
-    return [(name, {}) for name in LAWS] + [
+    """Every registered law at its defaults and at each non-default parameter it takes, as
+    parameters: marked ``compile`` unless their law is of :data:`FAST_TIER_LAWS`."""
+    variants = [(name, {}) for name in LAWS] + [
         (name, params) for name in LAWS for params in NON_DEFAULT.get(name, [])
+    ]
+    return [
+        pytest.param(
+            variant,
+            id=variant_id(variant),
+            marks=() if variant[0] in FAST_TIER_LAWS else pytest.mark.compile,
+        )
+        for variant in variants
     ]
 
 
@@ -179,7 +194,7 @@ def assert_same_step(out, plain, tol: float, what: str) -> None:
 
 
 @pytest.mark.parametrize("robot_name", ["planar_rrr", "planar_4", "planar_xz", "panda"])
-@pytest.mark.parametrize("variant", law_variants(), ids=variant_id)
+@pytest.mark.parametrize("variant", law_variants())
 def test_compiled_step_equals_the_plain_step_to_1e_12(robot_name, variant, rng):
     robot = robot_named(robot_name)
     name, params = variant
@@ -195,7 +210,7 @@ def test_compiled_step_equals_the_plain_step_to_1e_12(robot_name, variant, rng):
 
 
 @pytest.mark.parametrize("robot_name", ["planar_rrr", "panda", "rprr", "panda_pose"])
-@pytest.mark.parametrize("variant", law_variants(), ids=variant_id)
+@pytest.mark.parametrize("variant", law_variants())
 def test_compiled_step_equals_the_plain_step_to_their_rounding(robot_name, variant, rng):
     robot = robot_named(robot_name)
     name, params = variant
@@ -331,7 +346,7 @@ def assert_same_run(fast, plain, tol: float = 1e-9) -> None:
 
 
 @pytest.mark.parametrize("integrator", ["rk4", "semi_implicit_euler"])
-@pytest.mark.parametrize("variant", law_variants(), ids=variant_id)
+@pytest.mark.parametrize("variant", law_variants())
 def test_a_compiled_simulation_of_a_suite_path_equals_the_plain_one(paper_arm, variant, integrator):
     spec = get_suite("paper")[0]
     line, q0 = spec.line(paper_arm), np.array(spec.q0)
@@ -343,6 +358,7 @@ def test_a_compiled_simulation_of_a_suite_path_equals_the_plain_one(paper_arm, v
     assert_same_run(fast, plain)
 
 
+@pytest.mark.compile  # torque_min_damped's kernel
 @pytest.mark.parametrize("robot_name", ["planar_4", "planar_xz"])
 @pytest.mark.parametrize("integrator", ["rk4", "semi_implicit_euler"])
 def test_compiled_simulations_on_other_planar_arms_equal_the_plain_ones(robot_name, integrator):
@@ -462,6 +478,7 @@ class HalfAndHalf(Law):
 """
 
 
+@pytest.mark.compile  # the new law's kernel
 def test_a_law_from_its_own_module_runs_on_both_paths_after_one_registration(
     tmp_path, paper_arm, rng
 ):
@@ -521,6 +538,7 @@ class NanAlpha(Law):
 """
 
 
+@pytest.mark.compile  # the new law's kernel
 def test_a_law_weight_that_is_not_finite_is_an_error_on_both_paths(tmp_path, paper_arm):
     """No NaN reaches a result: the compiled step defers on a non-finite alpha (its kernel's
     0/0 is a NaN under numpy's division rules, not an error), and the plain step raises."""
@@ -698,24 +716,29 @@ def test_a_change_to_the_laws_sources_compiles_a_cached_kernel_again(tmp_path, m
 
 def test_with_numba_disabled_the_compiled_forms_run_as_python_and_agree(tmp_path):
     """``NUMBA_DISABLE_JIT=1`` (to step through a kernel in a debugger): the package imports,
-    the compiled step runs its kernel as a Python function, equal to the plain step."""
+    the compiled step runs every registered law's kernel as a Python function, equal to the
+    plain step (the fast tier's check of the laws it does not compile)."""
     import os
     import subprocess
     import sys
 
     script = (
         "import numpy as np\n"
-        "from redundancy.laws import make_law\n"
+        "from redundancy.laws import LAWS, make_law\n"
         "from redundancy.model.robot import load_robot\n"
         "from redundancy.simulation.compiled_step import CompiledStep\n"
         "from redundancy.simulation.integrators import step\n"
-        "robot, law = load_robot('planar_rrr'), make_law('balanced_velocity')\n"
+        "robot = load_robot('planar_rrr')\n"
         "q, qd = np.array([0.3, 1.2, 0.8]), np.array([0.1, -0.2, 0.3])\n"
         "xdd = np.array([0.5, -0.4])\n"
-        "compiled = CompiledStep(robot, law)\n"
-        "assert type(compiled._bound[1]).__name__ == 'function', compiled._bound[1]\n"
-        "out, plain = compiled(q, qd, xdd), law(robot.terms(q, qd), xdd)\n"
-        "print(np.abs(out.tau - plain.tau).max() / np.abs(plain.tau).max())\n"
+        "errors = []\n"
+        "for name in LAWS:\n"
+        "    law = make_law(name)\n"
+        "    compiled = CompiledStep(robot, law)\n"
+        "    assert type(compiled._bound[1]).__name__ == 'function', compiled._bound[1]\n"
+        "    out, plain = compiled(q, qd, xdd), law(robot.terms(q, qd), xdd)\n"
+        "    errors.append(np.abs(out.tau - plain.tau).max() / np.abs(plain.tau).max())\n"
+        "print(len(errors), max(errors))\n"
         "print(np.isfinite(step(robot.model, None, q, qd, plain.tau, 0.005)[0]).all())\n"
     )
     env = {**os.environ, "NUMBA_DISABLE_JIT": "1"}
@@ -723,6 +746,7 @@ def test_with_numba_disabled_the_compiled_forms_run_as_python_and_agree(tmp_path
         [sys.executable, "-c", script], env=env, capture_output=True, text=True, timeout=300
     )
     assert done.returncode == 0, done.stderr
-    error, finite = done.stdout.split()
+    laws, error, finite = done.stdout.split()
+    assert int(laws) == len(LAWS)
     assert float(error) < 1e-12
     assert finite == "True"

@@ -9,9 +9,10 @@ in :data:`REFUSED` (a tree with several end-effectors and no arm frame known,
 fewer joints than the task, SDF only, no moving joint), which
 ``test_a_refused_name_gets_a_clear_error`` checks on one of each kind.
 
-To stay affordable (CI: 2 cores), each robot runs the stable laws on two of
-its default lines (the first and the last: two task axes), not the whole
-``compare``; the notes for the README hold the full runs.
+Every stable law on every line of every robot is ``benchmarks/corpus.py``'s
+job (the table of docs/corpus.md); here each robot gets its start posture and
+runs one stable law on its first line, in the full tier (the fast tier runs
+ur5's only).
 """
 
 from __future__ import annotations
@@ -76,8 +77,15 @@ REFUSED = {
 }
 
 
-@pytest.mark.parametrize("name", CORPUS)
-def test_every_arm_of_the_corpus_runs_with_the_stable_laws_stable(name):
+#: The arm the fast tier runs (the full tier runs every arm of the corpus).
+FAST_ARM = "ur5"
+
+
+@pytest.mark.parametrize(
+    "name",
+    [name if name == FAST_ARM else pytest.param(name, marks=pytest.mark.suite) for name in CORPUS],
+)
+def test_every_arm_of_the_corpus_gets_a_start_and_tracks_its_first_line(name):
     robot = load_robot(name)
     if name in FLOATING_BASE:
         assert any("base fixed in the world" in note for note in robot.notes), robot.notes
@@ -87,18 +95,16 @@ def test_every_arm_of_the_corpus_runs_with_the_stable_laws_stable(name):
     assert condition(robot, q0) > 0.01, (name, q0)  # well away from singularities
     lower, upper = robot.model.lowerPositionLimit, robot.model.upperPositionLimit
     assert all(lo <= v <= up for v, lo, up in zip(q0, lower, upper, strict=True)), q0
-    for spec in {spec.name: spec for spec in (suite.paths[0], suite.paths[-1])}.values():
-        line = spec.line(robot)
-        for law in STABLE:
-            result = simulate(robot, make_law(law), line, q0)
-            metrics = result.metrics
-            where = f"{name} {spec.name} {law}"
-            assert not metrics.diverged, f"{where}: {result.reason}"
-            assert metrics.max_err < 1e-3, f"{where}: max_err {metrics.max_err:.3g} m"
-            assert metrics.max_qd2 < 100.0, f"{where}: max_qd2 {metrics.max_qd2:.3g}"
-            assert limit_violations(robot, result)["position"] == 0.0, where
+    spec = suite.paths[0]
+    result = simulate(robot, make_law("balanced_velocity"), spec.line(robot), q0)
+    metrics, where = result.metrics, f"{name} {spec.name}"
+    assert not metrics.diverged, f"{where}: {result.reason}"
+    assert metrics.max_err < 1e-3, f"{where}: max_err {metrics.max_err:.3g} m"
+    assert metrics.max_qd2 < 100.0, f"{where}: max_qd2 {metrics.max_qd2:.3g}"
+    assert limit_violations(robot, result)["position"] == 0.0, where
 
 
+@pytest.mark.slow  # loads every robot example-robot-data installs, about a minute
 def test_the_corpus_is_every_installed_name_the_loader_accepts():
     """Every other name example-robot-data offers is refused with a clear error, so a name
     that starts to load (a new release) fails here until it joins the corpus."""

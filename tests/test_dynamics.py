@@ -29,7 +29,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import assert_close, random_state
+from conftest import assert_close, random_state, shared_robot
 
 from redundancy.model.dynamics import compute_terms, virtual_determinants
 from redundancy.model.planar_arm import planar_arm_urdf
@@ -274,8 +274,8 @@ JD_ROBOTS = {
     "vertical 4 links": lambda: load_robot(
         urdf=planar_arm_urdf(*ARMS["4 links, vertical"][:2], plane="xz")
     ),
-    "panda position": lambda: load_robot("panda"),
-    "panda pose": lambda: load_robot("panda", task="pose"),
+    "panda position": lambda: shared_robot("panda"),
+    "panda pose": lambda: shared_robot("panda", task="pose"),
 }
 
 

@@ -48,6 +48,7 @@ def test_the_readme_names_every_example_and_only_examples_that_exist():
 
 
 @pytest.mark.parametrize("example", EXAMPLES, ids=[path.name for path in EXAMPLES])
+@pytest.mark.subprocess
 def test_example_runs(example: Path, tmp_path: Path):
     command = [sys.executable, str(example)]
     if "--out" in example.read_text(encoding="utf-8"):
@@ -118,6 +119,7 @@ def outputs_of(notebook, kind: str) -> list:
     return found
 
 
+@pytest.mark.subprocess
 def test_the_notebook_runs_top_to_bottom(executed_notebook):
     notebook, folder = executed_notebook
     outputs = [o for cell in notebook.cells for o in cell.get("outputs", [])]
@@ -133,6 +135,7 @@ def test_the_notebook_runs_top_to_bottom(executed_notebook):
         assert (written / name).is_file() and (written / name).stat().st_size > 0, name
 
 
+@pytest.mark.browser
 def test_the_notebooks_inline_3d_view_shows_both_laws(executed_notebook, tmp_path):
     """The iframe of the 3D cell, rendered in headless Chromium: each law's arm in its colour."""
     from matplotlib.colors import rgb_to_hsv

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import colour_pixels, read_png
+from conftest import colour_pixels, read_png, shared_robot
 
 from redundancy.exceptions import InvalidInput, MissingDependency
 from redundancy.laws import make_law
@@ -172,7 +172,7 @@ def test_drawing_axes(robot, make_arm):
 
 
 def test_drawing_axes_of_a_spatial_arm():
-    panda = load_robot("panda")
+    panda = shared_robot("panda")
     points = panda.joint_positions(panda.q_home)
     spread = np.ptp(points, axis=0)
     assert drawing_axes(panda, points) == tuple(sorted(np.argsort(-spread)[:2]))
@@ -194,6 +194,7 @@ def test_suite_figure(robot, tmp_path):
         suite_figure(robot, [], tmp_path / "none.png")
 
 
+@pytest.mark.suite
 def test_tradeoff_is_real_on_a_whipping_path(robot, runs, tmp_path):
     """Lowering alpha from 1 saves torque and costs end-of-motion velocity (Ma 1996)."""
     torque_min = next(r for r in runs if r.path.name == LONG.name and r.result.law == "torque_min")
@@ -337,6 +338,7 @@ def _parse(index: Path) -> _Links:
     return parser
 
 
+@pytest.mark.suite
 def test_report_links_every_file_it_writes(robot, runs, tmp_path):
     (tmp_path / "long_left_3d.html").write_text("<html></html>")
     index = write_report(

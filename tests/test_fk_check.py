@@ -6,6 +6,7 @@ import dataclasses
 
 import numpy as np
 import pytest
+from conftest import shared_robot
 
 from redundancy.exceptions import InvalidInput, RobotLoadError
 from redundancy.model.fk_check import check_forward_kinematics, sample_configurations
@@ -17,10 +18,10 @@ ARM = planar_arm_urdf([0.5, 0.4, 0.3, 0.2], [2, 2, 1, 1], plane="xz")
 
 #: Robots by test id: how each is loaded.
 ROBOTS = {
-    "panda": lambda: load_robot("panda"),
-    "ur5": lambda: load_robot("ur5"),
-    "xarm7": lambda: load_robot("xarm7"),
-    "kinova": lambda: load_robot("kinova"),
+    "panda": lambda: shared_robot("panda"),
+    "ur5": lambda: shared_robot("ur5"),
+    "xarm7": lambda: shared_robot("xarm7"),
+    "kinova": lambda: shared_robot("kinova"),
     "built_in": lambda: load_robot(),
     "generated_xz": lambda: load_robot(urdf=ARM),
     "generated_xy": lambda: load_robot(urdf=planar_arm_urdf([1.0, 0.7, 0.4], [3, 2, 1])),

@@ -12,8 +12,9 @@ import json
 import numpy as np
 import pinocchio as pin
 import pytest
+from conftest import shared_robot
 
-from redundancy import load_robot, make_law, simulate
+from redundancy import make_law, simulate
 from redundancy.cli.main import main
 from redundancy.exceptions import InvalidInput
 from redundancy.simulation.gravity_hold import MidpointGravity, gravity_acts
@@ -24,7 +25,7 @@ from redundancy.studies.suites_spatial import PANDA_SUITE
 
 @pytest.fixture(scope="module")
 def panda():
-    return load_robot("panda")
+    return shared_robot("panda")
 
 
 def test_the_change_is_half_a_step_of_the_gravity_derivative(panda):
@@ -80,9 +81,9 @@ def test_compiled_and_plain_steps_agree_under_midpoint_gravity(panda):
 def test_a_chain_gravity_does_no_work_on_runs_the_same_bit_for_bit(paper_arm):
     """The paper's horizontal arm, and Panda loaded without gravity: nothing is added."""
     assert not gravity_acts(paper_arm.model, paper_arm.q_home)
-    free_panda = load_robot("panda", gravity=False)
+    free_panda = shared_robot("panda", gravity=False)
     assert not gravity_acts(free_panda.model, free_panda.q_home)
-    assert gravity_acts(load_robot("panda").model, free_panda.q_home)
+    assert gravity_acts(shared_robot("panda").model, free_panda.q_home)
     spec = get_suite("paper")[0]
     law = make_law("balanced_velocity")
     args = (paper_arm, law, spec.line(paper_arm), np.array(spec.q0))

@@ -79,7 +79,7 @@ def run(command: list, cwd: Path, timeout: float = 120) -> subprocess.CompletedP
     return result
 
 
-@pytest.mark.slow
+@pytest.mark.install
 @pytest.mark.skipif(
     os.environ.get("REDUNDANCY_SKIP_INSTALL_TEST") == "1",
     reason="REDUNDANCY_SKIP_INSTALL_TEST=1 (local iteration only; CI runs this test)",

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pytest
-from conftest import SEED, assert_close
+from conftest import SEED, assert_close, shared_robot
 
 from redundancy.exceptions import InvalidInput
 from redundancy.laws import (
@@ -46,7 +46,7 @@ ROBOTS: dict[str, Callable[[], Robot]] = {
     "planar_4r": lambda: load_robot(
         urdf=planar_arm_urdf([1.0, 0.8, 0.6, 0.4], [10.0, 8.0, 6.0, 4.0])
     ),
-    "panda": lambda: load_robot("panda"),
+    "panda": lambda: shared_robot("panda"),
 }
 
 #: Every registered law with its default parameters, plus variants worth covering.

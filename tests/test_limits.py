@@ -7,7 +7,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
-from conftest import assert_close
+from conftest import assert_close, shared_robot
 
 from redundancy.laws import make_law
 from redundancy.model.limits import (
@@ -157,7 +157,7 @@ def test_table_cell(arm):
 
 
 def test_panda_torque_min_whips_beyond_its_limits_and_velocity_min_does_not():
-    robot = load_robot("panda")
+    robot = shared_robot("panda")
     spec = PANDA_SUITE[1]  # 0.40 m to the left
     line, q0 = spec.line(robot), np.array(spec.q0)
     whip = limit_violations(robot, simulate(robot, make_law("torque_min"), line, q0))

@@ -19,6 +19,7 @@ import pinocchio as pin
 import pytest
 import scipy.interpolate as scipy_interpolate
 import scipy.optimize as scipy_optimize
+from conftest import shared_robot
 
 from redundancy import InvalidInput, MissingDependency, load_robot, make_law, simulate
 from redundancy.model.limits import limit_violations
@@ -123,6 +124,7 @@ def test_the_second_method_s_dynamics_are_the_arm_s(arm, rng):
 
 
 @pytest.mark.parametrize("name", ["reach_down", "short_cut"])
+@pytest.mark.optimum
 def test_the_optimum_agrees_with_a_second_method_and_beats_every_stable_law(arm, name):
     spec = next(spec for spec in get_suite("paper") if spec.name == name)
     line, q0 = spec.line(arm), np.array(spec.q0)
@@ -144,6 +146,7 @@ def test_the_optimum_agrees_with_a_second_method_and_beats_every_stable_law(arm,
     assert best.starts_agreeing >= 1 and best.iterations > 0 and best.solve_s > 0
 
 
+@pytest.mark.optimum
 def test_the_optimum_is_the_euler_transcription_of_its_torques(arm):
     """Replaying the torques through the project's semi-implicit Euler gives the same
     motion (crocoddyl's Euler is symplectic); through RK4 it drifts by replay_drift."""
@@ -159,6 +162,7 @@ def test_the_optimum_is_the_euler_transcription_of_its_torques(arm):
     assert np.allclose(np.diff(best.qd, axis=0) / DT, best.qdd[:-1], atol=1e-6)
 
 
+@pytest.mark.optimum
 def test_a_replay_that_leaves_the_finite_states_has_no_drift_not_a_nan(arm):
     """Torques that spin the arm past the speed bound open-loop: no distance, never inf/NaN."""
     spec = next(spec for spec in get_suite("paper") if spec.name == "nudge_left")
@@ -172,6 +176,7 @@ def test_a_replay_that_leaves_the_finite_states_has_no_drift_not_a_nan(arm):
     assert json.loads(json.dumps(wild.as_dict(), allow_nan=False))["replay_drift"] is None
 
 
+@pytest.mark.optimum
 def test_a_run_that_does_not_converge_is_not_an_optimum(arm):
     spec = next(spec for spec in get_suite("paper") if spec.name == "nudge_left")
     line, q0 = spec.line(arm), np.array(spec.q0)
@@ -181,8 +186,9 @@ def test_a_run_that_does_not_converge_is_not_an_optimum(arm):
     assert result.starts_agreeing == 0
 
 
+@pytest.mark.optimum
 def test_panda_optimum_meets_every_bound_and_beats_every_stable_law():
-    robot = load_robot("panda")
+    robot = shared_robot("panda")
     spec = PANDA_SUITE[0]
     line, q0 = spec.line(robot), np.array(spec.q0)
     runs = simulate_laws(robot, line, q0, DT)
@@ -203,8 +209,9 @@ def test_panda_optimum_meets_every_bound_and_beats_every_stable_law():
     assert all(best.metrics.int_tau2 < result.metrics.int_tau2 for result in stable)
 
 
+@pytest.mark.optimum
 def test_the_pose_task_holds_the_start_orientation():
-    robot = load_robot("panda", task="pose")
+    robot = shared_robot("panda", task="pose")
     spec = PANDA_SUITE[0]
     line, q0 = spec.line(robot), np.array(spec.q0)
     law = simulate(robot, make_law("accel_min"), line, q0)

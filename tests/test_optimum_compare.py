@@ -32,6 +32,7 @@ def report() -> dict:
     return json.loads(out.getvalue(), parse_constant=pytest.fail)
 
 
+@pytest.mark.optimum
 def test_the_optimum_is_one_more_run_with_the_laws_keys(report):
     runs = report["runs"]
     assert [run["law"] for run in runs] == ["torque_min", "balanced_velocity", "optimum"]
@@ -56,6 +57,7 @@ def test_the_optimum_is_one_more_run_with_the_laws_keys(report):
     assert 0 < best["replay_drift"] < 0.05
 
 
+@pytest.mark.optimum
 def test_every_law_gets_its_torque_ratio_to_the_optimum(report):
     *laws, best = report["runs"]
     assert best["tau_ratio"] == 1.0
@@ -64,6 +66,7 @@ def test_every_law_gets_its_torque_ratio_to_the_optimum(report):
         assert law["tau_ratio"] >= 1.0
 
 
+@pytest.mark.optimum
 def test_the_json_trajectory_re_evaluates_to_its_metrics(report):
     """From t, q, tau alone: the torque integral, the path error, the end velocity."""
     best = report["runs"][-1]
@@ -85,6 +88,7 @@ def test_the_json_trajectory_re_evaluates_to_its_metrics(report):
     assert run.metrics.int_tau2 == pytest.approx(report["runs"][1]["int_tau2"], rel=1e-12)
 
 
+@pytest.mark.optimum
 def test_the_table_has_an_optimum_row_and_the_ratio_column(capsys):
     status = main(["compare", *ONE_LINE, *LAWS, "--optimum", "--no-figures"])
     out = capsys.readouterr().out
@@ -97,6 +101,7 @@ def test_the_table_has_an_optimum_row_and_the_ratio_column(capsys):
     assert row.split()[1] == "optimum" and " yes " in row
 
 
+@pytest.mark.optimum
 def test_the_report_and_the_3d_page_show_the_optimum(tmp_path, capsys):
     status = main(["compare", *ONE_LINE, *LAWS, "--optimum", "--out", str(tmp_path)])
     assert status == 0

@@ -37,6 +37,7 @@ def drawn(monkeypatch):
     return kept
 
 
+@pytest.mark.optimum
 def test_every_law_row_carries_the_optimum_s_curves(study, drawn, tmp_path):
     robot, runs = study
     assert [run.result.law for run in runs] == ["torque_min", "balanced_velocity", "optimum"]
@@ -54,6 +55,7 @@ def test_every_law_row_carries_the_optimum_s_curves(study, drawn, tmp_path):
     assert not [line for line in axes[7] + axes[8] if line.get_label() == "whole-path optimum"]
 
 
+@pytest.mark.optimum
 def test_the_trade_off_marks_the_optimum(study, drawn, tmp_path):
     robot, runs = study
     best = runs[-1].result.metrics

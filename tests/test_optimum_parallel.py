@@ -66,6 +66,7 @@ print(json.dumps({
 """
 
 
+@pytest.mark.subprocess
 def test_the_starts_solved_in_worker_processes_give_the_answer_of_this_process(tmp_path):
     script = tmp_path / "side_by_side.py"
     script.write_text(SIDE_BY_SIDE_SCRIPT)
@@ -104,6 +105,7 @@ def _fork_safe() -> None:
     assert start_method() == "fork"
 
 
+@pytest.mark.optimum
 def test_an_error_in_a_worker_reaches_the_caller_and_no_worker_is_left(short_path, monkeypatch):
     _fork_safe()
 
@@ -116,6 +118,7 @@ def test_an_error_in_a_worker_reaches_the_caller_and_no_worker_is_left(short_pat
     _no_worker_left()
 
 
+@pytest.mark.optimum
 def test_a_worker_that_dies_stops_the_call_instead_of_leaving_it_waiting(short_path, monkeypatch):
     _fork_safe()
     solve = parallel.solve_start
@@ -167,6 +170,7 @@ def test_the_heap_is_frozen_only_while_workers_are_forked():
         gc.unfreeze()
 
 
+@pytest.mark.optimum
 def test_the_progress_bar_starts_no_thread_a_fork_would_copy_locked():
     from redundancy.output.progress import progress_bar
 
@@ -193,6 +197,7 @@ optimum(robot, line, q0, settings, laws=laws)  # three starts: cold and the two 
 """
 
 
+@pytest.mark.subprocess
 def test_the_solving_workers_end_with_their_parent_when_it_alone_is_killed(tmp_path):
     script = tmp_path / "solve.py"
     script.write_text(SOLVING_SCRIPT)

@@ -8,7 +8,7 @@ import warnings
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import assert_close
+from conftest import assert_close, shared_robot
 
 from redundancy.exceptions import InvalidInput
 from redundancy.laws import make_law
@@ -365,7 +365,7 @@ PANDA_SLOW_TO_SETTLE = "diagonal"
 
 @pytest.fixture(scope="module")
 def panda_with_gravity():
-    robot = load_robot("panda")
+    robot = shared_robot("panda")
     assert robot.model.gravity.linear[2] == pytest.approx(-9.81)
     return robot
 
@@ -406,4 +406,4 @@ def test_what_is_left_on_the_slow_path_is_the_torque_held_under_gravity(panda_wi
     held = end_qd2(panda_with_gravity, 0.005)
     assert held > 1e-3  # 1.75e-3 measured
     assert end_qd2(panda_with_gravity, 0.001) < held / 10  # 7.7e-5: the leak shrinks with dt
-    assert end_qd2(load_robot("panda", gravity=False), 0.005) < held / 10  # 1.0e-4: no gravity
+    assert end_qd2(shared_robot("panda", gravity=False), 0.005) < held / 10  # 1.0e-4: no gravity

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import assert_close
+from conftest import assert_close, shared_robot
 
 from redundancy.exceptions import InvalidInput, SingularJacobian, Unreachable
 from redundancy.laws import LAWS, make_law
@@ -53,7 +53,7 @@ def arm():
 
     def get(name):
         if name not in cache:
-            cache[name] = load_robot(name)
+            cache[name] = shared_robot(name)
         return cache[name]
 
     return get
@@ -62,7 +62,7 @@ def arm():
 @pytest.fixture(scope="module")
 def panda(arm):
     """Panda with the position task and with the pose task."""
-    return {"position": arm("panda"), "pose": load_robot("panda", task="pose")}
+    return {"position": arm("panda"), "pose": shared_robot("panda", task="pose")}
 
 
 @pytest.fixture(scope="module")
@@ -180,9 +180,10 @@ def test_velocity_min_ends_at_rest_on_the_four_link_arm(runs):
     assert result.metrics.end_qd2 < 1e-3
 
 
+@pytest.mark.suite
 def test_velocity_min_ends_at_rest_on_the_panda_suite_without_gravity():
     """The paper's setting neglects gravity; then the null-space velocity stays at zero."""
-    robot = load_robot("panda", gravity=False)
+    robot = shared_robot("panda", gravity=False)
     runs = run_study(robot, PANDA_SUITE, {"velocity_min": make_law("velocity_min")})
     for run in runs:
         metrics = run.result.metrics
@@ -209,6 +210,7 @@ def test_velocity_min_end_velocity_under_gravity_is_a_zero_order_hold_effect(pan
 
 
 @pytest.mark.parametrize("task", ["position", "pose"])
+@pytest.mark.suite
 def test_panda_suite_is_reachable_and_tracked_within_the_limits(panda, task):
     robot = panda[task]
     runs = run_study(robot, PANDA_SUITE, {"velocity_min": make_law("velocity_min")})
@@ -236,6 +238,7 @@ def test_panda_suite_starts_at_or_near_the_ready_posture(panda):
 
 
 @pytest.mark.parametrize("name", sorted(SPATIAL_STARTS))
+@pytest.mark.suite
 def test_default_suite_is_tracked_from_the_comfortable_start(arm, name):
     robot = arm(name)
     suite = default_suite_for(robot)

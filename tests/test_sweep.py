@@ -17,7 +17,16 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import ROOT, SWEEP_96, assert_close, reaped, start, table_rows
+from conftest import (
+    ROOT,
+    SWEEP_96,
+    assert_close,
+    reaped,
+    signal_when,
+    start,
+    table_rows,
+    wait_for,
+)
 
 from redundancy.cli.main import main
 from redundancy.exceptions import InvalidInput, MissingDependency
@@ -183,6 +192,7 @@ def test_job_key_is_a_hash_of_the_exact_parameters_not_of_the_indices():
         assert changed.key != job.key
 
 
+@pytest.mark.subprocess
 def test_grid_keys_are_the_same_in_another_interpreter():
     code = (
         "from tests.test_sweep import small_grid; "
@@ -549,6 +559,7 @@ def worker_mark(_) -> tuple[int, str]:
     return os.getpid(), PARENT_MARK
 
 
+@pytest.mark.subprocess
 def test_local_workers_are_forked_warm_unless_a_thread_runs(tmp_path, monkeypatch):
     # A single-threaded process (a fresh one: earlier tests may leave threads in this one).
     script = tmp_path / "fork.py"
@@ -593,6 +604,7 @@ def test_dask_executor_reports_an_unreachable_scheduler():
 # --- whole sweeps ------------------------------------------------------------------------
 
 
+@pytest.mark.subprocess
 def test_a_dask_cluster_gives_the_same_rows_as_the_local_pool(tmp_path, capsys):
     from distributed import LocalCluster
 
@@ -668,19 +680,21 @@ def is_alive(pid: int) -> bool:
     return stat.rpartition(")")[2].split()[0] not in ("Z", "X")
 
 
+@pytest.mark.subprocess
 def test_a_killed_sweep_resumes_to_the_full_table_without_duplicates(tmp_path, capsys):
     out, reference = tmp_path / "killed", tmp_path / "reference"
     table = out / "sweep.csv"
-    argv = ["sweep", *SWEEP_96, "--out", str(out), "--workers", "2"]
+    # 10 s at the goal: about 60 ms a run, so rows come one by one and the sweep lasts seconds
+    held = [*SWEEP_96, "--hold", "10"]
+    argv = ["sweep", *held, "--out", str(out), "--workers", "2"]
     with reaped(start(argv, tmp_path / "err.txt")) as process:
-        deadline = time.monotonic() + 120
-        while table_rows(table) < 5 and process.poll() is None and time.monotonic() < deadline:
-            time.sleep(0.05)
+        wait_for(lambda: table_rows(table) >= 5, process)
         workers = child_pids(process.pid)
         assert len(workers) >= 2, f"expected the pool's 2 workers, found {workers}"
-        os.kill(process.pid, signal.SIGKILL)  # the parent alone, as the OOM killer would
+        # The parent alone, as the OOM killer would, while it has not written every row.
+        signal_when(lambda: table_rows(table) < 96, process, signal.SIGKILL)
         process.wait()
-        assert process.returncode == -signal.SIGKILL, "the sweep ended before it could be killed"
+        assert process.returncode == -signal.SIGKILL
         deadline = time.monotonic() + 5
         while any(map(is_alive, workers)) and time.monotonic() < deadline:
             time.sleep(0.05)
@@ -695,7 +709,7 @@ def test_a_killed_sweep_resumes_to_the_full_table_without_duplicates(tmp_path, c
     with open(table, "a") as f:
         f.write("ffffffffffffffff,torque_min,,,0,0.0,0.87")
 
-    argv = ["sweep", *SWEEP_96, "--out", str(out), "--workers", "1", "--json"]
+    argv = ["sweep", *held, "--out", str(out), "--workers", "1", "--json"]
     capsys.readouterr()
     assert main(argv) == 0
     report = json.loads(capsys.readouterr().out)
@@ -703,7 +717,7 @@ def test_a_killed_sweep_resumes_to_the_full_table_without_duplicates(tmp_path, c
     rows = read_table(table)
     assert len(rows) == 96
     assert set(before) <= set(rows_by_key(rows))  # every row finished before the kill is kept
-    assert main(["sweep", *SWEEP_96, "--out", str(reference), "--workers", "1"]) == 0
+    assert main(["sweep", *held, "--out", str(reference), "--workers", "1"]) == 0
     assert_same_rows(rows, read_table(reference / "sweep.csv"))
 
 

@@ -21,6 +21,7 @@ import numpy as np
 import psutil
 import pytest
 import umsgpack
+from conftest import shared_robot
 from lxml import etree
 from matplotlib.colors import rgb_to_hsv
 from PIL import Image
@@ -63,7 +64,7 @@ def arm():
 
 @pytest.fixture(scope="module")
 def panda():
-    return load_robot("panda")
+    return shared_robot("panda")
 
 
 @pytest.fixture(scope="module")
@@ -263,6 +264,7 @@ def test_every_law_of_the_registry_has_its_own_colour():
     assert len(set(chosen.values())) == len(LAWS)
 
 
+@pytest.mark.subprocess
 def test_unknown_law_colours_are_stable_and_kept_apart():
     # Stable across runs: the same colour in a process with another hash seed
     # (Python salts str hashes per process; a page made tomorrow must match).
@@ -287,6 +289,7 @@ def test_unknown_law_colours_are_stable_and_kept_apart():
 # --------------------------------------------------------------------------- static pages
 
 
+@pytest.mark.browser
 def test_page_of_the_planar_arm_shows_each_law_in_its_colour(tmp_path, arm, arm_motions, arm_path):
     page_file = tmp_path / "arm.html"
     page = export_html(arm, arm_motions, DT, arm_path, file=page_file)
@@ -322,6 +325,7 @@ def panda_motions(panda, laws, frames: int = FRAMES) -> dict[str, np.ndarray]:
     return {law: motion(panda.q_home, (1.0 - 0.4 * k) * dq, frames) for k, law in enumerate(laws)}
 
 
+@pytest.mark.browser
 def test_page_of_panda_is_light_and_shows_each_arm_in_its_colour(tmp_path, panda):
     motions = panda_motions(panda, VIEW_LAWS, frames=101)  # 4 s at 25 frames/s
     path = np.array([panda.joint_positions(q)[-1] for q in motions["torque_min"]])
@@ -379,6 +383,7 @@ def test_simplified_meshes_keep_their_shape_within_a_cell():
     assert np.ptp(fewer_vertices, axis=0) == pytest.approx(np.ptp(vertices, axis=0), abs=cell)
 
 
+@pytest.mark.browser
 def test_robot_without_visual_geometry_is_drawn_as_a_stick_figure(tmp_path):
     root = etree.fromstring(planar_arm_urdf([1.0, 0.8, 0.6], [5.0, 4.0, 3.0]).encode())
     for visual in list(root.iter("visual")):
@@ -396,6 +401,7 @@ def test_robot_without_visual_geometry_is_drawn_as_a_stick_figure(tmp_path):
     assert law_pixels(png, colours.law_colour("velocity_min")).sum() > MIN_LAW_PIXELS
 
 
+@pytest.mark.browser
 def test_overlay_puts_the_arms_on_one_base(tmp_path, arm, arm_motions, arm_path):
     page_file = tmp_path / "overlay.html"
     page = export_html(arm, arm_motions, DT, arm_path, file=page_file, layout="overlay")
@@ -444,7 +450,7 @@ def test_a_planar_path_may_be_given_in_task_coordinates(arm, arm_motions):
     assert offset[0] < 0 < balanced[0]
     np.testing.assert_allclose(offset, -balanced, atol=1e-12)
     with pytest.raises(InvalidInput, match=r"need a planar task; the robot's task is 'position'"):
-        export_html(load_robot("panda"), {"a": np.zeros((2, 7))}, DT, path_xy)
+        export_html(shared_robot("panda"), {"a": np.zeros((2, 7))}, DT, path_xy)
 
 
 def test_missing_meshcat_names_the_package(monkeypatch, arm, arm_motions):
@@ -473,6 +479,7 @@ def test_screenshot_of_a_missing_page_fails_clearly(tmp_path):
 # --------------------------------------------------------------------------- live server
 
 
+@pytest.mark.browser
 def test_live_viewer_serves_the_scene_and_stops_its_server(tmp_path, arm, arm_motions, arm_path):
     with LiveViewer(arm, arm_motions, DT, arm_path) as viewer:
         process = viewer.server_process
@@ -536,6 +543,7 @@ def test_live_viewer_refuses_a_host_that_is_not_an_address(arm, arm_motions):
     assert our_meshcat_servers() == []
 
 
+@pytest.mark.subprocess
 def test_server_without_the_death_signal_still_ends_with_its_parent():
     # The parent-watching timer alone (as where prctl is unavailable): a
     # parent that starts the server, then is SIGKILLed.
