@@ -222,7 +222,10 @@ def load_robot(
         The loaded robot.
 
     Raises:
-        UnknownRobot, RobotLoadError, FrameNotFound, InvalidInput.
+        UnknownRobot: If ``robot`` names no robot the toolkit knows.
+        RobotLoadError: If the URDF fails a check or Pinocchio cannot parse it.
+        FrameNotFound: If ``frame`` is not a frame of the model.
+        InvalidInput: On arguments that contradict each other or are malformed.
     """
     if robot is not None and urdf is not None:
         raise InvalidInput("give either a robot name or a URDF, not both")
