@@ -198,6 +198,16 @@ SWEEP_96 = [
 ]
 
 
+def _as_a_foreground_job() -> None:
+    """In the child before it runs: Ctrl-C's default action, as in a terminal's foreground job.
+
+    A process started in the background by a shell (``pytest ... &``, nohup, some CI
+    runners) inherits SIGINT ignored, and Python then installs no KeyboardInterrupt
+    handler: a Ctrl-C test would wait for a command that cannot hear it.
+    """
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def start(argv: list[str], stderr: Path) -> subprocess.Popen:
     """``redundancy ARGV`` as a real process in its own group (a terminal's foreground job)."""
     with open(stderr, "wb") as err:
@@ -206,6 +216,7 @@ def start(argv: list[str], stderr: Path) -> subprocess.Popen:
             stdout=subprocess.DEVNULL,
             stderr=err,
             start_new_session=True,
+            preexec_fn=_as_a_foreground_job,
             env=dict(os.environ, PYTHONPATH=str(ROOT)),
         )
 

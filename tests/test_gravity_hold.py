@@ -98,6 +98,7 @@ def test_an_unknown_gravity_hold_is_refused_with_the_choices():
         SimulationSettings(gravity_hold="middle")
 
 
+@pytest.mark.suite
 def test_compare_gravity_hold_reaches_its_runs(capsys):
     def end_qd2(*options) -> float:
         argv = ["compare", "--robot", "panda", "--laws", "velocity_min"]
