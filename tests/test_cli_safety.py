@@ -74,8 +74,9 @@ def test_ctrl_c_during_compare_prints_one_line_and_exits_130(tmp_path):
         assert process.wait(timeout=600) == 130
     text = err.read_text()
     assert "Traceback" not in text
+    # The progress bar draws itself over one line ("\r") and clears it; then the one line.
     said = [part for part in re.split(r"[\r\n]", text) if part.strip() and "/56 " not in part]
-    assert said == [
+    assert text.endswith("\n") and said == [
         "redundancy compare: interrupted: stopped before it finished, its output is "
         "incomplete; run it again"
     ]

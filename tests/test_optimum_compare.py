@@ -22,6 +22,8 @@ LAWS = ("--laws", "torque_min,balanced_velocity")
 
 @pytest.fixture(scope="module")
 def report() -> dict:
+    """``compare --optimum --json`` on one short line: one optimum, cheap enough for the fast
+    tier (the tests of the table and the report, which solve it again, are in the full one)."""
     import contextlib
     import io
 
@@ -32,7 +34,6 @@ def report() -> dict:
     return json.loads(out.getvalue(), parse_constant=pytest.fail)
 
 
-@pytest.mark.optimum
 def test_the_optimum_is_one_more_run_with_the_laws_keys(report):
     runs = report["runs"]
     assert [run["law"] for run in runs] == ["torque_min", "balanced_velocity", "optimum"]
@@ -57,7 +58,6 @@ def test_the_optimum_is_one_more_run_with_the_laws_keys(report):
     assert 0 < best["replay_drift"] < 0.05
 
 
-@pytest.mark.optimum
 def test_every_law_gets_its_torque_ratio_to_the_optimum(report):
     *laws, best = report["runs"]
     assert best["tau_ratio"] == 1.0
@@ -66,7 +66,6 @@ def test_every_law_gets_its_torque_ratio_to_the_optimum(report):
         assert law["tau_ratio"] >= 1.0
 
 
-@pytest.mark.optimum
 def test_the_json_trajectory_re_evaluates_to_its_metrics(report):
     """From t, q, tau alone: the torque integral, the path error, the end velocity."""
     best = report["runs"][-1]

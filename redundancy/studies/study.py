@@ -128,24 +128,26 @@ def run_study(
 
         bar = progress_bar(len(jobs), file=sys.stderr, leave=False)
     runs = []
-    for spec, line, law in jobs:
+    try:
+        for spec, line, law in jobs:
+            if bar is not None:
+                bar.set_postfix_str(f"{spec.name} / {law.name}")  # the run in progress
+            result = simulate(
+                robot,
+                law,
+                line,
+                np.array(spec.q0),
+                settings,
+                dt=dt,
+                controller=controller,
+                integrator=integrator,
+                hold=hold,
+                gravity_hold=gravity_hold,
+            )
+            runs.append(Run(spec, line, result, limit_violations(robot, result)))
+            if bar is not None:
+                bar.update()
+    finally:  # an error or Ctrl-C too: the bar clears its line for what is printed next
         if bar is not None:
-            bar.set_postfix_str(f"{spec.name} / {law.name}")  # the run in progress
-        result = simulate(
-            robot,
-            law,
-            line,
-            np.array(spec.q0),
-            settings,
-            dt=dt,
-            controller=controller,
-            integrator=integrator,
-            hold=hold,
-            gravity_hold=gravity_hold,
-        )
-        runs.append(Run(spec, line, result, limit_violations(robot, result)))
-        if bar is not None:
-            bar.update()
-    if bar is not None:
-        bar.close()
+            bar.close()
     return runs
