@@ -353,6 +353,7 @@ def test_the_table_shows_a_new_row_key_without_more_code():
     ]
 
 
+@pytest.mark.suite
 def test_figures_go_to_redundancy_out_by_default(capsys, tmp_path, monkeypatch):
     assert build_parser().parse_args(["compare"]).out == DEFAULT_OUT == "redundancy-out"
     monkeypatch.chdir(tmp_path)
