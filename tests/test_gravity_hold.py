@@ -49,7 +49,9 @@ def test_the_change_is_half_a_step_of_the_gravity_derivative(panda):
 
 
 @pytest.mark.parametrize("spec", PANDA_SUITE, ids=lambda spec: spec.name)
-@pytest.mark.parametrize("name", ["velocity_min", "balanced_velocity"])
+@pytest.mark.parametrize(
+    "name", [pytest.param("velocity_min", marks=pytest.mark.compile), "balanced_velocity"]
+)
 def test_midpoint_gravity_ends_every_panda_path_at_rest(panda, spec, name):
     """With KN = 5 every suite path ends below 1e-3; so it does with no damping at all."""
     q0, line = np.array(spec.q0), spec.line(panda)

@@ -19,6 +19,7 @@ def compare(out: Path, *extra: str) -> None:
     assert main(["compare", *SHORT, "--out", str(out), *extra]) == 0
 
 
+@pytest.mark.suite
 def test_a_rerun_removes_the_previous_runs_files_and_keeps_the_users(tmp_path, capsys):
     out = tmp_path / "out"
     compare(out, "--per-run-figures")

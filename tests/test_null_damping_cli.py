@@ -9,6 +9,7 @@ import csv
 import json
 
 import numpy as np
+import pytest
 
 from redundancy.cli.main import main
 
@@ -21,6 +22,7 @@ def _compare_rows(capsys, *options) -> dict:
     return {(run["path"], run["law"]): run for run in runs}
 
 
+@pytest.mark.suite
 def test_compare_null_damping_brings_the_velocity_laws_to_rest_and_leaves_the_others(capsys):
     free = _compare_rows(capsys)
     damped = _compare_rows(capsys, "--null-damping", "5")
@@ -45,6 +47,7 @@ def _sweep_end_qd2(tmp_path, name: str, *options) -> np.ndarray:
     return np.array([float(row["end_qd2"]) for row in rows])
 
 
+@pytest.mark.suite
 def test_sweep_null_damping_reaches_its_runs(tmp_path, capsys):
     free = _sweep_end_qd2(tmp_path, "free")
     damped = _sweep_end_qd2(tmp_path, "damped", "--null-damping", "5")

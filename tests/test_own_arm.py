@@ -246,6 +246,7 @@ def test_view_starts_automatically_and_names_the_arms_by_label(urdf_files, tmp_p
     assert "balanced_velocity (alpha=0.5)" in text and "velocity_min" in text
 
 
+@pytest.mark.compile
 def test_sweep_takes_singularity_damped():
     """A sweep job from the folded, singular posture of the paper's arm runs when damped."""
     from redundancy.studies.sweep import RobotSpec, SweepSettings, run_job

@@ -379,7 +379,9 @@ def _end_qd2(robot, spec, name: str, null_damping: float) -> float:
 
 
 @pytest.mark.parametrize("spec", PANDA_SUITE, ids=lambda spec: spec.name)
-@pytest.mark.parametrize("name", ["velocity_min", "balanced_velocity"])
+@pytest.mark.parametrize(
+    "name", [pytest.param("velocity_min", marks=pytest.mark.compile), "balanced_velocity"]
+)
 def test_null_damping_brings_panda_to_rest_at_the_end_of_every_suite_path(
     panda_with_gravity, spec, name
 ):
@@ -393,6 +395,7 @@ def test_null_damping_brings_panda_to_rest_at_the_end_of_every_suite_path(
         assert damped < 1e-3, damped
 
 
+@pytest.mark.compile
 def test_what_is_left_on_the_slow_path_is_the_torque_held_under_gravity(panda_with_gravity):
     """The rest of ``diagonal`` at KN = 5 is the zero-order hold: it goes with gravity or dt."""
     spec = next(spec for spec in PANDA_SUITE if spec.name == PANDA_SLOW_TO_SETTLE)
