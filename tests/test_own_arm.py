@@ -90,7 +90,10 @@ def run_json(*args: str) -> tuple[dict, str]:
     return json.loads(out), err
 
 
-@pytest.mark.parametrize("name", list(ARMS))
+@pytest.mark.parametrize(
+    "name",
+    ["arm4p", pytest.param("arm5", marks=pytest.mark.suite)],  # the fast tier: one arm
+)
 def test_compare_without_q0_starts_well_and_the_stable_laws_track(urdf_files, name):
     robot = load_robot(urdf=urdf_files[name])
     assert condition(robot, np.zeros(robot.nv)) < 1e-6  # stretched: singular at zero
@@ -153,6 +156,7 @@ def test_a_line_that_cannot_run_is_listed_with_its_reason(urdf_files):
     assert "\nnot simulated:\n  x_plus: unreachable: the line from" in out
 
 
+@pytest.mark.suite
 def test_the_report_lists_the_paths_not_simulated(urdf_files, tmp_path):
     args = ["--urdf", str(urdf_files["arm4p"]), "--q0=0,0,0,0.6", "--laws", "velocity_min"]
     assert main(["compare", "--no-progress", "--no-3d", "--out", str(tmp_path), *args]) == 0
@@ -199,6 +203,7 @@ def test_view_and_compare_take_singularity(capsys):
         assert args.singularity == "damped"
 
 
+@pytest.mark.suite
 def test_k_reaches_weighted_torque_min_and_every_label_says_what_ran(tmp_path):
     """--k is the exponent of weighted_torque_min as in sweep --k, and the labels show it."""
     one_line = ("--q0=-30,90,60", "--deg", "--goal=-1,1")

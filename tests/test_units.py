@@ -68,6 +68,7 @@ class Tables(HTMLParser):
             self._cell.append(data)
 
 
+@pytest.mark.suite
 def test_the_numbers_are_the_same_in_every_output(tmp_path, capsys):
     """max_err of one run: the JSON [m], the table [m], the report [m] and metrics.csv [m]."""
     out = tmp_path / "out"
