@@ -12,8 +12,9 @@ import json
 import numpy as np
 import pinocchio as pin
 import pytest
+from conftest import shared_robot
 
-from redundancy import load_robot, make_law, simulate
+from redundancy import make_law, simulate
 from redundancy.cli.main import main
 from redundancy.exceptions import InvalidInput
 from redundancy.simulation.gravity_hold import MidpointGravity, gravity_acts
@@ -24,7 +25,7 @@ from redundancy.studies.suites_spatial import PANDA_SUITE
 
 @pytest.fixture(scope="module")
 def panda():
-    return load_robot("panda")
+    return shared_robot("panda")
 
 
 def test_the_change_is_half_a_step_of_the_gravity_derivative(panda):
@@ -48,7 +49,9 @@ def test_the_change_is_half_a_step_of_the_gravity_derivative(panda):
 
 
 @pytest.mark.parametrize("spec", PANDA_SUITE, ids=lambda spec: spec.name)
-@pytest.mark.parametrize("name", ["velocity_min", "balanced_velocity"])
+@pytest.mark.parametrize(
+    "name", [pytest.param("velocity_min", marks=pytest.mark.compile), "balanced_velocity"]
+)
 def test_midpoint_gravity_ends_every_panda_path_at_rest(panda, spec, name):
     """With KN = 5 every suite path ends below 1e-3; so it does with no damping at all."""
     q0, line = np.array(spec.q0), spec.line(panda)
@@ -80,9 +83,9 @@ def test_compiled_and_plain_steps_agree_under_midpoint_gravity(panda):
 def test_a_chain_gravity_does_no_work_on_runs_the_same_bit_for_bit(paper_arm):
     """The paper's horizontal arm, and Panda loaded without gravity: nothing is added."""
     assert not gravity_acts(paper_arm.model, paper_arm.q_home)
-    free_panda = load_robot("panda", gravity=False)
+    free_panda = shared_robot("panda", gravity=False)
     assert not gravity_acts(free_panda.model, free_panda.q_home)
-    assert gravity_acts(load_robot("panda").model, free_panda.q_home)
+    assert gravity_acts(shared_robot("panda").model, free_panda.q_home)
     spec = get_suite("paper")[0]
     law = make_law("balanced_velocity")
     args = (paper_arm, law, spec.line(paper_arm), np.array(spec.q0))
@@ -97,6 +100,7 @@ def test_an_unknown_gravity_hold_is_refused_with_the_choices():
         SimulationSettings(gravity_hold="middle")
 
 
+@pytest.mark.suite
 def test_compare_gravity_hold_reaches_its_runs(capsys):
     def end_qd2(*options) -> float:
         argv = ["compare", "--robot", "panda", "--laws", "velocity_min"]
