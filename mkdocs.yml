@@ -73,6 +73,7 @@ nav:
       - Your own law: own_law.md
       - Studies and sweeps: studies.md
       - The whole-path optimum: optimum.md
+      - The receding horizon: receding_horizon.md
       - The viewer: viewer.md
       - Video: video.md
       - Safety: safety.md
