@@ -25,20 +25,10 @@ from functools import cached_property
 import numpy as np
 
 from ..exceptions import InvalidInput, SingularJacobian
+from ..inputs import real_number as real_number  # its home before redundancy.inputs
 from ..model.dynamics import DynamicsTerms, refuse_complex
 
 SINGULARITY_MODES = ("raise", "damped")
-
-
-def real_number(value, what: str) -> float:
-    """``value`` as a float if it is a real number (not a bool, string or complex).
-
-    Raises:
-        InvalidInput: Naming ``what`` and the value.
-    """
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise InvalidInput(f"{what} must be a real number; got {value!r}")
-    return float(value)
 
 
 @dataclass(frozen=True)
@@ -84,14 +74,26 @@ class TaskAlgebra:
         policy: The singularity policy.
 
     Raises:
-        InvalidInput: If xdd has the wrong shape or is not finite.
+        InvalidInput: If terms are not a DynamicsTerms, or xdd is not a vector of numbers,
+            has the wrong shape or is not finite.
         SingularJacobian: If J is singular and the policy says raise.
     """
 
     def __init__(self, terms: DynamicsTerms, xdd, policy: SingularityPolicy = SingularityPolicy()):
+        if not isinstance(terms, DynamicsTerms):
+            raise InvalidInput(
+                f"terms must be a DynamicsTerms (compute_terms(robot, q, qd)); got {terms!r:.80}"
+            )
         m, n = terms.J.shape
         refuse_complex(xdd, "xdd")  # a cast to float would keep the real part
-        xdd = np.asarray(xdd, dtype=float)
+        try:
+            if isinstance(xdd, str | bytes | dict):
+                raise TypeError
+            xdd = np.asarray(xdd, dtype=float)
+        except (TypeError, ValueError) as err:
+            raise InvalidInput(
+                f"xdd must be a vector of real numbers [m/s^2]; got {xdd!r:.80}"
+            ) from err
         if xdd.shape != (m,):
             raise InvalidInput(
                 f"xdd must have {m} entries (the task dimension); got shape {xdd.shape}"

@@ -114,6 +114,8 @@ def compute_terms(robot: RobotLike, q, qd=None, *, check_finite: bool = True) ->
         InvalidInput: On a wrong length, a complex or a non-finite entry, or terms
             that are not finite.
     """
+    if not all(hasattr(robot, name) for name in ("model", "data", "frame_id", "check_state")):
+        raise InvalidInput(f"robot must be a Robot (redundancy.load_robot()); got {robot!r:.80}")
     refuse_complex(q, "q")
     refuse_complex(qd, "qd")
     q, qd = robot.check_state(q, qd)

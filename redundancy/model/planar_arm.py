@@ -11,7 +11,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ..exceptions import RedundancyError
+from ..exceptions import InvalidInput
+from ..inputs import real_vector
 
 #: Joint axis and the rotation that lays a URDF cylinder (along local z) along x.
 _PLANES = {
@@ -80,20 +81,20 @@ def planar_arm_urdf(
         RedundancyError: On lengths and masses of different sizes, an empty
             arm, a non-positive length or mass, or an unknown plane.
     """
-    lengths = [float(v) for v in lengths]
-    masses = [float(v) for v in masses]
+    lengths = real_vector(lengths, "lengths", "m", finite=False).tolist()
+    masses = real_vector(masses, "masses", "kg", finite=False).tolist()
     if len(lengths) != len(masses) or not lengths:
-        raise RedundancyError(
+        raise InvalidInput(
             f"a planar arm needs as many masses as lengths (at least one); got "
             f"{len(lengths)} lengths and {len(masses)} masses"
         )
     if not all(np.isfinite(v) and v > 0 for v in lengths + masses):
-        raise RedundancyError(
+        raise InvalidInput(
             f"link lengths and masses must be finite and positive; got lengths={lengths}, "
             f"masses={masses}"
         )
-    if plane not in _PLANES:
-        raise RedundancyError(f"unknown plane {plane!r}; expected one of {sorted(_PLANES)}")
+    if not isinstance(plane, str) or plane not in _PLANES:
+        raise InvalidInput(f"unknown plane {plane!r}; expected one of {sorted(_PLANES)}")
     axis = _PLANES[plane]
     import yourdfpy  # imported here: it loads trimesh, slow for every `import redundancy`
     from lxml import etree

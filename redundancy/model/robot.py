@@ -18,6 +18,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..exceptions import FrameNotFound, InvalidInput, RobotLoadError, UnknownRobot
+from ..inputs import path_like, text
 from .dynamics import MIN_LINK_LENGTH as MIN_LINK_LENGTH  # re-exported: its old home
 from .dynamics import DynamicsTerms, compute_terms
 from .frames import frame_index, infer_frame
@@ -194,6 +195,22 @@ def _as_vector(value, name: str, joint_names: list[str]) -> np.ndarray:
     return array
 
 
+def check_load_arguments(robot, urdf, frame, task, gravity, strict_meshes) -> None:
+    """The types of :func:`load_robot`'s arguments.
+
+    Raises:
+        InvalidInput: Naming the argument, what it must be and what it got.
+    """
+    for name, value in (("robot", robot), ("frame", frame), ("task", task)):
+        if value is not None:
+            text(value, name, "a name")
+    if urdf is not None:
+        path_like(urdf, "urdf")  # a path, or URDF text
+    for name, value in (("gravity", gravity), ("strict_meshes", strict_meshes)):
+        if not isinstance(value, bool | np.bool_):
+            raise InvalidInput(f"{name} must be True or False; got {value!r}")
+
+
 def load_robot(
     robot: str | None = None,
     *,
@@ -232,6 +249,7 @@ def load_robot(
     Raises:
         UnknownRobot, RobotLoadError, FrameNotFound, InvalidInput.
     """
+    check_load_arguments(robot, urdf, frame, task, gravity, strict_meshes)
     if robot is not None and urdf is not None:
         raise InvalidInput("give either a robot name or a URDF, not both")
     package_dirs = package_folders(package_dirs, "package_dirs")

@@ -34,6 +34,7 @@ from typing import Any
 import numpy as np
 
 from ..exceptions import InvalidInput, RedundancyError, SimulationDiverged, SingularJacobian
+from ..inputs import instance_of
 from ..laws import kernels
 from ..laws.base import Law
 from ..laws.control_kernel import TORQUE_LIMIT
@@ -333,6 +334,7 @@ def simulate(
         InvalidInput: On invalid settings, law, path or start (see :func:`check_run`).
         BudgetExceeded: On a run of more than ``max_samples`` samples.
     """
+    instance_of(robot, Robot, "robot", "redundancy.load_robot()")
     settings = resolve_settings(
         settings,
         dt=dt,

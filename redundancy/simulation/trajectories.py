@@ -16,6 +16,7 @@ from functools import cached_property
 import numpy as np
 
 from ..exceptions import InvalidInput, Unreachable
+from ..inputs import real_number, real_vector
 from ..model.robot import Robot
 
 TIMINGS = ("bang_bang", "quintic")
@@ -45,8 +46,9 @@ class StraightLine:
     timing: str = "bang_bang"
 
     def __post_init__(self) -> None:
-        start = np.asarray(self.start, dtype=float)
-        goal = np.asarray(self.goal, dtype=float)
+        start = real_vector(self.start, "the path's start", "m")
+        goal = real_vector(self.goal, "the path's goal", "m")
+        accel = real_number(self.accel, "the path acceleration [m/s^2]")
         if start.shape != goal.shape or start.ndim != 1:
             raise InvalidInput(
                 "start and goal must be vectors of the same size; "
@@ -54,9 +56,9 @@ class StraightLine:
             )
         if not (np.all(np.isfinite(start)) and np.all(np.isfinite(goal))):
             raise InvalidInput(f"start and goal must be finite; got {start} and {goal}")
-        if not (np.isfinite(self.accel) and self.accel > 0):
+        if not (np.isfinite(accel) and accel > 0):
             raise InvalidInput(f"the path acceleration must be positive [m/s^2]; got {self.accel}")
-        if self.timing not in TIMINGS:
+        if not isinstance(self.timing, str) or self.timing not in TIMINGS:
             raise InvalidInput(f"unknown timing {self.timing!r}; expected one of {TIMINGS}")
         length = float(np.linalg.norm(goal - start))
         if not length >= MIN_LENGTH:
@@ -152,7 +154,7 @@ def line_from(
         Unreachable: If the line leaves the workspace (see :func:`check_reachable`).
     """
     rows = position_rows(robot)
-    goal = np.asarray(goal, dtype=float)
+    goal = real_vector(goal, "the goal", "m")
     if goal.shape != (len(rows),):
         raise InvalidInput(
             f"the goal must have {len(rows)} coordinates for task {robot.task!r} "

@@ -31,6 +31,7 @@ import argparse
 import math
 
 from ..exceptions import InvalidInput
+from ..inputs import whole_number
 
 #: Samples one simulated run may hold.
 MAX_SAMPLES = 10**7
@@ -94,6 +95,7 @@ def check_run_samples(
     Raises:
         BudgetExceeded: With the numbers.
     """
+    whole_number(max_samples, "max_samples")
     if not (math.isfinite(dt) and dt > 0 and hold >= 0):
         return  # not a size but a bad value: the simulation refuses it with its own message
     samples = run_samples(duration, hold, dt)
@@ -119,6 +121,7 @@ def check_job_count(count: int, what: str, max_jobs: int = MAX_JOBS) -> None:
     Raises:
         BudgetExceeded: With the numbers.
     """
+    whole_number(max_jobs, "max_jobs")
     if count <= max_jobs:
         return
     raise BudgetExceeded(
@@ -139,6 +142,7 @@ def check_optimum_nodes(nodes: int, what: str, max_nodes: int = MAX_NODES) -> No
     Raises:
         BudgetExceeded: With the numbers.
     """
+    whole_number(max_nodes, "max_nodes")
     if nodes <= max_nodes:
         return
     raise BudgetExceeded(

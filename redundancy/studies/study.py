@@ -12,6 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..exceptions import InvalidInput
+from ..inputs import instance_of, real_vector
 from ..laws.base import Law
 from ..model.limits import limit_violations
 from ..model.robot import Robot
@@ -48,8 +50,15 @@ class PathSpec:
     accel: float = 1.0
 
     def line(self, robot: Robot) -> StraightLine:
-        """The checked straight line of this path on ``robot``."""
-        return line_from(robot, np.array(self.q0), np.array(self.goal), self.accel, self.timing)
+        """The checked straight line of this path on ``robot``.
+
+        Raises:
+            InvalidInput: On a q0 or goal that is not a vector of numbers, or does not fit.
+            Unreachable: If the line leaves the workspace.
+        """
+        q0 = real_vector(self.q0, f"path {self.name!r}: q0", "rad")
+        goal = real_vector(self.goal, f"path {self.name!r}: goal", "m")
+        return line_from(robot, q0, goal, self.accel, self.timing)
 
 
 @dataclass
@@ -96,6 +105,27 @@ class Run:
         }
 
 
+def check_study(paths, laws) -> list[PathSpec]:
+    """The paths of a study as a list, each a PathSpec; the laws a mapping of names to laws.
+
+    Raises:
+        InvalidInput: Naming what is of the wrong type.
+    """
+    if isinstance(paths, str | bytes) or not isinstance(paths, Iterable):
+        raise InvalidInput(f"paths must be a list of PathSpec (get_suite(name)); got {paths!r:.80}")
+    paths = list(paths)
+    for spec in paths:
+        instance_of(spec, PathSpec, "each path", "get_suite(name), or PathSpec(name, q0, goal)")
+    if not isinstance(laws, Mapping) or not laws:
+        raise InvalidInput(
+            f"laws must be a non-empty dict of law instances by name "
+            f"({{'torque_min': make_law('torque_min')}}); got {laws!r:.80}"
+        )
+    for law in laws.values():
+        instance_of(law, Law, "each law", "redundancy.make_law(name)")
+    return paths
+
+
 def run_study(
     robot: Robot,
     paths: Iterable[PathSpec],
@@ -131,7 +161,7 @@ def run_study(
         BudgetExceeded: On a path whose run would keep more than ``max_samples`` samples,
             before any simulation.
     """
-    paths = list(paths)
+    paths = check_study(paths, laws)
     lines = [spec.line(robot) for spec in paths]
     resolved = resolve_settings(settings, dt=dt, hold=hold)
     for spec, line in zip(paths, lines, strict=True):  # every path, before any simulation

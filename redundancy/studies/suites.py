@@ -154,6 +154,6 @@ def get_suite(name: str) -> list[PathSpec]:
     Raises:
         InvalidInput: On an unknown name, listing the suites.
     """
-    if name not in SUITES:
+    if not isinstance(name, str) or name not in SUITES:
         raise InvalidInput(f"unknown suite {name!r}; available: {', '.join(SUITES)}")
     return SUITES[name]

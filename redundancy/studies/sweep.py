@@ -70,6 +70,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..exceptions import InvalidInput, RedundancyError, RobotLoadError, Unreachable
+from ..inputs import instance_of, path_like, real_number
 from ..laws import LAWS
 from ..laws.algebra import SINGULARITY_MODES
 from ..laws.velocity_min import check_null_damping
@@ -181,13 +182,13 @@ class SweepSettings:
             ("whip_threshold", "rad^2/s^2"),
             ("ends_moving", ""),
         ):
-            value = getattr(self, name)
+            unit = f" [{unit}]" if unit else ""
+            value = real_number(getattr(self, name), f"{name}{unit}")
             if not (np.isfinite(value) and value > 0):
-                unit = f" [{unit}]" if unit else ""
                 raise InvalidInput(f"{name} must be positive{unit}; got {value}")
-        if self.timing not in TIMINGS:
+        if not isinstance(self.timing, str) or self.timing not in TIMINGS:
             raise InvalidInput(f"unknown timing {self.timing!r}; expected one of {TIMINGS}")
-        if self.singularity not in SINGULARITY_MODES:
+        if not isinstance(self.singularity, str) or self.singularity not in SINGULARITY_MODES:
             raise InvalidInput(f"singularity must be 'raise' or 'damped'; got {self.singularity!r}")
         check_null_damping(self.null_damping)
 
@@ -497,14 +498,21 @@ def run_sweep(
         What was written and the rows.
 
     Raises:
-        InvalidInput: On a grid that does not fit the robot, or a folder that
+        InvalidInput: On arguments of the wrong type, an out_dir that is a file or
+            cannot be written, a grid that does not fit the robot, or a folder that
             holds another sweep (with ``resume``).
         BudgetExceeded: On a grid beyond ``max_jobs`` or ``max_samples``
             (:func:`check_grid_bounds`), before any run.
         SweepLocked: If another live process is writing a sweep into ``out_dir``.
         MissingDependency: With ``parquet`` but no ``pyarrow``.
     """
-    settings = settings or SweepSettings()
+    instance_of(spec, RobotSpec, "spec", "RobotSpec.from_options(...)")
+    instance_of(grid, SweepGrid, "grid", "SweepGrid(postures=..., directions=..., lengths=...)")
+    settings = SweepSettings() if settings is None else settings
+    instance_of(settings, SweepSettings, "settings", "SweepSettings(...)")
+    from ..cli.paths import check_output_folder  # the command line's own check of --out
+
+    check_output_folder(path_like(out_dir, "out_dir"), "out_dir")
     if parquet:
         _require_pyarrow()
     robot = spec.load()

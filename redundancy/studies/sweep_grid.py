@@ -33,6 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..exceptions import InvalidInput
+from ..inputs import real_vector, real_vectors, text
 from ..laws import LAWS, make_law
 from ..model.limits import check_within_limits
 from ..model.robot import Robot
@@ -158,10 +159,15 @@ class SweepGrid:
     axes: tuple[int, ...] = ()
 
     def __post_init__(self) -> None:
-        postures = tuple(tuple(float(v) for v in q) for q in self.postures)
-        directions = tuple(_unit(u) for u in self.directions)
-        lengths = tuple(float(v) for v in self.lengths)
-        values = tuple(float(v) for v in self.values)
+        postures = tuple(tuple(q.tolist()) for q in real_vectors(self.postures, "postures", "rad"))
+        directions = tuple(_unit(u) for u in real_vectors(self.directions, "directions"))
+        lengths = tuple(real_vector(self.lengths, "lengths", "m").tolist())
+        values = tuple(real_vector(self.values, "values").tolist())
+        if isinstance(self.laws, str) or not isinstance(self.laws, Sequence):
+            raise InvalidInput(f"laws must be a list of law names; got {self.laws!r:.80}")
+        for law in self.laws:
+            text(law, "each law", f"one of {', '.join(LAWS)}")
+        text(self.param, "param", "a law parameter such as 'k', or ''")
         for name, items in (
             ("postures", postures),
             ("directions", directions),
