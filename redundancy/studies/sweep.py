@@ -58,7 +58,6 @@ holds ``sweep.lock`` (:mod:`redundancy.studies.sweep_lock`) while it runs.
 from __future__ import annotations
 
 import json
-import math
 import os
 import sys
 from collections.abc import Iterable
@@ -80,15 +79,16 @@ from ..simulation.control import DEFAULT_KP, DEFAULT_KV
 from ..simulation.gravity_hold import DEFAULT_GRAVITY_HOLD
 from ..simulation.metrics import WHIP_THRESHOLD
 from ..simulation.settings import DEFAULT_DT, SimulationSettings
-from ..simulation.simulate import check_path_steps, simulate
+from ..simulation.simulate import simulate
 from ..simulation.trajectories import TIMINGS, StraightLine, check_reachable, position_rows
-from .budget import MAX_JOBS, MAX_SAMPLES, check_job_count, check_run_samples
+from .budget import MAX_JOBS, MAX_SAMPLES
 from .executors import Executor, LocalExecutor
 from .sweep_check import row_problem
 from .sweep_grid import (
     DEFAULT_LAWS,
     Job,
     SweepGrid,
+    check_grid_bounds,
     default_postures,
     law_parameters,
     posture_grid,
@@ -421,46 +421,6 @@ def _write_json(path: Path, data: dict) -> None:
     tmp = path.with_name(path.name + ".tmp")
     tmp.write_text(to_json(data, str(path), indent=1) + "\n")
     os.replace(tmp, path)
-
-
-def check_grid_bounds(
-    grid: SweepGrid,
-    settings: SweepSettings,
-    robot: Robot,
-    max_samples: int = MAX_SAMPLES,
-    max_jobs: int = MAX_JOBS,
-) -> None:
-    """Refuse, before any run, a grid of more than ``max_jobs`` runs, one whose longest
-    line would keep more than ``max_samples`` samples, or whose shortest line lasts
-    fewer than ten steps.
-
-    Raises:
-        BudgetExceeded: With the numbers.
-        InvalidInput: On a line too short for the step.
-    """
-    variants = len(grid.law_variants())
-    sizes = (len(grid.postures), len(grid.directions), len(grid.lengths), variants)
-    check_job_count(
-        math.prod(sizes),
-        "{} postures x {} directions x {} lengths x {} law variants".format(*sizes),
-        max_jobs,
-    )
-    p = len(position_rows(robot))
-    u = np.array(grid.directions[0])
-    with np.errstate(over="ignore"):  # a length whose duration overflows is refused below
-        longest = StraightLine(np.zeros(p), max(grid.lengths) * u, settings.accel, settings.timing)
-        duration = longest.duration
-    check_run_samples(
-        duration,
-        settings.hold,
-        settings.dt,
-        nv=robot.nv,
-        p=p,
-        what=f"a run of the longest line (--lengths {max(grid.lengths):g} m)",
-        max_samples=max_samples,
-    )
-    shortest = StraightLine(np.zeros(p), min(grid.lengths) * u, settings.accel, settings.timing)
-    check_path_steps(shortest, settings.dt)
 
 
 def run_sweep(

@@ -27,8 +27,10 @@ from __future__ import annotations
 import hashlib
 import inspect
 import itertools
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -37,7 +39,12 @@ from ..inputs import real_vector, real_vectors, text
 from ..laws import LAWS, make_law
 from ..model.limits import check_within_limits
 from ..model.robot import Robot
-from ..simulation.trajectories import position_rows
+from ..simulation.simulate import check_path_steps
+from ..simulation.trajectories import StraightLine, position_rows
+from .budget import MAX_JOBS, MAX_SAMPLES, check_job_count, check_run_samples
+
+if TYPE_CHECKING:  # sweep.py imports this module
+    from .sweep import SweepSettings
 
 #: Laws a sweep runs when none are named: the paper's comparison.
 DEFAULT_LAWS = ("torque_min", "balanced_velocity", "balanced_accel")
@@ -276,6 +283,46 @@ class SweepGrid:
             "values": list(self.values),
             "axes": list(self.axes),
         }
+
+
+def check_grid_bounds(
+    grid: SweepGrid,
+    settings: SweepSettings,
+    robot: Robot,
+    max_samples: int = MAX_SAMPLES,
+    max_jobs: int = MAX_JOBS,
+) -> None:
+    """Refuse, before any run, a grid of more than ``max_jobs`` runs, one whose longest
+    line would keep more than ``max_samples`` samples, or whose shortest line lasts
+    fewer than ten steps.
+
+    Raises:
+        BudgetExceeded: With the numbers.
+        InvalidInput: On a line too short for the step.
+    """
+    variants = len(grid.law_variants())
+    sizes = (len(grid.postures), len(grid.directions), len(grid.lengths), variants)
+    check_job_count(
+        math.prod(sizes),
+        "{} postures x {} directions x {} lengths x {} law variants".format(*sizes),
+        max_jobs,
+    )
+    p = len(position_rows(robot))
+    u = np.array(grid.directions[0])
+    with np.errstate(over="ignore"):  # a length whose duration overflows is refused below
+        longest = StraightLine(np.zeros(p), max(grid.lengths) * u, settings.accel, settings.timing)
+        duration = longest.duration
+    check_run_samples(
+        duration,
+        settings.hold,
+        settings.dt,
+        nv=robot.nv,
+        p=p,
+        what=f"a run of the longest line (--lengths {max(grid.lengths):g} m)",
+        max_samples=max_samples,
+    )
+    shortest = StraightLine(np.zeros(p), min(grid.lengths) * u, settings.accel, settings.timing)
+    check_path_steps(shortest, settings.dt)
 
 
 def _rounded(q) -> str:
