@@ -17,9 +17,11 @@ that reproduces each point; it writes ``horizon.png`` and ``horizon.json`` into
 from __future__ import annotations
 
 import argparse
+import contextlib
 import shlex
 import sys
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -27,7 +29,9 @@ from ..exceptions import InvalidInput
 from ..laws.parameters import format_value
 from ..optimum.horizon_study import AT_REST, TORQUE_FACTOR, HorizonPoint, shortest_good_horizon
 from ..optimum.receding_horizon import RecedingHorizon, check_horizon
+from ..output.files import write_file
 from ..output.finite import to_json
+from ..output.folder import OutputFolder
 from ..simulation.settings import SimulationSettings
 from .compare import add_study_options, laws_from_args, plan_from_args
 from .options import given_law_parameters, law_keywords, robot_from_args, simulation_options
@@ -38,6 +42,9 @@ DEFAULT_HORIZONS = "0.01,0.05,0.1,0.2,0.4,0.8,full"
 
 #: Default output folder of the study.
 DEFAULT_OUT = "redundancy-horizon"
+
+#: The files the study writes into ``--out``.
+OUTPUT_FILES = ("horizon.png", "horizon.json")
 
 #: The local laws the study compares with by default (the paper's and the stable ones).
 DEFAULT_LOCAL_LAWS = "torque_min,velocity_min,balanced_velocity"
@@ -150,6 +157,22 @@ def answer(points: list[HorizonPoint]) -> dict:
     }
 
 
+def study_report(args: argparse.Namespace, robot_name: str, study, paths) -> dict[str, Any]:
+    """The ``--json`` object: the points (each with the ``compare`` command reproducing it),
+    the reference runs (the local laws and the optimum, as ``compare --json`` rows), the
+    answer."""
+    specs = {spec.name: spec for spec in paths}
+    return {
+        "robot": robot_name,
+        "points": [
+            {**vars(p), "compare": reproduce(args, robot_name, p, specs[p.path])}
+            for p in study.points
+        ],
+        "references": [run.as_row() for run in study.references],
+        "answer": answer(study.points),
+    }
+
+
 def run(args: argparse.Namespace) -> int:
     """Run the study; returns 0.
 
@@ -168,24 +191,19 @@ def run(args: argparse.Namespace) -> int:
     robot = robot_from_args(args)
     plan = plan_from_args(args, robot)
     settings = SimulationSettings(**simulation_options(args))
-    study = horizon_study(robot, plan.paths, horizons, local_laws, settings, **window_options)
-    specs = {spec.name: spec for spec in plan.paths}
-    report = {
-        "robot": robot.name,
-        "points": [
-            {**vars(p), "compare": reproduce(args, robot.name, p, specs[p.path])}
-            for p in study.points
-        ],
-        "references": [run.as_row() for run in study.references],
-        "answer": answer(study.points),
-    }
-    if not args.no_figures:
-        from ..output.horizon_figure import horizon_figure
+    folder = None if args.no_figures else OutputFolder(args.out, command="horizon")
+    with folder or contextlib.nullcontext():
+        if folder is not None:
+            folder.check_free(OUTPUT_FILES)  # before any simulation
+            folder.remove_previous_run()
+        study = horizon_study(robot, plan.paths, horizons, local_laws, settings, **window_options)
+        report = study_report(args, robot.name, study, plan.paths)
+        if folder is not None:
+            from ..output.horizon_figure import horizon_figure
 
-        out = Path(args.out)
-        out.mkdir(parents=True, exist_ok=True)
-        horizon_figure(study, out / "horizon.png", title=f"{robot.name}: receding horizon")
-        (out / "horizon.json").write_text(to_json(report, "horizon --json") + "\n")
+            title = f"{robot.name}: receding horizon"
+            horizon_figure(study, folder.claim("horizon.png"), title=title)
+            write_file(folder.claim("horizon.json"), to_json(report, "horizon --json") + "\n")
     if args.json:
         print(to_json(report, "horizon --json"))
         return 0
@@ -205,6 +223,6 @@ def run(args: argparse.Namespace) -> int:
     print("\nreproduce a point with:")
     for row in report["points"][: len(horizons)]:
         print(f"  {row['compare']}")
-    if not args.no_figures:
+    if folder is not None:
         print(f"\nwritten: {Path(args.out) / 'horizon.png'}", file=sys.stderr)
     return 0

@@ -227,6 +227,7 @@ class RecedingHorizon(Law):
         The seconds this takes are :attr:`seed_seconds`, apart from the steps' solves."""
         clock = time.perf_counter()
         context = self.context
+        assert context is not None and context.path is not None, "bound by simulate first"
         robot, path, settings = context.robot, context.path, context.settings
         nodes, node_dt = self.window_nodes(settings.dt, path.duration)
         q0 = x[: robot.nv]
@@ -236,7 +237,13 @@ class RecedingHorizon(Law):
         )  # fmt: skip
         laws = {name: make_law(name) for name in START_LAWS}
         runs = {
-            law.label: simulate(robot, law, path, q0, replace(settings, fast=True, hold=0.0))
+            law.label: simulate(
+                robot,
+                law,
+                path,  # type: ignore[arg-type]  # a StraightLine: the run's own path
+                q0,
+                replace(settings, fast=True, hold=0.0),
+            )
             for law in laws.values()
         }
         starts = [(cold_start(q0, nodes).xs, None)] + [
@@ -258,6 +265,7 @@ class RecedingHorizon(Law):
         ``seed_ms`` [ms], the first window's solve from every start before the motion."""
         if not self.solve_times:
             return {}
+        assert self.context is not None, "figures of a run the law was bound to"
         ms = 1e3 * np.asarray(self.solve_times)
         median = float(np.median(ms))
         return {

@@ -36,6 +36,7 @@ from typing import Any
 import numpy as np
 
 from ..exceptions import InvalidInput, RedundancyError, SimulationDiverged, SingularJacobian
+from ..inputs import instance_of
 from ..laws import kernels
 from ..laws.algebra import TaskAlgebra
 from ..laws.base import Law, LawOutput
@@ -409,6 +410,7 @@ def simulate(
         InvalidInput: On invalid settings, law, path or start (see :func:`check_run`).
         BudgetExceeded: On a run of more than ``max_samples`` samples.
     """
+    instance_of(robot, Robot, "robot", "redundancy.load_robot()")
     settings = resolve_settings(
         settings,
         dt=dt,

@@ -63,7 +63,6 @@ starts over (``resume=False``).
 from __future__ import annotations
 
 import json
-import math
 import sys
 from collections.abc import Iterable
 from dataclasses import asdict, dataclass, field
@@ -80,6 +79,7 @@ from ..exceptions import (
     RobotLoadError,
     Unreachable,
 )
+from ..inputs import instance_of, path_like, real_number
 from ..laws import LAWS
 from ..laws.algebra import SINGULARITY_MODES
 from ..laws.plugins import ENTRY_POINT_SOURCE, law_file_of
@@ -92,15 +92,16 @@ from ..simulation.control import DEFAULT_KP, DEFAULT_KV
 from ..simulation.gravity_hold import DEFAULT_GRAVITY_HOLD
 from ..simulation.metrics import WHIP_THRESHOLD
 from ..simulation.settings import DEFAULT_DT, SimulationSettings
-from ..simulation.simulate import check_path_steps, simulate
+from ..simulation.simulate import simulate
 from ..simulation.trajectories import TIMINGS, StraightLine, check_reachable, position_rows
-from .budget import MAX_JOBS, MAX_SAMPLES, check_job_count, check_run_samples
+from .budget import MAX_JOBS, MAX_SAMPLES
 from .executors import Executor, LocalExecutor
 from .sweep_check import row_problem
 from .sweep_grid import (
     DEFAULT_LAWS,
     Job,
     SweepGrid,
+    check_grid_bounds,
     default_postures,
     law_parameters,
     posture_grid,
@@ -193,13 +194,13 @@ class SweepSettings:
             ("whip_threshold", "rad^2/s^2"),
             ("ends_moving", ""),
         ):
-            value = getattr(self, name)
+            unit = f" [{unit}]" if unit else ""
+            value = real_number(getattr(self, name), f"{name}{unit}")
             if not (np.isfinite(value) and value > 0):
-                unit = f" [{unit}]" if unit else ""
                 raise InvalidInput(f"{name} must be positive{unit}; got {value}")
-        if self.timing not in TIMINGS:
+        if not isinstance(self.timing, str) or self.timing not in TIMINGS:
             raise InvalidInput(f"unknown timing {self.timing!r}; expected one of {TIMINGS}")
-        if self.singularity not in SINGULARITY_MODES:
+        if not isinstance(self.singularity, str) or self.singularity not in SINGULARITY_MODES:
             raise InvalidInput(f"singularity must be 'raise' or 'damped'; got {self.singularity!r}")
         check_null_damping(self.null_damping)
 
@@ -432,46 +433,6 @@ def _write_json(path: Path, data: dict) -> None:
     write_file(path, to_json(data, str(path), indent=1) + "\n")
 
 
-def check_grid_bounds(
-    grid: SweepGrid,
-    settings: SweepSettings,
-    robot: Robot,
-    max_samples: int = MAX_SAMPLES,
-    max_jobs: int = MAX_JOBS,
-) -> None:
-    """Refuse, before any run, a grid of more than ``max_jobs`` runs, one whose longest
-    line would keep more than ``max_samples`` samples, or whose shortest line lasts
-    fewer than ten steps.
-
-    Raises:
-        BudgetExceeded: With the numbers.
-        InvalidInput: On a line too short for the step.
-    """
-    variants = len(grid.law_variants())
-    sizes = (len(grid.postures), len(grid.directions), len(grid.lengths), variants)
-    check_job_count(
-        math.prod(sizes),
-        "{} postures x {} directions x {} lengths x {} law variants".format(*sizes),
-        max_jobs,
-    )
-    p = len(position_rows(robot))
-    u = np.array(grid.directions[0])
-    with np.errstate(over="ignore"):  # a length whose duration overflows is refused below
-        longest = StraightLine(np.zeros(p), max(grid.lengths) * u, settings.accel, settings.timing)
-        duration = longest.duration
-    check_run_samples(
-        duration,
-        settings.hold,
-        settings.dt,
-        nv=robot.nv,
-        p=p,
-        what=f"a run of the longest line (--lengths {max(grid.lengths):g} m)",
-        max_samples=max_samples,
-    )
-    shortest = StraightLine(np.zeros(p), min(grid.lengths) * u, settings.accel, settings.timing)
-    check_path_steps(shortest, settings.dt)
-
-
 def run_sweep(
     spec: RobotSpec,
     grid: SweepGrid,
@@ -507,7 +468,8 @@ def run_sweep(
         What was written and the rows.
 
     Raises:
-        InvalidInput: On a grid that does not fit the robot, or a folder that
+        InvalidInput: On arguments of the wrong type, an out_dir that is a file or
+            cannot be written, a grid that does not fit the robot, or a folder that
             holds another sweep (with ``resume``).
         BudgetExceeded: On a grid beyond ``max_jobs`` or ``max_samples``
             (:func:`check_grid_bounds`), before any run.
@@ -517,7 +479,13 @@ def run_sweep(
             file cannot be written.
         MissingDependency: With ``parquet`` but no ``pyarrow``.
     """
-    settings = settings or SweepSettings()
+    instance_of(spec, RobotSpec, "spec", "RobotSpec.from_options(...)")
+    instance_of(grid, SweepGrid, "grid", "SweepGrid(postures=..., directions=..., lengths=...)")
+    settings = SweepSettings() if settings is None else settings
+    instance_of(settings, SweepSettings, "settings", "SweepSettings(...)")
+    from ..cli.paths import check_output_folder  # the command line's own check of --out
+
+    check_output_folder(path_like(out_dir, "out_dir"), "out_dir")
     if parquet:
         _require_pyarrow()
     robot = spec.load()

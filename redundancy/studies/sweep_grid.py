@@ -26,17 +26,25 @@ from __future__ import annotations
 
 import hashlib
 import itertools
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..exceptions import InvalidInput
+from ..inputs import real_vector, real_vectors, text
 from ..laws import LAWS, make_law
 from ..laws.plugins import LawFile, law_file_of, load_law_file
 from ..model.limits import check_within_limits
 from ..model.robot import Robot
-from ..simulation.trajectories import position_rows
+from ..simulation.simulate import check_path_steps
+from ..simulation.trajectories import StraightLine, position_rows
+from .budget import MAX_JOBS, MAX_SAMPLES, check_job_count, check_run_samples
+
+if TYPE_CHECKING:  # sweep.py imports this module
+    from .sweep import SweepSettings
 
 #: Laws a sweep runs when none are named: the paper's comparison.
 DEFAULT_LAWS = ("torque_min", "balanced_velocity", "balanced_accel")
@@ -154,10 +162,15 @@ class SweepGrid:
     axes: tuple[int, ...] = ()
 
     def __post_init__(self) -> None:
-        postures = tuple(tuple(float(v) for v in q) for q in self.postures)
-        directions = tuple(_unit(u) for u in self.directions)
-        lengths = tuple(float(v) for v in self.lengths)
-        values = tuple(float(v) for v in self.values)
+        postures = tuple(tuple(q.tolist()) for q in real_vectors(self.postures, "postures", "rad"))
+        directions = tuple(_unit(u) for u in real_vectors(self.directions, "directions"))
+        lengths = tuple(real_vector(self.lengths, "lengths", "m").tolist())
+        values = tuple(real_vector(self.values, "values").tolist())
+        if isinstance(self.laws, str) or not isinstance(self.laws, Sequence):
+            raise InvalidInput(f"laws must be a list of law names; got {self.laws!r:.80}")
+        for law in self.laws:
+            text(law, "each law", f"one of {', '.join(LAWS)}")
+        text(self.param, "param", "a law parameter such as 'k', or ''")
         for name, items in (
             ("postures", postures),
             ("directions", directions),
@@ -274,6 +287,46 @@ class SweepGrid:
         return {
             law: law_file.digest for law in self.laws if (law_file := law_file_of(law)) is not None
         }
+
+
+def check_grid_bounds(
+    grid: SweepGrid,
+    settings: SweepSettings,
+    robot: Robot,
+    max_samples: int = MAX_SAMPLES,
+    max_jobs: int = MAX_JOBS,
+) -> None:
+    """Refuse, before any run, a grid of more than ``max_jobs`` runs, one whose longest
+    line would keep more than ``max_samples`` samples, or whose shortest line lasts
+    fewer than ten steps.
+
+    Raises:
+        BudgetExceeded: With the numbers.
+        InvalidInput: On a line too short for the step.
+    """
+    variants = len(grid.law_variants())
+    sizes = (len(grid.postures), len(grid.directions), len(grid.lengths), variants)
+    check_job_count(
+        math.prod(sizes),
+        "{} postures x {} directions x {} lengths x {} law variants".format(*sizes),
+        max_jobs,
+    )
+    p = len(position_rows(robot))
+    u = np.array(grid.directions[0])
+    with np.errstate(over="ignore"):  # a length whose duration overflows is refused below
+        longest = StraightLine(np.zeros(p), max(grid.lengths) * u, settings.accel, settings.timing)
+        duration = longest.duration
+    check_run_samples(
+        duration,
+        settings.hold,
+        settings.dt,
+        nv=robot.nv,
+        p=p,
+        what=f"a run of the longest line (--lengths {max(grid.lengths):g} m)",
+        max_samples=max_samples,
+    )
+    shortest = StraightLine(np.zeros(p), min(grid.lengths) * u, settings.accel, settings.timing)
+    check_path_steps(shortest, settings.dt)
 
 
 def _rounded(q) -> str:
