@@ -242,7 +242,7 @@ class RecedingHorizon(Law):
                 law,
                 path,  # type: ignore[arg-type]  # a StraightLine: the run's own path
                 q0,
-                replace(settings, fast=True, hold=0.0),
+                replace(settings, hold=0.0),  # plain unless the run is compiled: no new kernel
             )
             for law in laws.values()
         }
