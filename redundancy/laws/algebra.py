@@ -121,6 +121,7 @@ class TaskAlgebra:
             )
         if not np.all(np.isfinite(xdd)):
             raise InvalidInput(f"xdd must be finite; got {xdd}")
+        xdd = np.ascontiguousarray(xdd)  # one compiled signature of prepare_terms
         self.terms = terms
         self.policy = policy
         self.n = n

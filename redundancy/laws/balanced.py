@@ -79,7 +79,7 @@ class BalancedLaw(Law):
             return [_CONSTANT, policy.value, 0.0]
         if isinstance(policy, (DeterminantAlpha, SpatialDeterminantAlpha)):
             return [_DETERMINANT, 0.0, policy.k]
-        return None  # a user's callable: the numpy form alone runs it
+        return None  # a user's callable: the plain step alone calls it
 
     def own_parameters(self) -> list[float]:
         """The law's own entries of its parameter vector, from BALANCED_OWN on."""

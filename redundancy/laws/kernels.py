@@ -1,11 +1,12 @@
-"""Compiled (numba) primitives that the laws' compiled forms are written on.
+"""Compiled (numba) primitives that the laws' math is written on.
 
-Each law module holds its readable numpy form (a :class:`~redundancy.laws.base.Law`
-subclass) and, beside it, its compiled form: a ``@njit`` function
-``torque(t, tau) -> (status, alpha)`` on :class:`CompiledTerms` ``t``. This
-module holds what those forms share, written once: small dense linear algebra
-(symmetric positive-definite inverses, Gram matrices, products), the terms
-every law needs (``H^-1``, ``(J J^T)^-1``, ``x0dd``, ``Jt = J H^-1`` and its Gram inverse,
+Each law module writes its math once, as a numba function
+``torque(t, tau) -> (status, alpha)`` on :class:`CompiledTerms` ``t``
+(:func:`redundancy.laws.control_kernel.law_torque`), which the compiled step
+inlines and the plain step calls from Python. This module holds what the laws
+share, written once: small dense linear algebra (symmetric positive-definite
+inverses, damped Gram inverses, products), the terms every law needs
+(``H^-1``, ``(J J^T)^-1``, ``x0dd``, ``Jt = J H^-1`` and its Gram inverse,
 ``x0dd + Jt b``, docs/math.md eqs. 1 to 5), the laws' building blocks
 (``tau_T``, ``J+ x0dd``, eq. (6)'s ``qdd``, the null-space projections) and
 the rule of eq. (11).
