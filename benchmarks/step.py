@@ -79,7 +79,6 @@ from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
-
 from qp_step import qp_items, qp_report
 
 from redundancy.laws import limitless_laws, make_law

@@ -23,7 +23,7 @@ from .exceptions import (
     UnknownRobot,
     Unreachable,
 )
-from .laws import LAWS, Law, LawOutput, make_law, register_law
+from .laws import LAWS, ConstrainedLaw, Law, LawOutput, constrained, make_law, register_law
 from .laws.alpha import ConstantAlpha, DeterminantAlpha, SpatialDeterminantAlpha
 from .laws.context import JointLimits, LawContext
 from .model.dynamics import DynamicsTerms, compute_terms, virtual_determinants
@@ -45,6 +45,7 @@ except PackageNotFoundError:  # pragma: no cover - a source tree that was never 
 
 __all__ = [
     "ConstantAlpha",
+    "ConstrainedLaw",
     "DeterminantAlpha",
     "DynamicsTerms",
     "FrameNotFound",
@@ -76,6 +77,7 @@ __all__ = [
     "Unreachable",
     "available_robots",
     "compute_terms",
+    "constrained",
     "get_suite",
     "line_from",
     "load_robot",

@@ -24,7 +24,7 @@ The QP laws have no compiled form: they run on the plain control step.
 
 from __future__ import annotations
 
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -93,7 +93,7 @@ class ConstrainedLaw(Law):
         import_proxsuite()  # refuse now, not at the first step
         self.stopping_accel = check_stopping_accel(stopping_accel)
         self.qp = AccelerationQP()
-        self.integrate = None
+        self.integrate: Any = None  # the run's integrator, from bind
 
     def parameters(self) -> dict[str, object]:
         shown = super().parameters()
@@ -170,6 +170,7 @@ class ConstrainedLaw(Law):
         gives the error, which the next solve adds to the bounds' prediction; a few such
         refinements put the state the run reaches on the bound, not past it.
         """
+        assert self.context is not None  # solve checked it
         limits = self.context.limits
         q_step = terms.q + dt * terms.qd + 0.5 * dt**2 * qdd
         qd_step = terms.qd + dt * qdd
@@ -231,7 +232,7 @@ class Constrained(ConstrainedLaw):
     def torque_at(self, t: float, terms, xdd) -> LawOutput:
         """The step at time ``t`` [s]: the constrained law sees the same time."""
         self._t = t
-        return super().torque_at(t, terms, xdd)
+        return self(terms, xdd)
 
     def bind(self, context) -> None:
         super().bind(context)
