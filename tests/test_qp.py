@@ -239,6 +239,26 @@ def test_position_bounds_stop_the_joint_at_the_limit_over_the_step():
     assert lo[0] == -np.inf and hi[0] == np.inf
 
 
+def test_the_compiled_bounds_equal_the_numpy_bounds(rng):
+    from redundancy.laws.joint_bounds import bounds_into
+
+    for k in range(200):
+        lower, upper = rng.uniform(-3, -0.5, 7), rng.uniform(0.5, 3, 7)
+        lower[0], upper[1] = -np.inf, np.inf
+        q, qd = rng.uniform(-0.6, 0.6, 7), rng.uniform(-4, 4, 7)
+        velocity = rng.uniform(0.5, 3, 7)
+        velocity[2] = np.inf
+        stopping = rng.uniform(1, 50, 7) if k % 2 else None
+        lo, hi = acceleration_bounds(
+            q, qd, DT, lower=lower, upper=upper, velocity=velocity, stopping_accel=stopping
+        )
+        lo_c, hi_c = np.empty(7), np.empty(7)
+        every = np.full(7, np.inf) if stopping is None else stopping
+        bounds_into(q, qd, DT, lower, upper, velocity, every, lo_c, hi_c)
+        assert np.array_equal(lo, lo_c) and np.array_equal(hi, hi_c)
+        assert np.all(lo <= hi)
+
+
 def test_an_unbound_qp_law_and_a_missing_proxsuite_are_refused(paper_arm, monkeypatch):
     terms = paper_arm.terms([0.1, 0.2, 0.3])
     with pytest.raises(InvalidInput, match="bind it to a run first"):

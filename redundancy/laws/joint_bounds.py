@@ -20,11 +20,17 @@ acceleration ``qdd`` held over a step ``dt``, ``qd' = qd + dt qdd`` and
 
 Where the position and the velocity bounds cross (a state the bounds cannot
 keep), the position bound wins, as in TSID.
+
+Two forms side by side: the readable numpy functions and the compiled
+:func:`bounds_into` that the QP laws call at each step (equal to rounding).
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+from numba import njit
 
 
 def velocity_bounds(
@@ -129,3 +135,58 @@ def acceleration_bounds(
         lo = np.where(keep_hi, hi, lo)
         hi = np.where(crossed & ~keep_hi, lo, hi)
     return lo, hi
+
+
+@njit(cache=True)
+def _stop_bound(q, qd, limit, dt, upper_side):
+    """One joint's position bound towards ``limit`` (Del Prete 2018, Algorithm 1), compiled."""
+    stop = -qd / dt
+    if upper_side:
+        bound_3 = 2.0 * (limit - q - dt * qd) / dt**2
+        if qd > 0 and not bound_3 > stop:
+            room = limit - q
+            return min(-(qd**2) / (2.0 * room) if room > 0 else 0.0, stop)
+        return bound_3
+    bound_3 = 2.0 * (limit - q - dt * qd) / dt**2
+    if qd <= 0 and not bound_3 < stop:
+        room = q - limit
+        return max(qd**2 / (2.0 * room) if room > 0 else 0.0, stop)
+    return bound_3
+
+
+@njit(cache=True)
+def _viability(q, qd, lower, upper, a_max, dt):
+    """One joint's viability bounds ``(lo, hi)`` (see :func:`viability_bounds`), compiled."""
+    stop = -qd / dt
+    a = dt**2
+    hi, lo = math.inf, -math.inf
+    if math.isfinite(upper):
+        b_up = 2.0 * dt * qd + a_max * a
+        delta = b_up**2 - 4.0 * a * (qd**2 - 2.0 * a_max * (upper - q - dt * qd))
+        hi = max((-b_up + math.sqrt(delta)) / (2 * a) if delta >= 0 else stop, stop)
+    if math.isfinite(lower):
+        b_down = 2.0 * dt * qd - a_max * a
+        delta = b_down**2 - 4.0 * a * (qd**2 - 2.0 * a_max * (q + dt * qd - lower))
+        lo = min((-b_down - math.sqrt(delta)) / (2 * a) if delta >= 0 else stop, stop)
+    return lo, hi
+
+
+@njit(cache=True)
+def bounds_into(q, qd, dt, lower, upper, velocity, stopping, lo, hi):
+    """The compiled :func:`acceleration_bounds` into ``lo``, ``hi``; ``stopping`` inf for none."""
+    for i in range(q.shape[0]):
+        hi_p = _stop_bound(q[i], qd[i], upper[i], dt, True) if math.isfinite(upper[i]) else math.inf
+        lo_p = (
+            _stop_bound(q[i], qd[i], lower[i], dt, False) if math.isfinite(lower[i]) else -math.inf
+        )
+        low = max(lo_p, (-velocity[i] - qd[i]) / dt)
+        high = min(hi_p, (velocity[i] - qd[i]) / dt)
+        if math.isfinite(stopping[i]):
+            lo_s, hi_s = _viability(q[i], qd[i], lower[i], upper[i], stopping[i], dt)
+            low, high = max(low, lo_s), min(high, hi_s)
+        if low > high:
+            if high == hi_p:
+                low = high
+            else:
+                high = low
+        lo[i], hi[i] = low, high

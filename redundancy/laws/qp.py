@@ -28,11 +28,11 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from ..exceptions import InvalidInput
+from ..exceptions import InvalidInput, RedundancyError
 from ..model.limits import JointLimits
 from .algebra import TaskAlgebra, real_number
 from .base import Law, LawOutput
-from .joint_bounds import acceleration_bounds
+from .joint_bounds import bounds_into
 from .qp_solver import AccelerationQP, QPStep, import_proxsuite
 
 #: How far inside its limits a QP law aims, relative to each limit (see :func:`inset`).
@@ -107,6 +107,8 @@ class ConstrainedLaw(Law):
         from ..simulation.integrators import Integrator  # the simulation imports the laws
 
         self.integrate = Integrator(context.robot.model, context.settings.integrator)
+        stopping = np.inf if self.stopping_accel is None else self.stopping_accel
+        self._aimed = (inset(context.limits), np.full(context.robot.nv, stopping))
 
     def reset(self) -> None:
         """Forget the solver's warm start (a new run)."""
@@ -133,19 +135,14 @@ class ConstrainedLaw(Law):
                 f"{self.who} keeps the robot's limits: bind it to a run first "
                 "(law.bind(LawContext.of(robot, settings)); simulate does this)"
             )
-        t, limits, dt = algebra.terms, inset(context.limits), context.settings.dt
-        stopping = None if self.stopping_accel is None else np.full(algebra.n, self.stopping_accel)
+        t, dt = algebra.terms, context.settings.dt
+        limits, stopping = self._aimed
+        lo, hi = np.empty(algebra.n), np.empty(algebra.n)
 
         def bounds(q_error, qd_error):
-            return acceleration_bounds(
-                t.q + q_error,
-                t.qd + qd_error,
-                dt,
-                lower=limits.lower,
-                upper=limits.upper,
-                velocity=limits.velocity,
-                stopping_accel=stopping,
-            )
+            q, qd = t.q + q_error, t.qd + qd_error
+            bounds_into(q, qd, dt, limits.lower, limits.upper, limits.velocity, stopping, lo, hi)
+            return lo, hi
 
         A, a = self.objective(algebra)
         zero = np.zeros(algebra.n)
@@ -199,7 +196,13 @@ class ConstrainedLaw(Law):
         """The checked output of one step with its extras, and the alpha."""
         solution = self.solve(algebra)
         alpha = self.alpha(algebra)
-        out = self.output(algebra, algebra.inverse_dynamics(solution.qdd), alpha)
+        tau = algebra.inverse_dynamics(solution.qdd)  # qdd is the one tau implies, eq. (3)
+        if not (np.all(np.isfinite(tau)) and np.all(np.isfinite(solution.qdd))):
+            terms = algebra.terms
+            raise RedundancyError(
+                f"{self.who} produced a non-finite torque at q={terms.q}, qd={terms.qd}"
+            )
+        out = LawOutput(tau=tau, qdd=solution.qdd, alpha=alpha)
         out.relaxed, out.slack = solution.relaxed, solution.slack
         return out, alpha
 
