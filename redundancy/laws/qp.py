@@ -24,15 +24,15 @@ The QP laws have no compiled form: they run on the plain control step.
 
 from __future__ import annotations
 
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 
-from ..exceptions import InvalidInput
+from ..exceptions import InvalidInput, RedundancyError
 from ..model.limits import JointLimits
 from .algebra import TaskAlgebra, real_number
 from .base import Law, LawOutput
-from .joint_bounds import acceleration_bounds
+from .joint_bounds import bounds_into
 from .parameters import Parameter
 from .qp_solver import AccelerationQP, QPStep, import_proxsuite
 
@@ -107,7 +107,7 @@ class ConstrainedLaw(Law):
         super().__init__(**kwargs)
         import_proxsuite()  # refuse now, not at the first step
         self.qp = AccelerationQP()
-        self.integrate = None
+        self.integrate: Any = None  # the run's integrator, from bind
 
     def bind(self, context) -> None:
         """Bind to a run: its limits, its step and its integrator (:meth:`step_error`)."""
@@ -115,6 +115,8 @@ class ConstrainedLaw(Law):
         from ..simulation.integrators import Integrator  # the simulation imports the laws
 
         self.integrate = Integrator(context.robot.model, context.settings.integrator)
+        stopping = np.inf if self.stopping_accel is None else self.stopping_accel
+        self._aimed = (inset(context.limits), np.full(context.robot.nv, stopping))
 
     def reset(self) -> None:
         """Forget the solver's warm start (a new run)."""
@@ -141,19 +143,14 @@ class ConstrainedLaw(Law):
                 f"{self.who} keeps the robot's limits: bind it to a run first "
                 "(law.bind(LawContext.of(robot, settings)); simulate does this)"
             )
-        t, limits, dt = algebra.terms, inset(context.limits), context.settings.dt
-        stopping = None if self.stopping_accel is None else np.full(algebra.n, self.stopping_accel)
+        t, dt = algebra.terms, context.settings.dt
+        limits, stopping = self._aimed
+        lo, hi = np.empty(algebra.n), np.empty(algebra.n)
 
         def bounds(q_error, qd_error):
-            return acceleration_bounds(
-                t.q + q_error,
-                t.qd + qd_error,
-                dt,
-                lower=limits.lower,
-                upper=limits.upper,
-                velocity=limits.velocity,
-                stopping_accel=stopping,
-            )
+            q, qd = t.q + q_error, t.qd + qd_error
+            bounds_into(q, qd, dt, limits.lower, limits.upper, limits.velocity, stopping, lo, hi)
+            return lo, hi
 
         A, a = self.objective(algebra)
         zero = np.zeros(algebra.n)
@@ -207,7 +204,13 @@ class ConstrainedLaw(Law):
         """The checked output of one step with its extras, and the alpha."""
         solution = self.solve(algebra)
         alpha = self.reported_alpha(algebra)
-        out = self.output(algebra, algebra.inverse_dynamics(solution.qdd), alpha)
+        tau = algebra.inverse_dynamics(solution.qdd)  # qdd is the one tau implies, eq. (3)
+        if not (np.all(np.isfinite(tau)) and np.all(np.isfinite(solution.qdd))):
+            terms = algebra.terms
+            raise RedundancyError(
+                f"{self.who} produced a non-finite torque at q={terms.q}, qd={terms.qd}"
+            )
+        out = LawOutput(tau=tau, qdd=solution.qdd, alpha=alpha)
         out.relaxed, out.slack = solution.relaxed, solution.slack
         return out, alpha
 
@@ -240,7 +243,7 @@ class Constrained(ConstrainedLaw):
     def torque_at(self, t: float, terms, xdd) -> LawOutput | np.ndarray:
         """The step at time ``t`` [s]: the constrained law sees the same time."""
         self._t = t
-        return super().torque_at(t, terms, xdd)
+        return self(terms, xdd)
 
     def bind(self, context) -> None:
         super().bind(context)
