@@ -74,7 +74,7 @@ def main(argv=None) -> None:
         robot = load_robot(name)
         for spec in SUITES[name]()[: args.paths]:
             line, q0 = spec.line(robot), np.array(spec.q0)
-            runs = simulate_laws(robot, line, q0, 0.005)
+            runs = simulate_laws(robot, line, q0, settings.simulation)
             solve = partial(optimum, robot, line, q0, settings)
             full_s, full = best_of(args.repeat, partial(solve, runs=runs))
             cold_s, _ = best_of(args.repeat, partial(solve, runs={}))

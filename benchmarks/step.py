@@ -232,8 +232,10 @@ def bench_robot(name: str, laws, loop_s: float, repeat: int, sim_repeat: int) ->
     best = best_times(items, loop_s, repeat)
     floor = sum(best[f"pin.{call}"] for call in FLOOR_CALLS)
     law = make_law(SIM_LAW)
-    simulate(robot, law, line, q0, fast=True)
-    sim_fast = wall_time(lambda: simulate(robot, law, line, q0, fast=True), sim_repeat)
+    simulate(robot, law, line, q0, SimulationSettings(fast=True))
+    sim_fast = wall_time(
+        lambda: simulate(robot, law, line, q0, SimulationSettings(fast=True)), sim_repeat
+    )
     sim_plain = wall_time(lambda: simulate(robot, law, line, q0), max(1, sim_repeat // 5))
     steps = int(np.ceil(line.duration / SimulationSettings().dt - 1e-9)) + 1
     fast_calls = sum(best[f"pin.{call}"] for call in FAST_CALLS)
@@ -329,7 +331,7 @@ def bench_sweep(paths: int) -> dict:
     for fast, count in ((True, len(lines)), (False, min(len(lines), 50))):
         start = time.perf_counter()
         for line, q0 in lines[:count]:
-            simulate(robot, law, line, q0, fast=fast)
+            simulate(robot, law, line, q0, SimulationSettings(fast=fast))
         elapsed = time.perf_counter() - start
         result["simulate_fast" if fast else "simulate_plain"] = {
             "runs": count,

@@ -44,7 +44,7 @@ from redundancy.simulation.compiled_step import (
     compiled_support,
     forward_kinematics,
 )
-from redundancy.simulation.control import ResolvedAcceleration
+from redundancy.simulation.settings import SimulationSettings
 from redundancy.simulation.simulate import simulate
 from redundancy.simulation.trajectories import StraightLine, line_from
 from redundancy.studies.suites import get_suite
@@ -299,7 +299,7 @@ def test_what_does_not_compile_is_declared_and_runs_plain_in_simulate(paper_arm,
     spec = get_suite("paper")[0]
     line, q0 = spec.line(paper_arm), np.array(spec.q0)
     plain = simulate(paper_arm, law, line, q0)
-    fast = simulate(paper_arm, law, line, q0, fast=True)
+    fast = simulate(paper_arm, law, line, q0, SimulationSettings(fast=True))
     np.testing.assert_array_equal(fast.tau, plain.tau)
 
 
@@ -337,8 +337,8 @@ def test_a_compiled_simulation_of_a_suite_path_equals_the_plain_one(paper_arm, v
     line, q0 = spec.line(paper_arm), np.array(spec.q0)
     name, params = variant
     law = make_law(name, **params)
-    plain = simulate(paper_arm, law, line, q0, integrator=integrator)
-    fast = simulate(paper_arm, law, line, q0, integrator=integrator, fast=True)
+    plain = simulate(paper_arm, law, line, q0, SimulationSettings(integrator=integrator))
+    fast = simulate(paper_arm, law, line, q0, SimulationSettings(integrator=integrator, fast=True))
     assert not plain.diverged
     assert_same_run(fast, plain)
 
@@ -352,8 +352,10 @@ def test_compiled_simulations_on_other_planar_arms_equal_the_plain_ones(robot_na
     line = line_from(robot, q0, start + np.array([0.15, -0.1]))
     for name, params in [("balanced_velocity", {"null_damping": 5.0}), ("torque_min_damped", {})]:
         law = make_law(name, **params)
-        plain = simulate(robot, law, line, q0, integrator=integrator, hold=0.1)
-        fast = simulate(robot, law, line, q0, integrator=integrator, hold=0.1, fast=True)
+        plain = simulate(robot, law, line, q0, SimulationSettings(integrator=integrator, hold=0.1))
+        fast = simulate(
+            robot, law, line, q0, SimulationSettings(integrator=integrator, hold=0.1, fast=True)
+        )
         assert not plain.diverged, (name, plain.reason)
         assert_same_run(fast, plain)
 
@@ -364,8 +366,8 @@ def test_a_fast_simulation_on_panda_equals_the_plain_one(robot_name):
     start = robot.joint_positions(robot.q_home)[-1]
     line = line_from(robot, robot.q_home, start + np.array([0.0, 0.3, 0.0]))
     law = make_law("balanced_velocity")
-    plain = simulate(robot, law, line, robot.q_home, hold=0.2)
-    fast = simulate(robot, law, line, robot.q_home, hold=0.2, fast=True)
+    plain = simulate(robot, law, line, robot.q_home, SimulationSettings(hold=0.2))
+    fast = simulate(robot, law, line, robot.q_home, SimulationSettings(hold=0.2, fast=True))
     assert not plain.diverged
     assert_same_run(fast, plain)
 
@@ -376,16 +378,16 @@ def test_settings_and_divergences_are_those_of_the_plain_loop(paper_arm):
     law = make_law("velocity_min")
     options = [
         dict(integrator="semi_implicit_euler", dt=0.002),
-        dict(controller=ResolvedAcceleration(kp=50.0, kv=10.0), hold=0.3),
+        dict(kp=50.0, kv=10.0, hold=0.3),
         dict(max_speed=0.2),  # diverges: a joint faster than 0.2 rad/s
     ]
     for option in options:
-        plain = simulate(paper_arm, law, line, q0, **option)
-        fast = simulate(paper_arm, law, line, q0, fast=True, **option)
+        plain = simulate(paper_arm, law, line, q0, SimulationSettings(**option))
+        fast = simulate(paper_arm, law, line, q0, SimulationSettings(fast=True, **option))
         assert_same_run(fast, plain)
     assert fast.diverged and fast.reason.endswith("rad/s > 0.2 rad/s")
     with pytest.raises(InvalidInput, match="dt must be positive"):
-        simulate(paper_arm, law, line, q0, dt=0.0, fast=True)
+        simulate(paper_arm, law, line, q0, SimulationSettings(dt=0.0, fast=True))
 
 
 @pytest.mark.parametrize("singularity", ["raise", "damped"])
@@ -395,23 +397,10 @@ def test_a_run_into_a_singularity_ends_as_the_plain_one(paper_arm, singularity):
     line = StraightLine(start, np.array([3.0, 0.0]))  # to full stretch: J turns singular
     law = make_law("balanced_velocity", singularity=singularity)
     plain = simulate(paper_arm, law, line, q0)
-    fast = simulate(paper_arm, law, line, q0, fast=True)
+    fast = simulate(paper_arm, law, line, q0, SimulationSettings(fast=True))
     if singularity == "raise":
         assert plain.reason.startswith("singular J (inverse condition ")
     assert_same_run(fast, plain)
-
-
-def test_a_subclassed_controller_runs_the_plain_loop(paper_arm):
-    class Scaled(ResolvedAcceleration):
-        def command(self, terms, x_d, xd_d, xdd_d, rotation_d=None):
-            return 0.5 * super().command(terms, x_d, xd_d, xdd_d, rotation_d)
-
-    spec = get_suite("paper")[0]
-    line, q0 = spec.line(paper_arm), np.array(spec.q0)
-    law = make_law("balanced_velocity")
-    plain = simulate(paper_arm, law, line, q0, controller=Scaled())
-    fast = simulate(paper_arm, law, line, q0, controller=Scaled(), fast=True)
-    np.testing.assert_array_equal(fast.tau, plain.tau)
 
 
 def module_from_file(path, source: str):
@@ -482,7 +471,7 @@ def test_a_law_from_its_own_module_runs_on_both_paths_after_one_registration(
         suite = get_suite("paper")[0]
         line, q0 = suite.line(paper_arm), np.array(suite.q0)
         plain_run = simulate(paper_arm, law, line, q0)
-        fast_run = simulate(paper_arm, law, line, q0, fast=True)
+        fast_run = simulate(paper_arm, law, line, q0, SimulationSettings(fast=True))
         assert not plain_run.diverged
         assert_same_run(fast_run, plain_run)
         with pytest.raises(InvalidInput, match="registered already"):

@@ -25,6 +25,7 @@ from redundancy.output.figures import (
     tradeoff_figure,
 )
 from redundancy.output.report import file_stem, tradeoff_path, whips, write_report
+from redundancy.simulation.settings import SimulationSettings
 from redundancy.simulation.simulate import simulate
 from redundancy.simulation.trajectories import StraightLine
 from redundancy.studies.study import PathSpec, Run, run_study
@@ -149,7 +150,9 @@ def test_law_grid_rejects_bad_input(robot, runs, tmp_path):
 def test_diverged_runs_are_drawn_with_their_stop(robot, runs, tmp_path):
     """A run cut short (joint speed limit) and one that stops at its first step both draw."""
     line = LONG.line(robot)
-    cut = simulate(robot, make_law("torque_min"), line, np.array(LONG.q0), max_speed=2.0)
+    cut = simulate(
+        robot, make_law("torque_min"), line, np.array(LONG.q0), SimulationSettings(max_speed=2.0)
+    )
     assert cut.diverged and 0 < cut.diverged_at < cut.duration
     # Fully stretched: J is singular at once, so the run keeps no sample at all. The line
     # starts where the stretched arm's end is (line_from would refuse it: out of reach).

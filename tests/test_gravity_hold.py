@@ -56,7 +56,9 @@ def test_midpoint_gravity_ends_every_panda_path_at_rest(panda, spec, name):
     for hold in ("start", "midpoint"):
         for gain in (0.0, 5.0):
             law = make_law(name, null_damping=gain)
-            result = simulate(panda, law, line, q0, fast=True, gravity_hold=hold)
+            result = simulate(
+                panda, law, line, q0, SimulationSettings(fast=True, gravity_hold=hold)
+            )
             assert not result.diverged and result.metrics.max_err < 1e-3, result.reason
             ends[hold, gain] = result.metrics.end_qd2
     assert ends["midpoint", 5.0] < 1e-3, ends  # 3.1e-4 at most measured (down)
@@ -70,9 +72,9 @@ def test_compiled_and_plain_steps_agree_under_midpoint_gravity(panda):
     spec = PANDA_SUITE[0]
     law = make_law("balanced_velocity", null_damping=5.0)
     args = (panda, law, spec.line(panda), np.array(spec.q0))
-    plain = simulate(*args, gravity_hold="midpoint")
-    fast = simulate(*args, gravity_hold="midpoint", fast=True)
-    start = simulate(*args, gravity_hold="start", fast=True)
+    plain = simulate(*args, settings=SimulationSettings(gravity_hold="midpoint"))
+    fast = simulate(*args, settings=SimulationSettings(gravity_hold="midpoint", fast=True))
+    start = simulate(*args, settings=SimulationSettings(gravity_hold="start", fast=True))
     np.testing.assert_allclose(fast.tau, plain.tau, atol=1e-9)
     assert np.abs(fast.tau - start.tau).max() > 1e-3  # the option reached the compiled step
 
@@ -87,8 +89,8 @@ def test_a_chain_gravity_does_no_work_on_runs_the_same_bit_for_bit(paper_arm):
     law = make_law("balanced_velocity")
     args = (paper_arm, law, spec.line(paper_arm), np.array(spec.q0))
     for fast in (False, True):
-        start = simulate(*args, gravity_hold="start", fast=fast)
-        midpoint = simulate(*args, gravity_hold="midpoint", fast=fast)
+        start = simulate(*args, settings=SimulationSettings(gravity_hold="start", fast=fast))
+        midpoint = simulate(*args, settings=SimulationSettings(gravity_hold="midpoint", fast=fast))
         np.testing.assert_array_equal(midpoint.tau, start.tau)
 
 

@@ -20,7 +20,14 @@ import pytest
 import scipy.interpolate as scipy_interpolate
 import scipy.optimize as scipy_optimize
 
-from redundancy import InvalidInput, MissingDependency, load_robot, make_law, simulate
+from redundancy import (
+    InvalidInput,
+    MissingDependency,
+    SimulationSettings,
+    load_robot,
+    make_law,
+    simulate,
+)
 from redundancy.model.limits import limit_violations
 from redundancy.optimum import OPTIMUM, OptimumSettings, optimum
 from redundancy.optimum.problem import import_crocoddyl
@@ -126,7 +133,7 @@ def test_the_second_method_s_dynamics_are_the_arm_s(arm, rng):
 def test_the_optimum_agrees_with_a_second_method_and_beats_every_stable_law(arm, name):
     spec = next(spec for spec in get_suite("paper") if spec.name == name)
     line, q0 = spec.line(arm), np.array(spec.q0)
-    runs = simulate_laws(arm, line, q0, DT)
+    runs = simulate_laws(arm, line, q0, SimulationSettings(dt=DT))
     best = optimum(arm, line, q0, runs=runs)
     assert best.converged, best.reason
     assert best.law == OPTIMUM
@@ -185,7 +192,7 @@ def test_panda_optimum_meets_every_bound_and_beats_every_stable_law():
     robot = load_robot("panda")
     spec = PANDA_SUITE[0]
     line, q0 = spec.line(robot), np.array(spec.q0)
-    runs = simulate_laws(robot, line, q0, DT)
+    runs = simulate_laws(robot, line, q0, SimulationSettings(dt=DT))
     # One warm start keeps the test short (a cold start on Panda with gravity is the slowest)
     one_start = OptimumSettings(cold_start=False)
     best = optimum(robot, line, q0, one_start, runs={"accel_min": runs["accel_min"]})
@@ -238,7 +245,7 @@ def test_a_path_that_does_not_start_at_the_frame_is_refused(arm):
 def test_a_law_run_on_another_step_is_refused(arm):
     spec = get_suite("paper")[-1]
     line, q0 = spec.line(arm), np.array(spec.q0)
-    run = simulate(arm, make_law("velocity_min"), line, q0, dt=0.01)
+    run = simulate(arm, make_law("velocity_min"), line, q0, SimulationSettings(dt=0.01))
     with pytest.raises(InvalidInput) as err:
         optimum(arm, line, q0, runs={"velocity_min": run})
     assert str(err.value) == (
@@ -249,7 +256,12 @@ def test_a_law_run_on_another_step_is_refused(arm):
 @pytest.mark.parametrize(
     ("field", "value", "message"),
     [
-        ("dt", 0.0, "OptimumSettings.dt must be positive [s]; got 0.0"),
+        (
+            "simulation",
+            0.005,
+            "OptimumSettings.simulation must be a SimulationSettings "
+            "(simulation=SimulationSettings(dt=...)); got 0.005",
+        ),
         ("max_err", -1.0, "OptimumSettings.max_err must be positive [m]; got -1.0"),
         ("weight_factor", 1.0, "OptimumSettings.weight_factor must be above 1; got 1.0"),
         ("max_iterations", 0, "OptimumSettings.max_iterations must be a positive integer; got 0"),

@@ -19,7 +19,7 @@ import numpy as np
 import psutil
 import pytest
 
-from redundancy import load_robot
+from redundancy import SimulationSettings, load_robot
 from redundancy.optimum import OptimumSettings, optimum, parallel
 from redundancy.optimum.starts import simulate_laws
 from redundancy.processes import frozen_heap, start_method
@@ -30,7 +30,7 @@ from redundancy.studies.suites import get_suite
 SIDE_BY_SIDE_SCRIPT = """
 import dataclasses, json, resource
 import numpy as np
-from redundancy import load_robot
+from redundancy import SimulationSettings, load_robot
 from redundancy.optimum import OptimumSettings, optimum
 from redundancy.optimum.parallel import workers_for
 from redundancy.optimum.starts import simulate_laws
@@ -43,7 +43,7 @@ def cpu(who):
 arm = load_robot()
 spec = next(spec for spec in get_suite("paper") if spec.name == "reach_down")
 line, q0 = spec.line(arm), np.array(spec.q0)
-runs = simulate_laws(arm, line, q0, 0.005)
+runs = simulate_laws(arm, line, q0, SimulationSettings())
 optimum(arm, line, q0, OptimumSettings(workers=1), runs=runs)  # imports, kernels: once
 results, spent = [], []
 for workers in (1, 2):
@@ -87,7 +87,7 @@ def short_path():
     arm = load_robot()
     spec = next(spec for spec in get_suite("paper") if spec.name == "nudge_left")
     line, q0 = spec.line(arm), np.array(spec.q0)
-    return arm, line, q0, simulate_laws(arm, line, q0, 0.005)
+    return arm, line, q0, simulate_laws(arm, line, q0, SimulationSettings())
 
 
 def _no_worker_left(timeout: float = 10.0) -> None:
@@ -181,13 +181,13 @@ def test_the_progress_bar_starts_no_thread_a_fork_would_copy_locked():
 #: An optimum on Panda solved by two workers, slow enough to be killed in the middle.
 SOLVING_SCRIPT = """
 import numpy as np
-from redundancy import load_robot, make_law
+from redundancy import SimulationSettings, load_robot, make_law
 from redundancy.optimum import OptimumSettings, optimum
 from redundancy.studies.suites_spatial import PANDA_SUITE
 robot = load_robot("panda")
 spec = PANDA_SUITE[0]
 line, q0 = spec.line(robot), np.array(spec.q0)
-settings = OptimumSettings(dt=0.0005, workers=2)  # 2,200 nodes: solves of half a minute
+settings = OptimumSettings(SimulationSettings(dt=0.0005), workers=2)  # 2,200 nodes: half a minute
 laws = {name: make_law(name) for name in ("accel_min", "velocity_min")}
 optimum(robot, line, q0, settings, laws=laws)  # three starts: cold and the two laws'
 """

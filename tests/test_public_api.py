@@ -6,6 +6,8 @@ import pytest
 import redundancy
 from redundancy import (
     InvalidInput,
+    ResolvedAcceleration,
+    SimulationSettings,
     StraightLine,
     compute_terms,
     get_suite,
@@ -84,17 +86,32 @@ def refusals(robot, line, q0, law):
             "path must be a StraightLine (line_from(robot, q0, goal)); got None",
         ),
         (
-            lambda: simulate(robot, law, line, q0, controller="x"),
-            "controller must be a ResolvedAcceleration; got 'x'",
+            lambda: simulate(robot, law, line, q0, settings="x"),
+            "settings must be a SimulationSettings; got 'x'",
+        ),
+        (
+            lambda: simulate(robot, law, line, q0, dt=0.001, hold=0.5),
+            "simulate() takes its simulation settings as one object: write "
+            "settings=SimulationSettings(dt=0.001, hold=0.5) (from redundancy import "
+            "SimulationSettings) instead of dt=, hold=",
+        ),
+        (
+            lambda: simulate(robot, law, line, q0, controller=ResolvedAcceleration(kp=50.0)),
+            "simulate() takes its simulation settings as one object: write "
+            "settings=SimulationSettings(kp=50.0, kv=30.0) (from redundancy import "
+            "SimulationSettings) instead of controller=",
         ),
         (
             lambda: simulate(robot, law, StraightLine((0, 0, 0), (0.1, 0, 0)), q0),
             "the path has 3 coordinates; robot 'planar_rrr' tracks 2 (its task has 2 rows): "
             "give a path of 2 coordinates",
         ),
-        (lambda: simulate(robot, law, line, q0, dt="x"), "dt [s] must be a real number; got 'x'"),
         (
-            lambda: simulate(robot, law, line, q0, dt=3.0),
+            lambda: simulate(robot, law, line, q0, SimulationSettings(dt="x")),
+            "dt [s] must be a real number; got 'x'",
+        ),
+        (
+            lambda: simulate(robot, law, line, q0, SimulationSettings(dt=3.0)),
             "dt = 3 s does not fit the path's 2.74 s 10 times; use dt <= 0.274 s",
         ),
         (

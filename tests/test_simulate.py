@@ -17,6 +17,7 @@ from redundancy.model.robot import load_robot
 from redundancy.simulation.control import ResolvedAcceleration
 from redundancy.simulation.integrators import step
 from redundancy.simulation.metrics import WHIP_THRESHOLD, Metrics
+from redundancy.simulation.settings import SimulationSettings
 from redundancy.simulation.simulate import MAX_TORQUE, simulate
 from redundancy.simulation.trajectories import StraightLine, line_from
 from redundancy.studies.suites import get_suite
@@ -181,7 +182,9 @@ def test_metrics_follow_from_the_series(balanced_run, nudge):
 
 def test_hold_extends_the_run_but_not_the_end_of_motion(paper_arm_module, nudge, balanced_run):
     line, q0 = nudge
-    held = simulate(paper_arm_module, make_law("balanced_velocity"), line, q0, hold=0.5)
+    held = simulate(
+        paper_arm_module, make_law("balanced_velocity"), line, q0, SimulationSettings(hold=0.5)
+    )
     assert line.duration + 0.5 <= held.t[-1] < line.duration + 0.505
     assert held.metrics.end_qd2 == balanced_run.metrics.end_qd2
     assert held.metrics.int_tau2 == balanced_run.metrics.int_tau2
@@ -193,7 +196,11 @@ def test_hold_extends_the_run_but_not_the_end_of_motion(paper_arm_module, nudge,
 def test_semi_implicit_euler_tracks_too_but_differs(paper_arm_module, nudge, balanced_run):
     line, q0 = nudge
     euler = simulate(
-        paper_arm_module, make_law("balanced_velocity"), line, q0, integrator="semi_implicit_euler"
+        paper_arm_module,
+        make_law("balanced_velocity"),
+        line,
+        q0,
+        SimulationSettings(integrator="semi_implicit_euler"),
     )
     assert euler.metrics.max_err < 1e-3 and not euler.diverged
     difference = np.abs(euler.q - balanced_run.q).max()
@@ -212,7 +219,7 @@ def test_semi_implicit_euler_tracks_too_but_differs(paper_arm_module, nudge, bal
 def test_bad_settings_are_rejected(paper_arm_module, nudge, kwargs, message):
     line, q0 = nudge
     with pytest.raises(InvalidInput, match=message):
-        simulate(paper_arm_module, make_law("torque_min"), line, q0, **kwargs)
+        simulate(paper_arm_module, make_law("torque_min"), line, q0, SimulationSettings(**kwargs))
 
 
 # --- divergence: stop cleanly, report the time, keep every number finite ------
@@ -233,7 +240,9 @@ def long_left(paper_arm_module):
 
 def test_a_joint_speed_limit_stops_the_run(paper_arm_module, long_left):
     line, q0 = long_left
-    r = simulate(paper_arm_module, make_law("torque_min"), line, q0, max_speed=2.0)
+    r = simulate(
+        paper_arm_module, make_law("torque_min"), line, q0, SimulationSettings(max_speed=2.0)
+    )
     # The state the run refused, integrated again from the last kept one.
     model = paper_arm_module.model
     _, qd_next = step(model, model.createData(), r.q[-1], r.qd[-1], r.tau[-1], r.dt)
@@ -242,7 +251,13 @@ def test_a_joint_speed_limit_stops_the_run(paper_arm_module, long_left):
     assert (
         r.diverged and r.reason == f"joint {joint + 1} at {abs(qd_next[joint]):.3g} rad/s > 2 rad/s"
     )
-    fast = simulate(paper_arm_module, make_law("torque_min"), line, q0, max_speed=2.0, fast=True)
+    fast = simulate(
+        paper_arm_module,
+        make_law("torque_min"),
+        line,
+        q0,
+        SimulationSettings(max_speed=2.0, fast=True),
+    )
     assert fast.reason == r.reason
     assert 0.0 < r.diverged_at < line.duration
     assert_close(r.diverged_at, r.t[-1] + r.dt)  # the step that broke the limit is not kept
@@ -257,11 +272,7 @@ def test_absurd_gains_diverge_cleanly_without_overflow(paper_arm_module, long_le
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # no overflow warning on the way either
         r = simulate(
-            paper_arm_module,
-            make_law("balanced_velocity"),
-            line,
-            q0,
-            controller=ResolvedAcceleration(kp=kp),
+            paper_arm_module, make_law("balanced_velocity"), line, q0, SimulationSettings(kp=kp)
         )
     assert r.diverged and r.diverged_at < 0.1
     limit = re.escape(f"MAX_TORQUE {MAX_TORQUE:g} N m")
@@ -276,8 +287,7 @@ def test_absurd_gains_diverge_cleanly_without_overflow(paper_arm_module, long_le
         make_law("balanced_velocity"),
         line,
         q0,
-        controller=ResolvedAcceleration(kp=kp),
-        fast=True,
+        SimulationSettings(kp=kp, fast=True),
     )
     assert (fast.reason, fast.diverged_at) == (r.reason, r.diverged_at)
 
@@ -290,7 +300,7 @@ def test_a_singular_start_stops_at_once(paper_arm_module):
     measure = ratio[-1] / ratio[0]
     assert r.reason == f"singular J (inverse condition {measure:.2g} < 0.001)"
     law = make_law("balanced_velocity")
-    fast = simulate(paper_arm_module, law, outstretched, np.zeros(3), fast=True)
+    fast = simulate(paper_arm_module, law, outstretched, np.zeros(3), SimulationSettings(fast=True))
     assert fast.reason == r.reason
     assert len(r.t) == 0
     assert_finite_metrics(r.metrics)
@@ -326,7 +336,7 @@ class _HugeTorque(TorqueMin):
 
 def test_a_state_that_overflows_stops_the_run_as_non_finite(paper_arm_module, long_left):
     line, q0 = long_left
-    r = simulate(paper_arm_module, _HugeTorque(), line, q0, max_speed=np.inf)
+    r = simulate(paper_arm_module, _HugeTorque(), line, q0, SimulationSettings(max_speed=np.inf))
     assert r.diverged and r.reason == "non-finite state"
     assert np.all(np.isfinite(r.qd)) and len(r.t) >= 1
     assert_finite_metrics(r.metrics)
@@ -373,7 +383,7 @@ def panda_with_gravity():
 def _end_qd2(robot, spec, name: str, null_damping: float) -> float:
     law = make_law(name, null_damping=null_damping)
     line, q0 = spec.line(robot), np.array(spec.q0)
-    result = simulate(robot, law, line, q0, fast=True, gravity_hold="start")
+    result = simulate(robot, law, line, q0, SimulationSettings(fast=True, gravity_hold="start"))
     assert not result.diverged and result.metrics.max_err < 1e-3, result.reason
     return result.metrics.end_qd2
 
@@ -399,7 +409,13 @@ def test_what_is_left_on_the_slow_path_is_the_torque_held_under_gravity(panda_wi
     law, q0 = make_law("velocity_min", null_damping=5.0), np.array(spec.q0)
 
     def end_qd2(robot, dt):
-        result = simulate(robot, law, spec.line(robot), q0, dt=dt, fast=True, gravity_hold="start")
+        result = simulate(
+            robot,
+            law,
+            spec.line(robot),
+            q0,
+            SimulationSettings(dt=dt, fast=True, gravity_hold="start"),
+        )
         assert not result.diverged and result.metrics.max_err < 1e-3, result.reason
         return result.metrics.end_qd2
 

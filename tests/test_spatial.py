@@ -19,6 +19,7 @@ from redundancy.model.limits import limit_violations
 from redundancy.model.planar_arm import planar_arm_urdf
 from redundancy.model.robot import load_robot
 from redundancy.simulation.control import ResolvedAcceleration
+from redundancy.simulation.settings import SimulationSettings
 from redundancy.simulation.simulate import simulate
 from redundancy.simulation.trajectories import check_reachable, line_from
 from redundancy.studies import study
@@ -200,7 +201,9 @@ def test_velocity_min_end_velocity_under_gravity_is_a_zero_order_hold_effect(pan
     robot, line, q0 = _panda_case(panda, "position")
     law = make_law("velocity_min")
     end = {
-        dt: simulate(robot, law, line, q0, dt=dt, gravity_hold="start").metrics.end_qd2
+        dt: simulate(
+            robot, law, line, q0, SimulationSettings(dt=dt, gravity_hold="start")
+        ).metrics.end_qd2
         for dt in (0.005, 0.001)
     }
     assert end[0.005] > 1e-3  # the default step leaves a visible end velocity ...
@@ -391,7 +394,7 @@ def test_xarm7_torque_min_divergence_is_physics_not_the_loader(arm):
     predicted = 100.0 / abs(start.qdd[6])  # [s] to reach the 100 rad/s bound from rest
     assert 0.009 < predicted < 0.011
     for dt in (0.005, 0.001):
-        result = simulate(robot, make_law("torque_min"), line, q0, dt=dt)
+        result = simulate(robot, make_law("torque_min"), line, q0, SimulationSettings(dt=dt))
         assert result.diverged and "100 rad/s" in result.reason, (dt, result.reason)
         assert abs(result.diverged_at - predicted) <= dt + 1e-3, (dt, result.diverged_at)
         assert np.argmax(np.abs(result.qd[-1])) == 6  # joint 7 spins up

@@ -25,6 +25,7 @@ from redundancy.model.planar_arm import planar_arm_urdf
 from redundancy.model.robot import load_robot
 from redundancy.processes import start_method
 from redundancy.simulation.metrics import WHIP_THRESHOLD
+from redundancy.simulation.settings import MAX_SPEED, SimulationSettings
 from redundancy.studies.executors import DaskExecutor, LocalExecutor, make_executor
 from redundancy.studies.suites import PAPER_SUITE
 from redundancy.studies.sweep import (
@@ -625,29 +626,47 @@ def test_run_sweep_resumes_a_finished_study_and_refuses_another_one(tmp_path):
     assert again.rows == first.rows
     with pytest.raises(
         InvalidInput,
-        match=f"{tmp_path} holds a different sweep \\(its settings: dt 0.005 there, 0.004 now "
-        "differ\\); resume it with the options it was started with, or use --no-resume",
+        match=f"{tmp_path} holds a different sweep \\(its settings: simulation.dt 0.005 there, "
+        "0.004 now differ\\); resume it with the options it was started with, or use --no-resume",
     ):
-        run_sweep(spec, grid, tmp_path, SweepSettings(dt=0.004), figure=False)
+        faster = SimulationSettings(dt=0.004, fast=True)
+        run_sweep(spec, grid, tmp_path, SweepSettings(faster), figure=False)
     manifest = json.loads((tmp_path / "sweep.json").read_text())
-    assert manifest["settings"]["dt"] == 0.005 and manifest["grid"]["lengths"] == [0.25]
+    assert manifest["settings"]["simulation"]["dt"] == 0.005
+    assert manifest["grid"]["lengths"] == [0.25]
     fresh = run_sweep(spec, grid, tmp_path, executor=LocalExecutor(1), resume=False, figure=False)
     assert (fresh.new, fresh.resumed) == (8, 0)
 
 
-def test_a_sweep_written_before_the_gravity_hold_resumes_under_the_hold_it_ran(tmp_path):
-    """An old sweep.json has no gravity_hold: its runs held gravity at the step's start."""
+def format_1(manifest: dict, gravity_hold: bool) -> dict:
+    """``manifest`` as a sweep of format 1 wrote it: the simulation settings flat, without
+    the speed bound and ``fast`` (then fixed), and, written before the gravity hold was a
+    setting, without ``gravity_hold``."""
+    settings = dict(manifest["settings"])
+    simulation = settings.pop("simulation")
+    assert (simulation.pop("max_speed"), simulation.pop("fast")) == (MAX_SPEED, True)
+    if not gravity_hold:
+        assert simulation.pop("gravity_hold") == "start"
+    return {**manifest, "format": 1, "settings": {**simulation, **settings}}
+
+
+@pytest.mark.parametrize("gravity_hold", [False, True], ids=["before", "with"])
+def test_a_sweep_of_format_1_resumes_under_the_settings_it_ran(tmp_path, gravity_hold):
+    """An old sweep.json kept the settings flat; one written before the gravity hold was a
+    setting has no gravity_hold: its runs held gravity at the step's start."""
     grid, spec = small_grid(), RobotSpec()
-    start = SweepSettings(gravity_hold="start")
+    start = SweepSettings(SimulationSettings(gravity_hold="start", fast=True))
     run_sweep(spec, grid, tmp_path, start, executor=LocalExecutor(1), figure=False)
     manifest_path = tmp_path / "sweep.json"
-    manifest = json.loads(manifest_path.read_text())
-    del manifest["settings"]["gravity_hold"]
-    manifest_path.write_text(json.dumps(manifest))
+    old = format_1(json.loads(manifest_path.read_text()), gravity_hold)
+    manifest_path.write_text(json.dumps(old))
     again = run_sweep(spec, grid, tmp_path, start, executor=LocalExecutor(1), figure=False)
     assert (again.new, again.resumed) == (0, 8)
-    manifest_path.write_text(json.dumps(manifest))
-    with pytest.raises(InvalidInput, match="gravity_hold 'start' there, 'midpoint' now differ"):
+    assert json.loads(manifest_path.read_text())["format"] == 2  # rewritten in the new layout
+    manifest_path.write_text(json.dumps(old))
+    with pytest.raises(
+        InvalidInput, match="simulation.gravity_hold 'start' there, 'midpoint' now differ"
+    ):
         run_sweep(spec, grid, tmp_path, executor=LocalExecutor(1), figure=False)
 
 

@@ -54,10 +54,9 @@ import numpy as np
 
 from ..exceptions import InvalidInput, SingularJacobian
 from ..laws import LAWS, Law, make_law
-from ..laws.algebra import SingularityPolicy
+from ..laws.algebra import DEFAULT_SINGULARITY, SingularityPolicy
 from ..model.robot import Robot
 from ..output.finite import to_json
-from ..simulation.settings import SimulationSettings
 from ..simulation.trajectories import TIMINGS, line_from, position_rows
 from ..studies.budget import add_budget_options, check_run_samples
 from ..studies.start_posture import StartChoice, choose_start, condition
@@ -76,7 +75,7 @@ from .options import (
     add_simulation_options,
     parse_vector,
     robot_from_args,
-    simulation_options,
+    simulation_settings,
 )
 from .paths import check_output_folder
 from .table import (
@@ -247,7 +246,7 @@ def run(args: argparse.Namespace) -> int:
             per_run=args.per_run_figures,
             also_written=pages,
             skipped=plan.skipped,
-            settings=SimulationSettings(**simulation_options(args)),
+            settings=simulation_settings(args),
         )
     if args.json:
         print(to_json(json_report(robot, runs, plan.skipped), "compare --json"))
@@ -283,8 +282,7 @@ def study_from_args(
             what=f"a run of path {spec.name!r}",
             max_samples=args.max_samples,
         )
-    settings = SimulationSettings(**simulation_options(args))
-    return run_study(robot, paths, laws, settings, progress=not args.no_progress)
+    return run_study(robot, paths, laws, simulation_settings(args), progress=not args.no_progress)
 
 
 def write_path_pages(out: Path, robot: Robot, runs: list[Run]) -> list[Path]:
@@ -327,7 +325,8 @@ def add_optimum_option(parser: argparse.ArgumentParser) -> None:
 
 
 def optimum_from_args(args: argparse.Namespace, robot: Robot, runs: list[Run]) -> list[Run]:
-    """The runs with each path's optimum after its laws (``--optimum``), at the runs' ``--dt``.
+    """The runs with each path's optimum after its laws (``--optimum``), under the runs'
+    simulation options (its nodes ``--dt`` apart).
 
     Raises:
         MissingDependency: Without crocoddyl.
@@ -335,7 +334,7 @@ def optimum_from_args(args: argparse.Namespace, robot: Robot, runs: list[Run]) -
     from ..optimum.settings import OptimumSettings
     from ..optimum.study import with_optimum
 
-    return with_optimum(robot, runs, OptimumSettings(dt=args.dt))
+    return with_optimum(robot, runs, OptimumSettings(simulation=simulation_settings(args)))
 
 
 def laws_from_args(args: argparse.Namespace) -> dict[str, Law]:
@@ -371,7 +370,7 @@ def laws_from_args(args: argparse.Namespace) -> dict[str, Law]:
                 f"{option[key]} reaches none of the laws run ({', '.join(names)}); it applies "
                 f"to {', '.join(takers)}"
             )
-    singularity = getattr(args, "singularity", "raise")
+    singularity = getattr(args, "singularity", DEFAULT_SINGULARITY)
     return {
         name: make_law(
             name,
@@ -412,7 +411,7 @@ def plan_from_args(args: argparse.Namespace, robot: Robot) -> StudyPlan:
         overrides["timing"] = args.timing
     if args.accel is not None:
         overrides["accel"] = args.accel
-    singularity = getattr(args, "singularity", "raise")
+    singularity = getattr(args, "singularity", DEFAULT_SINGULARITY)
     if (args.q0 is not None or args.goal is not None) and args.suite is not None:
         raise InvalidInput("give --suite or a line by --q0 and --goal, not both")
     if args.deg and args.q0 is None:

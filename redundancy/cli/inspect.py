@@ -37,6 +37,7 @@ from typing import Any
 import numpy as np
 
 from ..exceptions import InvalidInput
+from ..laws.algebra import DEFAULT_SINGULARITY, SINGULARITY_MODES
 from ..model.dynamics import DynamicsTerms, compute_terms
 from ..model.robot import Robot
 from ..output.finite import first_non_finite, to_json
@@ -103,8 +104,8 @@ def add_parser(subparsers, name: str = "inspect") -> argparse.ArgumentParser:
     )
     parser.add_argument(
         "--singularity",
-        choices=("raise", "damped"),
-        default="raise",
+        choices=SINGULARITY_MODES,
+        default=DEFAULT_SINGULARITY,
         help="at a singular J: stop with an error (default) or use damped least squares",
     )
     parser.add_argument(
@@ -171,7 +172,9 @@ def terms_report(robot: Robot, terms: DynamicsTerms) -> dict:
     return report
 
 
-def law_torques(terms: DynamicsTerms, xdd: np.ndarray, singularity: str = "raise") -> dict:
+def law_torques(
+    terms: DynamicsTerms, xdd: np.ndarray, singularity: str = DEFAULT_SINGULARITY
+) -> dict:
     """``xdd``, ``alpha`` and ``tau`` (law name -> torques [N m]) for every registered law.
 
     Raises:

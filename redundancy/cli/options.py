@@ -8,7 +8,8 @@ from typing import overload
 import numpy as np
 
 from ..exceptions import InvalidInput
-from ..laws.algebra import SINGULARITY_MODES
+from ..laws.algebra import DEFAULT_SINGULARITY, SINGULARITY_MODES
+from ..laws.velocity_min import DEFAULT_NULL_DAMPING
 from ..model.robot import TASKS, Robot, load_robot, warn
 from ..simulation.gravity_hold import GRAVITY_HOLDS
 from ..simulation.integrators import INTEGRATORS
@@ -53,13 +54,13 @@ def add_law_settings(group: argparse._ArgumentGroup) -> None:
     group.add_argument(
         "--singularity",
         choices=SINGULARITY_MODES,
-        default="raise",
+        default=DEFAULT_SINGULARITY,
         help="at a singular J: stop the run (default) or use damped least squares",
     )
     group.add_argument(
         "--null-damping",
         type=float,
-        default=0.0,
+        default=DEFAULT_NULL_DAMPING,
         metavar="KN",
         help="null-space velocity damping of velocity_min and balanced_velocity [1/s] "
         "(default 0: the paper's laws)",
@@ -110,17 +111,28 @@ def add_simulation_options(group: argparse._ArgumentGroup) -> None:
     )
 
 
-def simulation_options(args: argparse.Namespace) -> dict:
-    """The simulation options (:func:`add_simulation_options`) as keyword arguments of
-    :class:`~redundancy.simulation.settings.SimulationSettings` (and of the sweep's settings)."""
-    return {
-        "dt": args.dt,
-        "kp": args.kp,
-        "kv": args.kv,
-        "integrator": args.integrator,
-        "hold": args.hold,
-        "gravity_hold": args.gravity_hold,
-    }
+def simulation_settings(args: argparse.Namespace, fast: bool = False) -> SimulationSettings:
+    """The simulation options (:func:`add_simulation_options`) as the
+    :class:`~redundancy.simulation.settings.SimulationSettings` every run of the command
+    takes (a sweep's inside its :class:`~redundancy.studies.sweep.SweepSettings`, the
+    optimum's inside its :class:`~redundancy.optimum.settings.OptimumSettings`).
+
+    Args:
+        args: The parsed options.
+        fast: Run the compiled step where the law has one (the sweep does).
+
+    Raises:
+        InvalidInput: On an option out of range.
+    """
+    return SimulationSettings(
+        dt=args.dt,
+        kp=args.kp,
+        kv=args.kv,
+        integrator=args.integrator,
+        hold=args.hold,
+        gravity_hold=args.gravity_hold,
+        fast=fast,
+    )
 
 
 def robot_options(args: argparse.Namespace) -> dict:

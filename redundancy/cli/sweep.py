@@ -48,7 +48,7 @@ from .options import (
     add_simulation_options,
     parse_vector,
     robot_options,
-    simulation_options,
+    simulation_settings,
 )
 from .paths import check_output_folder
 
@@ -208,7 +208,7 @@ def run(args: argparse.Namespace) -> int:
     warn(robot.notes)
     grid = grid_from_args(args, robot)
     settings = SweepSettings(
-        **simulation_options(args),
+        simulation=simulation_settings(args, fast=True),
         accel=args.accel,
         timing=args.timing,
         whip_threshold=args.whip_threshold,
@@ -276,8 +276,8 @@ def check_longest_run(grid: SweepGrid, settings: SweepSettings, robot: Robot, ma
         duration = line.duration
     check_run_samples(
         duration,
-        settings.hold,
-        settings.dt,
+        settings.simulation.hold,
+        settings.simulation.dt,
         nv=robot.nv,
         p=p,
         what=f"a run of the longest line (--lengths {longest:g} m)",

@@ -29,6 +29,9 @@ from ..model.dynamics import DynamicsTerms, refuse_complex
 
 SINGULARITY_MODES = ("raise", "damped")
 
+#: What every law does at a singular J unless told: stop the run.
+DEFAULT_SINGULARITY = "raise"
+
 
 def real_number(value, what: str) -> float:
     """``value`` as a float if it is a real number (not a bool, string or complex).

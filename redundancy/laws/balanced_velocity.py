@@ -10,7 +10,12 @@ from .algebra import TaskAlgebra
 from .alpha import PAPER_K
 from .balanced import BALANCED_OWN, BalancedLaw, blend, compiled_alpha
 from .control_kernel import control_kernel, step_kernel
-from .velocity_min import check_null_damping, compiled_qdd, qdd_velocity_min
+from .velocity_min import (
+    DEFAULT_NULL_DAMPING,
+    check_null_damping,
+    compiled_qdd,
+    qdd_velocity_min,
+)
 
 
 @njit(cache=True, inline="always")
@@ -50,7 +55,9 @@ class BalancedVelocity(BalancedLaw):
     summary = "Ma 1996: alpha tau_V + (1 - alpha) tau_T (eq. 9)"
     compiled_kernel = staticmethod(compiled_kernel)
 
-    def __init__(self, alpha=None, k: float = PAPER_K, null_damping: float = 0.0, **kwargs):
+    def __init__(
+        self, alpha=None, k: float = PAPER_K, null_damping: float = DEFAULT_NULL_DAMPING, **kwargs
+    ):
         super().__init__(alpha, k, **kwargs)
         self.null_damping = check_null_damping(null_damping)
 

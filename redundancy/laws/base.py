@@ -23,7 +23,7 @@ import numpy as np
 
 from ..exceptions import RedundancyError
 from ..model.dynamics import DynamicsTerms
-from .algebra import SingularityPolicy, TaskAlgebra
+from .algebra import DEFAULT_SINGULARITY, SingularityPolicy, TaskAlgebra
 
 if TYPE_CHECKING:  # typing only: the model does not import the laws
     from ..model.robot import Robot
@@ -67,7 +67,9 @@ class Law:
     #: ``staticmethod``, or None if the law has no compiled form.
     compiled_kernel: ClassVar[Any] = None
 
-    def __init__(self, singularity: str = "raise", threshold: float = 1e-3, damping: float = 0.05):
+    def __init__(
+        self, singularity: str = DEFAULT_SINGULARITY, threshold: float = 1e-3, damping: float = 0.05
+    ):
         self.policy = SingularityPolicy(singularity, threshold, damping)
 
     def __call__(self, terms: DynamicsTerms, xdd) -> LawOutput:

@@ -20,6 +20,9 @@ from .algebra import TaskAlgebra, real_number
 from .base import Law
 from .control_kernel import control_kernel, step_kernel
 
+#: The null-space damping gain KN [1/s] of the laws that take it unless told: 0, the paper's.
+DEFAULT_NULL_DAMPING = 0.0
+
 
 def check_null_damping(value) -> float:
     """The null-space damping gain KN as a float [1/s].
@@ -79,7 +82,7 @@ class VelocityMin(Law):
     summary = "least ||qd|| at the acceleration level (eq. 6)"
     compiled_kernel = staticmethod(compiled_kernel)
 
-    def __init__(self, null_damping: float = 0.0, **kwargs):
+    def __init__(self, null_damping: float = DEFAULT_NULL_DAMPING, **kwargs):
         super().__init__(**kwargs)
         self.null_damping = check_null_damping(null_damping)
 

@@ -63,7 +63,7 @@ def solve_start(problem: PathProblem, start: Start, robot, path, settings) -> So
     clock = time.perf_counter()
     converged = solver.solve(start.xs, us, settings.max_iterations, False)
     elapsed = time.perf_counter() - clock
-    series = node_series(robot, path, solver.xs, solver.us, settings.dt)
+    series = node_series(robot, path, solver.xs, solver.us, settings.simulation.dt)
     outcome = StartOutcome(
         label=start.label,
         converged=bool(converged),

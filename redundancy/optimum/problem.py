@@ -133,7 +133,7 @@ def build_problem(
     crocoddyl = import_crocoddyl()
     import pinocchio as pin
 
-    dt = settings.dt
+    dt = settings.simulation.dt
     model = robot.model
     state = crocoddyl.StateMultibody(model)
     actuation = crocoddyl.ActuationModelFull(state)

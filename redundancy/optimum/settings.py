@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..exceptions import InvalidInput
-from ..simulation.settings import DEFAULT_DT
+from ..simulation.settings import SimulationSettings
 
 
 @dataclass(frozen=True)
@@ -19,7 +19,10 @@ class OptimumSettings:
     weight is raised by ``weight_factor`` until ``max_err`` holds).
 
     Attributes:
-        dt: Node spacing [s], the laws' step (default 5 ms).
+        simulation: The simulation settings of the laws the optimum is compared with: its
+            nodes are ``simulation.dt`` apart (default 5 ms), and the laws' warm-start runs
+            it simulates itself (:func:`~redundancy.optimum.solve.optimum` without ``runs``)
+            run with all of them (gains, integrator, gravity hold, speed bound, ...).
         max_err: Bound on the task-position error at every node [m] (1 mm).
         end_qd2: Bound on ``|qd|^2`` at the end of motion [rad^2/s^2] (1e-6).
         path_weight: First weight of the per-node path cost [1/m^2 per N^2 m^2].
@@ -42,7 +45,7 @@ class OptimumSettings:
             process may use, 1 for this process alone (:mod:`redundancy.optimum.parallel`).
     """
 
-    dt: float = DEFAULT_DT
+    simulation: SimulationSettings = field(default_factory=SimulationSettings)
     max_err: float = 1e-3
     end_qd2: float = 1e-6
     path_weight: float = 1e8
@@ -58,8 +61,12 @@ class OptimumSettings:
     workers: int | None = None
 
     def __post_init__(self) -> None:
+        if not isinstance(self.simulation, SimulationSettings):
+            raise InvalidInput(
+                "OptimumSettings.simulation must be a SimulationSettings "
+                f"(simulation=SimulationSettings(dt=...)); got {self.simulation!r}"
+            )
         positive = {
-            "dt": "[s]",
             "max_err": "[m]",
             "end_qd2": "[rad^2/s^2]",
             "path_weight": "",

@@ -23,7 +23,6 @@ from ..exceptions import InvalidInput
 from ..laws.base import Law
 from ..model.limits import LIMIT_KINDS, limit_violations
 from ..model.robot import Robot
-from ..simulation.control import ResolvedAcceleration
 from ..simulation.simulate import SimulationResult, check_path_start
 from ..simulation.trajectories import StraightLine
 from .parallel import new_solver, solve_starts
@@ -41,7 +40,6 @@ def optimum(
     *,
     runs: Mapping[str, SimulationResult] | None = None,
     laws: Mapping[str, Law] | None = None,
-    controller: ResolvedAcceleration | None = None,
 ) -> OptimumResult:
     """The joint trajectory that follows ``path`` from rest at ``q0`` to rest with least torque.
 
@@ -54,11 +52,11 @@ def optimum(
         robot: The robot (its own Pinocchio model, task and gravity).
         path: The line the laws follow; it must start at the frame's position at ``q0``.
         q0: Start configuration [rad].
-        settings: Bounds, weights and solver limits (defaults: :class:`OptimumSettings`).
+        settings: Bounds, weights, solver limits and the simulation settings (defaults:
+            :class:`OptimumSettings`).
         runs: The laws' runs on this path, by label, as warm starts (their stable ones);
-            None simulates ``laws`` here.
+            None simulates ``laws`` here, under ``settings.simulation``.
         laws: The laws to simulate when ``runs`` is None (default: every registered law).
-        controller: Their controller when simulated here (default Kp = 200, Kv = 30).
 
     Returns:
         The result; ``converged`` is False (with ``reason``) if it is not an optimum.
@@ -72,10 +70,11 @@ def optimum(
     q0, _ = robot.check_state(q0)
     check_path_start(robot, path, q0)
     import_crocoddyl()  # before any work: without it, the error names the extra to install
-    nodes = end_step(path, settings.dt)
+    dt = settings.simulation.dt
+    nodes = end_step(path, dt)
     if runs is None:
-        runs = simulate_laws(robot, path, q0, settings.dt, laws, controller)
-    starts = starts_from(runs, q0, nodes, settings.dt, settings.cold_start)
+        runs = simulate_laws(robot, path, q0, settings.simulation, laws)
+    starts = starts_from(runs, q0, nodes, dt, settings.cold_start)
     if not starts:
         raise InvalidInput(
             "the optimum needs a start: no law's run is stable and cold_start is off"
@@ -89,7 +88,7 @@ def optimum(
     iterations = sum(outcome.iterations for outcome in outcomes)
     if not converged:
         best = int(np.argmin([outcome.cost for outcome in outcomes]))
-        result = node_series(robot, path, solved[best].xs, solved[best].us, settings.dt)
+        result = node_series(robot, path, solved[best].xs, solved[best].us, dt)
         return described(
             robot, result, clock, iterations, 0, outcomes, problem, "no start converged"
         )
@@ -100,7 +99,7 @@ def optimum(
         for i in converged
     )
     xs, us = list(solved[best].xs), list(solved[best].us)
-    result = node_series(robot, path, xs, us, settings.dt)
+    result = node_series(robot, path, xs, us, dt)
     solver, finished = None, True
     while result.metrics.max_err > settings.max_err:
         weight = problem.path_weight * settings.weight_factor
@@ -112,7 +111,7 @@ def optimum(
         finished = solver.solve(xs, us, settings.max_iterations, False)
         iterations += solver.iter
         xs, us = list(solver.xs), list(solver.us)
-        result = node_series(robot, path, xs, us, settings.dt)
+        result = node_series(robot, path, xs, us, dt)
         if not finished:
             break
     reason = unmet_bounds(robot, result, settings, finished)

@@ -16,7 +16,7 @@ import numpy as np
 from ..exceptions import InvalidInput
 from ..laws import LAWS, Law, make_law
 from ..model.robot import Robot
-from ..simulation.control import ResolvedAcceleration
+from ..simulation.settings import SimulationSettings
 from ..simulation.simulate import SimulationResult, simulate
 from ..simulation.trajectories import StraightLine
 
@@ -79,17 +79,14 @@ def simulate_laws(
     robot: Robot,
     path: StraightLine,
     q0: np.ndarray,
-    dt: float,
+    settings: SimulationSettings,
     laws: Mapping[str, Law] | None = None,
-    controller: ResolvedAcceleration | None = None,
 ) -> dict[str, SimulationResult]:
-    """Every law's run on ``path`` (default: every law of the registry with its defaults)."""
+    """Every law's run on ``path`` under ``settings`` (default laws: every law of the
+    registry with its defaults), by label."""
     if laws is None:
         laws = {name: make_law(name) for name in LAWS}
-    return {
-        law.label: simulate(robot, law, path, q0, dt=dt, controller=controller)
-        for law in laws.values()
-    }
+    return {law.label: simulate(robot, law, path, q0, settings) for law in laws.values()}
 
 
 def starts_from(

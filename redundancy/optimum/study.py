@@ -16,6 +16,7 @@ import numpy as np
 
 from ..model.limits import limit_violations
 from ..model.robot import Robot
+from ..simulation.settings import SimulationSettings
 from ..studies.study import Run
 from .result import OptimumResult
 from .settings import OptimumSettings
@@ -61,9 +62,10 @@ class RatedRun(Run):
 def optimum_run(
     robot: Robot, path_runs: Sequence[Run], settings: OptimumSettings | None = None
 ) -> OptimumRun:
-    """The optimum on the path of ``path_runs``, warm-started from their stable runs."""
+    """The optimum on the path of ``path_runs``, warm-started from their stable runs
+    (default settings: :class:`OptimumSettings` at the runs' dt)."""
     first = path_runs[0]
-    settings = settings or OptimumSettings(dt=first.result.dt)
+    settings = settings or OptimumSettings(simulation=SimulationSettings(dt=first.result.dt))
     result = optimum(
         robot,
         first.line,
@@ -82,7 +84,9 @@ def with_optimum(
     Args:
         robot: The robot the runs were simulated on.
         runs: The study's runs, path-major.
-        settings: The optimum's settings; default :class:`OptimumSettings` at the runs' dt.
+        settings: The optimum's settings, ``simulation`` those the runs were simulated with
+            (:func:`redundancy.studies.study.run_study`); default :class:`OptimumSettings`
+            at the runs' dt. The runs themselves are the warm starts.
 
     Returns:
         Per path: its laws' runs as :class:`RatedRun`, then its :class:`OptimumRun`.

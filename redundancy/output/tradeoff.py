@@ -12,15 +12,15 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from ..exceptions import InvalidInput
 from ..laws import make_law
 from ..model.robot import Robot
-from ..simulation.control import ResolvedAcceleration
 from ..simulation.metrics import Metrics
-from ..simulation.settings import SimulationSettings
+from ..simulation.settings import SimulationSettings, given_settings
 from ..simulation.simulate import simulate
 from ..studies.study import PathSpec
 from . import canvas
@@ -76,9 +76,7 @@ def tradeoff_data(
     *,
     law: str = "balanced_velocity",
     settings: SimulationSettings | None = None,
-    dt: float | None = None,
-    controller: ResolvedAcceleration | None = None,
-    integrator: str | None = None,
+    **removed: Any,
 ) -> list[TradeoffPoint]:
     """Simulate a balanced law on one path over constant alphas and over gains k of eq. (11).
 
@@ -93,32 +91,26 @@ def tradeoff_data(
         alphas: Constant alphas in [0, 1].
         ks: Gains k [1/m^2] of eq. (11), each >= 0.
         law: A balanced law's registry name (one that takes ``alpha`` and ``k``).
-        settings: The simulation settings (default ``SimulationSettings()``).
-        dt, controller, integrator: Overrides of ``settings`` (:func:`~redundancy.simulate`).
+        settings: The simulation settings of every run (default ``SimulationSettings()``).
+        **removed: The per-field keywords of earlier versions (``dt=``, ``controller=``,
+            ``integrator=``) are refused, naming the ``settings=`` to write.
 
     Returns:
         The points, the constant alphas first (in the order given), then the ks.
 
     Raises:
-        InvalidInput: On a law that takes no alpha, an alpha outside [0, 1], a negative k.
+        InvalidInput: On a law that takes no alpha, an alpha outside [0, 1], a negative k,
+            invalid settings or a per-field keyword.
         Unreachable: If the path leaves the workspace.
     """
+    settings = given_settings(settings, removed, "tradeoff_data")
     line = spec.line(robot)
     q0 = np.array(spec.q0)
     jobs = [("constant", float(a), {"alpha": float(a)}) for a in alphas]
     jobs += [("determinant", float(k), {"k": float(k)}) for k in ks]
     points = []
     for rule, value, params in jobs:
-        result = simulate(
-            robot,
-            make_law(law, **params),
-            line,
-            q0,
-            settings,
-            dt=dt,
-            controller=controller,
-            integrator=integrator,
-        )
+        result = simulate(robot, make_law(law, **params), line, q0, settings)
         if result.alpha is None:
             raise InvalidInput(f"law {law!r} has no alpha: the trade-off needs a balanced law")
         m = result.metrics

@@ -1,13 +1,18 @@
 """The settings of a simulation, defined once: step, gains, integrator, holds, limits.
 
-:func:`redundancy.simulation.simulate.simulate`, the studies, the sweeps and
-the CLI all take a :class:`SimulationSettings`; its defaults are the
-toolkit's defaults (the paper's 5 ms step and gains).
+:func:`redundancy.simulation.simulate.simulate`, the studies
+(:func:`~redundancy.studies.study.run_study`), the trade-off, the sweeps (whose
+:class:`~redundancy.studies.sweep.SweepSettings` contain one), the optimum (its
+:class:`~redundancy.optimum.settings.OptimumSettings` contain one, for its
+warm-start runs and its node spacing) and the CLI all take a
+:class:`SimulationSettings`: each setting has this one home. Its defaults are
+the toolkit's defaults (the paper's 5 ms step and gains).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, fields
 
 import numpy as np
 
@@ -90,3 +95,46 @@ class SimulationSettings:
     def controller(self) -> ResolvedAcceleration:
         """The resolved acceleration controller with these gains."""
         return ResolvedAcceleration(self.kp, self.kv)
+
+
+def given_settings(
+    settings: SimulationSettings | None, removed: Mapping[str, object], caller: str
+) -> SimulationSettings:
+    """``settings`` (default: the defaults), refusing the per-field keywords of old scripts.
+
+    ``simulate(..., dt=0.001)`` and the like (``dt``, ``kp``, ``kv``, ``integrator``,
+    ``hold``, ``gravity_hold``, ``max_speed``, ``fast``, and the ``controller`` object
+    that overrode the gains) were a second way to give a setting; each setting now
+    has one home, ``settings=SimulationSettings(...)``.
+
+    Args:
+        settings: The settings given, or None.
+        removed: The other keyword arguments the caller received.
+        caller: The caller's name, for the messages.
+
+    Raises:
+        InvalidInput: On settings that are not a SimulationSettings, or a per-field
+            keyword (naming the ``settings=SimulationSettings(...)`` to write instead).
+        TypeError: On any other keyword, as Python would.
+    """
+    names = {item.name for item in fields(SimulationSettings)}
+    unknown = [key for key in removed if key not in names and key != "controller"]
+    if unknown:
+        raise TypeError(f"{caller}() got an unexpected keyword argument {unknown[0]!r}")
+    if removed:
+        given = {key: value for key, value in removed.items() if key != "controller"}
+        controller = removed.get("controller")
+        if controller is not None:
+            given.update(kp=getattr(controller, "kp", "..."), kv=getattr(controller, "kv", "..."))
+        shown = ", ".join(f"{key}={value!r}" for key, value in given.items())
+        keywords = ", ".join(f"{key}=" for key in removed)
+        raise InvalidInput(
+            f"{caller}() takes its simulation settings as one object: write "
+            f"settings=SimulationSettings({shown}) (from redundancy import SimulationSettings) "
+            f"instead of {keywords}"
+        )
+    if settings is None:
+        return SimulationSettings()
+    if not isinstance(settings, SimulationSettings):
+        raise InvalidInput(f"settings must be a SimulationSettings; got {settings!r}")
+    return settings

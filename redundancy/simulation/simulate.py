@@ -28,7 +28,7 @@ those before the failure, so every metric stays finite.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -40,12 +40,11 @@ from ..laws.control_kernel import TORQUE_LIMIT
 from ..model.dynamics import refuse_complex
 from ..model.robot import Robot
 from .compiled_step import compiled_state, compiled_support, kernel_inputs
-from .control import ResolvedAcceleration
 from .entry_points import entry_point
 from .gravity_hold import MidpointGravity, held_gravity
 from .integrators import Integrator, state_health
 from .metrics import Metrics, compute_metrics
-from .settings import MAX_SPEED, MAX_TORQUE, SimulationSettings
+from .settings import MAX_SPEED, MAX_TORQUE, SimulationSettings, given_settings
 from .trajectories import StraightLine
 
 #: Largest distance [m] between a path's start and the start posture's task position.
@@ -216,20 +215,6 @@ class CompiledControl:
         return self.plain(k, q, qd)
 
 
-def resolve_settings(settings: SimulationSettings | None, **overrides) -> SimulationSettings:
-    """``settings`` (default: the defaults) with every override that is not None.
-
-    Raises:
-        InvalidInput: On settings that are not a SimulationSettings, or invalid values.
-    """
-    if settings is None:
-        settings = SimulationSettings()
-    if not isinstance(settings, SimulationSettings):
-        raise InvalidInput(f"settings must be a SimulationSettings; got {settings!r}")
-    given = {key: value for key, value in overrides.items() if value is not None}
-    return replace(settings, **given) if given else settings
-
-
 def check_run(robot: Robot, law, path, q: np.ndarray, settings: SimulationSettings) -> None:
     """Refuse a run that cannot be right, before it starts.
 
@@ -282,14 +267,7 @@ def simulate(
     path: StraightLine,
     q0,
     settings: SimulationSettings | None = None,
-    *,
-    dt: float | None = None,
-    controller: ResolvedAcceleration | None = None,
-    integrator: str | None = None,
-    hold: float | None = None,
-    gravity_hold: str | None = None,
-    max_speed: float | None = None,
-    fast: bool | None = None,
+    **removed: Any,
 ) -> SimulationResult:
     """Simulate ``law`` tracking ``path`` from rest at ``q0``.
 
@@ -298,31 +276,21 @@ def simulate(
         law: A law instance (:func:`redundancy.laws.make_law`).
         path: The desired line; it must start at the frame position of q0 (1e-6 m).
         q0: Start configuration [rad].
-        settings: The simulation settings (default :class:`SimulationSettings()`).
-        dt, integrator, hold, gravity_hold, max_speed, fast: Override the field of
-            ``settings`` of that name (dt [s], hold [s], max_speed [rad/s]).
-        controller: A controller object instead of ``settings``' gains: a
-            :class:`ResolvedAcceleration`, or a subclass (which runs the plain step).
+        settings: The simulation settings, the one home of the step, the gains, the
+            integrator, the holds, the speed bound and ``fast`` (default
+            :class:`SimulationSettings()`).
+        **removed: The per-field keywords of earlier versions (``dt=``, ``hold=``,
+            ``controller=``, ...) are refused, naming the ``settings=`` to write.
 
     Returns:
         The result, with its metrics.
 
     Raises:
-        InvalidInput: On invalid settings, law, path or start (see :func:`check_run`).
+        InvalidInput: On invalid settings, law, path or start (see :func:`check_run`),
+            or a per-field keyword.
     """
-    settings = resolve_settings(
-        settings,
-        dt=dt,
-        integrator=integrator,
-        hold=hold,
-        gravity_hold=gravity_hold,
-        max_speed=max_speed,
-        fast=fast,
-    )
-    if controller is None:
-        controller = settings.controller()
-    elif not isinstance(controller, ResolvedAcceleration):
-        raise InvalidInput(f"controller must be a ResolvedAcceleration; got {controller!r}")
+    settings = given_settings(settings, removed, "simulate")
+    controller = settings.controller()
     dt = settings.dt
     refuse_complex(q0, "q0")
     q, qd = robot.check_state(q0)

@@ -9,14 +9,14 @@ from __future__ import annotations
 import sys
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from ..laws.base import Law
 from ..model.limits import limit_violations
 from ..model.robot import Robot
-from ..simulation.control import ResolvedAcceleration
-from ..simulation.settings import SimulationSettings
+from ..simulation.settings import SimulationSettings, given_settings
 from ..simulation.simulate import SimulationResult, simulate
 from ..simulation.trajectories import StraightLine, line_from
 
@@ -96,12 +96,8 @@ def run_study(
     laws: Mapping[str, Law],
     settings: SimulationSettings | None = None,
     *,
-    dt: float | None = None,
-    controller: ResolvedAcceleration | None = None,
-    integrator: str | None = None,
-    hold: float | None = None,
-    gravity_hold: str | None = None,
     progress: bool = False,
+    **removed: Any,
 ) -> list[Run]:
     """Simulate every law on every path (paths checked for reach before any simulation).
 
@@ -109,14 +105,18 @@ def run_study(
         robot: The robot.
         paths: The paths.
         laws: Law instances by name.
-        settings: The simulation settings (default ``SimulationSettings()``).
-        dt, controller, integrator, hold, gravity_hold: Overrides of ``settings``
-            (:func:`redundancy.simulation.simulate.simulate`).
+        settings: The simulation settings of every run (default ``SimulationSettings()``).
         progress: Show a progress bar on stderr.
+        **removed: The per-field keywords of earlier versions (``dt=``, ``hold=``,
+            ``controller=``, ...) are refused, naming the ``settings=`` to write.
 
     Returns:
         The runs, path-major.
+
+    Raises:
+        InvalidInput: On invalid settings or a per-field keyword, before any run.
     """
+    settings = given_settings(settings, removed, "run_study")
     paths = list(paths)
     lines = [spec.line(robot) for spec in paths]
     jobs = [
@@ -131,18 +131,7 @@ def run_study(
     for spec, line, law in jobs:
         if bar is not None:
             bar.set_postfix_str(f"{spec.name} / {law.name}")  # the run in progress
-        result = simulate(
-            robot,
-            law,
-            line,
-            np.array(spec.q0),
-            settings,
-            dt=dt,
-            controller=controller,
-            integrator=integrator,
-            hold=hold,
-            gravity_hold=gravity_hold,
-        )
+        result = simulate(robot, law, line, np.array(spec.q0), settings)
         runs.append(Run(spec, line, result, limit_violations(robot, result)))
         if bar is not None:
             bar.update()

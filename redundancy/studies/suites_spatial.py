@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..exceptions import InvalidInput, SingularJacobian, Unreachable
-from ..laws.algebra import SingularityPolicy
+from ..laws.algebra import DEFAULT_SINGULARITY, SingularityPolicy
 from ..model.robot import Robot
 from .start_posture import StartChoice, axis_goals, check_line, choose_start, condition
 from .study import PathSpec
@@ -160,7 +160,7 @@ def plan_default_suite(
     *,
     accel: float = 1.0,
     timing: str = "bang_bang",
-    singularity: str = "raise",
+    singularity: str = DEFAULT_SINGULARITY,
 ) -> DefaultSuite:
     """Lines of ``length`` along each positive and negative task axis from ``q0``.
 

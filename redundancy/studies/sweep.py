@@ -45,23 +45,21 @@ the metrics are in the table, so a reader can recompute them):
 - ``ends_moving``: ``end_qd2`` (``sum qd_i^2`` at the end of motion) above
   :data:`ENDS_MOVING_QD2` = 1e-3 rad^2/s^2, or diverged.
 
-A manifest (``sweep.json``) records the robot, the grid and the settings:
-resuming into a folder that holds a different study is refused. When every
-job is done the table is rewritten in grid order, so a local and a
-distributed run of the same study write the same rows in the same order (bit
-for bit when every worker runs the same code on the same kind of machine);
-then the stability map (:mod:`redundancy.studies.stability_map`) and, on request, a
+A manifest (``sweep.json``, :mod:`redundancy.studies.sweep_manifest`) records the
+robot, the grid and the settings: resuming into a folder that holds a different
+study is refused. When every job is done the table is rewritten in grid order,
+so a local and a distributed run of the same study write the same rows in the
+same order (bit for bit when every worker runs the same code on the same kind of
+machine); then the stability map (:mod:`redundancy.studies.stability_map`) and, on request, a
 Parquet copy (needs ``pyarrow``). One sweep at a time may write a folder: it
 holds ``sweep.lock`` (:mod:`redundancy.studies.sweep_lock`) while it runs.
 """
 
 from __future__ import annotations
 
-import json
-import os
 import sys
 from collections.abc import Iterable
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from functools import partial
 from pathlib import Path
 
@@ -70,14 +68,12 @@ import pinocchio as pin
 
 from ..exceptions import InvalidInput, RedundancyError, RobotLoadError, Unreachable
 from ..laws import LAWS
-from ..laws.algebra import SINGULARITY_MODES
-from ..laws.velocity_min import check_null_damping
+from ..laws.algebra import DEFAULT_SINGULARITY, SINGULARITY_MODES
+from ..laws.velocity_min import DEFAULT_NULL_DAMPING, check_null_damping
 from ..model.robot import Robot
-from ..output.finite import first_non_finite, to_json
-from ..simulation.control import DEFAULT_KP, DEFAULT_KV
-from ..simulation.gravity_hold import DEFAULT_GRAVITY_HOLD
+from ..output.finite import first_non_finite
 from ..simulation.metrics import WHIP_THRESHOLD
-from ..simulation.settings import DEFAULT_DT, SimulationSettings
+from ..simulation.settings import SimulationSettings
 from ..simulation.simulate import simulate
 from ..simulation.trajectories import TIMINGS, StraightLine, check_reachable, position_rows
 from .executors import Executor, LocalExecutor
@@ -93,6 +89,7 @@ from .sweep_grid import (
     task_directions,
 )
 from .sweep_lock import SweepLock
+from .sweep_manifest import FORMAT_VERSION, build_manifest, check_manifest, write_json
 from .sweep_robot import RobotSpec
 from .sweep_table import (
     METRIC_COLUMNS,
@@ -114,57 +111,41 @@ MANIFEST_NAME = "sweep.json"
 PARQUET_NAME = "sweep.parquet"
 FIGURE_NAME = "stability_map.png"
 
-#: Version of the table and manifest layout.
-FORMAT_VERSION = 1
-
 _AXIS_NAMES = "xyz"
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
+def sweep_simulation() -> SimulationSettings:
+    """A sweep's default simulation settings: the toolkit's, on the compiled step where
+    the law has one (``fast``: the same result to rounding, several times quicker)."""
+    return SimulationSettings(fast=True)
+
+
 @dataclass(frozen=True)
 class SweepSettings:
-    """Simulation settings shared by every run, and the classification thresholds.
+    """The settings shared by every run of a sweep: how each run is simulated, its line's
+    timing, how its laws behave, and the classification thresholds.
 
     Attributes:
-        dt: Integration step [s].
+        simulation: How every run is simulated (step, gains, integrator, holds, speed
+            bound, ``fast``): :class:`~redundancy.simulation.settings.SimulationSettings`,
+            by default its defaults with ``fast=True``.
         accel: Peak acceleration along the lines [m/s^2].
         timing: ``bang_bang`` (the paper's) or ``quintic``.
-        integrator: ``rk4`` or ``semi_implicit_euler``.
-        hold: Time simulated at the goal after the end of motion [s].
-        kp: Position gain of resolved acceleration control [1/s^2].
-        kv: Its velocity gain [1/s].
         whip_threshold: ``max_qd2`` [rad^2/s^2] from which a run whips.
         ends_moving: Threshold on ``end_qd2`` [rad^2/s^2].
         singularity: The laws at a singular J: ``raise`` (the run stops) or ``damped``.
         null_damping: KN [1/s] of the laws that take it (velocity_min, balanced_velocity).
-        gravity_hold: ``start`` or ``midpoint`` (:mod:`redundancy.simulation.gravity_hold`).
     """
 
-    dt: float = DEFAULT_DT
+    simulation: SimulationSettings = field(default_factory=sweep_simulation)
     accel: float = 1.0
     timing: str = "bang_bang"
-    integrator: str = "rk4"
-    hold: float = 0.0
-    kp: float = DEFAULT_KP
-    kv: float = DEFAULT_KV
     whip_threshold: float = WHIP_THRESHOLD
     ends_moving: float = ENDS_MOVING_QD2
-    singularity: str = "raise"
-    null_damping: float = 0.0
-    gravity_hold: str = DEFAULT_GRAVITY_HOLD
-
-    def simulation(self) -> SimulationSettings:
-        """The simulation settings of every run (the compiled step where the law has one)."""
-        return SimulationSettings(
-            dt=self.dt,
-            kp=self.kp,
-            kv=self.kv,
-            integrator=self.integrator,
-            hold=self.hold,
-            gravity_hold=self.gravity_hold,
-            fast=True,
-        )
+    singularity: str = DEFAULT_SINGULARITY
+    null_damping: float = DEFAULT_NULL_DAMPING
 
     def law_options(self, law: str) -> dict[str, float]:
         """Options given to every law that takes them: ``null_damping`` [1/s] when not 0."""
@@ -173,7 +154,11 @@ class SweepSettings:
         return {}
 
     def __post_init__(self) -> None:
-        self.simulation()  # checks dt, hold, the integrator, kp and kv
+        if not isinstance(self.simulation, SimulationSettings):
+            raise InvalidInput(
+                "SweepSettings.simulation must be a SimulationSettings "
+                f"(simulation=SimulationSettings(dt=...)); got {self.simulation!r}"
+            )
         for name, unit in (
             ("accel", "m/s^2"),
             ("whip_threshold", "rad^2/s^2"),
@@ -292,7 +277,7 @@ def _run_job(spec: RobotSpec, settings: SweepSettings, job: Job) -> dict:
         return row
     try:
         law = job.make_law(singularity=settings.singularity, **settings.law_options(job.law))
-        result = simulate(robot, law, line, q0, settings.simulation())
+        result = simulate(robot, law, line, q0, settings.simulation)
     except InvalidInput:  # the user's settings, not an outcome of this run: stop the sweep
         raise
     except RedundancyError as err:  # a law that failed (e.g. a non-finite torque)
@@ -374,49 +359,6 @@ def summarize(rows: Iterable[dict]) -> list[dict]:
     return summary
 
 
-def _manifest(spec: RobotSpec, grid: SweepGrid, settings: SweepSettings, columns) -> dict:
-    manifest = {
-        "format": FORMAT_VERSION,
-        "robot": spec.identity(),
-        "grid": grid.as_dict(),
-        "settings": asdict(settings),
-        "columns": [name for name, _ in columns],
-    }
-    return json.loads(to_json(manifest, MANIFEST_NAME))
-
-
-def _check_manifest(path: Path, manifest: dict) -> None:
-    try:
-        old = json.loads(path.read_text())
-    except (OSError, ValueError) as err:
-        raise InvalidInput(
-            f"{path} is not a readable sweep manifest ({err}); use --no-resume to start over"
-        ) from err
-    settings = old.get("settings")
-    if isinstance(settings, dict):
-        # Written before the gravity hold was a setting: those runs held gravity at the start.
-        settings.setdefault("gravity_hold", "start")
-    if old != manifest:
-        keys = sorted(k for k in set(old) | set(manifest) if old.get(k) != manifest.get(k))
-        if "settings" in keys and isinstance(settings, dict):
-            now = manifest["settings"]
-            changed = sorted(k for k in set(settings) | set(now) if settings.get(k) != now.get(k))
-            shown = [f"{k} {settings.get(k)!r} there, {now.get(k)!r} now" for k in changed]
-            keys[keys.index("settings")] = f"settings: {'; '.join(shown)}"
-        differ = ", ".join(keys)
-        raise InvalidInput(
-            f"{path.parent} holds a different sweep (its {differ} differ); resume it with "
-            "the options it was started with, or use --no-resume to overwrite it, or another "
-            "--out folder"
-        )
-
-
-def _write_json(path: Path, data: dict) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(to_json(data, str(path), indent=1) + "\n")
-    os.replace(tmp, path)
-
-
 def run_sweep(
     spec: RobotSpec,
     grid: SweepGrid,
@@ -491,10 +433,10 @@ def check_laws_reach_workers(laws: Iterable[str], executor: Executor | None) -> 
 def _sweep_locked(spec, grid, robot, out, settings, executor, resume, progress, figure, parquet):
     """The body of :func:`run_sweep`, run while this process holds ``out``'s lock."""
     columns = table_columns(robot.nv, position_axis_names(robot))
-    manifest = _manifest(spec, grid, settings, columns)
+    manifest = build_manifest(spec.identity(), grid.as_dict(), settings, columns, MANIFEST_NAME)
     paths = {name: out / name for name in (TABLE_NAME, MANIFEST_NAME, PARQUET_NAME, FIGURE_NAME)}
     if resume and paths[MANIFEST_NAME].exists():
-        _check_manifest(paths[MANIFEST_NAME], manifest)
+        check_manifest(paths[MANIFEST_NAME], manifest)
     elif resume and paths[TABLE_NAME].exists():  # rows of unknown settings: not ours to keep
         raise InvalidInput(
             f"{out} holds a {TABLE_NAME} without its {MANIFEST_NAME}, so the settings its rows "
@@ -503,7 +445,7 @@ def _sweep_locked(spec, grid, robot, out, settings, executor, resume, progress, 
     elif not resume:
         for path in paths.values():
             path.unlink(missing_ok=True)
-    _write_json(paths[MANIFEST_NAME], manifest)
+    write_json(paths[MANIFEST_NAME], manifest)
 
     table = SweepTable(paths[TABLE_NAME], columns)
     done, dropped = table.load()
