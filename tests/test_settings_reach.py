@@ -10,7 +10,7 @@ run compiled in the base (``fast=True``) and the plain step as the change.
 
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import fields, replace
 
 import numpy as np
 import pytest
@@ -47,7 +47,7 @@ LAW = "velocity_min"
 
 
 def test_every_setting_has_a_change():
-    assert set(CHANGES) == set(BASE.__dataclass_fields__)
+    assert set(CHANGES) == {item.name for item in fields(SimulationSettings)}
 
 
 @pytest.fixture(scope="module")
@@ -148,6 +148,8 @@ def solved(arm, line, settings: SimulationSettings, runs=None):
     return optimum(arm, line, np.array(Q0), options, runs=runs, laws=laws)
 
 
+# The hold runs past the end of motion, beyond the nodes a start takes: no start shows it.
+# The speed bound has its own test below.
 @pytest.mark.parametrize("name", [name for name in CHANGES if name not in ("hold", "max_speed")])
 def test_the_optimum_warm_starts_from_runs_under_its_settings(arm, name):
     """The optimum simulates its warm starts under its own simulation settings: its answer
