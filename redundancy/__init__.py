@@ -12,10 +12,17 @@ Solution of Redundant Manipulators".
 
 from importlib.metadata import PackageNotFoundError, version
 
+from .kernel_cache import configure_kernel_cache
+
+# Before anything imports numba, which reads its cache folder then: the user's cache folder,
+# never the installed package's own (see redundancy.kernel_cache).
+configure_kernel_cache()
+
 from .exceptions import (
     FrameNotFound,
     InvalidInput,
     MissingDependency,
+    OutputError,
     RedundancyError,
     RobotLoadError,
     SimulationDiverged,
@@ -25,9 +32,14 @@ from .exceptions import (
 )
 from .laws import LAWS, Law, LawOutput, make_law, register_law
 from .laws.alpha import ConstantAlpha, DeterminantAlpha, SpatialDeterminantAlpha
+from .laws.context import JointLimits, LawContext
 from .model.dynamics import DynamicsTerms, compute_terms, virtual_determinants
 from .model.planar_arm import planar_arm_urdf
 from .model.robot import Robot, available_robots, load_robot
+
+# The receding-horizon law lives with the optimum whose problem it solves (above the laws,
+# so the laws do not import it); registered here, it is a built-in law like the others.
+from .optimum.receding_horizon import RecedingHorizon
 from .simulation.control import ResolvedAcceleration
 from .simulation.metrics import Metrics
 from .simulation.settings import SimulationSettings
@@ -36,6 +48,8 @@ from .simulation.trajectories import StraightLine, line_from
 from .studies.study import PathSpec, Run, run_study
 from .studies.suites import SUITES, get_suite
 from .studies.sweep import RobotSpec, SweepGrid, SweepSettings, run_sweep
+
+register_law(RecedingHorizon)
 
 try:  # the version lives in pyproject.toml alone
     __version__ = version("redundancy")
@@ -48,12 +62,16 @@ __all__ = [
     "DynamicsTerms",
     "FrameNotFound",
     "InvalidInput",
+    "JointLimits",
     "LAWS",
     "Law",
+    "LawContext",
     "LawOutput",
     "Metrics",
     "MissingDependency",
+    "OutputError",
     "PathSpec",
+    "RecedingHorizon",
     "RedundancyError",
     "ResolvedAcceleration",
     "Robot",

@@ -18,7 +18,7 @@ import pytest
 from redundancy.cli.compare import DEFAULT_OUT
 from redundancy.cli.main import build_parser, main
 from redundancy.cli.table import format_table
-from redundancy.laws import LAWS
+from redundancy.laws import limitless_laws
 from redundancy.model.planar_arm import planar_arm_urdf
 from redundancy.model.robot import load_robot
 from redundancy.simulation.metrics import WHIP_THRESHOLD
@@ -107,7 +107,7 @@ def test_the_default_study_is_every_law_on_every_path(study, suite):
     assert study["robot"] == "planar_rrr"
     rows = study["runs"]
     assert [(row["path"], row["law"]) for row in rows] == [
-        (path, law) for path in suite for law in LAWS
+        (path, law) for path in suite for law in limitless_laws()
     ]
     for row in rows:
         assert ROW_KEYS <= set(row)
@@ -300,10 +300,11 @@ def test_a_suite_for_another_arm_is_refused(capsys, tmp_path):
 
 
 def test_k_and_alpha_are_exclusive(capsys):
-    with pytest.raises(SystemExit) as exit_info:
-        main(["compare", "--k", "0.1", "--alpha", "0.5"])
-    assert exit_info.value.code == 2
-    assert "not allowed with argument" in capsys.readouterr().err
+    assert main(["compare", "--k", "0.1", "--alpha", "0.5", "--no-figures"]) == 2
+    assert capsys.readouterr().err.strip() == (
+        "redundancy compare: error: balanced_velocity: give alpha or k, not both: k = 0.1 "
+        "[1/m^2] is the gain of the rule of eq. (11) that alpha = 0.5 replaces"
+    )
 
 
 def test_progress_bar_goes_to_stderr(capsys):

@@ -43,6 +43,7 @@ JSON and the table at once; a :data:`~redundancy.cli.table.COLUMNS` entry only t
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import sys
 import time
@@ -53,12 +54,17 @@ from pathlib import Path
 import numpy as np
 
 from ..exceptions import InvalidInput, SingularJacobian
-from ..laws import LAWS, Law, make_law
+from ..laws import LAWS, Law, limitless_laws, make_law
 from ..laws.algebra import DEFAULT_SINGULARITY, SingularityPolicy
+from ..model.limits import check_within_limits, limits_held
 from ..model.robot import Robot
 from ..output.finite import to_json
+from ..output.folder import OutputFolder
+from ..output.run_series import trajectory
+from ..simulation.control import ResolvedAcceleration
+from ..simulation.simulate import check_law_at_start
 from ..simulation.trajectories import TIMINGS, line_from, position_rows
-from ..studies.budget import add_budget_options, check_run_samples
+from ..studies.budget import MAX_NODES, add_budget_options, check_optimum_nodes, positive_count
 from ..studies.start_posture import StartChoice, choose_start, condition
 from ..studies.study import PathSpec, Run, run_study
 from ..studies.suites import DEFAULT_SUITE, SUITES, get_suite
@@ -70,19 +76,33 @@ from ..studies.suites_spatial import (
 )
 from ..studies.sweep_grid import law_parameters
 from .options import (
+    add_law_file_option,
+    add_law_parameter_options,
     add_law_settings,
     add_robot_options,
     add_simulation_options,
+    given_law_parameters,
+    law_keywords,
+    load_laws_from_args,
     parse_vector,
     robot_from_args,
     simulation_settings,
+    takers,
 )
 from .paths import check_output_folder
 from .table import (
+    format_limits,
     format_paths,
     format_skipped,
     format_table,
     table_rows,
+)
+from .video_options import (
+    VideoOptions,
+    add_video_options,
+    video_from_args,
+    video_name,
+    write_path_videos,
 )
 
 #: Default output folder, relative to the working directory.
@@ -128,6 +148,12 @@ def add_parser(subparsers, name: str = "compare") -> argparse.ArgumentParser:
         help=f"folder for the figures and index.html (default ./{DEFAULT_OUT})",
     )
     output.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace files in --out named as the outputs (index.html, metrics.csv, ...) even "
+        "if redundancy did not write them (default: refuse them, before any simulation)",
+    )
+    output.add_argument(
         "--no-figures", action="store_true", help="print the table only; write no report"
     )
     output.add_argument(
@@ -139,12 +165,20 @@ def add_parser(subparsers, name: str = "compare") -> argparse.ArgumentParser:
         "--no-3d", action="store_true", help="write no 3D page (<path>_3d.html) per path"
     )
     output.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    add_video_options(output, per_path=True)
     add_optimum_option(parser)
     output.add_argument(
         "--json",
         action="store_true",
         help="print only one JSON object on stdout: {robot, runs: [rows]}; units as in the "
         "table (max_err [m], max_qd2 [rad^2/s^2], int_tau2 [N^2 m^2 s], ...)",
+    )
+    output.add_argument(
+        "--trajectories",
+        action="store_true",
+        help="with --json: each run's row gains its series per step, t [s], q [rad], "
+        "qd [rad/s], tau [N m], the commanded task acceleration xdd [m/s^2] (and relaxed, "
+        "slack [m/s^2] for the qp_ laws)",
     )
     parser.set_defaults(run=run)
     return parser
@@ -191,73 +225,69 @@ def add_study_options(parser: argparse.ArgumentParser, laws_default: str | None 
         "--laws",
         metavar="LIST",
         default=laws_default,
-        help=f"comma-separated laws (default: {laws_default or 'all'}; available: "
-        f"{', '.join(LAWS)})",
+        help="comma-separated laws (default: "
+        f"{laws_default or 'every law that keeps no limits: ' + ', '.join(limitless_laws())}; "
+        f"available: {', '.join(LAWS)}; the qp_ laws keep the robot's limits and need "
+        "proxsuite, the 'qp' extra)",
     )
-    balance = laws.add_mutually_exclusive_group()
-    balance.add_argument(
-        "--k",
-        type=float,
-        help="k of every law that takes one: the gain of the alpha rule, eq. (11), of the "
-        "balanced laws [1/m^2] (default 0.002) and the exponent of weighted_torque_min "
-        "(default 1), as sweep --k",
-    )
-    balance.add_argument(
-        "--alpha", type=float, help="a constant alpha in [0, 1] for the balanced laws"
-    )
+    add_law_parameter_options(laws)
     add_law_settings(laws)
+    add_law_file_option(laws)
     add_simulation_options(parser.add_argument_group("simulation"))
 
 
 def run(args: argparse.Namespace) -> int:
     """Run the study the options describe, print it, write the report; returns 0.
 
+    The report's folder is held (locked) from before the first simulation to the
+    last file, so a second command into it stops at once; the previous run's
+    files go, and a file of an output's name that the toolkit did not write is
+    refused before any simulation (unless ``--overwrite``).
+
     Raises:
-        RedundancyError: On a bad option, robot, law, suite or path (the CLI prints it, exit 2).
+        RedundancyError: On a bad option, robot, law, suite, path or output folder (the CLI
+            prints it, exit 2).
     """
+    if getattr(args, "trajectories", False) and not args.json:
+        raise InvalidInput("--trajectories adds the series to the JSON rows: give --json too")
     if not args.no_figures:
         check_output_folder(args.out, "--out")  # before any simulation
+    elif args.video is not None:
+        raise InvalidInput("--video writes into --out, beside the report; drop --no-figures")
+    video = video_from_args(args, per_path=True)
     laws = laws_from_args(args)
     robot = robot_from_args(args)
     plan = plan_from_args(args, robot)
-    paths = plan.paths
     if plan.start is not None:
         print(plan.start.describe(), file=sys.stderr if args.json else sys.stdout)
+    folder = None
     if not args.no_figures:
-        from ..output.manifest import remove_previous_run
-
-        remove_previous_run(args.out)  # the last run's files there (its manifest's), first
-    start = time.perf_counter()
-    runs = study_from_args(args, robot, paths, laws)
-    if args.optimum:
-        runs = optimum_from_args(args, robot, runs)
-    elapsed = time.perf_counter() - start
-    report = None
-    if not args.no_figures:
-        from ..output.report import write_report
-
-        out = Path(args.out)
-        out.mkdir(parents=True, exist_ok=True)
-        pages = [] if args.no_3d else write_path_pages(out, robot, runs)
-        report = write_report(
-            out,
-            robot,
-            runs,
-            per_run=args.per_run_figures,
-            also_written=pages,
-            skipped=plan.skipped,
-            settings=simulation_settings(args),
+        folder = OutputFolder(
+            args.out, overwrite=args.overwrite, allow="--overwrite", command="compare"
         )
+    with folder or contextlib.nullcontext():
+        if folder is not None:
+            folder.check_free(output_files(args, plan.paths, laws, video))  # before removing any
+            folder.remove_previous_run()  # the last run's files there (its manifest's)
+        start = time.perf_counter()
+        runs = study_from_args(args, robot, plan.paths, laws)
+        if args.optimum:
+            runs = optimum_from_args(args, robot, runs)
+        elapsed = time.perf_counter() - start
+        report = None if folder is None else write_outputs(args, folder, robot, runs, plan, video)
     if args.json:
-        print(to_json(json_report(robot, runs, plan.skipped), "compare --json"))
+        settings = simulation_settings(args)
+        controller = settings.controller() if args.trajectories else None
+        print(to_json(json_report(robot, runs, plan.skipped, controller), "compare --json"))
         if report is not None:
             print(f"report: {report}", file=sys.stderr)
         return 0
     print(
-        f"robot {robot.name!r}: {len(paths)} path(s) x {len(laws)} law(s), "
+        f"robot {robot.name!r}: {len(plan.paths)} path(s) x {len(laws)} law(s), "
         f"{len(runs)} runs in {elapsed:.1f} s"
     )
     print(format_paths(runs))
+    print(format_limits(limits_held(robot)))
     print()
     print(format_table(table_rows(runs)))
     if plan.skipped:
@@ -268,35 +298,81 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
+def output_files(
+    args: argparse.Namespace,
+    paths: list[PathSpec],
+    laws: dict[str, Law],
+    video: VideoOptions | None = None,
+) -> list:
+    """The names of every file the report and the 3D pages may write (checked before the runs)."""
+    from ..output.report import page_name, report_files
+
+    names = [spec.name for spec in paths]
+    pages = [] if args.no_3d else [page_name(name) for name in names]
+    videos = [] if video is None else [video_name(name, video) for name in names]
+    return [*report_files(names, list(laws), per_run=args.per_run_figures), *pages, *videos]
+
+
+def write_outputs(
+    args: argparse.Namespace,
+    folder: OutputFolder,
+    robot: Robot,
+    runs: list[Run],
+    plan: StudyPlan,
+    video: VideoOptions | None = None,
+) -> Path:
+    """The 3D pages (unless ``--no-3d``), the videos (``--video``) and the report into the open
+    ``folder``; the report's ``index.html``."""
+    from ..output.report import write_report
+
+    if not args.no_3d:
+        write_path_pages(folder, robot, runs)
+    if video is not None:
+        write_path_videos(folder, robot, runs, video, progress=not args.no_progress)
+    return write_report(
+        folder,
+        robot,
+        runs,
+        per_run=args.per_run_figures,
+        skipped=plan.skipped,
+        settings=simulation_settings(args),
+    )
+
+
 def study_from_args(
     args: argparse.Namespace, robot: Robot, paths: list[PathSpec], laws: dict[str, Law]
 ) -> list[Run]:
-    """Simulate ``laws`` on ``paths`` with the simulation options (``--dt``, ``--kp``, ...)."""
-    for spec in paths:  # refuse a run too long to hold before allocating it
-        check_run_samples(
-            spec.line(robot).duration,
-            args.hold,
-            args.dt,
-            nv=robot.nv,
-            p=len(position_rows(robot)),
-            what=f"a run of path {spec.name!r}",
-            max_samples=args.max_samples,
-        )
-    return run_study(robot, paths, laws, simulation_settings(args), progress=not args.no_progress)
+    """Simulate ``laws`` on ``paths`` with the simulation options (``--dt``, ``--kp``, ...);
+    each path checked against ``--max-samples`` (and ``--max-nodes`` with ``--optimum``) first."""
+    settings = simulation_settings(args)
+    if getattr(args, "optimum", False):  # view has no --optimum
+        check_paths_for_optimum(args, robot, paths)
+    first = paths[0]
+    for law in laws.values():
+        if law.source:  # a law from outside the package: its first torque checked now
+            check_law_at_start(robot, law, first.line(robot), np.array(first.q0), settings)
+    return run_study(
+        robot,
+        paths,
+        laws,
+        settings,
+        progress=not args.no_progress,
+        max_samples=args.max_samples,
+    )
 
 
-def write_path_pages(out: Path, robot: Robot, runs: list[Run]) -> list[Path]:
+def write_path_pages(folder: OutputFolder, robot: Robot, runs: list[Run]) -> list[Path]:
     """One self-contained 3D page per path, ``<path>_3d.html``, every law's arm side by side.
 
     The report links each page from its path's section.
     """
-    from ..output.report import file_stem
+    from ..output.report import page_name
     from ..output.viewer import export_html
 
     pages = []
     for name in dict.fromkeys(run.path.name for run in runs):
         group = [run for run in runs if run.path.name == name]
-        page = out / f"{file_stem(name)}_3d.html"
+        page = folder.claim(page_name(name))
         export_html(
             robot,
             {run.law_label: run.motion() for run in group},
@@ -322,6 +398,27 @@ def add_optimum_option(parser: argparse.ArgumentParser) -> None:
         "pip install 'redundancy[optimum]'); adds an 'optimum' row per path and each law's "
         "tau_ratio = int_tau2 / int_tau2 of the optimum",
     )
+    parser.add_argument(
+        "--max-nodes",
+        type=positive_count,
+        default=MAX_NODES,
+        metavar="N",
+        help=f"nodes the optimum of one path may have, T / dt (default {MAX_NODES}); refused "
+        "before any work beyond it",
+    )
+
+
+def check_paths_for_optimum(args: argparse.Namespace, robot: Robot, paths: list[PathSpec]) -> None:
+    """Refuse, before any simulation, a path whose optimum would exceed ``--max-nodes``.
+
+    Raises:
+        BudgetExceeded: Naming the path and the numbers.
+    """
+    from ..optimum.problem import end_step
+
+    for spec in paths:
+        nodes = end_step(spec.line(robot), args.dt)
+        check_optimum_nodes(nodes, f"path {spec.name!r}", args.max_nodes)
 
 
 def optimum_from_args(args: argparse.Namespace, robot: Robot, runs: list[Run]) -> list[Run]:
@@ -334,18 +431,26 @@ def optimum_from_args(args: argparse.Namespace, robot: Robot, runs: list[Run]) -
     from ..optimum.settings import OptimumSettings
     from ..optimum.study import with_optimum
 
-    return with_optimum(robot, runs, OptimumSettings(simulation=simulation_settings(args)))
+    return with_optimum(
+        robot,
+        runs,
+        OptimumSettings(simulation=simulation_settings(args), max_nodes=args.max_nodes),
+    )
 
 
 def laws_from_args(args: argparse.Namespace) -> dict[str, Law]:
-    """The laws of ``--laws`` (default all), ``--k``/``--alpha`` given to the balanced ones.
+    """The laws of ``--laws`` (default: every law that keeps no limits, the ``--law-file`` ones
+    included), each given the law parameters of the command line it takes (``--k``,
+    ``--alpha``, ``--null-damping``, ...).
 
     Raises:
-        InvalidInput: On an unknown or empty law name, a bad k or alpha, or a ``--k``,
-            ``--alpha`` or ``--null-damping`` that none of the laws takes (never ignored).
+        InvalidInput: On a law file that does not load, an unknown or empty law name, a bad
+            k or alpha, or a ``--k``, ``--alpha`` or ``--null-damping`` that none of the laws
+            takes (never ignored).
     """
+    load_laws_from_args(args)
     if args.laws is None:
-        names = list(LAWS)
+        names = limitless_laws()
     else:
         names = [name.strip() for name in args.laws.split(",")]
         if not args.laws.strip() or any(not name for name in names):
@@ -360,23 +465,16 @@ def laws_from_args(args: argparse.Namespace) -> dict[str, Law]:
             f"unknown law{'s' if len(unknown) > 1 else ''} {', '.join(map(repr, unknown))}; "
             f"available: {', '.join(LAWS)}"
         )
-    given = {"k": args.k, "alpha": args.alpha, "null_damping": args.null_damping or None}
-    given = {key: value for key, value in given.items() if value is not None}
-    option = {"k": "--k", "alpha": "--alpha", "null_damping": "--null-damping"}
+    given = given_law_parameters(args)
     for key in given:
         if not any(key in law_parameters(name) for name in names):
-            takers = [name for name in LAWS if key in law_parameters(name)]
             raise InvalidInput(
-                f"{option[key]} reaches none of the laws run ({', '.join(names)}); it applies "
-                f"to {', '.join(takers)}"
+                f"--{key.replace('_', '-')} reaches none of the laws run ({', '.join(names)}); "
+                f"it applies to {', '.join(takers(key))}"
             )
     singularity = getattr(args, "singularity", DEFAULT_SINGULARITY)
     return {
-        name: make_law(
-            name,
-            singularity=singularity,
-            **{key: value for key, value in given.items() if key in law_parameters(name)},
-        )
+        name: make_law(name, singularity=singularity, **law_keywords(LAWS[name], given))
         for name in names
     }
 
@@ -467,7 +565,7 @@ def joint_vector(robot: Robot, text: str, degrees: bool) -> np.ndarray:
     """``--q0`` as a vector [rad], one entry per joint.
 
     Raises:
-        InvalidInput: On a vector of the wrong size.
+        InvalidInput: On a vector of the wrong size, or outside the joint limits.
     """
     q0 = parse_vector(text, "q0", degrees=degrees)
     if q0.shape != (robot.nv,):
@@ -475,6 +573,7 @@ def joint_vector(robot: Robot, text: str, degrees: bool) -> np.ndarray:
             f"--q0 must have {robot.nv} entries, one per joint of {robot.name!r} "
             f"({', '.join(robot.joint_names)}); got {q0.size}"
         )
+    check_within_limits(robot, q0, "--q0")
     return q0
 
 
@@ -523,11 +622,32 @@ def suite_for(robot: Robot, name: str | None) -> list[PathSpec]:
     return list(suite)
 
 
-def json_report(robot: Robot, runs: list[Run], skipped: Sequence[SkippedPath] = ()) -> dict:
-    """The ``--json`` object: ``{"robot": NAME, "runs": [Run.as_row(), ...], "skipped":
-    [{"path": NAME, "reason": TEXT}, ...]}`` (``skipped`` empty when every path ran)."""
+def json_report(
+    robot: Robot,
+    runs: list[Run],
+    skipped: Sequence[SkippedPath] = (),
+    controller: ResolvedAcceleration | None = None,
+) -> dict:
+    """The ``--json`` object: ``{"robot": NAME, "limits": LIMITS, "runs": [Run.as_row(), ...],
+    "skipped": [{"path": NAME, "reason": TEXT}, ...]}`` (``skipped`` empty when every path ran).
+
+    ``limits`` is :func:`~redundancy.model.limits.limits_held`: the joint limits every run
+    was checked against and the QP laws (rows with ``"keeps_limits": true``) were held to.
+    With a ``controller`` (``--trajectories``) each simulated run's row gains
+    ``"trajectory"``: ``t`` [s], ``q`` [rad], ``qd`` [rad/s], ``tau`` [N m] and the
+    commanded task acceleration ``xdd`` [m/s^2] per step, and ``relaxed`` for a QP law.
+    """
+    rows = []
+    for run in runs:
+        row = run.as_row()
+        if row["law"] != "optimum":
+            row["keeps_limits"] = run.result.relaxed is not None
+            if controller is not None:
+                row["trajectory"] = trajectory(robot, run, controller)
+        rows.append(row)
     return {
         "robot": robot.name,
-        "runs": [run.as_row() for run in runs],
+        "limits": limits_held(robot),
+        "runs": rows,
         "skipped": [path.as_row() for path in skipped],
     }

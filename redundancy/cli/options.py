@@ -8,16 +8,22 @@ from typing import overload
 import numpy as np
 
 from ..exceptions import InvalidInput
+from ..laws import LAWS, Law
 from ..laws.algebra import DEFAULT_SINGULARITY, SINGULARITY_MODES
-from ..laws.velocity_min import DEFAULT_NULL_DAMPING
+from ..laws.parameters import Parameter, takes
+from ..laws.plugins import LawFile, load_entry_point_laws, load_law_file
+from ..model.limits import POSITION_LIMITS
+from ..model.mesh_paths import package_folders
 from ..model.robot import TASKS, Robot, load_robot, warn
+from ..model.xacro_files import parse_xacro_args
 from ..simulation.gravity_hold import GRAVITY_HOLDS
 from ..simulation.integrators import INTEGRATORS
 from ..simulation.settings import SimulationSettings
 
 
 def add_robot_options(parser: argparse.ArgumentParser) -> None:
-    """``--robot NAME | --urdf PATH``, ``--frame``, ``--task``, ``--no-gravity``, mesh folders."""
+    """``--robot NAME | --urdf PATH | --mjcf PATH``, ``--xacro-arg``, ``--frame``, ``--task``,
+    ``--no-gravity``, mesh folders."""
     group = parser.add_argument_group("robot")
     source = group.add_mutually_exclusive_group()
     source.add_argument(
@@ -26,7 +32,20 @@ def add_robot_options(parser: argparse.ArgumentParser) -> None:
         help="built-in robot (planar_rrr, the default) or an example-robot-data name "
         "(panda, ur5, xarm7, ...)",
     )
-    source.add_argument("--urdf", metavar="PATH", help="a URDF file of your own")
+    source.add_argument(
+        "--urdf",
+        metavar="PATH",
+        help="a URDF file of your own (a .xacro file, or one in the xacro namespace, is "
+        "expanded first)",
+    )
+    source.add_argument("--mjcf", metavar="PATH", help="a MuJoCo model (MJCF .xml) of your own")
+    group.add_argument(
+        "--xacro-arg",
+        action="append",
+        default=[],
+        metavar="NAME:=VALUE",
+        help="an argument of the xacro file, $(arg NAME) (repeatable)",
+    )
     group.add_argument("--frame", metavar="F", help="end-effector frame (default: inferred)")
     group.add_argument(
         "--task", choices=TASKS, help="task: planar (x, y), position (x, y, z) or pose (6D)"
@@ -39,32 +58,161 @@ def add_robot_options(parser: argparse.ArgumentParser) -> None:
         action="append",
         default=[],
         metavar="DIR",
-        help="folder resolving package:// mesh paths (repeatable); meshes are read only "
-        "under these, the URDF's folder and example-robot-data's tree",
+        help="folder resolving package:// mesh paths and xacro's $(find PKG) (repeatable); "
+        "meshes are read only under these, the URDF's or MJCF's folder and "
+        "example-robot-data's tree",
     )
     group.add_argument(
         "--strict-meshes",
         action="store_true",
         help="refuse a URDF naming a mesh outside those folders (default: not read, a note)",
     )
+    add_limit_options(parser)
+
+
+def add_limit_options(parser: argparse.ArgumentParser) -> None:
+    """``--effort``, ``--velocity-limit``, ``--position-limits``, ``--limits-scale``: the joint
+    limits the QP laws keep, the reports check and the optimum honours."""
+    group = parser.add_argument_group("joint limits (kept by the qp_ laws, checked for all)")
+    group.add_argument(
+        "--effort",
+        metavar="N_M",
+        help="torque limits [N m]: one value for every joint or one per joint, comma-separated "
+        "(default: the URDF's)",
+    )
+    group.add_argument(
+        "--velocity-limit",
+        metavar="RAD_S",
+        help="joint velocity limits [rad/s], one value or one per joint (default: the URDF's)",
+    )
+    group.add_argument(
+        "--position-limits",
+        choices=POSITION_LIMITS,
+        default="urdf",
+        help="joint position limits from the URDF (default) or none",
+    )
+    group.add_argument(
+        "--limits-scale",
+        type=float,
+        default=1.0,
+        metavar="S",
+        help="factor on the URDF's effort and velocity limits, e.g. 0.5 (default 1)",
+    )
+
+
+def add_law_file_option(group: argparse._ArgumentGroup) -> None:
+    """``--law-file PATH`` (repeatable): laws of your own, by name beside the built-in ones."""
+    group.add_argument(
+        "--law-file",
+        action="append",
+        default=[],
+        metavar="PATH",
+        help="a Python file defining laws of your own (subclasses of redundancy.Law with a "
+        "name and torque(self, terms, xdd)); they run by name like the built-in laws "
+        "(repeatable)",
+    )
+
+
+def load_laws_from_args(args: argparse.Namespace) -> list[LawFile]:
+    """Register the laws of installed packages (entry points) and of every ``--law-file``.
+
+    Raises:
+        InvalidInput: On a file that does not load or defines no law, or a name taken.
+    """
+    load_entry_point_laws()
+    files = [LawFile.read(path) for path in getattr(args, "law_file", [])]
+    for law_file in files:
+        load_law_file(law_file)
+    return files
 
 
 def add_law_settings(group: argparse._ArgumentGroup) -> None:
-    """``--singularity`` and ``--null-damping``: how every law of the run behaves."""
+    """``--singularity``: how every law of the run behaves at a singular J."""
     group.add_argument(
         "--singularity",
         choices=SINGULARITY_MODES,
         default=DEFAULT_SINGULARITY,
         help="at a singular J: stop the run (default) or use damped least squares",
     )
-    group.add_argument(
-        "--null-damping",
-        type=float,
-        default=DEFAULT_NULL_DAMPING,
-        metavar="KN",
-        help="null-space velocity damping of velocity_min and balanced_velocity [1/s] "
-        "(default 0: the paper's laws)",
-    )
+
+
+def law_parameter_options(skip: tuple[str, ...] = ()) -> dict[str, tuple[Parameter, list[str]]]:
+    """The options of the registered laws' parameters: name -> (its first declaration, the
+    option strings: ``--name`` and each alias that is not another parameter's name).
+
+    A name declared by several laws is one option, reaching each of them; an alias that is
+    another parameter's name (weighted_torque_min's ``k``) is that option, reaching both.
+    """
+    declared = [p for law in LAWS.values() for p in law.PARAMETERS if p.name not in skip]
+    names = {p.name for p in declared}
+    options: dict[str, tuple[Parameter, list[str]]] = {}
+    for parameter in declared:
+        first, strings = options.setdefault(parameter.name, (parameter, []))
+        for option, spelling in zip(parameter.options(), parameter.spellings, strict=True):
+            if (spelling == parameter.name or spelling not in names) and option not in strings:
+                strings.append(option)
+    return options
+
+
+def takers(spelling: str) -> list[str]:
+    """The registered laws that take a parameter spelled ``spelling`` (by name or alias)."""
+    return [name for name, law in LAWS.items() if takes(law.PARAMETERS, spelling) is not None]
+
+
+def takers_text(spelling: str) -> str:
+    """``balanced_velocity, weighted_torque_min (as its exponent)``: who takes an option."""
+    shown = []
+    for name in takers(spelling):
+        parameter = takes(LAWS[name].PARAMETERS, spelling)
+        assert parameter is not None
+        shown.append(name if parameter.name == spelling else f"{name} (as its {parameter.name})")
+    return ", ".join(shown)
+
+
+def add_law_parameter_options(
+    group: argparse._ArgumentGroup, lists: bool = False, skip: tuple[str, ...] = ()
+) -> None:
+    """One option per law parameter (:func:`law_parameter_options`): a number, or with
+    ``lists`` comma-separated values (a sweep's axis).
+
+    Raises:
+        InvalidInput: If a parameter's name is another option's (``--dt``).
+    """
+    for name, (parameter, options) in law_parameter_options(skip).items():
+        text = parameter.describe() + f"; laws: {takers_text(name)}"
+        try:
+            group.add_argument(
+                *options,
+                dest=name,
+                type=str if lists or parameter.text else float,
+                metavar="LIST" if lists else "VALUE",
+                help=f"comma-separated values of: {text}" if lists else text,
+            )
+        except argparse.ArgumentError as err:
+            raise InvalidInput(
+                f"the law parameter {name!r} ({', '.join(takers(name))}) clashes with an option "
+                f"of the command: {err}; give the parameter another name"
+            ) from err
+
+
+def given_law_parameters(args: argparse.Namespace, skip: tuple[str, ...] = ()) -> dict:
+    """The law parameters given on the command line: name -> value."""
+    return {
+        name: getattr(args, name)
+        for name in law_parameter_options(skip)
+        if getattr(args, name, None) is not None
+    }
+
+
+def law_keywords(law: type[Law], given: dict) -> dict:
+    """What of ``given`` (:func:`given_law_parameters`) a law takes, as its keywords: each of
+    its parameters by name, else by an alias given."""
+    keywords = {}
+    for parameter in law.PARAMETERS:
+        spelling = next((s for s in parameter.spellings if s in given), None)
+        if spelling is not None:
+            keywords[parameter.name] = given[spelling]
+    return keywords
 
 
 def add_simulation_options(group: argparse._ArgumentGroup) -> None:
@@ -143,16 +291,39 @@ def robot_options(args: argparse.Namespace) -> dict:
         "frame": args.frame,
         "task": args.task,
         "gravity": not args.no_gravity,
-        "package_dirs": args.package_dir,
+        "package_dirs": package_folders(args.package_dir, "--package-dir"),
         "strict_meshes": args.strict_meshes,
+        "mjcf": args.mjcf,
+        "xacro_args": parse_xacro_args(args.xacro_arg),
     }
 
 
 def robot_from_args(args: argparse.Namespace) -> Robot:
-    """Load the robot the options name; print the loader's notes on stderr."""
+    """Load the robot the options name, held to the limits they set; print the loader's notes
+    on stderr.
+
+    Raises:
+        InvalidInput: On a limit that is not positive or not one value or one per joint.
+    """
     robot = load_robot(**robot_options(args))
     warn(robot.notes)
-    return robot
+    limits = limit_options(args)
+    return robot.with_limits(**limits) if limits else robot
+
+
+def limit_options(args: argparse.Namespace) -> dict:
+    """The limit options given (:func:`add_limit_options`) as keyword arguments of
+    :meth:`~redundancy.model.robot.Robot.with_limits`; empty for the URDF's limits."""
+    given: dict = {}
+    if getattr(args, "effort", None) is not None:
+        given["effort"] = parse_vector(args.effort, "effort")
+    if getattr(args, "velocity_limit", None) is not None:
+        given["velocity"] = parse_vector(args.velocity_limit, "velocity-limit")
+    if getattr(args, "position_limits", "urdf") != "urdf":
+        given["position"] = args.position_limits
+    if getattr(args, "limits_scale", 1.0) != 1.0:
+        given["scale"] = args.limits_scale
+    return given
 
 
 @overload

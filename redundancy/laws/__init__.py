@@ -2,8 +2,11 @@
 
 Adding a law: one module with a :class:`~redundancy.laws.base.Law` subclass
 (its numpy form, and optionally its compiled form beside it on
-:mod:`redundancy.laws.kernels`) and one line in ``LAWS`` (or a call of
-:func:`register_law` from code outside the package).
+:mod:`redundancy.laws.kernels`) and one line in ``LAWS``; from outside the
+package, a file given to ``--law-file`` (:func:`~redundancy.laws.plugins.load_law_file`),
+an entry point of the group ``redundancy.laws``
+(:func:`~redundancy.laws.plugins.load_entry_point_laws`) or a call of
+:func:`register_law`.
 """
 
 from __future__ import annotations
@@ -14,6 +17,12 @@ from .algebra import SingularityPolicy, TaskAlgebra
 from .balanced_accel import BalancedAccel
 from .balanced_velocity import BalancedVelocity
 from .base import Law, LawOutput
+from .context import JointLimits, LawContext
+from .plugins import ENTRY_POINT_GROUP, load_entry_point_laws, load_law_file
+from .qp import Constrained, ConstrainedLaw, constrained
+from .qp_balanced import QPBalanced
+from .qp_torque_min import QPTorqueMin
+from .qp_velocity_min import QPVelocityMin
 from .torque_min import TorqueMin
 from .torque_min_damped import TorqueMinDamped
 from .velocity_min import VelocityMin
@@ -30,8 +39,24 @@ LAWS: dict[str, type[Law]] = {
         BalancedAccel,
         WeightedTorqueMin,
         TorqueMinDamped,
+        QPTorqueMin,
+        QPVelocityMin,
+        QPBalanced,
     )
 }
+
+
+def keeps_limits(name: str) -> bool:
+    """Whether the registered law ``name`` keeps the robot's limits (a QP law, which needs
+    proxsuite and a run to be bound to: :mod:`redundancy.laws.qp`)."""
+    return issubclass(LAWS[name], ConstrainedLaw)
+
+
+def limitless_laws() -> list[str]:
+    """The registered laws that keep no limits and run without being named (Ma 1996's, their
+    peers, the user's own; not the :attr:`~redundancy.laws.base.Law.optional` ones), in table
+    order: the default of ``compare``."""
+    return [name for name in LAWS if not keeps_limits(name) and not LAWS[name].optional]
 
 
 def register_law(law: type[Law]) -> type[Law]:
@@ -57,6 +82,8 @@ def make_law(name: str, **params) -> Law:
     if not isinstance(name, str):
         raise InvalidInput(f"a law name must be a string (one of {', '.join(LAWS)}); got {name!r}")
     if name not in LAWS:
+        load_entry_point_laws()  # an installed package's law, asked for by name
+    if name not in LAWS:
         raise InvalidInput(f"unknown law {name!r}; available: {', '.join(LAWS)}")
     try:
         return LAWS[name](**params)
@@ -65,18 +92,31 @@ def make_law(name: str, **params) -> Law:
 
 
 __all__ = [
-    "LAWS",
     "AccelMin",
     "BalancedAccel",
     "BalancedVelocity",
+    "Constrained",
+    "ConstrainedLaw",
+    "ENTRY_POINT_GROUP",
+    "JointLimits",
+    "LAWS",
     "Law",
+    "LawContext",
     "LawOutput",
+    "QPBalanced",
+    "QPTorqueMin",
+    "QPVelocityMin",
     "SingularityPolicy",
     "TaskAlgebra",
     "TorqueMin",
     "TorqueMinDamped",
     "VelocityMin",
     "WeightedTorqueMin",
+    "constrained",
+    "keeps_limits",
+    "limitless_laws",
+    "load_entry_point_laws",
+    "load_law_file",
     "make_law",
     "register_law",
 ]

@@ -8,10 +8,12 @@ middle by default, at its start with ``gravity_hold="start"``:
 integrated (:mod:`redundancy.simulation.integrators`, RK4 by default). The run starts
 at rest and lasts the path's duration (the end of motion), then optionally
 ``hold`` seconds more at the goal. The settings are a
-:class:`~redundancy.simulation.settings.SimulationSettings`.
+:class:`~redundancy.simulation.settings.SimulationSettings`. Before the first
+step the law is bound to the run (:meth:`~redundancy.laws.base.Law.bind`, a
+:class:`~redundancy.laws.context.LawContext`) and reset.
 
 There is one loop. Its control step is chosen before the loop starts: the
-plain one (:class:`PlainControl`: terms, controller, the law's numpy form)
+plain one (:class:`PlainControl`: terms, controller, the law called from Python)
 or, with ``fast=True`` where the law and the chain declare a compiled form
 (:func:`~redundancy.simulation.compiled_step.compiled_support`), the compiled
 one (:class:`CompiledControl`), equal to rounding.
@@ -35,10 +37,13 @@ import numpy as np
 
 from ..exceptions import InvalidInput, RedundancyError, SimulationDiverged, SingularJacobian
 from ..laws import kernels
-from ..laws.base import Law
+from ..laws.algebra import TaskAlgebra
+from ..laws.base import Law, LawOutput
+from ..laws.context import LawContext
 from ..laws.control_kernel import TORQUE_LIMIT
 from ..model.dynamics import refuse_complex
 from ..model.robot import Robot
+from ..studies.budget import MAX_SAMPLES, check_run_samples
 from .compiled_step import compiled_state, compiled_support, kernel_inputs
 from .entry_points import entry_point
 from .gravity_hold import MidpointGravity, held_gravity
@@ -76,6 +81,11 @@ class SimulationResult:
         metrics: The run's metrics.
         law_label: What ran, :attr:`~redundancy.laws.base.Law.label` (e.g.
             ``velocity_min (KN=5)``); a result built without one takes ``law``.
+        relaxed: For a law that keeps limits (the QP laws), whether each sample's task was
+            relaxed, (K,) bool; None for the other laws.
+        slack: For such a law, each sample's task error [m/s^2], (K,); else None.
+        law_figures: The law's own figures of the run (:meth:`~redundancy.laws.base.Law.
+            run_figures`, e.g. the receding-horizon law's solve times), name -> number.
     """
 
     law: str
@@ -94,6 +104,21 @@ class SimulationResult:
     reason: str = ""
     metrics: Metrics = field(default=None)  # type: ignore[assignment]  # set by simulate
     law_label: str = ""
+    relaxed: np.ndarray | None = None
+    slack: np.ndarray | None = None
+
+    def relaxation(self) -> dict | None:
+        """``{"relaxed_fraction": ..., "max_slack": ...}``: the fraction of samples whose task
+        was relaxed and the largest task error [m/s^2]; None for a law that keeps no limits."""
+        if self.relaxed is None or self.slack is None:
+            return None
+        fraction = float(self.relaxed.mean()) if len(self.relaxed) else 0.0
+        return {
+            "relaxed_fraction": fraction,
+            "max_slack": float(self.slack.max()) if len(self.slack) else 0.0,
+        }
+
+    law_figures: dict[str, float] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         self.law_label = self.law_label or self.law
@@ -141,7 +166,8 @@ def state_reason(q: np.ndarray, qd: np.ndarray, max_speed: float, health=None) -
 class Log:
     """The series of a run, row k written by the control step at step k.
 
-    ``series`` holds q, qd, qdd, tau, shape (4, K, n); ``q``, ``qd``, ``qdd``, ``tau`` are views.
+    ``series`` holds q, qd, qdd, tau, shape (4, K, n); ``q``, ``qd``, ``qdd``, ``tau`` are views;
+    ``relaxed`` and ``slack`` [m/s^2] are a QP law's (``has_relaxed``).
     """
 
     def __init__(self, samples: int, n: int, p: int):
@@ -150,18 +176,22 @@ class Log:
         self.x, self.x_d = np.zeros((samples, p)), np.zeros((samples, p))
         self.alpha = np.zeros(samples)
         self.has_alpha = False
+        self.relaxed = np.zeros(samples, dtype=bool)
+        self.slack = np.zeros(samples)
+        self.has_relaxed = False
 
 
 class PlainControl:
-    """The plain control step: terms, the controller's command, the law's numpy form.
+    """The plain control step: terms, the controller's command, the law's plain form.
 
-    ``control(k, q, qd)`` writes row k of the log and returns "" or why the run stops.
-    With ``gravity``, the law is given the gravity term at the step's midpoint.
+    ``control(k, q, qd)`` writes row k of the log and returns "" or why the run stops;
+    the law is asked :meth:`~redundancy.laws.base.Law.torque_at` the step's time
+    ``k dt`` [s]. With ``gravity``, the law is given the gravity term at the step's midpoint.
     """
 
-    def __init__(self, robot, law, controller, ref, rotation_d, log: Log, gravity=None):
+    def __init__(self, robot, law, controller, ref, rotation_d, log: Log, dt: float, gravity=None):
         self.robot, self.law, self.controller = robot, law, controller
-        self.ref, self.rotation_d, self.log = ref, rotation_d, log
+        self.ref, self.rotation_d, self.log, self.dt = ref, rotation_d, log, dt
         self.gravity: MidpointGravity | None = gravity
 
     def __call__(self, k: int, q: np.ndarray, qd: np.ndarray) -> str:
@@ -172,7 +202,9 @@ class PlainControl:
                 terms = self.gravity.terms(terms)
             x_ref, xd_ref, xdd_ref = self.ref[k]
             xdd = self.controller.command(terms, x_ref, xd_ref, xdd_ref, self.rotation_d)
-            out = self.law(terms, xdd)
+            out = self.law.torque_at(k * self.dt, terms, xdd)
+            if not isinstance(out, LawOutput):  # a law's torque alone: checked, its qdd
+                out = self.law.output(TaskAlgebra(terms, xdd, self.law.policy), out)
         except SingularJacobian as err:
             return singular_reason(err)
         except InvalidInput:
@@ -185,6 +217,8 @@ class PlainControl:
         log.x[k] = terms.x[: log.x.shape[1]]
         if out.alpha is not None:
             log.alpha[k], log.has_alpha = out.alpha, True
+        if out.relaxed is not None:
+            log.relaxed[k], log.slack[k], log.has_relaxed = out.relaxed, out.slack, True
         return ""
 
 
@@ -225,17 +259,77 @@ def check_run(robot: Robot, law, path, q: np.ndarray, settings: SimulationSettin
     """
     if not isinstance(law, Law):
         raise InvalidInput(f"law must be a Law (redundancy.laws.make_law(name)); got {law!r}")
+    if not law.defines_torque():
+        raise InvalidInput(
+            f"{law.who} defines no torque: give it a method torque(self, terms, xdd) "
+            "returning the joint torque [N m]"
+        )
     if not isinstance(path, StraightLine):
         raise InvalidInput(
             f"path must be a StraightLine (line_from(robot, q0, goal)); got {path!r}"
         )
     check_path_start(robot, path, q)
-    if path.duration < MIN_STEPS * settings.dt:
-        raise InvalidInput(
-            f"dt = {settings.dt:g} s does not fit the path's {path.duration:.3g} s "
-            f"{MIN_STEPS} times; use dt <= {path.duration / MIN_STEPS:.3g} s"
-        )
+    check_path_steps(path, settings.dt)
     law.check_robot(robot)
+
+
+def check_path_steps(path: StraightLine, dt: float) -> None:
+    """Refuse a path that lasts fewer than :data:`MIN_STEPS` steps of ``dt`` [s].
+
+    The message gives the largest acceleration that fits (the duration goes as
+    ``1 / sqrt(accel)``), and the step that would, when that step is not absurd.
+
+    Raises:
+        InvalidInput: Naming the path's length, acceleration and duration.
+    """
+    if path.duration >= MIN_STEPS * dt:
+        return
+    fitting_accel = path.accel * (path.duration / (MIN_STEPS * dt)) ** 2
+    fitting_dt = path.duration / MIN_STEPS
+    smaller_dt = f", or a step dt <= {fitting_dt:.3g} s" if fitting_dt >= 1e-6 else ""
+    raise InvalidInput(
+        f"the path lasts {path.duration:.3g} s ({path.length:.3g} m at a peak acceleration of "
+        f"{path.accel:.3g} m/s^2), shorter than {MIN_STEPS} steps of dt = {dt:g} s; use an "
+        f"acceleration of at most {fitting_accel:.3g} m/s^2{smaller_dt}"
+    )
+
+
+def check_law_at_start(
+    robot: Robot, law: Law, path: StraightLine, q0, settings: SimulationSettings | None = None
+) -> None:
+    """Ask a law for its torque once, at rest at ``q0`` (a run's first step), before long work.
+
+    For laws from outside the package (a ``--law-file``, an entry point): a torque of the
+    wrong shape, not finite, or an error of the law's own code is said here, naming the
+    law and its file, rather than midway through a study. A singular start is left to the run.
+
+    Raises:
+        InvalidInput: Naming the law, its source and what was wrong.
+    """
+    settings = given_settings(settings, {}, "check_law_at_start")
+    q, qd = robot.check_state(q0)
+    p = len(path.start)
+    terms = robot.terms(q, qd)
+    rotation_d = terms.rotation if robot.task_dim > p else None
+    x_d, xd_d, xdd_d = path.sample(0.0)
+    xdd = settings.controller().command(terms, x_d, xd_d, xdd_d, rotation_d)
+    law.bind(LawContext.of(robot, settings, path))
+    law.reset()
+    try:
+        out = law.torque_at(0.0, terms, xdd)
+        if not isinstance(out, LawOutput):
+            law.output(TaskAlgebra(terms, xdd, law.policy), out)
+    except SingularJacobian:
+        return
+    except InvalidInput:
+        raise
+    except Exception as err:  # the law's own code: named with its law and file, no traceback
+        detail = str(err) if isinstance(err, RedundancyError) else f"{type(err).__name__}: {err}"
+        raise InvalidInput(
+            f"{law.who} fails at the start posture q0 = {np.round(q, 6).tolist()} rad: {detail}"
+        ) from err
+    finally:
+        law.reset()
 
 
 def check_path_start(robot: Robot, path: StraightLine, q: np.ndarray) -> None:
@@ -267,6 +361,8 @@ def simulate(
     path: StraightLine,
     q0,
     settings: SimulationSettings | None = None,
+    *,
+    max_samples: int = MAX_SAMPLES,
     **removed: Any,
 ) -> SimulationResult:
     """Simulate ``law`` tracking ``path`` from rest at ``q0``.
@@ -279,6 +375,10 @@ def simulate(
         settings: The simulation settings, the one home of the step, the gains, the
             integrator, the holds, the speed bound and ``fast`` (default
             :class:`SimulationSettings()`).
+        max_samples: The most samples the run may keep, ``(duration + hold) / dt + 1``
+            (default :data:`~redundancy.studies.budget.MAX_SAMPLES`, the command line's
+            ``--max-samples``), checked before anything is allocated. A bound on the
+            work, not a simulation setting.
         **removed: The per-field keywords of earlier versions (``dt=``, ``hold=``,
             ``controller=``, ...) are refused, naming the ``settings=`` to write.
 
@@ -288,6 +388,7 @@ def simulate(
     Raises:
         InvalidInput: On invalid settings, law, path or start (see :func:`check_run`),
             or a per-field keyword.
+        BudgetExceeded: On a run of more than ``max_samples`` samples.
     """
     settings = given_settings(settings, removed, "simulate")
     controller = settings.controller()
@@ -297,6 +398,15 @@ def simulate(
     q = np.ascontiguousarray(q)  # the compiled step's kernel is bound to contiguous vectors
     check_run(robot, law, path, q, settings)
     p = len(path.start)
+    check_run_samples(
+        path.duration,
+        settings.hold,
+        dt,
+        nv=robot.nv,
+        p=p,
+        what="the run",
+        max_samples=max_samples,
+    )
     rotation_d = robot.terms(q).rotation if robot.task_dim > p else None
     # The end of motion is the first sample at or after T (a sample before T
     # would still see the reference moving); 1e-9 absorbs rounding of T / dt.
@@ -306,7 +416,9 @@ def simulate(
     log = Log(steps + 1, robot.nv, p)
     log.x_d[:] = ref[:, 0]
     gravity = held_gravity(robot.model, robot.q_home, settings.gravity_hold, dt)
-    plain = PlainControl(robot, law, controller, ref, rotation_d, log, gravity)
+    law.bind(LawContext.of(robot, settings, path))
+    law.reset()
+    plain = PlainControl(robot, law, controller, ref, rotation_d, log, dt, gravity)
     control: PlainControl | CompiledControl = plain
     if settings.fast and not compiled_support(robot, law, controller):
         control = CompiledControl(robot, law, controller, ref, rotation_d, log, plain)
@@ -345,6 +457,9 @@ def simulate(
         diverged_at=diverged_at,
         reason=reason,
         law_label=law.label,
+        relaxed=log.relaxed[:kept] if log.has_relaxed else None,
+        slack=log.slack[:kept] if log.has_relaxed else None,
+        law_figures=law.run_figures(),
     )
     result.metrics = compute_metrics(result, end_step)
     return result

@@ -17,8 +17,9 @@ from ..laws.base import Law
 from ..model.limits import limit_violations
 from ..model.robot import Robot
 from ..simulation.settings import SimulationSettings, given_settings
-from ..simulation.simulate import SimulationResult, simulate
+from ..simulation.simulate import SimulationResult, check_path_steps, simulate
 from ..simulation.trajectories import StraightLine, line_from
+from .budget import MAX_SAMPLES, check_run_samples
 
 
 @dataclass(frozen=True)
@@ -85,8 +86,10 @@ class Run:
             "law": self.result.law,
             "law_label": self.law_label,
             **self.result.metrics.as_dict(),
+            **self.result.law_figures,
             "diverged_reason": self.result.reason if self.result.diverged else "",
             **({} if self.limits is None else {"limit_violations": self.limits}),
+            **(self.result.relaxation() or {}),
         }
 
 
@@ -97,6 +100,7 @@ def run_study(
     settings: SimulationSettings | None = None,
     *,
     progress: bool = False,
+    max_samples: int = MAX_SAMPLES,
     **removed: Any,
 ) -> list[Run]:
     """Simulate every law on every path (paths checked for reach before any simulation).
@@ -107,6 +111,8 @@ def run_study(
         laws: Law instances by name.
         settings: The simulation settings of every run (default ``SimulationSettings()``).
         progress: Show a progress bar on stderr.
+        max_samples: The most samples one run may keep
+            (:func:`~redundancy.simulation.simulate.simulate`).
         **removed: The per-field keywords of earlier versions (``dt=``, ``hold=``,
             ``controller=``, ...) are refused, naming the ``settings=`` to write.
 
@@ -114,11 +120,25 @@ def run_study(
         The runs, path-major.
 
     Raises:
-        InvalidInput: On invalid settings or a per-field keyword, before any run.
+        InvalidInput: On invalid settings or a per-field keyword, or a path too short for
+            the step, before any simulation.
+        BudgetExceeded: On a path whose run would keep more than ``max_samples`` samples,
+            before any simulation.
     """
     settings = given_settings(settings, removed, "run_study")
     paths = list(paths)
     lines = [spec.line(robot) for spec in paths]
+    for spec, line in zip(paths, lines, strict=True):  # every path, before any simulation
+        check_path_steps(line, settings.dt)
+        check_run_samples(
+            line.duration,
+            settings.hold,
+            settings.dt,
+            nv=robot.nv,
+            p=len(line.start),
+            what=f"a run of path {spec.name!r}",
+            max_samples=max_samples,
+        )
     jobs = [
         (spec, line, law) for spec, line in zip(paths, lines, strict=True) for law in laws.values()
     ]
@@ -131,7 +151,7 @@ def run_study(
     for spec, line, law in jobs:
         if bar is not None:
             bar.set_postfix_str(f"{spec.name} / {law.name}")  # the run in progress
-        result = simulate(robot, law, line, np.array(spec.q0), settings)
+        result = simulate(robot, law, line, np.array(spec.q0), settings, max_samples=max_samples)
         runs.append(Run(spec, line, result, limit_violations(robot, result)))
         if bar is not None:
             bar.update()

@@ -52,11 +52,17 @@ so a local and a distributed run of the same study write the same rows in the
 same order (bit for bit when every worker runs the same code on the same kind of
 machine); then the stability map (:mod:`redundancy.studies.stability_map`) and, on request, a
 Parquet copy (needs ``pyarrow``). One sweep at a time may write a folder: it
-holds ``sweep.lock`` (:mod:`redundancy.studies.sweep_lock`) while it runs.
+holds the folder's lock (:mod:`redundancy.output.folder_lock`) while it runs,
+as ``redundancy compare`` does. Every file is written whole or not at all and
+never through a link (:mod:`redundancy.output.files`; the table is appended
+row by row, never through a link either), and a stability map or Parquet file
+in a folder that holds no sweep is refused, not replaced, unless the sweep
+starts over (``resume=False``).
 """
 
 from __future__ import annotations
 
+import math
 import sys
 from collections.abc import Iterable
 from dataclasses import dataclass, field
@@ -66,16 +72,26 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from ..exceptions import InvalidInput, RedundancyError, RobotLoadError, Unreachable
+from ..exceptions import (
+    InvalidInput,
+    OutputError,
+    RedundancyError,
+    RobotLoadError,
+    Unreachable,
+)
 from ..laws import LAWS
 from ..laws.algebra import DEFAULT_SINGULARITY, SINGULARITY_MODES
+from ..laws.plugins import ENTRY_POINT_SOURCE, law_file_of
 from ..laws.velocity_min import DEFAULT_NULL_DAMPING, check_null_damping
 from ..model.robot import Robot
+from ..output.files import output_error, refuse_link
 from ..output.finite import first_non_finite
+from ..output.folder_lock import FolderLock
 from ..simulation.metrics import WHIP_THRESHOLD
 from ..simulation.settings import SimulationSettings
-from ..simulation.simulate import simulate
+from ..simulation.simulate import check_path_steps, simulate
 from ..simulation.trajectories import TIMINGS, StraightLine, check_reachable, position_rows
+from .budget import MAX_JOBS, MAX_SAMPLES, check_job_count, check_run_samples
 from .executors import Executor, LocalExecutor
 from .sweep_check import row_problem
 from .sweep_grid import (
@@ -88,7 +104,6 @@ from .sweep_grid import (
     random_postures,
     task_directions,
 )
-from .sweep_lock import SweepLock
 from .sweep_manifest import FORMAT_VERSION, build_manifest, check_manifest, write_json
 from .sweep_robot import RobotSpec
 from .sweep_table import (
@@ -215,7 +230,9 @@ def least_qd2(robot: Robot, line: StraightLine, t: np.ndarray, q: np.ndarray) ->
     return float(np.max(np.sum(least[..., 0] ** 2, axis=1)))
 
 
-def run_job(spec: RobotSpec, settings: SweepSettings, job: Job) -> dict:
+def run_job(
+    spec: RobotSpec, settings: SweepSettings, job: Job, *, max_samples: int = MAX_SAMPLES
+) -> dict:
     """Run one job and return its table row (the worker function of a sweep).
 
     A run that raises anything but the user's own bad input (``InvalidInput``,
@@ -228,12 +245,13 @@ def run_job(spec: RobotSpec, settings: SweepSettings, job: Job) -> dict:
         spec: How to load the robot (cached per worker).
         settings: Simulation settings.
         job: The job.
+        max_samples: The most samples its run may keep.
 
     Returns:
         The row: a dict over :func:`table_columns` (None for empty cells).
     """
     try:
-        row = _run_job(spec, settings, job)
+        row = _run_job(spec, settings, job, max_samples)
     except (InvalidInput, RobotLoadError, MemoryError):
         raise
     except Exception as err:  # noqa: BLE001 - one run's failure is its row, not the sweep's end
@@ -252,7 +270,7 @@ def failed_row(robot: Robot, job: Job, reason: str) -> dict:
     return row
 
 
-def _run_job(spec: RobotSpec, settings: SweepSettings, job: Job) -> dict:
+def _run_job(spec: RobotSpec, settings: SweepSettings, job: Job, max_samples: int) -> dict:
     robot = spec.load()
     axes = position_axis_names(robot)
     q0 = np.array(job.q0)
@@ -277,7 +295,7 @@ def _run_job(spec: RobotSpec, settings: SweepSettings, job: Job) -> dict:
         return row
     try:
         law = job.make_law(singularity=settings.singularity, **settings.law_options(job.law))
-        result = simulate(robot, law, line, q0, settings.simulation)
+        result = simulate(robot, law, line, q0, settings.simulation, max_samples=max_samples)
     except InvalidInput:  # the user's settings, not an outcome of this run: stop the sweep
         raise
     except RedundancyError as err:  # a law that failed (e.g. a non-finite torque)
@@ -359,6 +377,46 @@ def summarize(rows: Iterable[dict]) -> list[dict]:
     return summary
 
 
+def check_grid_bounds(
+    grid: SweepGrid,
+    settings: SweepSettings,
+    robot: Robot,
+    max_samples: int = MAX_SAMPLES,
+    max_jobs: int = MAX_JOBS,
+) -> None:
+    """Refuse, before any run, a grid of more than ``max_jobs`` runs, one whose longest
+    line would keep more than ``max_samples`` samples, or whose shortest line lasts
+    fewer than ten steps.
+
+    Raises:
+        BudgetExceeded: With the numbers.
+        InvalidInput: On a line too short for the step.
+    """
+    variants = len(grid.law_variants())
+    sizes = (len(grid.postures), len(grid.directions), len(grid.lengths), variants)
+    check_job_count(
+        math.prod(sizes),
+        "{} postures x {} directions x {} lengths x {} law variants".format(*sizes),
+        max_jobs,
+    )
+    p = len(position_rows(robot))
+    u = np.array(grid.directions[0])
+    with np.errstate(over="ignore"):  # a length whose duration overflows is refused below
+        longest = StraightLine(np.zeros(p), max(grid.lengths) * u, settings.accel, settings.timing)
+        duration = longest.duration
+    check_run_samples(
+        duration,
+        settings.simulation.hold,
+        settings.simulation.dt,
+        nv=robot.nv,
+        p=p,
+        what=f"a run of the longest line (--lengths {max(grid.lengths):g} m)",
+        max_samples=max_samples,
+    )
+    shortest = StraightLine(np.zeros(p), min(grid.lengths) * u, settings.accel, settings.timing)
+    check_path_steps(shortest, settings.simulation.dt)
+
+
 def run_sweep(
     spec: RobotSpec,
     grid: SweepGrid,
@@ -370,6 +428,8 @@ def run_sweep(
     progress: bool = False,
     figure: bool = True,
     parquet: bool = False,
+    max_samples: int = MAX_SAMPLES,
+    max_jobs: int = MAX_JOBS,
 ) -> SweepResult:
     """Run a sweep into ``out_dir``, resuming what a previous call left there.
 
@@ -385,6 +445,8 @@ def run_sweep(
         progress: Show a progress bar on stderr.
         figure: Draw the stability map.
         parquet: Also write the table as Parquet (needs ``pyarrow``).
+        max_samples: The most samples one run may keep (:mod:`redundancy.studies.budget`).
+        max_jobs: The most runs the grid may hold.
 
     Returns:
         What was written and the rows.
@@ -392,7 +454,12 @@ def run_sweep(
     Raises:
         InvalidInput: On a grid that does not fit the robot, or a folder that
             holds another sweep (with ``resume``).
-        SweepLocked: If another live process is writing a sweep into ``out_dir``.
+        BudgetExceeded: On a grid beyond ``max_jobs`` or ``max_samples``
+            (:func:`check_grid_bounds`), before any run.
+        FolderLocked: If another live process is writing into ``out_dir``.
+        OutputError: If a link stands in the place of a sweep file, a stability map or
+            Parquet file is there without the sweep's ``sweep.json`` (with ``resume``), or a
+            file cannot be written.
         MissingDependency: With ``parquet`` but no ``pyarrow``.
     """
     settings = settings or SweepSettings()
@@ -400,12 +467,17 @@ def run_sweep(
         _require_pyarrow()
     robot = spec.load()
     grid.check(robot)
+    check_grid_bounds(grid, settings, robot, max_samples, max_jobs)
     check_laws_reach_workers(grid.laws, executor)
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    with SweepLock(out):  # one sweep per folder: a second one stops here, naming the first
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise output_error(out, err) from None
+    run = partial(run_job, spec, settings, max_samples=max_samples)
+    with FolderLock(out, "sweep"):  # one command per folder: a second one stops here
         return _sweep_locked(
-            spec, grid, robot, out, settings, executor, resume, progress, figure, parquet
+            spec, grid, robot, out, settings, executor, resume, run, figure, parquet, progress
         )
 
 
@@ -419,22 +491,54 @@ def check_laws_reach_workers(laws: Iterable[str], executor: Executor | None) -> 
         InvalidInput: Naming the laws and what would run them.
     """
     in_process = isinstance(executor, LocalExecutor) and executor.workers == 1
-    local_only = [name for name in laws if not LAWS[name].__module__.startswith("redundancy.")]
+    local_only = [name for name in laws if not reaches_workers(name)]
     if local_only and not in_process:
         raise InvalidInput(
             f"law {', '.join(map(repr, local_only))} is registered in this process only "
             "(register_law): a worker process started fresh (spawned, or on Dask) does not "
             "know it, so a sweep on workers would depend on how they start; run the sweep in "
-            "this process (executor=LocalExecutor(1), --workers 1) or add the law to "
-            "redundancy/laws"
+            "this process (executor=LocalExecutor(1), --workers 1) or load it from a file "
+            "(--law-file, redundancy.laws.load_law_file)"
         )
 
 
-def _sweep_locked(spec, grid, robot, out, settings, executor, resume, progress, figure, parquet):
+def _refuse_foreign(files: Iterable[Path]) -> None:
+    """Refuse the sweep's output files found in a folder that holds no sweep (not ours).
+
+    Raises:
+        OutputError: Naming the first.
+    """
+    for file in files:
+        if file.exists():
+            raise OutputError(
+                f"{file} exists in a folder that holds no sweep ({MANIFEST_NAME} is missing), "
+                "so redundancy did not write it; it is not replaced: move it away, use "
+                "--no-resume to replace it, or another --out folder"
+            )
+
+
+def reaches_workers(name: str) -> bool:
+    """Whether a fresh worker process knows the law: a built-in one, one from a file (its
+    jobs carry the file) or from an installed package's entry point (found by name)."""
+    law = LAWS[name]
+    return (
+        law.__module__.startswith("redundancy.")
+        or law_file_of(name) is not None
+        or law.source.startswith(ENTRY_POINT_SOURCE)
+    )
+
+
+def _sweep_locked(
+    spec, grid, robot, out, settings, executor, resume, run, figure, parquet, progress
+):
     """The body of :func:`run_sweep`, run while this process holds ``out``'s lock."""
     columns = table_columns(robot.nv, position_axis_names(robot))
     manifest = build_manifest(spec.identity(), grid.as_dict(), settings, columns, MANIFEST_NAME)
     paths = {name: out / name for name in (TABLE_NAME, MANIFEST_NAME, PARQUET_NAME, FIGURE_NAME)}
+    for path in paths.values():
+        refuse_link(path)
+    if resume and not paths[MANIFEST_NAME].exists():
+        _refuse_foreign([paths[PARQUET_NAME], paths[FIGURE_NAME]])
     if resume and paths[MANIFEST_NAME].exists():
         check_manifest(paths[MANIFEST_NAME], manifest)
     elif resume and paths[TABLE_NAME].exists():  # rows of unknown settings: not ours to keep
@@ -467,14 +571,14 @@ def _sweep_locked(spec, grid, robot, out, settings, executor, resume, progress, 
     todo = [job for job in jobs if job.key not in done]
 
     own_executor = executor is None
-    executor = executor or LocalExecutor()
+    executor = executor or LocalExecutor(jobs=max(1, len(todo)))
     bar = None
     if progress:
         from ..output.progress import progress_bar
 
         bar = progress_bar(len(jobs), initial=resumed, file=sys.stderr, dynamic_ncols=True)
     try:
-        for row in executor.imap_unordered(partial(run_job, spec, settings), todo):
+        for row in executor.imap_unordered(run, todo):
             table.append(row)
             done[row["key"]] = row
             if bar is not None:

@@ -25,20 +25,25 @@ run again: a sweep killed midway resumes where it stopped
 from __future__ import annotations
 
 import hashlib
-import inspect
 import itertools
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..exceptions import InvalidInput
 from ..laws import LAWS, make_law
+from ..laws.plugins import LawFile, law_file_of, load_law_file
+from ..model.limits import check_within_limits
 from ..model.robot import Robot
 from ..simulation.trajectories import position_rows
 
 #: Laws a sweep runs when none are named: the paper's comparison.
 DEFAULT_LAWS = ("torque_min", "balanced_velocity", "balanced_accel")
+
+
+#: Widest spread [rad] of random start postures: a full turn.
+MAX_SPREAD = 2 * np.pi
 
 
 @dataclass(frozen=True)
@@ -54,6 +59,8 @@ class Job:
         direction: Index of the direction in the grid.
         u: Unit direction in the task's position coordinates.
         length: Line length [m].
+        law_file: The file the law came from (``--law-file``), loaded by a worker that
+            does not know the law yet; None for the other laws. Not part of the key.
     """
 
     law: str
@@ -64,6 +71,7 @@ class Job:
     direction: int
     u: tuple[float, ...]
     length: float
+    law_file: LawFile | None = field(default=None, compare=False, repr=False)
 
     @property
     def key(self) -> str:
@@ -106,27 +114,20 @@ class Job:
     def make_law(self, **options):
         """The law instance of this job (``options``: e.g. ``singularity="damped"``)."""
         params = {} if self.value is None else {self.param: self.value}
+        if self.law_file is not None:  # a worker started fresh: the file's laws, once
+            load_law_file(self.law_file)
         return make_law(self.law, **params, **options)
 
 
 def law_parameters(name: str) -> set[str]:
-    """The keyword parameters a law's constructor takes (``alpha``, ``k``, ``kN``, ...).
+    """The parameters a law declares (``alpha``, ``k``, ``kN``, ...), by name and alias.
 
     Raises:
         InvalidInput: On an unknown law.
     """
     if name not in LAWS:
         raise InvalidInput(f"unknown law {name!r}; available: {', '.join(LAWS)}")
-    names: set[str] = set()
-    for cls in LAWS[name].__mro__:
-        if "__init__" in vars(cls):
-            signature = inspect.signature(vars(cls)["__init__"])
-            names.update(
-                p.name
-                for p in signature.parameters.values()
-                if p.name != "self" and p.kind not in (p.VAR_KEYWORD, p.VAR_POSITIONAL)
-            )
-    return names
+    return {spelling for p in LAWS[name].PARAMETERS for spelling in p.spellings}
 
 
 @dataclass(frozen=True)
@@ -225,7 +226,7 @@ class SweepGrid:
         """Every job, posture-major, then direction, length and law variant."""
         variants = self.law_variants()
         return [
-            Job(law, param, value, i, q0, j, u, length)
+            Job(law, param, value, i, q0, j, u, length, law_file_of(law))
             for (i, q0), (j, u), length, (law, param, value) in itertools.product(
                 enumerate(self.postures), enumerate(self.directions), self.lengths, variants
             )
@@ -235,8 +236,8 @@ class SweepGrid:
         """Check the grid against the robot and every law variant against its constructor.
 
         Raises:
-            InvalidInput: On postures or directions of the wrong size, or a
-                parameter value a law refuses.
+            InvalidInput: On postures or directions of the wrong size, a posture
+                outside the joint limits, or a parameter value a law refuses.
         """
         if self.n_joints != robot.nv:
             raise InvalidInput(
@@ -249,6 +250,8 @@ class SweepGrid:
                 f"directions have {self.dimension} entries; the task {robot.task!r} moves "
                 f"the end-effector in {p} coordinates"
             )
+        for i, q in enumerate(self.postures):
+            check_within_limits(robot, q, f"start posture {i + 1} ({_rounded(q)} rad)")
         for law, param, value in self.law_variants():
             make_law(law, **({} if value is None else {param: value}))
 
@@ -262,7 +265,19 @@ class SweepGrid:
             "param": self.param,
             "values": list(self.values),
             "axes": list(self.axes),
+            # A file's laws are known by its text: an edited file is another sweep.
+            **({"law_files": files} if (files := self.law_files()) else {}),
         }
+
+    def law_files(self) -> dict[str, str]:
+        """The laws of the grid that came from a file: name -> SHA-256 of its text."""
+        return {
+            law: law_file.digest for law in self.laws if (law_file := law_file_of(law)) is not None
+        }
+
+
+def _rounded(q) -> str:
+    return ", ".join(f"{v:.4g}" for v in q)
 
 
 def _unit(u) -> tuple[float, ...]:
@@ -314,13 +329,27 @@ def random_postures(
     Args:
         robot: The robot (``q_home`` and limits).
         count: Number of postures.
-        spread: Half-width of the perturbation [rad].
-        seed: Seed of the generator (the same seed gives the same postures).
+        spread: Half-width of the perturbation [rad], at most :data:`MAX_SPREAD`.
+        seed: Seed of the generator, a whole number >= 0 (the same seed gives the
+            same postures).
+
+    Raises:
+        InvalidInput: On a count below 1, a spread that is not in (0, 2 pi], or a
+            seed that is not a whole number >= 0.
     """
-    if count < 1:
-        raise InvalidInput(f"the number of random postures must be >= 1; got {count}")
-    if not (np.isfinite(spread) and spread > 0):
-        raise InvalidInput(f"the spread must be positive [rad]; got {spread}")
+    if isinstance(count, bool) or not isinstance(count, int | np.integer) or count < 1:
+        raise InvalidInput(
+            f"the number of random postures must be a whole number >= 1; got {count!r}"
+        )
+    if isinstance(spread, bool) or not isinstance(spread, int | float | np.number):
+        raise InvalidInput(f"the spread must be a positive number [rad]; got {spread!r}")
+    if not (np.isfinite(spread) and 0 < spread <= MAX_SPREAD):
+        raise InvalidInput(
+            f"the spread must be positive and at most {MAX_SPREAD:.6g} rad (a full turn: a "
+            f"wider one only clips more postures to the joint limits); got {spread:g}"
+        )
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+        raise InvalidInput(f"the seed must be a whole number >= 0; got {seed!r}")
     rng = np.random.default_rng(seed)
     lower, upper = _limits(robot)
     draws = robot.q_home + rng.uniform(-spread, spread, (count, robot.nv))

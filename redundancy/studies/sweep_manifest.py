@@ -12,11 +12,11 @@ is read as the format 2 it stands for (:func:`upgraded`), so such a sweep resume
 from __future__ import annotations
 
 import json
-import os
 from dataclasses import asdict, fields
 from pathlib import Path
 
 from ..exceptions import InvalidInput
+from ..output.files import write_file
 from ..output.finite import to_json
 from ..simulation.settings import MAX_SPEED, SimulationSettings
 
@@ -105,7 +105,6 @@ def check_manifest(path: Path, manifest: dict) -> None:
 
 
 def write_json(path: Path, data: dict) -> None:
-    """Write ``data`` to ``path`` whole or not at all (through a temporary file)."""
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(to_json(data, str(path), indent=1) + "\n")
-    os.replace(tmp, path)
+    """Write ``data`` to ``path`` whole or not at all, never through a link
+    (:func:`~redundancy.output.files.write_file`)."""
+    write_file(path, to_json(data, str(path), indent=1) + "\n")

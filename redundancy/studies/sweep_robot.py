@@ -12,13 +12,19 @@ from __future__ import annotations
 
 import hashlib
 import threading
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
+from ..model.mesh_paths import package_folders
 from ..model.robot import Robot, load_robot
 
 _WORKER_CACHE = threading.local()
+
+#: The limit options that are vectors (one value per joint).
+VECTORS = ("effort", "velocity")
 
 
 @dataclass(frozen=True)
@@ -36,6 +42,10 @@ class RobotSpec:
         gravity: Keep the model's gravity.
         package_dirs: Folders resolving ``package://`` meshes (meshes are not
             needed for the dynamics; a worker that lacks them loads without).
+        mjcf: An MJCF file's absolute path, or None (a worker reads the file).
+        limits: The joint limits set (:meth:`~redundancy.model.robot.Robot.with_limits`'s
+            keyword arguments as sorted (name, value) pairs, vectors as tuples); () for the
+            URDF's.
     """
 
     robot: str | None = None
@@ -44,6 +54,8 @@ class RobotSpec:
     task: str | None = None
     gravity: bool = True
     package_dirs: tuple[str, ...] = ()
+    mjcf: str | None = None
+    limits: tuple = ()
 
     @classmethod
     def from_options(
@@ -53,8 +65,11 @@ class RobotSpec:
         frame: str | None = None,
         task: str | None = None,
         gravity: bool = True,
-        package_dirs: Sequence[str] = (),
+        package_dirs: str | Path | Sequence[str | Path] = (),
         strict_meshes: bool = False,
+        mjcf: str | Path | None = None,
+        xacro_args: Mapping[str, str] | None = None,
+        limits: dict | None = None,
     ) -> RobotSpec:
         """Load the robot with ``load_robot``'s options and keep what a worker needs.
 
@@ -74,14 +89,34 @@ class RobotSpec:
             frame=frame,
             task=task,
             gravity=gravity,
-            package_dirs=list(package_dirs),
+            package_dirs=package_dirs,
             strict_meshes=strict_meshes,
+            mjcf=mjcf,
+            xacro_args=xacro_args,
         )
-        if urdf is None:
-            spec = cls(robot, None, frame, task, bool(gravity), tuple(package_dirs))
+        held = tuple(
+            sorted(
+                (key, tuple(np.atleast_1d(value).tolist()) if key in VECTORS else value)
+                for key, value in (limits or {}).items()
+            )
+        )
+        if held:
+            loaded = loaded.with_limits(**dict(held))
+        folders = tuple(package_folders(package_dirs, "package_dirs"))
+        if mjcf is not None:  # Pinocchio reads MJCF from a file only: the workers read it too
+            mjcf_file = str(Path(mjcf).resolve())
+            spec = cls(None, None, frame, task, bool(gravity), folders, mjcf=mjcf_file, limits=held)
+        elif urdf is None:
+            spec = cls(robot, None, frame, task, bool(gravity), folders, limits=held)
         else:
             spec = cls(
-                None, loaded.urdf_xml, frame, task, bool(gravity), tuple(loaded.package_dirs)
+                None,
+                loaded.urdf_xml,
+                frame,
+                task,
+                bool(gravity),
+                tuple(loaded.package_dirs),
+                limits=held,
             )
         _cache()[spec] = loaded
         return spec
@@ -97,21 +132,28 @@ class RobotSpec:
                 task=self.task,
                 gravity=self.gravity,
                 package_dirs=list(self.package_dirs),
+                mjcf=self.mjcf,
             )
+            if self.limits:
+                cache[self] = cache[self].with_limits(**dict(self.limits))
         return cache[self]
 
     def identity(self) -> dict:
-        """What identifies the robot in the manifest (the URDF by its SHA-256)."""
+        """What identifies the robot in the manifest (the URDF or MJCF by its SHA-256)."""
         digest = None
         if self.urdf_xml is not None:
             digest = hashlib.sha256(self.urdf_xml.encode()).hexdigest()
-        return {
+        identity = {
             "robot": self.robot,
             "urdf_sha256": digest,
             "frame": self.frame,
             "task": self.task,
             "gravity": self.gravity,
+            "limits": {key: list(v) if key in VECTORS else v for key, v in self.limits} or "urdf",
         }
+        if self.mjcf is not None:  # the key only then: manifests of URDF sweeps are unchanged
+            identity["mjcf_sha256"] = hashlib.sha256(Path(self.mjcf).read_bytes()).hexdigest()
+        return identity
 
 
 def _cache() -> dict:

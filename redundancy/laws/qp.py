@@ -1,0 +1,269 @@
+"""Laws that keep the robot's limits: a law's objective as a quadratic program.
+
+A constrained law minimizes its unconstrained law's own objective at the
+acceleration level, ``1/2 ||A qdd - a||^2`` (the torque ``tau = H qdd + b``,
+eq. 3, is affine in qdd), subject to the task ``J qdd = x0dd`` (eq. 1) while
+it is feasible, the torque bounds ``|tau| <= effort`` and the joint position
+and velocity limits turned into acceleration bounds over the step
+(:mod:`redundancy.laws.joint_bounds`); the program and its relaxation are in
+:mod:`redundancy.laws.qp_solver`. With no bound active the minimizer is the
+unconstrained law's own acceleration, so its torque is the unconstrained
+law's (to the solver's tolerance).
+
+The limits are those of the run the law is bound to (``context.limits``,
+the robot's, which :meth:`~redundancy.model.robot.Robot.with_limits` changes)
+and the step ``context.settings.dt`` [s]. Each step's output carries
+``relaxed`` and the task ``slack`` [m/s^2] of the relaxation.
+
+Any law can be constrained the same way (:func:`constrained`): its objective
+is then the distance to its own torque, ``||tau - tau_law||^2``, whose
+minimizer with no bound active is that torque.
+
+The QP laws have no compiled form: they run on the plain control step.
+"""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+import numpy as np
+
+from ..exceptions import InvalidInput
+from ..model.limits import JointLimits
+from .algebra import TaskAlgebra, real_number
+from .base import Law, LawOutput
+from .joint_bounds import acceleration_bounds
+from .parameters import Parameter
+from .qp_solver import AccelerationQP, QPStep, import_proxsuite
+
+#: How far inside its limits a QP law aims, relative to each limit (see :func:`inset`).
+INSET = 1e-7
+
+#: Most re-solves of a step whose integrated state lands beyond a position or velocity limit.
+REFINEMENTS = 8
+
+#: The fraction of a velocity limit (or of a position range from its ends) from which a
+#: step is integrated to check where it lands (:meth:`ConstrainedLaw.step_error`).
+NEAR = 0.9
+
+
+def inset(limits: JointLimits) -> JointLimits:
+    """The limits moved inside by :data:`INSET` of themselves (of the range for positions), so
+    that the solver's tolerance never puts a sample past the limit itself."""
+    span = np.where(np.isfinite(limits.upper - limits.lower), limits.upper - limits.lower, 0.0)
+    return JointLimits(
+        lower=limits.lower + INSET * span,
+        upper=limits.upper - INSET * span,
+        velocity=(1 - INSET) * limits.velocity,
+        effort=(1 - INSET) * limits.effort,
+    )
+
+
+def check_stopping_accel(value) -> float | None:
+    """The viability bound's deceleration [rad/s^2] as a float, or None for no such bound.
+
+    Raises:
+        InvalidInput: Unless None or a positive real number.
+    """
+    if value is None:
+        return None
+    value = real_number(value, "stopping_accel [rad/s^2]")
+    if not value > 0:
+        raise InvalidInput(f"stopping_accel must be positive [rad/s^2] (or None); got {value}")
+    return value
+
+
+#: The viability bound's deceleration, a parameter of every QP law.
+STOPPING_ACCEL = Parameter(
+    "stopping_accel",
+    None,
+    "rad/s^2",
+    "deceleration a joint can always brake at, bounding the acceleration so it can stop "
+    "inside its position limits (Del Prete 2018); none by default",
+    check=check_stopping_accel,
+)
+
+
+class ConstrainedLaw(Law):
+    """Base class of the QP laws: subclasses give :meth:`objective`.
+
+    Args:
+        stopping_accel: The deceleration [rad/s^2] the viability bound may count on
+            (Del Prete 2018's acceleration bound), default None: no viability bound, only
+            the position and velocity bounds over the step.
+        **kwargs: Singularity options of :class:`~redundancy.laws.base.Law`.
+
+    Raises:
+        MissingDependency: Without proxsuite (``pip install 'redundancy[qp]'``).
+    """
+
+    #: Whether the law keeps limits (reports relaxed steps and slack per step).
+    keeps_limits: ClassVar[bool] = True
+    optional = True
+
+    PARAMETERS: ClassVar[tuple[Parameter, ...]] = (STOPPING_ACCEL,)
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        import_proxsuite()  # refuse now, not at the first step
+        self.qp = AccelerationQP()
+        self.integrate = None
+
+    def bind(self, context) -> None:
+        """Bind to a run: its limits, its step and its integrator (:meth:`step_error`)."""
+        super().bind(context)
+        from ..simulation.integrators import Integrator  # the simulation imports the laws
+
+        self.integrate = Integrator(context.robot.model, context.settings.integrator)
+
+    def reset(self) -> None:
+        """Forget the solver's warm start (a new run)."""
+        super().reset()
+        self.qp.reset()
+
+    def objective(self, algebra: TaskAlgebra) -> tuple[np.ndarray, np.ndarray]:
+        """``(A, a)`` of the objective ``1/2 ||A qdd - a||^2`` at this state."""
+        raise NotImplementedError
+
+    def reported_alpha(self, algebra: TaskAlgebra) -> float | None:
+        """The weight reported with the torque (the balanced laws), else None."""
+        return None
+
+    def solve(self, algebra: TaskAlgebra) -> QPStep:
+        """The QP's solution at the state and command of ``algebra``.
+
+        Raises:
+            InvalidInput: If the law is not bound to a run (:meth:`bind`).
+        """
+        context = self.context
+        if context is None:
+            raise InvalidInput(
+                f"{self.who} keeps the robot's limits: bind it to a run first "
+                "(law.bind(LawContext.of(robot, settings)); simulate does this)"
+            )
+        t, limits, dt = algebra.terms, inset(context.limits), context.settings.dt
+        stopping = None if self.stopping_accel is None else np.full(algebra.n, self.stopping_accel)
+
+        def bounds(q_error, qd_error):
+            return acceleration_bounds(
+                t.q + q_error,
+                t.qd + qd_error,
+                dt,
+                lower=limits.lower,
+                upper=limits.upper,
+                velocity=limits.velocity,
+                stopping_accel=stopping,
+            )
+
+        A, a = self.objective(algebra)
+        zero = np.zeros(algebra.n)
+        step = self.qp.solve(A, a, t.J, algebra.x0dd, t.H, t.b, limits.effort, *bounds(zero, zero))
+        for _ in range(REFINEMENTS):
+            q_error, qd_error = self.step_error(t, step.qdd, dt)
+            if q_error is None:
+                break
+            lo, hi = bounds(q_error, qd_error)
+            step = self.qp.solve(A, a, t.J, algebra.x0dd, t.H, t.b, limits.effort, lo, hi)
+        return step
+
+    def step_error(self, terms, qdd: np.ndarray, dt: float):
+        """How far the run's integrator lands from the constant-``qdd`` step the bounds assume,
+        ``(q_error, qd_error)`` [rad, rad/s]; ``(None, None)`` when that step stays clear of the
+        position and velocity limits (then nothing needs correcting).
+
+        The bounds (Del Prete 2018) take ``qdd`` constant over the step; the run holds the
+        torque ``tau = H qdd + b`` instead, and the acceleration drifts within the step
+        (most on light, fast distal joints: 0.02 rad/s on Panda's wrist at its velocity
+        limit). One step of the run's own integrator from this state under that torque
+        gives the error, which the next solve adds to the bounds' prediction; a few such
+        refinements put the state the run reaches on the bound, not past it.
+        """
+        limits = self.context.limits
+        q_step = terms.q + dt * terms.qd + 0.5 * dt**2 * qdd
+        qd_step = terms.qd + dt * qdd
+        near = (np.abs(qd_step) > NEAR * limits.velocity) | (
+            np.minimum(q_step - limits.lower, limits.upper - q_step)
+            < (1 - NEAR) * (limits.upper - limits.lower)
+        )
+        if self.integrate is None or not near.any():
+            return None, None
+        tau = terms.H @ qdd + terms.b
+        as_float = np.ascontiguousarray
+        q_next, qd_next, _ = self.integrate(
+            as_float(terms.q, dtype=float), as_float(terms.qd, dtype=float), tau, dt
+        )
+        velocity_ok = np.all(np.abs(qd_next) <= limits.velocity)
+        position_ok = np.all(q_next >= limits.lower) and np.all(q_next <= limits.upper)
+        if velocity_ok and position_ok:
+            return None, None
+        return q_next - q_step, qd_next - qd_step
+
+    def resolve(self, algebra: TaskAlgebra) -> tuple[np.ndarray, float | None]:
+        out, alpha = self.step(algebra)
+        return out.tau, alpha
+
+    def step(self, algebra: TaskAlgebra) -> tuple[LawOutput, float | None]:
+        """The checked output of one step with its extras, and the alpha."""
+        solution = self.solve(algebra)
+        alpha = self.reported_alpha(algebra)
+        out = self.output(algebra, algebra.inverse_dynamics(solution.qdd), alpha)
+        out.relaxed, out.slack = solution.relaxed, solution.slack
+        return out, alpha
+
+    def __call__(self, terms, xdd) -> LawOutput:
+        """As :meth:`Law.__call__`, with ``relaxed`` and ``slack`` [m/s^2] on the output."""
+        return self.step(TaskAlgebra(terms, xdd, self.policy))[0]
+
+
+class Constrained(ConstrainedLaw):
+    """Any law under the robot's limits: the torque nearest its own, ``min ||tau - tau_law||^2``.
+
+    Args:
+        law: The law to constrain (a :class:`~redundancy.laws.base.Law` instance).
+        stopping_accel: As :class:`ConstrainedLaw`.
+    """
+
+    summary = "the given law's torque, nearest within the limits (QP)"
+
+    def __init__(self, law: Law, stopping_accel: float | None = None):
+        if not isinstance(law, Law):
+            raise InvalidInput(f"constrained() takes a Law instance; got {law!r}")
+        self.law = law  # before the base class resets it
+        super().__init__(stopping_accel=stopping_accel, singularity=law.policy.mode)
+        self.policy = law.policy
+        self.name = f"qp({law.name})"  # type: ignore[misc]  # an instance's own name
+        self.has_alpha = law.has_alpha  # type: ignore[misc]
+        self._alpha: float | None = None
+        self._t = 0.0
+
+    def torque_at(self, t: float, terms, xdd) -> LawOutput:
+        """The step at time ``t`` [s]: the constrained law sees the same time."""
+        self._t = t
+        return super().torque_at(t, terms, xdd)
+
+    def bind(self, context) -> None:
+        super().bind(context)
+        self.law.bind(context)
+
+    def reset(self) -> None:
+        super().reset()
+        self.law.reset()
+
+    def objective(self, algebra: TaskAlgebra) -> tuple[np.ndarray, np.ndarray]:
+        out = self.law.torque_at(self._t, algebra.terms, algebra.xdd)
+        if not isinstance(out, LawOutput):  # a law's torque alone
+            out = self.law.output(algebra, out)
+        self._alpha = out.alpha
+        return algebra.terms.H, out.tau - algebra.terms.b
+
+    def reported_alpha(self, algebra: TaskAlgebra) -> float | None:
+        return self._alpha
+
+    @property
+    def label(self) -> str:
+        return f"qp({self.law.label})"
+
+
+def constrained(law: Law, stopping_accel: float | None = None) -> Constrained:
+    """``law`` under the robot's limits (see :class:`Constrained`)."""
+    return Constrained(law, stopping_accel)
