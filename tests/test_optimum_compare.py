@@ -22,6 +22,8 @@ LAWS = ("--laws", "torque_min,balanced_velocity")
 
 @pytest.fixture(scope="module")
 def report() -> dict:
+    """``compare --optimum --json`` on one short line: one optimum, cheap enough for the fast
+    tier (the tests of the table and the report, which solve it again, are in the full one)."""
     import contextlib
     import io
 
@@ -85,6 +87,7 @@ def test_the_json_trajectory_re_evaluates_to_its_metrics(report):
     assert run.metrics.int_tau2 == pytest.approx(report["runs"][1]["int_tau2"], rel=1e-12)
 
 
+@pytest.mark.optimum
 def test_the_table_has_an_optimum_row_and_the_ratio_column(capsys):
     status = main(["compare", *ONE_LINE, *LAWS, "--optimum", "--no-figures"])
     out = capsys.readouterr().out
@@ -97,6 +100,7 @@ def test_the_table_has_an_optimum_row_and_the_ratio_column(capsys):
     assert row.split()[1] == "optimum" and " yes " in row
 
 
+@pytest.mark.optimum
 def test_the_report_and_the_3d_page_show_the_optimum(tmp_path, capsys):
     status = main(["compare", *ONE_LINE, *LAWS, "--optimum", "--out", str(tmp_path)])
     assert status == 0

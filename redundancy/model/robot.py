@@ -86,7 +86,7 @@ class Robot:
         joint_names: The chain's joint names, one per degree of freedom.
         planar_axis: Unit axis shared by all joints if the chain is planar, else None.
         q_home: A home configuration [rad or m].
-        urdf_xml: The URDF text the model was built from.
+        urdf_xml: The URDF text the model was built from (for an MJCF model, its MJCF text).
         package_dirs: Folders that resolve ``package://`` mesh paths.
         refused_meshes: Meshes not read (outside the allowed folders, see
             :mod:`redundancy.model.mesh_paths`); their links have no geometry.
@@ -247,7 +247,10 @@ def load_robot(
         The loaded robot.
 
     Raises:
-        UnknownRobot, RobotLoadError, FrameNotFound, InvalidInput.
+        UnknownRobot: If ``robot`` names no robot the toolkit knows.
+        RobotLoadError: If the URDF fails a check or Pinocchio cannot parse it.
+        FrameNotFound: If ``frame`` is not a frame of the model.
+        InvalidInput: On arguments that contradict each other or are malformed.
     """
     if robot is not None and urdf is not None:
         raise InvalidInput("give either a robot name or a URDF, not both")

@@ -66,7 +66,7 @@ class Run:
 
     @property
     def law_label(self) -> str:
-        """The law as it ran, e.g. ``velocity_min (KN=5)`` (the result's ``law_label``)."""
+        """The law as it ran, e.g. ``velocity_min (null_damping=5)``: the result's ``law_label``."""
         return self.result.law_label
 
     def motion(self) -> np.ndarray:
@@ -148,13 +148,17 @@ def run_study(
 
         bar = progress_bar(len(jobs), file=sys.stderr, leave=False)
     runs = []
-    for spec, line, law in jobs:
+    try:
+        for spec, line, law in jobs:
+            if bar is not None:
+                bar.set_postfix_str(f"{spec.name} / {law.name}")  # the run in progress
+            result = simulate(
+                robot, law, line, np.array(spec.q0), settings, max_samples=max_samples
+            )
+            runs.append(Run(spec, line, result, limit_violations(robot, result)))
+            if bar is not None:
+                bar.update()
+    finally:  # an error or Ctrl-C too: the bar clears its line for what is printed next
         if bar is not None:
-            bar.set_postfix_str(f"{spec.name} / {law.name}")  # the run in progress
-        result = simulate(robot, law, line, np.array(spec.q0), settings, max_samples=max_samples)
-        runs.append(Run(spec, line, result, limit_violations(robot, result)))
-        if bar is not None:
-            bar.update()
-    if bar is not None:
-        bar.close()
+            bar.close()
     return runs
