@@ -36,7 +36,8 @@ def test_registry_has_the_papers_laws():
 
 LAW_NAMES = (
     "torque_min, accel_min, velocity_min, balanced_velocity, balanced_accel, "
-    "weighted_torque_min, torque_min_damped"
+    "weighted_torque_min, torque_min_damped, qp_torque_min, qp_velocity_min, qp_balanced, "
+    "receding_horizon"
 )
 
 
