@@ -13,6 +13,7 @@ import pytest
 from redundancy import (
     InvalidInput,
     RobotSpec,
+    SimulationSettings,
     SweepGrid,
     get_suite,
     load_robot,
@@ -51,7 +52,7 @@ def peak_of(call) -> tuple[BaseException, float]:
 def test_simulate_refuses_a_run_too_long_to_hold_before_allocating_it(paper_run):
     robot, _, line, q0 = paper_run
     law = make_law("torque_min")
-    error, peak = peak_of(lambda: simulate(robot, law, line, q0, hold=1e9))
+    error, peak = peak_of(lambda: simulate(robot, law, line, q0, SimulationSettings(hold=1e9)))
     assert isinstance(error, BudgetExceeded)
     assert str(error) == (
         "the run would take 2e+11 samples (2.743 s of motion plus 1e+09 s held, at dt = 0.005 s; "
@@ -71,7 +72,7 @@ def test_run_study_refuses_before_any_simulation(paper_run):
     laws = {"torque_min": make_law("torque_min")}
     started = time.perf_counter()
     with pytest.raises(BudgetExceeded, match=r"a run of path 'long_left' would take 2e\+09"):
-        run_study(robot, [spec], laws, hold=1e7)
+        run_study(robot, [spec], laws, SimulationSettings(hold=1e7))
     with pytest.raises(BudgetExceeded, match=r"a run of path 'long_left' would take 550 samples"):
         run_study(robot, [spec], laws, max_samples=100)
     assert time.perf_counter() - started < 5.0  # refused, not simulated

@@ -89,10 +89,12 @@ def test_compiled_kernels_write_nothing_into_the_package(tmp_path):
     run = (
         "import sys; sys.path.insert(0, sys.argv[1])\n"
         "import numpy as np\n"
-        "from redundancy import line_from, load_robot, make_law, simulate\n"
+        "from redundancy import SimulationSettings, line_from, load_robot, make_law, simulate\n"
         "robot = load_robot(); q0 = np.deg2rad([-30, 90, 60])\n"
         "path = line_from(robot, q0, goal=[-0.9, 1.0])\n"
-        "print(simulate(robot, make_law('torque_min'), path, q0, fast=True).metrics.max_err)\n"
+        "fast = SimulationSettings(fast=True)\n"
+        "result = simulate(robot, make_law('torque_min'), path, q0, fast)\n"
+        "print(result.metrics.max_err)\n"
     )
     base = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "NUMBA_CACHE_DIR")}
     result = subprocess.run(

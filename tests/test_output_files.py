@@ -344,12 +344,12 @@ def compiled(paper_arm):
     its cache folder are not what a limited process is to test."""
     import numpy as np
 
-    from redundancy import line_from, make_law, simulate
+    from redundancy import SimulationSettings, line_from, make_law, simulate
 
     q0 = np.deg2rad([-30, 90, 60])
     path = line_from(paper_arm, q0, goal=[0.6, 1.0])
     for fast in (False, True):
-        simulate(paper_arm, make_law("torque_min"), path, q0, fast=fast)
+        simulate(paper_arm, make_law("torque_min"), path, q0, SimulationSettings(fast=fast))
 
 
 @pytest.mark.slow

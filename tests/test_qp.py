@@ -299,7 +299,7 @@ def test_far_from_every_bound_each_qp_law_runs_as_its_law_on_the_paper_suite(
     for spec in get_suite("paper"):
         line, q0 = spec.line(robot), np.array(spec.q0)
         run = simulate(robot, make_law(qp_name), line, q0)
-        expected = simulate(robot, make_law(name), line, q0, fast=False)
+        expected = simulate(robot, make_law(name), line, q0, SimulationSettings(fast=False))
         assert len(run.t) == len(expected.t) and not run.relaxed.any()
         assert relative(run.tau, expected.tau) < 1e-6, (spec.name, qp_name)
 

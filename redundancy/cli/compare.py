@@ -54,14 +54,13 @@ import numpy as np
 
 from ..exceptions import InvalidInput, SingularJacobian
 from ..laws import LAWS, Law, limitless_laws, make_law
-from ..laws.algebra import SingularityPolicy
+from ..laws.algebra import DEFAULT_SINGULARITY, SingularityPolicy
 from ..model.limits import check_within_limits, limits_held
 from ..model.robot import Robot
 from ..output.finite import to_json
 from ..output.folder import OutputFolder
 from ..output.run_series import trajectory
 from ..simulation.control import ResolvedAcceleration
-from ..simulation.settings import SimulationSettings
 from ..simulation.simulate import check_law_at_start
 from ..simulation.trajectories import TIMINGS, line_from, position_rows
 from ..studies.budget import MAX_NODES, add_budget_options, check_optimum_nodes, positive_count
@@ -87,7 +86,7 @@ from .options import (
     load_laws_from_args,
     parse_vector,
     robot_from_args,
-    simulation_options,
+    simulation_settings,
     takers,
 )
 from .paths import check_output_folder
@@ -278,7 +277,7 @@ def run(args: argparse.Namespace) -> int:
             else write_outputs(args, folder, robot, runs, plan.skipped, video)
         )
     if args.json:
-        settings = SimulationSettings(**simulation_options(args))
+        settings = simulation_settings(args)
         controller = settings.controller() if args.trajectories else None
         print(to_json(json_report(robot, runs, plan.skipped, controller), "compare --json"))
         if report is not None:
@@ -305,7 +304,7 @@ def study_from_args(
 ) -> list[Run]:
     """Simulate ``laws`` on ``paths`` with the simulation options (``--dt``, ``--kp``, ...);
     each path checked against ``--max-samples`` (and ``--max-nodes`` with ``--optimum``) first."""
-    settings = SimulationSettings(**simulation_options(args))
+    settings = simulation_settings(args)
     if getattr(args, "optimum", False):  # view has no --optimum
         check_paths_for_optimum(args, robot, paths)
     first = paths[0]
@@ -359,7 +358,8 @@ def check_paths_for_optimum(args: argparse.Namespace, robot: Robot, paths: list[
 
 
 def optimum_from_args(args: argparse.Namespace, robot: Robot, runs: list[Run]) -> list[Run]:
-    """The runs with each path's optimum after its laws (``--optimum``), at the runs' ``--dt``.
+    """The runs with each path's optimum after its laws (``--optimum``), under the runs'
+    simulation options (its nodes ``--dt`` apart).
 
     Raises:
         MissingDependency: Without crocoddyl.
@@ -367,7 +367,11 @@ def optimum_from_args(args: argparse.Namespace, robot: Robot, runs: list[Run]) -
     from ..optimum.settings import OptimumSettings
     from ..optimum.study import with_optimum
 
-    return with_optimum(robot, runs, OptimumSettings(dt=args.dt, max_nodes=args.max_nodes))
+    return with_optimum(
+        robot,
+        runs,
+        OptimumSettings(simulation=simulation_settings(args), max_nodes=args.max_nodes),
+    )
 
 
 def laws_from_args(args: argparse.Namespace) -> dict[str, Law]:
@@ -404,7 +408,7 @@ def laws_from_args(args: argparse.Namespace) -> dict[str, Law]:
                 f"--{key.replace('_', '-')} reaches none of the laws run ({', '.join(names)}); "
                 f"it applies to {', '.join(takers(key))}"
             )
-    singularity = getattr(args, "singularity", "raise")
+    singularity = getattr(args, "singularity", DEFAULT_SINGULARITY)
     return {
         name: make_law(name, singularity=singularity, **law_keywords(LAWS[name], given))
         for name in names
@@ -441,7 +445,7 @@ def plan_from_args(args: argparse.Namespace, robot: Robot) -> StudyPlan:
         overrides["timing"] = args.timing
     if args.accel is not None:
         overrides["accel"] = args.accel
-    singularity = getattr(args, "singularity", "raise")
+    singularity = getattr(args, "singularity", DEFAULT_SINGULARITY)
     if (args.q0 is not None or args.goal is not None) and args.suite is not None:
         raise InvalidInput("give --suite or a line by --q0 and --goal, not both")
     if args.deg and args.q0 is None:

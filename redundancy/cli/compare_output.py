@@ -15,9 +15,8 @@ from pathlib import Path
 from ..laws import Law
 from ..model.robot import Robot
 from ..output.folder import OutputFolder
-from ..simulation.settings import SimulationSettings
 from ..studies.study import PathSpec, Run
-from .options import simulation_options
+from .options import simulation_settings
 from .video_options import VideoOptions, video_name, write_path_videos
 
 
@@ -59,7 +58,7 @@ def write_outputs(
         runs,
         per_run=args.per_run_figures,
         skipped=skipped,
-        settings=SimulationSettings(**simulation_options(args)),
+        settings=simulation_settings(args),
     )
 
 

@@ -32,9 +32,8 @@ from ..optimum.receding_horizon import RecedingHorizon, check_horizon
 from ..output.files import write_file
 from ..output.finite import to_json
 from ..output.folder import OutputFolder
-from ..simulation.settings import SimulationSettings
 from .compare import add_study_options, laws_from_args, plan_from_args
-from .options import given_law_parameters, law_keywords, robot_from_args, simulation_options
+from .options import given_law_parameters, law_keywords, robot_from_args, simulation_settings
 from .paths import check_output_folder
 
 #: Default horizons [s]: from 2 nodes of 5 ms to the whole path.
@@ -190,7 +189,7 @@ def run(args: argparse.Namespace) -> int:
     local_laws = local_laws_from_args(args)
     robot = robot_from_args(args)
     plan = plan_from_args(args, robot)
-    settings = SimulationSettings(**simulation_options(args))
+    settings = simulation_settings(args)
     folder = None if args.no_figures else OutputFolder(args.out, command="horizon")
     with folder or contextlib.nullcontext():
         if folder is not None:

@@ -9,7 +9,7 @@ import numpy as np
 
 from ..exceptions import InvalidInput
 from ..laws import LAWS, Law
-from ..laws.algebra import SINGULARITY_MODES
+from ..laws.algebra import DEFAULT_SINGULARITY, SINGULARITY_MODES
 from ..laws.parameters import Parameter, takes
 from ..laws.plugins import LawFile, load_entry_point_laws, load_law_file
 from ..model.limits import POSITION_LIMITS
@@ -131,7 +131,7 @@ def add_law_settings(group: argparse._ArgumentGroup) -> None:
     group.add_argument(
         "--singularity",
         choices=SINGULARITY_MODES,
-        default="raise",
+        default=DEFAULT_SINGULARITY,
         help="at a singular J: stop the run (default) or use damped least squares",
     )
 
@@ -259,17 +259,28 @@ def add_simulation_options(group: argparse._ArgumentGroup) -> None:
     )
 
 
-def simulation_options(args: argparse.Namespace) -> dict:
-    """The simulation options (:func:`add_simulation_options`) as keyword arguments of
-    :class:`~redundancy.simulation.settings.SimulationSettings` (and of the sweep's settings)."""
-    return {
-        "dt": args.dt,
-        "kp": args.kp,
-        "kv": args.kv,
-        "integrator": args.integrator,
-        "hold": args.hold,
-        "gravity_hold": args.gravity_hold,
-    }
+def simulation_settings(args: argparse.Namespace, fast: bool = False) -> SimulationSettings:
+    """The simulation options (:func:`add_simulation_options`) as the
+    :class:`~redundancy.simulation.settings.SimulationSettings` every run of the command
+    takes (a sweep's inside its :class:`~redundancy.studies.sweep.SweepSettings`, the
+    optimum's inside its :class:`~redundancy.optimum.settings.OptimumSettings`).
+
+    Args:
+        args: The parsed options.
+        fast: Run the compiled step where the law has one (the sweep does).
+
+    Raises:
+        InvalidInput: On an option out of range.
+    """
+    return SimulationSettings(
+        dt=args.dt,
+        kp=args.kp,
+        kv=args.kv,
+        integrator=args.integrator,
+        hold=args.hold,
+        gravity_hold=args.gravity_hold,
+        fast=fast,
+    )
 
 
 def robot_options(args: argparse.Namespace) -> dict:

@@ -63,7 +63,7 @@ from .options import (
     load_laws_from_args,
     parse_vector,
     robot_options,
-    simulation_options,
+    simulation_settings,
     takers_text,
 )
 from .paths import check_output_folder
@@ -161,7 +161,7 @@ def add_parser(subparsers, name: str = "sweep") -> argparse.ArgumentParser:
     study.add_argument(
         "--null-damping",
         type=float,
-        default=0.0,
+        default=NULL_DAMPING.default,
         metavar="KN",
         help=f"{NULL_DAMPING.describe()}; one value for every law that takes it: "
         f"{takers_text('null_damping')}",
@@ -234,7 +234,7 @@ def run(args: argparse.Namespace) -> int:
     warn(robot.notes)
     grid = grid_from_args(args, robot)
     settings = SweepSettings(
-        **simulation_options(args),
+        simulation=simulation_settings(args, fast=True),
         accel=args.accel,
         timing=args.timing,
         whip_threshold=args.whip_threshold,
@@ -311,7 +311,7 @@ def check_outside_laws(grid: SweepGrid, settings: SweepSettings, robot: Robot) -
             start, start + job.length * np.array(job.u), settings.accel, settings.timing
         )
         law = job.make_law(singularity=settings.singularity, **settings.law_options(job.law))
-        check_law_at_start(robot, law, line, q0, settings.simulation())
+        check_law_at_start(robot, law, line, q0, settings.simulation)
 
 
 def interrupted_line(out: Path, total: int) -> str:

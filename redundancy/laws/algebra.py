@@ -37,6 +37,9 @@ from . import kernels
 
 SINGULARITY_MODES = ("raise", "damped")
 
+#: What every law does at a singular J unless told: stop the run.
+DEFAULT_SINGULARITY = "raise"
+
 
 @dataclass(frozen=True)
 class SingularityPolicy:

@@ -42,7 +42,7 @@ import numpy as np
 
 from ..exceptions import InvalidInput, RedundancyError
 from ..model.dynamics import DynamicsTerms
-from .algebra import SingularityPolicy, TaskAlgebra
+from .algebra import DEFAULT_SINGULARITY, SingularityPolicy, TaskAlgebra
 from .parameters import Parameter, format_value, parameter_values
 
 if TYPE_CHECKING:  # typing only: the model does not import the laws
@@ -118,7 +118,7 @@ class Law:
 
     def __init__(
         self,
-        singularity: str = "raise",
+        singularity: str = DEFAULT_SINGULARITY,
         threshold: float = 1e-3,
         damping: float = 0.05,
         **parameters,

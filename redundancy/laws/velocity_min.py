@@ -21,6 +21,9 @@ from .base import Law
 from .control_kernel import control_kernel, law_torque, step_kernel
 from .parameters import Parameter
 
+#: The null-space damping gain KN [1/s] of the laws that take it unless told: 0, the paper's.
+DEFAULT_NULL_DAMPING = 0.0
+
 
 def check_null_damping(value) -> float:
     """The null-space damping gain KN as a float [1/s].
@@ -37,7 +40,7 @@ def check_null_damping(value) -> float:
 #: The null-space damping gain of velocity_min and balanced_velocity.
 NULL_DAMPING = Parameter(
     "null_damping",
-    0.0,
+    DEFAULT_NULL_DAMPING,
     "1/s",
     "null-space velocity damping gain KN: qdd gets - KN N qd (0: the paper's law)",
     check=check_null_damping,

@@ -125,7 +125,8 @@ def horizon_study(
         horizons: The horizons [s] (or ``"full"``) of the receding-horizon law.
         local_laws: The local laws to compare with (also the optimum's warm starts).
         settings: The simulation settings of every run.
-        optimum_settings: The optimum's settings (default at the runs' dt).
+        optimum_settings: The optimum's settings (default: :class:`OptimumSettings` with
+            ``settings`` as its simulation settings).
         **law_options: :class:`RecedingHorizon`'s other parameters (``horizon_dt``,
             ``horizon_iterations``, ``terminal``, ``terminal_weight``).
     """
@@ -135,7 +136,7 @@ def horizon_study(
     points: list[HorizonPoint] = []
     for spec in paths:
         runs = run_study(robot, [spec], local_laws, settings)
-        best = optimum_run(robot, runs, optimum_settings or OptimumSettings(dt=settings.dt))
+        best = optimum_run(robot, runs, optimum_settings or OptimumSettings(simulation=settings))
         reference = best.result.metrics.int_tau2 if best.result.converged else None
         references += [rated(run, reference) for run in runs]
         references.append(best)

@@ -248,7 +248,7 @@ def build_problem(
         MissingDependency: Without crocoddyl.
     """
     parts = node_costs(robot, q0, settings)
-    dt, weight = settings.dt, settings.path_weight
+    dt, weight = settings.simulation.dt, settings.path_weight
 
     def reference(t: float) -> np.ndarray:
         return position_reference(robot, path, parts.start, t)

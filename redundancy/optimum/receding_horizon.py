@@ -231,8 +231,10 @@ class RecedingHorizon(Law):
         robot, path, settings = context.robot, context.path, context.settings
         nodes, node_dt = self.window_nodes(settings.dt, path.duration)
         q0 = x[: robot.nv]
+        optimum_settings = self.optimum_settings
+        at_node_dt = replace(optimum_settings.simulation, dt=node_dt)
         window = RecedingWindow(
-            robot, path, q0, replace(self.optimum_settings, dt=node_dt), nodes, node_dt,
+            robot, path, q0, replace(optimum_settings, simulation=at_node_dt), nodes, node_dt,
             self.terminal, self.terminal_weight,
         )  # fmt: skip
         laws = {name: make_law(name) for name in START_LAWS}

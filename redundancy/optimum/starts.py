@@ -16,7 +16,7 @@ import numpy as np
 from ..exceptions import InvalidInput
 from ..laws import Law, make_law
 from ..model.robot import Robot
-from ..simulation.control import ResolvedAcceleration
+from ..simulation.settings import SimulationSettings
 from ..simulation.simulate import SimulationResult, simulate
 from ..simulation.trajectories import StraightLine
 
@@ -89,17 +89,14 @@ def simulate_laws(
     robot: Robot,
     path: StraightLine,
     q0: np.ndarray,
-    dt: float,
+    settings: SimulationSettings,
     laws: Mapping[str, Law] | None = None,
-    controller: ResolvedAcceleration | None = None,
 ) -> dict[str, SimulationResult]:
-    """Every law's run on ``path`` (default: the :data:`START_LAWS` with their defaults)."""
+    """Every law's run on ``path`` under ``settings`` (default laws: the
+    :data:`START_LAWS` with their defaults), by label."""
     if laws is None:
         laws = {name: make_law(name) for name in START_LAWS}
-    return {
-        law.label: simulate(robot, law, path, q0, dt=dt, controller=controller)
-        for law in laws.values()
-    }
+    return {law.label: simulate(robot, law, path, q0, settings) for law in laws.values()}
 
 
 def resampled_start(label: str, result: SimulationResult, times: np.ndarray) -> Start:

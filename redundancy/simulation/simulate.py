@@ -30,7 +30,7 @@ those before the failure, so every metric stays finite.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -46,12 +46,11 @@ from ..model.dynamics import refuse_complex
 from ..model.robot import Robot
 from ..studies.budget import MAX_SAMPLES, check_run_samples
 from .compiled_step import compiled_state, compiled_support, kernel_inputs
-from .control import ResolvedAcceleration
 from .entry_points import entry_point
 from .gravity_hold import MidpointGravity, held_gravity
 from .integrators import Integrator, state_health
 from .metrics import Metrics, compute_metrics
-from .settings import MAX_SPEED, MAX_TORQUE, SimulationSettings
+from .settings import MAX_SPEED, MAX_TORQUE, SimulationSettings, given_settings
 from .trajectories import StraightLine
 
 #: Largest distance [m] between a path's start and the start posture's task position.
@@ -251,20 +250,6 @@ class CompiledControl:
         return self.plain(k, q, qd)
 
 
-def resolve_settings(settings: SimulationSettings | None, **overrides) -> SimulationSettings:
-    """``settings`` (default: the defaults) with every override that is not None.
-
-    Raises:
-        InvalidInput: On settings that are not a SimulationSettings, or invalid values.
-    """
-    if settings is None:
-        settings = SimulationSettings()
-    if not isinstance(settings, SimulationSettings):
-        raise InvalidInput(f"settings must be a SimulationSettings; got {settings!r}")
-    given = {key: value for key, value in overrides.items() if value is not None}
-    return replace(settings, **given) if given else settings
-
-
 def check_run(robot: Robot, law, path, q: np.ndarray, settings: SimulationSettings) -> None:
     """Refuse a run that cannot be right, before it starts.
 
@@ -322,7 +307,7 @@ def check_law_at_start(
     Raises:
         InvalidInput: Naming the law, its source and what was wrong.
     """
-    settings = resolve_settings(settings)
+    settings = given_settings(settings, {}, "check_law_at_start")
     q, qd = robot.check_state(q0)
     p = len(path.start)
     terms = robot.terms(q, qd)
@@ -378,14 +363,8 @@ def simulate(
     q0,
     settings: SimulationSettings | None = None,
     *,
-    dt: float | None = None,
-    controller: ResolvedAcceleration | None = None,
-    integrator: str | None = None,
-    hold: float | None = None,
-    gravity_hold: str | None = None,
-    max_speed: float | None = None,
-    fast: bool | None = None,
     max_samples: int = MAX_SAMPLES,
+    **removed: Any,
 ) -> SimulationResult:
     """Simulate ``law`` tracking ``path`` from rest at ``q0``.
 
@@ -394,36 +373,27 @@ def simulate(
         law: A law instance (:func:`redundancy.laws.make_law`).
         path: The desired line; it must start at the frame position of q0 (1e-6 m).
         q0: Start configuration [rad].
-        settings: The simulation settings (default :class:`SimulationSettings()`).
-        dt, integrator, hold, gravity_hold, max_speed, fast: Override the field of
-            ``settings`` of that name (dt [s], hold [s], max_speed [rad/s]).
-        controller: A controller object instead of ``settings``' gains: a
-            :class:`ResolvedAcceleration`, or a subclass (which runs the plain step).
+        settings: The simulation settings, the one home of the step, the gains, the
+            integrator, the holds, the speed bound and ``fast`` (default
+            :class:`SimulationSettings()`).
         max_samples: The most samples the run may keep, ``(duration + hold) / dt + 1``
             (default :data:`~redundancy.studies.budget.MAX_SAMPLES`, the command line's
-            ``--max-samples``), checked before anything is allocated.
+            ``--max-samples``), checked before anything is allocated. A bound on the
+            work, not a simulation setting.
+        **removed: The per-field keywords of earlier versions (``dt=``, ``hold=``,
+            ``controller=``, ...) are refused, naming the ``settings=`` to write.
 
     Returns:
         The result, with its metrics.
 
     Raises:
-        InvalidInput: On invalid settings, law, path or start (see :func:`check_run`).
+        InvalidInput: On invalid settings, law, path or start (see :func:`check_run`),
+            or a per-field keyword.
         BudgetExceeded: On a run of more than ``max_samples`` samples.
     """
     instance_of(robot, Robot, "robot", "redundancy.load_robot()")
-    settings = resolve_settings(
-        settings,
-        dt=dt,
-        integrator=integrator,
-        hold=hold,
-        gravity_hold=gravity_hold,
-        max_speed=max_speed,
-        fast=fast,
-    )
-    if controller is None:
-        controller = settings.controller()
-    elif not isinstance(controller, ResolvedAcceleration):
-        raise InvalidInput(f"controller must be a ResolvedAcceleration; got {controller!r}")
+    settings = given_settings(settings, removed, "simulate")
+    controller = settings.controller()
     dt = settings.dt
     refuse_complex(q0, "q0")
     q, qd = robot.check_state(q0)

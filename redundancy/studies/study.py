@@ -9,6 +9,7 @@ from __future__ import annotations
 import sys
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -17,14 +18,8 @@ from ..inputs import instance_of, real_vector
 from ..laws.base import Law
 from ..model.limits import limit_violations
 from ..model.robot import Robot
-from ..simulation.control import ResolvedAcceleration
-from ..simulation.settings import SimulationSettings
-from ..simulation.simulate import (
-    SimulationResult,
-    check_path_steps,
-    resolve_settings,
-    simulate,
-)
+from ..simulation.settings import SimulationSettings, given_settings
+from ..simulation.simulate import SimulationResult, check_path_steps, simulate
 from ..simulation.trajectories import StraightLine, line_from
 from .budget import MAX_SAMPLES, check_run_samples
 
@@ -134,13 +129,9 @@ def run_study(
     laws: Mapping[str, Law],
     settings: SimulationSettings | None = None,
     *,
-    dt: float | None = None,
-    controller: ResolvedAcceleration | None = None,
-    integrator: str | None = None,
-    hold: float | None = None,
-    gravity_hold: str | None = None,
     progress: bool = False,
     max_samples: int = MAX_SAMPLES,
+    **removed: Any,
 ) -> list[Run]:
     """Simulate every law on every path (paths checked for reach before any simulation).
 
@@ -148,30 +139,31 @@ def run_study(
         robot: The robot.
         paths: The paths.
         laws: Law instances by name.
-        settings: The simulation settings (default ``SimulationSettings()``).
-        dt, controller, integrator, hold, gravity_hold: Overrides of ``settings``
-            (:func:`redundancy.simulation.simulate.simulate`).
+        settings: The simulation settings of every run (default ``SimulationSettings()``).
         progress: Show a progress bar on stderr.
         max_samples: The most samples one run may keep
             (:func:`~redundancy.simulation.simulate.simulate`).
+        **removed: The per-field keywords of earlier versions (``dt=``, ``hold=``,
+            ``controller=``, ...) are refused, naming the ``settings=`` to write.
 
     Returns:
         The runs, path-major.
 
     Raises:
-        InvalidInput: On a path too short for the step, before any simulation.
+        InvalidInput: On invalid settings or a per-field keyword, or a path too short for
+            the step, before any simulation.
         BudgetExceeded: On a path whose run would keep more than ``max_samples`` samples,
             before any simulation.
     """
+    settings = given_settings(settings, removed, "run_study")
     paths = check_study(paths, laws)
     lines = [spec.line(robot) for spec in paths]
-    resolved = resolve_settings(settings, dt=dt, hold=hold)
     for spec, line in zip(paths, lines, strict=True):  # every path, before any simulation
-        check_path_steps(line, resolved.dt)
+        check_path_steps(line, settings.dt)
         check_run_samples(
             line.duration,
-            resolved.hold,
-            resolved.dt,
+            settings.hold,
+            settings.dt,
             nv=robot.nv,
             p=len(line.start),
             what=f"a run of path {spec.name!r}",
@@ -191,17 +183,7 @@ def run_study(
             if bar is not None:
                 bar.set_postfix_str(f"{spec.name} / {law.name}")  # the run in progress
             result = simulate(
-                robot,
-                law,
-                line,
-                np.array(spec.q0),
-                settings,
-                dt=dt,
-                controller=controller,
-                integrator=integrator,
-                hold=hold,
-                gravity_hold=gravity_hold,
-                max_samples=max_samples,
+                robot, law, line, np.array(spec.q0), settings, max_samples=max_samples
             )
             runs.append(Run(spec, line, result, limit_violations(robot, result)))
             if bar is not None:

@@ -318,15 +318,15 @@ def check_grid_bounds(
         duration = longest.duration
     check_run_samples(
         duration,
-        settings.hold,
-        settings.dt,
+        settings.simulation.hold,
+        settings.simulation.dt,
         nv=robot.nv,
         p=p,
         what=f"a run of the longest line (--lengths {max(grid.lengths):g} m)",
         max_samples=max_samples,
     )
     shortest = StraightLine(np.zeros(p), min(grid.lengths) * u, settings.accel, settings.timing)
-    check_path_steps(shortest, settings.dt)
+    check_path_steps(shortest, settings.simulation.dt)
 
 
 def _rounded(q) -> str:
