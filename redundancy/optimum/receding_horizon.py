@@ -51,21 +51,20 @@ def check_horizon(horizon) -> float | str:
     Raises:
         InvalidInput: On anything else (0, negative, NaN, inf, a word other than full).
     """
+    refused = InvalidInput(
+        f"the horizon must be a positive number of seconds or 'full'; got {horizon!r}"
+    )
+    value = horizon
     if isinstance(horizon, str):
-        word = horizon.strip().lower()
-        if word == FULL:
+        if horizon.strip().lower() == FULL:
             return FULL
         try:
-            horizon = float(word)
+            value = float(horizon)
         except ValueError:
-            raise InvalidInput(
-                f"the horizon must be a positive number of seconds or 'full'; got {horizon!r}"
-            ) from None
-    value = real_number(horizon, "the horizon [s] (or 'full')")
+            raise refused from None
+    value = real_number(value, "the horizon [s] (or 'full')")
     if not (math.isfinite(value) and value > 0):
-        raise InvalidInput(
-            f"the horizon must be a positive number of seconds or 'full'; got {horizon!r}"
-        )
+        raise refused
     return value
 
 
