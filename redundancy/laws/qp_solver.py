@@ -119,6 +119,7 @@ class _Problem:
             qp.update(P, g, A, b, C, l, u)
         qp.solve()
         info = qp.results.info
+        self.primal_residual = float(info.pri_res)
         output = self.module.QPSolverOutput
         solved = info.status == output.PROXQP_SOLVED or (
             # at the iteration cap, feasible and stationary to a looser tolerance
@@ -206,12 +207,15 @@ class AccelerationQP:
         solved, qdd, more = relaxed.solve(P_relaxed, g_relaxed, None, None, C, l, u)
         iterations += more
         dropped = False
-        if not solved:
-            l, u = l.copy(), u.copy()
-            l[n:], u[n:] = -NO_BOUND, NO_BOUND
-            solved, qdd, more = relaxed.solve(P_relaxed, g_relaxed, None, None, C, l, u)
+        if not solved:  # the torque rows alone: a problem of its own, without the joint rows
+            torque_only = self._problem("torque_only", n, 0, n, 10_000, RELAXED_EPS_ABS)
+            solved, qdd, more = torque_only.solve(
+                P_relaxed, g_relaxed, None, None, C[:n], l[:n], u[:n]
+            )
             iterations += more
             dropped = True
+            # The last resort: an iterate within the torque bounds, even if not optimal.
+            solved = solved or torque_only.primal_residual <= 1e-6
         if not solved:
             raise RedundancyError(
                 "the QP has no solution even within the torque bounds alone "
