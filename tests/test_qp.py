@@ -70,7 +70,7 @@ def test_far_from_every_bound_each_qp_law_is_its_unconstrained_law(
 def test_any_law_constrained_far_from_the_bounds_is_that_law(paper_arm, rng):
     law = make_law("weighted_torque_min", k=2.0)
     qp_law = bound(constrained(law), far(paper_arm))
-    assert qp_law.label == "qp(weighted_torque_min (k=2))"
+    assert qp_law.label == "qp(weighted_torque_min (exponent=2))"
     for _ in range(5):
         q, qd = random_state(rng, 3, qd_range=1.0)
         terms, xdd = paper_arm.terms(q, qd), rng.uniform(-2, 2, 2)
