@@ -105,7 +105,7 @@ def test_a_word_other_than_full_is_refused():
             "horizon_iterations must be a positive whole number (1 or 2 is usual); got 0",
         ),
         ("terminal", "end", "unknown terminal term 'end'; expected one of none, qd, null_qd"),
-        ("terminal_weight", -1.0, "the terminal weight must be finite and >= 0; got -1.0"),
+        ("terminal_weight", -1.0, "terminal_weight must be >= 0; got -1"),
     ],
 )
 def test_bad_window_options_are_refused(option, value, message):
