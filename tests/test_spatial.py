@@ -115,7 +115,13 @@ def _rotation_error(robot, result, rotation_d) -> np.ndarray:
     return np.array(angles)
 
 
-@pytest.mark.parametrize("law", list(LAWS))
+#: The laws that realize the commanded task acceleration at every step: all but the
+#: receding-horizon law, which follows the line through its window's cost (within its
+#: bound on the task error, checked by the tracking test) rather than J qdd = xdd - Jd qd.
+TASK_EXACT = [name for name in LAWS if name != "receding_horizon"]
+
+
+@pytest.mark.parametrize("law", TASK_EXACT)
 @pytest.mark.parametrize("case", list(CASES), ids=lambda c: "-".join(c))
 def test_every_law_is_task_consistent_along_a_whole_run(runs, case, law):
     robot, line, q0, result = runs(*case, law)
