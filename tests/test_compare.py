@@ -419,12 +419,12 @@ def test_a_singular_start_is_reported_and_still_drawn(tmp_path, capsys):
 @pytest.mark.parametrize(
     ("option", "laws", "takers"),
     [
-        ("--alpha=0.5", "torque_min", "balanced_velocity, balanced_accel"),
+        ("--alpha=0.5", "torque_min", "balanced_velocity, balanced_accel, qp_balanced"),
         ("--null-damping=5", "torque_min,accel_min", "velocity_min, balanced_velocity"),
         (
             "--k=2",
             "torque_min,velocity_min",
-            "balanced_velocity, balanced_accel, weighted_torque_min",
+            "balanced_velocity, balanced_accel, weighted_torque_min, qp_balanced",
         ),
     ],
 )
