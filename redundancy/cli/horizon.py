@@ -20,6 +20,7 @@ import argparse
 import shlex
 import sys
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -169,7 +170,7 @@ def run(args: argparse.Namespace) -> int:
     settings = simulation_settings(args)
     study = horizon_study(robot, plan.paths, horizons, local_laws, settings, **window_options)
     specs = {spec.name: spec for spec in plan.paths}
-    report = {
+    report: dict[str, Any] = {
         "robot": robot.name,
         "points": [
             {**vars(p), "compare": reproduce(args, robot.name, p, specs[p.path])}

@@ -178,6 +178,7 @@ class ConstrainedLaw(Law):
         gives the error, which the next solve adds to the bounds' prediction; a few such
         refinements put the state the run reaches on the bound, not past it.
         """
+        assert self.context is not None  # bound by the run before its first step
         limits = self.context.limits
         q_step = terms.q + dt * terms.qd + 0.5 * dt**2 * qdd
         qd_step = terms.qd + dt * qdd
@@ -236,7 +237,7 @@ class Constrained(ConstrainedLaw):
         self._alpha: float | None = None
         self._t = 0.0
 
-    def torque_at(self, t: float, terms, xdd) -> LawOutput:
+    def torque_at(self, t: float, terms, xdd) -> LawOutput | np.ndarray:
         """The step at time ``t`` [s]: the constrained law sees the same time."""
         self._t = t
         return super().torque_at(t, terms, xdd)

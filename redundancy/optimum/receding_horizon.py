@@ -32,6 +32,7 @@ from ..laws.base import Law
 from ..laws.parameters import Parameter
 from ..model.dynamics import DynamicsTerms
 from ..simulation.simulate import simulate
+from ..simulation.trajectories import StraightLine
 from .problem import import_crocoddyl
 from .settings import OptimumSettings
 from .starts import START_LAWS, cold_start, distinct_stable_starts
@@ -227,7 +228,9 @@ class RecedingHorizon(Law):
         The seconds this takes are :attr:`seed_seconds`, apart from the steps' solves."""
         clock = time.perf_counter()
         context = self.context
+        assert context is not None  # bound by the run before its first step
         robot, path, settings = context.robot, context.path, context.settings
+        assert isinstance(path, StraightLine)  # simulate binds the law to its line
         nodes, node_dt = self.window_nodes(settings.dt, path.duration)
         q0 = x[: robot.nv]
         optimum_settings = self.optimum_settings
@@ -258,7 +261,7 @@ class RecedingHorizon(Law):
         """The last run's solve figures: ``solve_ms_median``, ``solve_ms_p99`` [ms] per control
         step, ``realtime_factor`` (the control step over the median solve time) and
         ``seed_ms`` [ms], the first window's solve from every start before the motion."""
-        if not self.solve_times:
+        if not self.solve_times or self.context is None:
             return {}
         ms = 1e3 * np.asarray(self.solve_times)
         median = float(np.median(ms))

@@ -54,7 +54,7 @@ def null_velocity_residual(parts: NodeCosts):
         J = robot.terms(q).J
         return np.eye(nv) - np.linalg.pinv(J) @ J
 
-    class NullVelocity(crocoddyl.ResidualModelAbstract):
+    class NullVelocity(crocoddyl.ResidualModelAbstract):  # type: ignore[name-defined]
         def __init__(self):
             crocoddyl.ResidualModelAbstract.__init__(
                 self, parts.state, nv, parts.actuation.nu, True, True, False
