@@ -729,7 +729,7 @@ def test_with_numba_disabled_the_compiled_forms_run_as_python_and_agree(tmp_path
         "q, qd = np.array([0.3, 1.2, 0.8]), np.array([0.1, -0.2, 0.3])\n"
         "xdd = np.array([0.5, -0.4])\n"
         "errors = []\n"
-        "for name in LAWS:\n"
+        "for name in [n for n, law in LAWS.items() if law.compiled_kernel is not None]:\n"
         "    law = make_law(name)\n"
         "    compiled = CompiledStep(robot, law)\n"
         "    assert type(compiled._bound[1]).__name__ == 'function', compiled._bound[1]\n"

@@ -21,7 +21,7 @@ import pytest
 from conftest import SEED
 from law_oracle import Oracle, determinant_alpha
 
-from redundancy.laws import LAWS, make_law
+from redundancy.laws import LAWS, limitless_laws, make_law
 from redundancy.model.planar_arm import planar_arm_urdf
 from redundancy.model.robot import Robot, load_robot
 from redundancy.simulation.compiled_step import CompiledStep, compiled_support
@@ -111,8 +111,14 @@ def states(robot) -> list:
     return random_states(robot, STATES, SEED + robot.nv, lambda r: r >= WELL_CONDITIONED)
 
 
-def test_the_oracle_covers_every_built_in_law():
-    builtin = {name for name, law in LAWS.items() if law.__module__.startswith("redundancy.")}
+def test_the_oracle_covers_every_built_in_local_law():
+    """Every built-in law of one instant (the QP laws have their own exact oracle in test_qp;
+    receding_horizon, the whole-path optimum's in test_receding_horizon)."""
+    builtin = {
+        name
+        for name, law in LAWS.items()
+        if law.__module__.startswith("redundancy.") and name in limitless_laws()
+    }
     assert builtin == set(ORACLE)
 
 

@@ -27,6 +27,7 @@ from redundancy.laws import (
     TorqueMin,
     VelocityMin,
     WeightedTorqueMin,
+    limitless_laws,
     make_law,
 )
 from redundancy.model.dynamics import DynamicsTerms
@@ -48,9 +49,11 @@ ROBOTS: dict[str, Callable[[], Robot]] = {
     "panda": lambda: shared_robot("panda"),
 }
 
-#: Every registered law with its default parameters, plus variants worth covering.
+#: Every local law (the registry's stateless laws, each realizing the task at every step:
+#: not the QP laws, which relax it at a bound, nor receding_horizon, which follows the path
+#: through its cost) with its default parameters, plus variants worth covering.
 LAW_VARIANTS: dict[str, Callable[[], Law]] = {
-    **{name: (lambda name=name: make_law(name)) for name in LAWS},
+    **{name: (lambda name=name: make_law(name)) for name in limitless_laws()},
     "weighted_torque_min(k=0)": lambda: make_law("weighted_torque_min", k=0.0),
     "weighted_torque_min(k=0.5)": lambda: make_law("weighted_torque_min", k=0.5),
     "weighted_torque_min(exponent=2)": lambda: make_law("weighted_torque_min", exponent=2.0),
@@ -452,6 +455,9 @@ def test_the_registry_holds_every_named_law_of_the_package_once():
         for value in vars(importlib.import_module(f"redundancy.laws.{module.name}")).values():
             if isinstance(value, type) and issubclass(value, Law) and value.name:
                 defined.add(value)
+    from redundancy.optimum.receding_horizon import RecedingHorizon  # registered by the package
+
+    defined.add(RecedingHorizon)
     assert set(LAWS.values()) == defined and len({law.name for law in defined}) == len(defined)
     assert list(LAWS)[0] == "torque_min"  # tables start with the paper's first law
     for name, cls in LAWS.items():

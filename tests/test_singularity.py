@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from redundancy.exceptions import InvalidInput, RedundancyError, SingularJacobian
-from redundancy.laws import LAWS, TaskAlgebra, make_law
+from redundancy.laws import TaskAlgebra, limitless_laws, make_law
 from redundancy.model.robot import load_robot
 
 #: Default threshold on sigma_min / sigma_max.
@@ -70,7 +70,7 @@ def test_the_configurations_are_singular(arm, where):
         assert inverse_condition(arm.terms(q + e * direction).J) < THRESHOLD
 
 
-@pytest.mark.parametrize("name", list(LAWS))
+@pytest.mark.parametrize("name", limitless_laws())
 @pytest.mark.parametrize("where", list(SINGULAR))
 def test_raise_mode_names_the_configuration_and_the_measure(arm, name, where):
     q0, direction = map(np.array, SINGULAR[where])
@@ -96,7 +96,7 @@ def test_raise_mode_names_the_configuration_and_the_measure(arm, name, where):
         assert "singularity='damped'" in message
 
 
-@pytest.mark.parametrize("name", list(LAWS))
+@pytest.mark.parametrize("name", limitless_laws())
 @pytest.mark.parametrize("where", list(SINGULAR))
 def test_damped_mode_is_finite_at_and_near_the_singularity(arm, name, where):
     q0, direction = map(np.array, SINGULAR[where])
@@ -115,7 +115,7 @@ def test_damped_mode_is_finite_at_and_near_the_singularity(arm, name, where):
     assert max(np.linalg.norm(tau) for tau in torques[:3]) <= np.linalg.norm(at_threshold)
 
 
-@pytest.mark.parametrize("name", list(LAWS))
+@pytest.mark.parametrize("name", limitless_laws())
 def test_damped_mode_equals_raise_mode_away_from_the_threshold(arm, rng, name):
     raising, damped = make_law(name), make_law(name, singularity="damped")
     checked = 0
@@ -129,7 +129,7 @@ def test_damped_mode_equals_raise_mode_away_from_the_threshold(arm, rng, name):
         checked += 1
 
 
-@pytest.mark.parametrize("name", list(LAWS))
+@pytest.mark.parametrize("name", limitless_laws())
 @pytest.mark.parametrize("where", list(SINGULAR))
 def test_damped_mode_is_continuous_across_the_threshold(arm, name, where):
     """Just above the threshold the law is undamped; just below, damped: no jump between them."""
@@ -166,7 +166,7 @@ def test_damped_result_misses_the_task_only_below_the_threshold(arm, where):
 # --- Bad input: never a NaN or an inf ----------------------------------------------------------
 
 
-@pytest.mark.parametrize("name", list(LAWS))
+@pytest.mark.parametrize("name", limitless_laws())
 def test_a_non_finite_xdd_raises(arm, name):
     terms = arm.terms(np.array([0.1, 0.5, -0.4]), QD)
     for bad in ([np.nan, 0.0], [0.0, np.inf]):
@@ -174,7 +174,7 @@ def test_a_non_finite_xdd_raises(arm, name):
             make_law(name)(terms, np.array(bad))
 
 
-@pytest.mark.parametrize("name", list(LAWS))
+@pytest.mark.parametrize("name", limitless_laws())
 def test_an_xdd_of_the_wrong_length_names_the_expected_size(arm, name):
     terms = arm.terms(np.array([0.1, 0.5, -0.4]), QD)
     for bad in ([1.0], [1.0, 2.0, 3.0], [[1.0, 2.0]]):
@@ -182,7 +182,7 @@ def test_an_xdd_of_the_wrong_length_names_the_expected_size(arm, name):
             make_law(name)(terms, bad)
 
 
-@pytest.mark.parametrize("name", list(LAWS))
+@pytest.mark.parametrize("name", limitless_laws())
 def test_a_non_finite_result_raises_instead_of_being_returned(arm, name):
     """Terms that overflow (a drift of 1e308 per entry) make every law raise, naming itself."""
     terms = arm.terms(np.array([0.1, 0.5, -0.4]), np.ones(3))

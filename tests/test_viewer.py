@@ -256,12 +256,16 @@ def test_law_colours_are_fixed_distinct_and_saturated():
         assert rgb_to_hsv(np.array(rgb))[1] > 0.75
 
 
-def test_every_law_of_the_registry_has_its_own_colour():
-    from redundancy.laws import LAWS
+def test_every_law_of_the_registry_has_its_own_colour_while_the_palette_lasts():
+    """The palette holds 8 hues 25 degrees apart: the laws compare runs by default each get
+    their own; with the optional laws too, every hue is taken before one repeats."""
+    from redundancy.laws import LAWS, limitless_laws
 
     assert set(colours.LAW_COLOUR_INDEX) <= set(LAWS)
-    chosen = colours.law_colours(LAWS)
-    assert len(set(chosen.values())) == len(LAWS)
+    shown = colours.law_colours(limitless_laws())
+    assert len(set(shown.values())) == len(shown)
+    everything = colours.law_colours(LAWS)
+    assert len(set(everything.values())) == min(len(LAWS), len(colours.PALETTE))
 
 
 @pytest.mark.subprocess

@@ -568,7 +568,8 @@ def json_report(
     "skipped": [{"path": NAME, "reason": TEXT}, ...]}`` (``skipped`` empty when every path ran).
 
     ``limits`` is :func:`~redundancy.model.limits.limits_held`: the joint limits every run
-    was checked against and the QP laws (rows with ``"keeps_limits": true``) were held to.
+    was checked against and the QP laws and the optimum (rows with ``"keeps_limits": true``)
+    were held to.
     With a ``controller`` (``--trajectories``) each simulated run's row gains
     ``"trajectory"``: ``t`` [s], ``q`` [rad], ``qd`` [rad/s], ``tau`` [N m] and the
     commanded task acceleration ``xdd`` [m/s^2] per step, and ``relaxed`` for a QP law.
@@ -576,10 +577,10 @@ def json_report(
     rows = []
     for run in runs:
         row = run.as_row()
-        if row["law"] != "optimum":
-            row["keeps_limits"] = run.result.relaxed is not None
-            if controller is not None:
-                row["trajectory"] = trajectory(robot, run, controller)
+        optimum = row["law"] == "optimum"  # it honours the limits too (its barriers)
+        row["keeps_limits"] = optimum or run.result.relaxed is not None
+        if controller is not None and not optimum:
+            row["trajectory"] = trajectory(robot, run, controller)
         rows.append(row)
     return {
         "robot": robot.name,

@@ -58,7 +58,7 @@ def import_proxsuite():
         MissingDependency: Naming the ``qp`` extra, when proxsuite is not installed.
     """
     try:
-        import proxsuite  # type: ignore[import-untyped]
+        import proxsuite
     except ImportError as err:
         raise MissingDependency(
             "proxsuite", "the QP laws (qp_torque_min, ...)", extra="qp"

@@ -243,7 +243,7 @@ class RecedingHorizon(Law):
             law.label: simulate(
                 robot,
                 law,
-                path,  # type: ignore[arg-type]  # a StraightLine: the run's own path
+                path,
                 q0,
                 replace(settings, hold=0.0),  # plain unless the run is compiled: no new kernel
             )
