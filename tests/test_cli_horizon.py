@@ -72,7 +72,7 @@ def test_each_point_of_the_study_is_what_its_printed_compare_command_gives(capsy
     out = tmp_path / "h"
     argv = [
         "horizon", *LINE, "--horizons", "0.02,full", "--laws", "velocity_min",
-        "--out", str(out), "--json", "--no-progress",
+        "--out", str(out), "--json",
     ]  # fmt: skip
     assert main(argv) == 0
     report = json.loads(capsys.readouterr().out)
