@@ -108,4 +108,5 @@ def test_compiled_kernels_write_nothing_into_the_package(tmp_path):
     in_package = sorted(p for p in source.rglob("*") if p.suffix in (".nbi", ".nbc"))
     assert in_package == []
     cached = {p.parent.name.split("_")[0] for p in cache.rglob("*.nbi")}
-    assert cached == {"laws", "simulation"}, cached
+    # the subpackages whose kernels ran: the laws, the compiled step, eq. (11)'s determinants
+    assert cached == {"laws", "model", "simulation"}, cached
