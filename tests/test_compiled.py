@@ -744,6 +744,6 @@ def test_with_numba_disabled_the_compiled_forms_run_as_python_and_agree(tmp_path
     )
     assert done.returncode == 0, done.stderr
     laws, error, finite = done.stdout.split()
-    assert int(laws) == len(LAWS)
+    assert int(laws) == len(COMPILED)  # every law that declares a compiled form
     assert float(error) < 1e-12
     assert finite == "True"
