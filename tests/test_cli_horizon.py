@@ -86,5 +86,8 @@ def test_each_point_of_the_study_is_what_its_printed_compare_command_gives(capsy
         assert main([*words, "--no-progress"]) == 0
         rows = json.loads(capsys.readouterr().out)["runs"]
         rh = next(row for row in rows if row["law"] == "receding_horizon")
-        assert rh["tau_ratio"] == pytest.approx(point["tau_ratio"], rel=1e-9)
-        assert rh["end_qd2"] == pytest.approx(point["end_qd2"], rel=1e-6, abs=1e-15)
+        # the law's run is the same; the two optima start from other laws' runs and agree to
+        # the solver's tolerance, so the ratio agrees to that
+        assert rh["end_qd2"] == pytest.approx(point["end_qd2"], rel=1e-9, abs=1e-15)
+        assert rh["max_err"] == pytest.approx(point["max_err"], rel=1e-9)
+        assert rh["tau_ratio"] == pytest.approx(point["tau_ratio"], rel=1e-3)
