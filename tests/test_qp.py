@@ -305,7 +305,11 @@ def test_far_from_every_bound_each_qp_law_runs_as_its_law_on_the_paper_suite(
 
 
 @pytest.mark.slow
-def test_every_qp_run_keeps_panda_within_its_limits_and_reports_its_relaxed_steps():
+def test_the_stable_qp_laws_keep_panda_within_its_limits_and_report_no_relaxed_step():
+    """qp_velocity_min and qp_balanced on every path of Panda's suite. qp_torque_min is left
+    out: it reaches states whose joint bounds its torque bounds cannot keep, diverges on 3 of
+    the 7 paths (docs/limits.md) and its infeasible steps take minutes of solver iterations;
+    its torque bound is checked exactly on the 3R arm and by KKT on Panda above."""
     from redundancy.model.limits import limit_violations
     from redundancy.simulation.simulate import simulate
     from redundancy.studies.suites import DEFAULT_SUITE, get_suite
@@ -313,17 +317,14 @@ def test_every_qp_run_keeps_panda_within_its_limits_and_reports_its_relaxed_step
     robot = load_robot("panda")
     for spec in get_suite(DEFAULT_SUITE["panda"]):
         line, q0 = spec.line(robot), np.array(spec.q0)
-        for qp_name, _ in PAIRS:
+        for qp_name in ("qp_velocity_min", "qp_balanced"):
             run = simulate(robot, make_law(qp_name), line, q0)
             report = limit_violations(robot, run)
             relaxation = run.relaxation()
             assert relaxation is not None
-            assert relaxation["relaxed_fraction"] == pytest.approx(run.relaxed.mean())
-            assert report["effort"] == 0.0, (spec.name, qp_name)  # every sample kept
-            if qp_name == "qp_torque_min":
-                # Torque minimization reaches states whose joint bounds the torque bounds
-                # cannot keep (docs/limits.md): only its torque bound holds on every path.
-                continue
             assert not run.diverged, (spec.name, qp_name, run.reason)
-            assert report["velocity"] == report["position"] == 0.0, (spec.name, qp_name)
+            assert report["effort"] == report["velocity"] == report["position"] == 0.0, (
+                spec.name,
+                qp_name,
+            )
             assert relaxation["relaxed_fraction"] == 0.0
