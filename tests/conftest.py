@@ -274,3 +274,19 @@ def table_rows(path: Path) -> int:
         return max(0, path.read_bytes().count(b"\n") - 1)
     except FileNotFoundError:
         return 0
+
+
+@pytest.fixture
+def no_simulation(monkeypatch):
+    """Make every command's first simulating call fail the test: a refusal must come first."""
+
+    def simulated(*args, **kwargs):
+        raise AssertionError("a simulation ran before the output was checked")
+
+    import redundancy.cli.compare
+    import redundancy.cli.sweep
+    import redundancy.cli.view
+
+    monkeypatch.setattr(redundancy.cli.compare, "study_from_args", simulated)
+    monkeypatch.setattr(redundancy.cli.view, "study_from_args", simulated)
+    monkeypatch.setattr(redundancy.cli.sweep, "run_sweep", simulated)

@@ -126,22 +126,6 @@ def test_a_stale_lock_of_a_dead_sweep_is_taken_over(tmp_path, capsys):
 # --- output paths, checked before any work -------------------------------------------------
 
 
-@pytest.fixture
-def no_simulation(monkeypatch):
-    """Make every command's first simulating call fail the test: the error must come first."""
-
-    def simulated(*args, **kwargs):
-        raise AssertionError("a simulation ran before the output path was checked")
-
-    import redundancy.cli.compare
-    import redundancy.cli.sweep
-    import redundancy.cli.view
-
-    monkeypatch.setattr(redundancy.cli.compare, "study_from_args", simulated)
-    monkeypatch.setattr(redundancy.cli.view, "study_from_args", simulated)
-    monkeypatch.setattr(redundancy.cli.sweep, "run_sweep", simulated)
-
-
 def error_of(capsys, argv: list[str]) -> str:
     assert main(argv) == 2
     captured = capsys.readouterr()

@@ -30,22 +30,6 @@ SWEEP += ["--laws", "torque_min", "--workers", "1", "--no-progress"]
 LONG = "a" * 300
 
 
-@pytest.fixture
-def no_simulation(monkeypatch):
-    """Make every command's first simulating call fail the test: the refusal must come first."""
-
-    def simulated(*args, **kwargs):
-        raise AssertionError("a simulation ran before the output was checked")
-
-    import redundancy.cli.compare
-    import redundancy.cli.sweep
-    import redundancy.cli.view
-
-    monkeypatch.setattr(redundancy.cli.compare, "study_from_args", simulated)
-    monkeypatch.setattr(redundancy.cli.view, "study_from_args", simulated)
-    monkeypatch.setattr(redundancy.cli.sweep, "run_sweep", simulated)
-
-
 def error_of(capsys, argv: list[str]) -> str:
     assert main(argv) == 2
     captured = capsys.readouterr()
