@@ -43,7 +43,7 @@ class OutputError(InvalidInput):
     file the toolkit did not write, a full disk, a name too long for the file system.
 
     Nothing half-written is left: a file is written whole or not at all
-    (:func:`redundancy.output.files.write_file`).
+    (:func:`redundancy.common.files.write_file`).
     """
 
 

@@ -23,9 +23,9 @@ from redundancy import (
     simulate,
 )
 from redundancy.cli.main import main
+from redundancy.common.budget import MAX_CONTINUATIONS, MAX_NODES, BudgetExceeded
 from redundancy.optimum.settings import OptimumSettings
 from redundancy.processes import local_cores
-from redundancy.studies.budget import MAX_CONTINUATIONS, MAX_NODES, BudgetExceeded
 from redundancy.studies.executors import LocalExecutor
 from redundancy.studies.sweep_grid import task_directions
 

@@ -724,7 +724,7 @@ def test_with_numba_disabled_the_compiled_forms_run_as_python_and_agree(tmp_path
         "from redundancy.laws import LAWS, make_law\n"
         "from redundancy.model.robot import load_robot\n"
         "from redundancy.simulation.compiled_step import CompiledStep\n"
-        "from redundancy.simulation.integrators import step\n"
+        "from redundancy.model.integrators import step\n"
         "robot = load_robot('planar_rrr')\n"
         "q, qd = np.array([0.3, 1.2, 0.8]), np.array([0.1, -0.2, 0.3])\n"
         "xdd = np.array([0.5, -0.4])\n"

@@ -8,14 +8,14 @@ import math
 import numpy as np
 import pytest
 
-from redundancy.exceptions import InvalidInput
-from redundancy.output.finite import (
+from redundancy.common.finite import (
     NonFiniteOutput,
     finite_rows,
     first_non_finite,
     require_finite,
     to_json,
 )
+from redundancy.exceptions import InvalidInput
 from redundancy.studies.sweep import SweepTable, table_columns
 
 

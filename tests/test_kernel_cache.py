@@ -17,7 +17,7 @@ REPO = Path(__file__).resolve().parents[1]
 WHERE = """
 import json, os, sys
 sys.path.insert(0, sys.argv[1])
-import redundancy.simulation.integrators as integrators
+import redundancy.model.integrators as integrators
 from redundancy.laws.torque_min import compiled_kernel
 import numba.core.config
 print(json.dumps({
@@ -108,5 +108,6 @@ def test_compiled_kernels_write_nothing_into_the_package(tmp_path):
     in_package = sorted(p for p in source.rglob("*") if p.suffix in (".nbi", ".nbc"))
     assert in_package == []
     cached = {p.parent.name.split("_")[0] for p in cache.rglob("*.nbi")}
-    # the subpackages whose kernels ran: the laws, the compiled step, eq. (11)'s determinants
-    assert cached == {"laws", "model", "simulation"}, cached
+    # the subpackages whose kernels ran: the laws, and the model's (eq. (11)'s determinants,
+    # the integrators, the chain's kinematics, the controller's command)
+    assert cached == {"laws", "model"}, cached

@@ -172,7 +172,7 @@ def test_the_heap_is_frozen_only_while_workers_are_forked():
 
 @pytest.mark.optimum
 def test_the_progress_bar_starts_no_thread_a_fork_would_copy_locked():
-    from redundancy.output.progress import progress_bar
+    from redundancy.common.progress import progress_bar
 
     before = threading.active_count()
     bar = progress_bar(10, file=open(os.devnull, "w"))  # noqa: SIM115 - closed below

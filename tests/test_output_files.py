@@ -14,10 +14,10 @@ import pytest
 from conftest import ROOT
 
 from redundancy.cli.main import main
+from redundancy.common.files import TEMPORARY_PREFIX, write_file
+from redundancy.common.folder_lock import LOCK_NAME, FolderLock, FolderLocked
 from redundancy.exceptions import OutputError
-from redundancy.output.files import TEMPORARY_PREFIX, write_file
 from redundancy.output.folder import OutputFolder
-from redundancy.output.folder_lock import LOCK_NAME, FolderLock, FolderLocked
 from redundancy.output.manifest import MANIFEST_NAME
 
 #: A 0.35 m line of the paper's arm and one law: a quick study with figures.

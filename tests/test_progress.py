@@ -7,8 +7,8 @@ import re
 
 import pytest
 
+from redundancy.common.progress import progress_bar
 from redundancy.exceptions import InvalidInput
-from redundancy.output.progress import progress_bar
 
 # tqdm's remaining-time field: "<" then minutes and seconds, as in "[00:03<00:12, 4.1run/s]".
 _REMAINING = re.compile(r"<\d+:\d\d")

@@ -13,9 +13,9 @@ from conftest import assert_close, shared_robot
 from redundancy.exceptions import InvalidInput
 from redundancy.laws import make_law
 from redundancy.laws.torque_min import TorqueMin
+from redundancy.model.integrators import step
 from redundancy.model.robot import load_robot
 from redundancy.simulation.control import ResolvedAcceleration
-from redundancy.simulation.integrators import step
 from redundancy.simulation.metrics import WHIP_THRESHOLD, Metrics
 from redundancy.simulation.settings import SimulationSettings
 from redundancy.simulation.simulate import MAX_TORQUE, simulate

@@ -52,18 +52,19 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from ..common.budget import MAX_NODES, add_budget_options, check_optimum_nodes, positive_count
+from ..common.finite import to_json
+from ..common.paths import check_output_folder
 from ..exceptions import InvalidInput, SingularJacobian
 from ..laws import LAWS, Law, limitless_laws, make_law
 from ..laws.algebra import DEFAULT_SINGULARITY, SingularityPolicy
 from ..model.limits import check_within_limits, limits_held
 from ..model.robot import Robot
-from ..output.finite import to_json
 from ..output.folder import OutputFolder
 from ..output.run_series import trajectory
 from ..simulation.control import ResolvedAcceleration
 from ..simulation.simulate import check_law_at_start
 from ..simulation.trajectories import TIMINGS, line_from, position_rows
-from ..studies.budget import MAX_NODES, add_budget_options, check_optimum_nodes, positive_count
 from ..studies.start_posture import StartChoice, choose_start, condition
 from ..studies.study import PathSpec, Run, run_study
 from ..studies.suites import DEFAULT_SUITE, SUITES, get_suite
@@ -89,7 +90,6 @@ from .options import (
     simulation_settings,
     takers,
 )
-from .paths import check_output_folder
 from .table import (
     format_limits,
     format_paths,

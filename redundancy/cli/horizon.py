@@ -25,16 +25,16 @@ from typing import Any
 
 import numpy as np
 
+from ..common.files import write_file
+from ..common.finite import to_json
+from ..common.paths import check_output_folder
 from ..exceptions import InvalidInput
 from ..laws.parameters import format_value
 from ..optimum.horizon_study import AT_REST, TORQUE_FACTOR, HorizonPoint, shortest_good_horizon
 from ..optimum.receding_horizon import RecedingHorizon, check_horizon
-from ..output.files import write_file
-from ..output.finite import to_json
 from ..output.folder import OutputFolder
 from .compare import add_study_options, laws_from_args, plan_from_args
 from .options import given_law_parameters, law_keywords, robot_from_args, simulation_settings
-from .paths import check_output_folder
 
 #: Default horizons [s]: from 2 nodes of 5 ms to the whole path.
 DEFAULT_HORIZONS = "0.01,0.05,0.1,0.2,0.4,0.8,full"

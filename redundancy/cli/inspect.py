@@ -36,11 +36,11 @@ from typing import Any
 
 import numpy as np
 
+from ..common.finite import first_non_finite, to_json
 from ..exceptions import InvalidInput
 from ..laws.algebra import DEFAULT_SINGULARITY, SINGULARITY_MODES
 from ..model.dynamics import DynamicsTerms, compute_terms
 from ..model.robot import Robot
-from ..output.finite import first_non_finite, to_json
 from .options import add_robot_options, parse_vector, robot_from_args
 
 #: Human labels of the report's keys: key -> (description, unit for a revolute arm).

@@ -12,12 +12,12 @@ from ..laws import LAWS, Law
 from ..laws.algebra import DEFAULT_SINGULARITY, SINGULARITY_MODES
 from ..laws.parameters import Parameter, takes
 from ..laws.plugins import LawFile, load_entry_point_laws, load_law_file
+from ..model.integrators import INTEGRATORS
 from ..model.limits import POSITION_LIMITS
 from ..model.mesh_paths import package_folders
 from ..model.robot import TASKS, Robot, load_robot, warn
 from ..model.xacro_files import parse_xacro_args
 from ..simulation.gravity_hold import GRAVITY_HOLDS
-from ..simulation.integrators import INTEGRATORS
 from ..simulation.settings import SimulationSettings
 
 

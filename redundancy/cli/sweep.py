@@ -25,15 +25,16 @@ from pathlib import Path
 
 import numpy as np
 
+from ..common.budget import MAX_JOBS, add_budget_options, check_job_count
+from ..common.finite import to_json
+from ..common.paths import check_output_folder
 from ..exceptions import InvalidInput
 from ..laws import LAWS
 from ..laws.velocity_min import NULL_DAMPING
 from ..model.robot import Robot, warn
-from ..output.finite import to_json
 from ..simulation.metrics import WHIP_THRESHOLD
 from ..simulation.simulate import check_law_at_start
 from ..simulation.trajectories import TIMINGS, StraightLine, position_rows
-from ..studies.budget import MAX_JOBS, add_budget_options, check_job_count
 from ..studies.executors import make_executor
 from ..studies.sweep import (
     ENDS_MOVING_QD2,
@@ -66,7 +67,6 @@ from .options import (
     simulation_settings,
     takers_text,
 )
-from .paths import check_output_folder
 
 #: Law parameters a sweep sets once for every law rather than sweeps: the one value of
 #: its settings (:class:`~redundancy.studies.sweep.SweepSettings`), ``--null-damping``.

@@ -13,6 +13,7 @@ import argparse
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..common.paths import check_output_file
 from ..model.robot import Robot
 from ..output.folder import OutputFolder
 from ..output.video import (
@@ -26,7 +27,6 @@ from ..output.video import (
     video_format,
 )
 from ..studies.study import Run
-from .paths import check_output_file
 
 
 @dataclass(frozen=True)

@@ -22,11 +22,11 @@ from __future__ import annotations
 
 import argparse
 
+from ..common.paths import check_output_file
 from ..exceptions import InvalidInput
 from ..output.live import LOOPBACK, check_host
 from .compare import add_study_options, laws_from_args, paths_from_args, study_from_args
 from .options import robot_from_args
-from .paths import check_output_file
 from .video_options import add_video_options, video_from_args
 
 #: The laws shown when ``--laws`` is not given: the paper's figures 2 to 4.

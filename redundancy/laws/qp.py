@@ -29,6 +29,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from ..exceptions import InvalidInput, RedundancyError
+from ..model.integrators import Integrator
 from ..model.limits import JointLimits
 from .algebra import TaskAlgebra, real_number
 from .base import Law, LawOutput
@@ -112,8 +113,6 @@ class ConstrainedLaw(Law):
     def bind(self, context) -> None:
         """Bind to a run: its limits, its step and its integrator (:meth:`step_error`)."""
         super().bind(context)
-        from ..simulation.integrators import Integrator  # the simulation imports the laws
-
         self.integrate = Integrator(context.robot.model, context.settings.integrator)
         stopping = np.inf if self.stopping_accel is None else self.stopping_accel
         self._aimed = (inset(context.limits), np.full(context.robot.nv, stopping))

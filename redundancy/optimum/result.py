@@ -14,8 +14,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
+from ..model.integrators import Integrator
 from ..model.robot import Robot
-from ..simulation.integrators import Integrator
 from ..simulation.metrics import compute_metrics
 from ..simulation.settings import MAX_SPEED
 from ..simulation.simulate import SimulationResult

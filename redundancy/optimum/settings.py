@@ -6,9 +6,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..common.budget import MAX_CONTINUATIONS, MAX_NODES, BudgetExceeded, continuation_solves
 from ..exceptions import InvalidInput
 from ..simulation.settings import SimulationSettings
-from ..studies.budget import MAX_CONTINUATIONS, MAX_NODES, BudgetExceeded, continuation_solves
 
 
 @dataclass(frozen=True)
@@ -45,11 +45,11 @@ class OptimumSettings:
         workers: Processes that solve the starts side by side; None for every core this
             process may use, 1 for this process alone (:mod:`redundancy.optimum.parallel`).
         max_nodes: The most nodes, ``ceil(T / dt)``, a path may have (default
-            :data:`~redundancy.studies.budget.MAX_NODES`; ``--max-nodes``): refused before
+            :data:`~redundancy.common.budget.MAX_NODES`; ``--max-nodes``): refused before
             any work beyond it.
         max_continuations: The most continuation solves the weights may ask for, the path
             weight multiplied by ``weight_factor`` until past ``max_path_weight`` (default
-            :data:`~redundancy.studies.budget.MAX_CONTINUATIONS`).
+            :data:`~redundancy.common.budget.MAX_CONTINUATIONS`).
 
     Raises:
         InvalidInput: On a value out of range.

@@ -19,13 +19,13 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from ..common.budget import check_optimum_nodes
 from ..exceptions import InvalidInput
 from ..laws.base import Law
 from ..model.limits import LIMIT_KINDS, limit_violations
 from ..model.robot import Robot
 from ..simulation.simulate import SimulationResult, check_path_start
 from ..simulation.trajectories import StraightLine
-from ..studies.budget import check_optimum_nodes
 from .parallel import new_solver, solve_starts
 from .problem import PathProblem, build_problem, end_step, import_crocoddyl
 from .result import OptimumResult, StartOutcome, node_series, replay_drift

@@ -14,8 +14,8 @@ import textwrap
 from pathlib import Path
 from typing import Any, Literal
 
+from ..common.files import output_error, write_file
 from ..exceptions import MissingDependency
-from .files import output_error, write_file
 
 #: Resolution [dots per inch] of the PNG files.
 DPI = 120
@@ -62,7 +62,7 @@ def save(figure: Any, file: str | Path, dpi: int) -> Path:
     """Write the figure as a PNG of exactly figsize * dpi pixels and release it.
 
     The PNG is written whole or not at all, never through a link
-    (:func:`redundancy.output.files.write_file`).
+    (:func:`redundancy.common.files.write_file`).
 
     Raises:
         OutputError: If it cannot be written.

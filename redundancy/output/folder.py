@@ -3,7 +3,7 @@
 ``redundancy compare --out DIR`` (and :func:`~redundancy.output.report.write_report`)
 write through an :class:`OutputFolder`:
 
-- it holds the folder's lock (:mod:`redundancy.output.folder_lock`) while it is
+- it holds the folder's lock (:mod:`redundancy.common.folder_lock`) while it is
   open, so a second command into the same folder stops at once, naming the first;
 - :meth:`OutputFolder.claim` names each file before it is written, and
   refuses a symbolic link in its place (or in the place of a folder on the
@@ -16,7 +16,7 @@ write through an :class:`OutputFolder`:
   (:meth:`OutputFolder.remove_previous_run`) instead of taking them for the
   user's;
 - the files themselves are written whole or not at all
-  (:func:`redundancy.output.files.write_file`).
+  (:func:`redundancy.common.files.write_file`).
 """
 
 from __future__ import annotations
@@ -24,9 +24,9 @@ from __future__ import annotations
 from collections.abc import Iterable
 from pathlib import Path, PurePosixPath
 
+from ..common.files import output_error, refuse_link
+from ..common.folder_lock import FolderLock
 from ..exceptions import OutputError
-from .files import output_error, refuse_link
-from .folder_lock import FolderLock
 from .manifest import (
     MANIFEST_NAME,
     listed_files,

@@ -17,8 +17,8 @@ import json
 from collections.abc import Iterable
 from pathlib import Path
 
+from ..common.files import write_file
 from ..exceptions import InvalidInput
-from .files import write_file
 
 #: The manifest's file name inside the output folder.
 MANIFEST_NAME = "redundancy-files.json"

@@ -10,10 +10,10 @@ from pathlib import Path
 
 import numpy as np
 
+from ..common.files import write_file
 from ..exceptions import RedundancyError
 from ..model.robot import Robot
 from .colours import hex_colour
-from .files import write_file
 from .scene import SceneInfo, build_scene, check_inputs, import_meshcat
 
 

@@ -36,6 +36,8 @@ from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..common.files import write_file
+from ..common.finite import finite_rows
 from ..exceptions import InvalidInput, RedundancyError
 from ..model.robot import Robot
 from ..optimum.result import OptimumResult
@@ -54,8 +56,6 @@ from .figures import (
     tradeoff_data,
     tradeoff_figure,
 )
-from .files import write_file
-from .finite import finite_rows
 from .folder import OutputFolder
 
 #: The law whose whipping picks the trade-off path, and the law swept on it.

@@ -240,7 +240,7 @@ def _encode(browser, ffmpeg, encoding, file: Path, times, fps, size, progress) -
     """Capture a frame per time and pipe it to ffmpeg; the file appears only when complete."""
     from PIL import Image
 
-    from .progress import progress_bar
+    from ..common.progress import progress_bar
 
     partial = file.with_name(f".{file.stem}.partial{file.suffix}")
     writer = ffmpeg.write_frames(

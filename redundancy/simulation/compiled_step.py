@@ -32,6 +32,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from ..common.entry_points import entry_point
 from ..exceptions import InvalidInput
 from ..laws import kernels
 from ..laws.base import Law, LawOutput
@@ -49,7 +50,6 @@ from ..laws.control_kernel import (
 from ..model.dynamics import MIN_LINK_LENGTH, refuse_complex
 from ..model.robot import Robot
 from .control import ResolvedAcceleration
-from .entry_points import entry_point
 from .gravity_hold import MidpointGravity
 from .settings import MAX_TORQUE
 

@@ -18,9 +18,9 @@ import numpy as np
 
 from ..exceptions import InvalidInput
 from ..laws.algebra import real_number
+from ..model.integrators import INTEGRATORS
 from .control import DEFAULT_KP, DEFAULT_KV, ResolvedAcceleration
 from .gravity_hold import DEFAULT_GRAVITY_HOLD, GRAVITY_HOLDS
-from .integrators import INTEGRATORS
 
 #: The default step [s] (the paper's 5 ms).
 DEFAULT_DT = 0.005

@@ -5,7 +5,7 @@ state, the commanded task acceleration (:mod:`redundancy.simulation.control`), t
 torque, held over the step (zero-order hold, its gravity term at the step's
 middle by default, at its start with ``gravity_hold="start"``:
 :mod:`redundancy.simulation.gravity_hold`) while the forward dynamics is
-integrated (:mod:`redundancy.simulation.integrators`, RK4 by default). The run starts
+integrated (:mod:`redundancy.model.integrators`, RK4 by default). The run starts
 at rest and lasts the path's duration (the end of motion), then optionally
 ``hold`` seconds more at the goal. The settings are a
 :class:`~redundancy.simulation.settings.SimulationSettings`. Before the first
@@ -35,6 +35,8 @@ from typing import Any
 
 import numpy as np
 
+from ..common.budget import MAX_SAMPLES, check_run_samples
+from ..common.entry_points import entry_point
 from ..exceptions import InvalidInput, RedundancyError, SimulationDiverged, SingularJacobian
 from ..inputs import instance_of
 from ..laws import kernels
@@ -43,12 +45,10 @@ from ..laws.base import Law, LawOutput
 from ..laws.context import LawContext
 from ..laws.control_kernel import TORQUE_LIMIT
 from ..model.dynamics import refuse_complex
+from ..model.integrators import Integrator, state_health
 from ..model.robot import Robot
-from ..studies.budget import MAX_SAMPLES, check_run_samples
 from .compiled_step import compiled_state, compiled_support, kernel_inputs
-from .entry_points import entry_point
 from .gravity_hold import MidpointGravity, held_gravity
-from .integrators import Integrator, state_health
 from .metrics import Metrics, compute_metrics
 from .settings import MAX_SPEED, MAX_TORQUE, SimulationSettings, given_settings
 from .trajectories import StraightLine
@@ -154,7 +154,7 @@ def state_reason(q: np.ndarray, qd: np.ndarray, max_speed: float, health=None) -
     """Why a state ends a run, or "".
 
     ``non-finite state``, or ``joint 7 at 134 rad/s > 100 rad/s`` (joints numbered from 1).
-    ``health`` is :func:`~redundancy.simulation.integrators.state_health` of (q, qd) if known.
+    ``health`` is :func:`~redundancy.model.integrators.state_health` of (q, qd) if known.
     """
     finite, i = state_health(q, qd) if health is None else health
     if not finite:
@@ -377,7 +377,7 @@ def simulate(
             integrator, the holds, the speed bound and ``fast`` (default
             :class:`SimulationSettings()`).
         max_samples: The most samples the run may keep, ``(duration + hold) / dt + 1``
-            (default :data:`~redundancy.studies.budget.MAX_SAMPLES`, the command line's
+            (default :data:`~redundancy.common.budget.MAX_SAMPLES`, the command line's
             ``--max-samples``), checked before anything is allocated. A bound on the
             work, not a simulation setting.
         **removed: The per-field keywords of earlier versions (``dt=``, ``hold=``,

@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..output.files import write_file
+from ..common.files import write_file
 from .sweep_table import SIMULATED
 
 #: Largest number of cells per axis that get their percentage written in.

@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from ..common.budget import MAX_SAMPLES, check_run_samples
 from ..exceptions import InvalidInput
 from ..inputs import instance_of, real_vector
 from ..laws.base import Law
@@ -21,7 +22,6 @@ from ..model.robot import Robot
 from ..simulation.settings import SimulationSettings, given_settings
 from ..simulation.simulate import SimulationResult, check_path_steps, simulate
 from ..simulation.trajectories import StraightLine, line_from
-from .budget import MAX_SAMPLES, check_run_samples
 
 
 @dataclass(frozen=True)
@@ -174,7 +174,7 @@ def run_study(
     ]
     bar = None
     if progress:
-        from ..output.progress import progress_bar
+        from ..common.progress import progress_bar
 
         bar = progress_bar(len(jobs), file=sys.stderr, leave=False)
     runs = []

@@ -52,9 +52,9 @@ so a local and a distributed run of the same study write the same rows in the
 same order (bit for bit when every worker runs the same code on the same kind of
 machine); then the stability map (:mod:`redundancy.studies.stability_map`) and, on request, a
 Parquet copy (needs ``pyarrow``). One sweep at a time may write a folder: it
-holds the folder's lock (:mod:`redundancy.output.folder_lock`) while it runs,
+holds the folder's lock (:mod:`redundancy.common.folder_lock`) while it runs,
 as ``redundancy compare`` does. Every file is written whole or not at all and
-never through a link (:mod:`redundancy.output.files`; the table is appended
+never through a link (:mod:`redundancy.common.files`; the table is appended
 row by row, never through a link either), and a stability map or Parquet file
 in a folder that holds no sweep is refused, not replaced, unless the sweep
 starts over (``resume=False``).
@@ -71,6 +71,10 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from ..common.budget import MAX_JOBS, MAX_SAMPLES
+from ..common.files import output_error, refuse_link
+from ..common.finite import first_non_finite
+from ..common.folder_lock import FolderLock
 from ..exceptions import (
     InvalidInput,
     OutputError,
@@ -84,14 +88,10 @@ from ..laws.algebra import DEFAULT_SINGULARITY, SINGULARITY_MODES
 from ..laws.plugins import ENTRY_POINT_SOURCE, law_file_of
 from ..laws.velocity_min import DEFAULT_NULL_DAMPING, check_null_damping
 from ..model.robot import Robot
-from ..output.files import output_error, refuse_link
-from ..output.finite import first_non_finite
-from ..output.folder_lock import FolderLock
 from ..simulation.metrics import WHIP_THRESHOLD
 from ..simulation.settings import SimulationSettings
 from ..simulation.simulate import simulate
 from ..simulation.trajectories import TIMINGS, StraightLine, check_reachable, position_rows
-from .budget import MAX_JOBS, MAX_SAMPLES
 from .executors import Executor, LocalExecutor
 from .sweep_check import row_problem
 from .sweep_grid import (
@@ -406,7 +406,7 @@ def run_sweep(
         progress: Show a progress bar on stderr.
         figure: Draw the stability map.
         parquet: Also write the table as Parquet (needs ``pyarrow``).
-        max_samples: The most samples one run may keep (:mod:`redundancy.studies.budget`).
+        max_samples: The most samples one run may keep (:mod:`redundancy.common.budget`).
         max_jobs: The most runs the grid may hold.
 
     Returns:
@@ -428,7 +428,7 @@ def run_sweep(
     instance_of(grid, SweepGrid, "grid", "SweepGrid(postures=..., directions=..., lengths=...)")
     settings = SweepSettings() if settings is None else settings
     instance_of(settings, SweepSettings, "settings", "SweepSettings(...)")
-    from ..cli.paths import check_output_folder  # the command line's own check of --out
+    from ..common.paths import check_output_folder  # the command line's own check of --out
 
     check_output_folder(path_like(out_dir, "out_dir"), "out_dir")
     if parquet:
@@ -542,7 +542,7 @@ def _sweep_locked(
     executor = executor or LocalExecutor(jobs=max(1, len(todo)))
     bar = None
     if progress:
-        from ..output.progress import progress_bar
+        from ..common.progress import progress_bar
 
         bar = progress_bar(len(jobs), initial=resumed, file=sys.stderr, dynamic_ncols=True)
     try:

@@ -33,6 +33,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ..common.budget import MAX_JOBS, MAX_SAMPLES, check_job_count, check_run_samples
 from ..exceptions import InvalidInput
 from ..inputs import real_vector, real_vectors, text
 from ..laws import LAWS, make_law
@@ -41,7 +42,6 @@ from ..model.limits import check_within_limits
 from ..model.robot import Robot
 from ..simulation.simulate import check_path_steps
 from ..simulation.trajectories import StraightLine, position_rows
-from .budget import MAX_JOBS, MAX_SAMPLES, check_job_count, check_run_samples
 
 if TYPE_CHECKING:  # sweep.py imports this module
     from .sweep import SweepSettings

@@ -15,9 +15,9 @@ import json
 from dataclasses import asdict, fields
 from pathlib import Path
 
+from ..common.files import write_file
+from ..common.finite import to_json
 from ..exceptions import InvalidInput
-from ..output.files import write_file
-from ..output.finite import to_json
 from ..simulation.settings import MAX_SPEED, SimulationSettings
 
 #: Version of the table and manifest layout (2: the simulation settings nested).
@@ -106,5 +106,5 @@ def check_manifest(path: Path, manifest: dict) -> None:
 
 def write_json(path: Path, data: dict) -> None:
     """Write ``data`` to ``path`` whole or not at all, never through a link
-    (:func:`~redundancy.output.files.write_file`)."""
+    (:func:`~redundancy.common.files.write_file`)."""
     write_file(path, to_json(data, str(path), indent=1) + "\n")

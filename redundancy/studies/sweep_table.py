@@ -24,9 +24,9 @@ from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import TextIO
 
+from ..common.files import output_error, refuse_link, write_file
+from ..common.finite import require_finite
 from ..exceptions import InvalidInput, MissingDependency
-from ..output.files import output_error, refuse_link, write_file
-from ..output.finite import require_finite
 
 #: Statuses of a row.
 STATUSES = ("ok", "diverged", "unreachable", "failed")

@@ -17,8 +17,8 @@ import numpy as np
 import pinocchio as pin
 from numba import njit
 
+from ..common.entry_points import entry_point
 from ..exceptions import InvalidInput
-from .entry_points import entry_point
 
 INTEGRATORS = ("rk4", "semi_implicit_euler")
 
