@@ -44,8 +44,8 @@ For the paper's arm (``planar_rrr``) and Panda, it measures:
   ``balanced_velocity``). ``simulate_fast`` and ``simulate_plain``: the
   reachable lines simulated one after the other in this process (the plain
   path on the first 50 only). ``workers_1`` and ``workers_2``: the whole
-  sweep run by :func:`redundancy.studies.sweep.run_sweep` with
-  :class:`redundancy.studies.executors.LocalExecutor` (its rows, a CSV table, each
+  sweep run by :func:`redundancy.studies.sweep.run.run_sweep` with
+  :class:`redundancy.studies.sweep.executors.LocalExecutor` (its rows, a CSV table, each
   run's least joint speed; ``workers=1`` runs in this process, ``workers=2``
   starts two processes, forked or spawned as
   :func:`redundancy.processes.start_method` decides, whose start-up
@@ -282,7 +282,7 @@ def bench_robot(name: str, laws, loop_s: float, repeat: int, sim_repeat: int) ->
 
 def sweep_grid(paths: int):
     """A grid of about ``paths`` 0.2 m lines of the paper's arm (postures x directions)."""
-    from redundancy.studies.sweep import SweepGrid, posture_grid, task_directions
+    from redundancy.studies.sweep.run import SweepGrid, posture_grid, task_directions
 
     robot = load_robot()
     directions = 10
@@ -322,13 +322,13 @@ def sweep_lines(grid, count: int):
 
 def bench_sweep(paths: int) -> dict:
     """Simulations per second in this process, and with one and two local worker processes."""
-    from redundancy.studies.executors import LocalExecutor
-    from redundancy.studies.sweep import RobotSpec, run_sweep
+    from redundancy.studies.sweep.executors import LocalExecutor
+    from redundancy.studies.sweep.run import RobotSpec, run_sweep
 
     grid = sweep_grid(paths)
     result = {
         "paths": len(grid.jobs()),
-        "runner": "redundancy.studies.sweep.run_sweep + LocalExecutor",
+        "runner": "redundancy.studies.sweep.run.run_sweep + LocalExecutor",
     }
     robot, lines = sweep_lines(grid, paths)
     law = make_law(SIM_LAW)

@@ -47,7 +47,7 @@ from .simulation.simulate import SimulationResult, simulate
 from .simulation.trajectories import StraightLine, line_from
 from .studies.study import PathSpec, Run, run_study
 from .studies.suites import SUITES, get_suite
-from .studies.sweep import RobotSpec, SweepGrid, SweepSettings, run_sweep
+from .studies.sweep.run import RobotSpec, SweepGrid, SweepSettings, run_sweep
 
 register_law(RecedingHorizon)
 

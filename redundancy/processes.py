@@ -62,7 +62,7 @@ def local_cores() -> int:
 def start_method() -> str:
     """How worker pools start their workers: ``fork`` where it is safe, else ``spawn``.
 
-    Used by the sweep's :class:`~redundancy.studies.executors.LocalExecutor` and
+    Used by the sweep's :class:`~redundancy.studies.sweep.executors.LocalExecutor` and
     by the optimum's starts (:mod:`redundancy.optimum.parallel`).
 
     A forked worker begins as a copy of this process: the modules it imported

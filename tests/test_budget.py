@@ -26,8 +26,8 @@ from redundancy.cli.main import main
 from redundancy.common.budget import MAX_CONTINUATIONS, MAX_NODES, BudgetExceeded
 from redundancy.optimum.settings import OptimumSettings
 from redundancy.processes import local_cores
-from redundancy.studies.executors import LocalExecutor
-from redundancy.studies.sweep_grid import task_directions
+from redundancy.studies.sweep.executors import LocalExecutor
+from redundancy.studies.sweep.grid import task_directions
 
 
 @pytest.fixture(scope="module")

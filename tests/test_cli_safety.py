@@ -13,7 +13,7 @@ import pytest
 from conftest import ROOT, SWEEP_96, reaped, signal_when, start, table_rows, wait_for
 
 from redundancy.cli.main import main
-from redundancy.studies.sweep import read_table
+from redundancy.studies.sweep.run import read_table
 
 #: 96 runs: several seconds.
 SWEEP_ARGS = ["sweep", *SWEEP_96, "--no-progress"]

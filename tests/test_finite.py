@@ -16,7 +16,7 @@ from redundancy.common.finite import (
     to_json,
 )
 from redundancy.exceptions import InvalidInput
-from redundancy.studies.sweep import SweepTable, table_columns
+from redundancy.studies.sweep.run import SweepTable, table_columns
 
 
 def test_the_first_non_finite_number_is_found_with_its_place():

@@ -24,7 +24,7 @@ from redundancy.cli.main import main
 from redundancy.laws import LAWS, plugins
 from redundancy.laws.plugins import LawFile, law_file_of, load_entry_point_laws, load_law_file
 from redundancy.output.colours import law_colours
-from redundancy.studies.sweep_grid import Job
+from redundancy.studies.sweep.grid import Job
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "my_law.py"
 

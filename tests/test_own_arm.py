@@ -258,8 +258,8 @@ def test_view_starts_automatically_and_names_the_arms_by_label(urdf_files, tmp_p
 @pytest.mark.compile
 def test_sweep_takes_singularity_damped():
     """A sweep job from the folded, singular posture of the paper's arm runs when damped."""
-    from redundancy.studies.sweep import RobotSpec, SweepSettings, run_job
-    from redundancy.studies.sweep_grid import Job
+    from redundancy.studies.sweep.grid import Job
+    from redundancy.studies.sweep.run import RobotSpec, SweepSettings, run_job
 
     q0 = (0.0, float(np.pi), 0.0)  # links 1 and 2 folded onto each other: J singular
     job = Job("velocity_min", "", None, 0, q0, 0, (0.0, 1.0), 0.3)

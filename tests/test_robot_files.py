@@ -330,7 +330,7 @@ def test_one_robot_source_at_a_time(capsys):
 
 
 def test_sweep_workers_load_the_same_robot_from_a_xacro_or_mjcf_spec(tmp_path, rng):
-    from redundancy.studies.sweep_robot import RobotSpec
+    from redundancy.studies.sweep.robot import RobotSpec
 
     xacro_spec = RobotSpec.from_options(urdf=write_xacro(tmp_path), xacro_args={"mass": "4"})
     assert xacro_spec.urdf_xml is not None and 'value="4"' in xacro_spec.urdf_xml

@@ -19,10 +19,10 @@ from redundancy import InvalidInput, SimulationSettings, load_robot, make_law, s
 from redundancy.model.planar_arm import planar_arm_urdf
 from redundancy.optimum import OptimumSettings, optimum
 from redundancy.simulation.trajectories import StraightLine
-from redundancy.studies.executors import LocalExecutor
 from redundancy.studies.study import PathSpec, run_study
-from redundancy.studies.sweep import RobotSpec, SweepGrid, SweepSettings, run_sweep
-from redundancy.studies.sweep_table import METRIC_COLUMNS
+from redundancy.studies.sweep.executors import LocalExecutor
+from redundancy.studies.sweep.run import RobotSpec, SweepGrid, SweepSettings, run_sweep
+from redundancy.studies.sweep.table import METRIC_COLUMNS
 
 #: Every run's settings unless one is changed.
 BASE = SimulationSettings(fast=True)
@@ -107,7 +107,8 @@ def sweep_row(urdf, tmp_path, settings: SweepSettings) -> dict:
 
 
 def sweep_line(arm, settings: SweepSettings) -> StraightLine:
-    """The line of the sweep's one job, as :func:`~redundancy.studies.sweep.run_job` builds it."""
+    """The line of the sweep's one job, as :func:`~redundancy.studies.sweep.run.run_job` builds
+    it."""
     start = arm.joint_positions(np.array(Q0))[-1][[0, 2]]
     u = STEP / np.linalg.norm(STEP)
     return StraightLine(start, start + 0.25 * u, settings.accel, settings.timing)

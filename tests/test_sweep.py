@@ -35,9 +35,9 @@ from redundancy.model.robot import load_robot
 from redundancy.processes import start_method
 from redundancy.simulation.metrics import WHIP_THRESHOLD
 from redundancy.simulation.settings import MAX_SPEED, SimulationSettings
-from redundancy.studies.executors import DaskExecutor, LocalExecutor, make_executor
 from redundancy.studies.suites import PAPER_SUITE
-from redundancy.studies.sweep import (
+from redundancy.studies.sweep.executors import DaskExecutor, LocalExecutor, make_executor
+from redundancy.studies.sweep.run import (
     METRIC_COLUMNS,
     Job,
     RobotSpec,
@@ -420,7 +420,7 @@ def test_a_singular_start_is_a_failed_row_and_the_sweep_finishes_and_resumes(tmp
 
 def test_a_run_that_raises_is_a_failed_row_naming_the_error(monkeypatch):
     # Fault injection: the run's own code raising what no law was written to raise.
-    import redundancy.studies.sweep as sweep_module
+    import redundancy.studies.sweep.run as sweep_module
 
     def broken(*args, **kwargs):
         raise ValueError("could not broadcast input array from shape (0,) into shape (0,2)")
@@ -458,7 +458,7 @@ def test_short_jobs_reach_the_pool_in_chunks_and_long_ones_alone(monkeypatch):
     each), and a task per job once jobs take longer than that."""
     from concurrent.futures import ProcessPoolExecutor
 
-    from redundancy.studies import executors
+    from redundancy.studies.sweep import executors
 
     tasks = []
     submit = ProcessPoolExecutor.submit
@@ -478,7 +478,7 @@ def test_short_jobs_reach_the_pool_in_chunks_and_long_ones_alone(monkeypatch):
 
 
 def test_chunk_sizes_follow_the_time_per_job_of_the_last_task():
-    from redundancy.studies.executors import CHUNK_SECONDS, MAX_CHUNK, ChunkSizer
+    from redundancy.studies.sweep.executors import CHUNK_SECONDS, MAX_CHUNK, ChunkSizer
 
     sizer = ChunkSizer()
     assert sizer.size == 1
@@ -501,8 +501,8 @@ def test_a_job_error_in_a_chunk_keeps_the_jobs_before_it_and_names_the_worker_li
     with the worker's traceback; no task is sent after it."""
     from concurrent.futures import ProcessPoolExecutor
 
-    from redundancy.studies import executors
-    from redundancy.studies.executors import run_chunk
+    from redundancy.studies.sweep import executors
+    from redundancy.studies.sweep.executors import run_chunk
 
     results, seconds, error = run_chunk(reciprocal, [1.0, 2.0, 0.0, 4.0])
     assert results == [1.0, 0.5] and seconds > 0.0
@@ -542,7 +542,7 @@ def test_a_job_error_in_a_chunk_keeps_the_jobs_before_it_and_names_the_worker_li
 FORK_SCRIPT = """
 import os
 from redundancy.processes import start_method
-from redundancy.studies.executors import LocalExecutor
+from redundancy.studies.sweep.executors import LocalExecutor
 MARK = "unset"
 def mark(_):
     return os.getpid(), MARK

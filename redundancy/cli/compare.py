@@ -74,7 +74,7 @@ from ..studies.suites_spatial import (
     default_length,
     plan_default_suite,
 )
-from ..studies.sweep_grid import law_parameters
+from ..studies.sweep.grid import law_parameters
 from .compare_output import output_files, write_outputs
 from .options import (
     add_law_file_option,

@@ -3,7 +3,7 @@
 Runs every chosen law from every start posture along every direction and
 length (optionally for several values of one law parameter), writing
 ``sweep.csv`` (one row per run), ``sweep.json`` (the study's manifest) and
-``stability_map.png`` into ``--out``; see :mod:`redundancy.studies.sweep` for the
+``stability_map.png`` into ``--out``; see :mod:`redundancy.studies.sweep.run` for the
 rows and the classification. Examples::
 
     redundancy sweep --out runs/paper --grid 2=-150:150:7 --grid 3=-150:150:7 --deg
@@ -35,16 +35,8 @@ from ..model.robot import Robot, warn
 from ..simulation.metrics import WHIP_THRESHOLD
 from ..simulation.simulate import check_law_at_start
 from ..simulation.trajectories import TIMINGS, StraightLine, position_rows
-from ..studies.executors import make_executor
-from ..studies.sweep import (
-    ENDS_MOVING_QD2,
-    TABLE_NAME,
-    RobotSpec,
-    SweepSettings,
-    check_grid_bounds,
-    run_sweep,
-)
-from ..studies.sweep_grid import (
+from ..studies.sweep.executors import make_executor
+from ..studies.sweep.grid import (
     DEFAULT_LAWS,
     Job,
     SweepGrid,
@@ -52,6 +44,14 @@ from ..studies.sweep_grid import (
     posture_grid,
     random_postures,
     task_directions,
+)
+from ..studies.sweep.run import (
+    ENDS_MOVING_QD2,
+    TABLE_NAME,
+    RobotSpec,
+    SweepSettings,
+    check_grid_bounds,
+    run_sweep,
 )
 from .options import (
     add_law_file_option,
@@ -69,7 +69,7 @@ from .options import (
 )
 
 #: Law parameters a sweep sets once for every law rather than sweeps: the one value of
-#: its settings (:class:`~redundancy.studies.sweep.SweepSettings`), ``--null-damping``.
+#: its settings (:class:`~redundancy.studies.sweep.run.SweepSettings`), ``--null-damping``.
 FIXED_PARAMETERS = ("null_damping",)
 
 

@@ -13,7 +13,7 @@ what exceeds:
   paper's 3R arm, :func:`result_bytes`); ``--max-samples N`` raises it, and
   ``max_samples=N`` of :func:`~redundancy.simulation.simulate.simulate`,
   :func:`~redundancy.studies.study.run_study` and
-  :func:`~redundancy.studies.sweep.run_sweep`;
+  :func:`~redundancy.studies.sweep.run.run_sweep`;
 - :data:`MAX_JOBS` = 10^6 runs per sweep; ``--max-jobs N`` raises it
   (``max_jobs=N`` of ``run_sweep``).
 
@@ -22,7 +22,7 @@ the numbers: what was asked, the estimate and the bound. The bounds of the
 whole-path optimum (its nodes and continuation solves) are fields of
 :class:`~redundancy.optimum.settings.OptimumSettings`, and a sweep's local
 workers are capped at the cores and the runs
-(:class:`~redundancy.studies.executors.LocalExecutor`).
+(:class:`~redundancy.studies.sweep.executors.LocalExecutor`).
 """
 
 from __future__ import annotations

@@ -2,7 +2,7 @@
 
 One column of panels per law (per law and parameter value when one was
 swept), two rows: the fraction of runs from each start posture that whip,
-and the fraction that end moving (:mod:`redundancy.studies.sweep` defines both),
+and the fraction that end moving (:mod:`redundancy.studies.sweep.run` defines both),
 over the simulated runs from that posture (all directions and lengths; not
 the unreachable lines, nor the runs that failed to start).
 Postures with no simulated run are grey.
@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from ..common.files import write_file
-from .sweep_table import SIMULATED
+from .sweep.table import SIMULATED
 
 #: Largest number of cells per axis that get their percentage written in.
 LABEL_CELLS = 12
@@ -79,7 +79,7 @@ def plot_stability_map(
     """Draw the stability map of a sweep's rows and write it as a PNG.
 
     Args:
-        rows: The sweep's rows (:func:`redundancy.studies.sweep.run_job`).
+        rows: The sweep's rows (:func:`redundancy.studies.sweep.run.run_job`).
         path: The PNG to write.
         axes: Joints (0-based) of the posture grid (:attr:`~.sweep_grid.SweepGrid.axes`);
             with one or two, a heat map over them, else a map of start positions.

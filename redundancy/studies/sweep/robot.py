@@ -18,8 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..model.mesh_paths import package_folders
-from ..model.robot import Robot, load_robot
+from ...model.mesh_paths import package_folders
+from ...model.robot import Robot, load_robot
 
 _WORKER_CACHE = threading.local()
 

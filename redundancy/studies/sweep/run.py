@@ -9,10 +9,10 @@ runs one path (bang-bang timing at 1 m/s^2, resolved acceleration control,
 
 The grid and its jobs (:class:`SweepGrid`, :class:`Job`, each job with a
 stable key so a resumed sweep runs only what is missing) are in
-:mod:`redundancy.studies.sweep_grid`; the table (:class:`SweepTable`, its columns,
-:func:`read_table`, :func:`write_parquet`) is in :mod:`redundancy.studies.sweep_table`;
+:mod:`redundancy.studies.sweep.grid`; the table (:class:`SweepTable`, its columns,
+:func:`read_table`, :func:`write_parquet`) is in :mod:`redundancy.studies.sweep.table`;
 how workers load the robot (:class:`RobotSpec`, through ``load_robot`` only) is in
-:mod:`redundancy.studies.sweep_robot`. All are re-exported here; this module runs the jobs.
+:mod:`redundancy.studies.sweep.robot`. All are re-exported here; this module runs the jobs.
 
 Each row (:func:`run_job`) has a ``status``:
 
@@ -45,7 +45,7 @@ the metrics are in the table, so a reader can recompute them):
 - ``ends_moving``: ``end_qd2`` (``sum qd_i^2`` at the end of motion) above
   :data:`ENDS_MOVING_QD2` = 1e-3 rad^2/s^2, or diverged.
 
-A manifest (``sweep.json``, :mod:`redundancy.studies.sweep_manifest`) records the
+A manifest (``sweep.json``, :mod:`redundancy.studies.sweep.manifest`) records the
 robot, the grid and the settings: resuming into a folder that holds a different
 study is refused. When every job is done the table is rewritten in grid order,
 so a local and a distributed run of the same study write the same rows in the
@@ -71,30 +71,30 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from ..common.budget import MAX_JOBS, MAX_SAMPLES
-from ..common.files import output_error, refuse_link
-from ..common.finite import first_non_finite
-from ..common.folder_lock import FolderLock
-from ..exceptions import (
+from ...common.budget import MAX_JOBS, MAX_SAMPLES
+from ...common.files import output_error, refuse_link
+from ...common.finite import first_non_finite
+from ...common.folder_lock import FolderLock
+from ...exceptions import (
     InvalidInput,
     OutputError,
     RedundancyError,
     RobotLoadError,
     Unreachable,
 )
-from ..inputs import instance_of, path_like, real_number
-from ..laws import LAWS
-from ..laws.algebra import DEFAULT_SINGULARITY, SINGULARITY_MODES
-from ..laws.plugins import ENTRY_POINT_SOURCE, law_file_of
-from ..laws.velocity_min import DEFAULT_NULL_DAMPING, check_null_damping
-from ..model.robot import Robot
-from ..simulation.metrics import WHIP_THRESHOLD
-from ..simulation.settings import SimulationSettings
-from ..simulation.simulate import simulate
-from ..simulation.trajectories import TIMINGS, StraightLine, check_reachable, position_rows
+from ...inputs import instance_of, path_like, real_number
+from ...laws import LAWS
+from ...laws.algebra import DEFAULT_SINGULARITY, SINGULARITY_MODES
+from ...laws.plugins import ENTRY_POINT_SOURCE, law_file_of
+from ...laws.velocity_min import DEFAULT_NULL_DAMPING, check_null_damping
+from ...model.robot import Robot
+from ...simulation.metrics import WHIP_THRESHOLD
+from ...simulation.settings import SimulationSettings
+from ...simulation.simulate import simulate
+from ...simulation.trajectories import TIMINGS, StraightLine, check_reachable, position_rows
+from .check import row_problem
 from .executors import Executor, LocalExecutor
-from .sweep_check import row_problem
-from .sweep_grid import (
+from .grid import (
     DEFAULT_LAWS,
     Job,
     SweepGrid,
@@ -105,9 +105,9 @@ from .sweep_grid import (
     random_postures,
     task_directions,
 )
-from .sweep_manifest import FORMAT_VERSION, build_manifest, check_manifest, write_json
-from .sweep_robot import RobotSpec
-from .sweep_table import (
+from .manifest import FORMAT_VERSION, build_manifest, check_manifest, write_json
+from .robot import RobotSpec
+from .table import (
     METRIC_COLUMNS,
     SIMULATED,
     STATUSES,
@@ -331,7 +331,7 @@ class SweepResult:
         new: Rows run by this call.
         resumed: Rows found in the table and not run again.
         dropped: Lines dropped from the table and run again (cut, malformed, or
-            failing :func:`redundancy.studies.sweep_check.row_problem`).
+            failing :func:`redundancy.studies.sweep.check.row_problem`).
         summary: Per law variant (:func:`summarize`).
     """
 
@@ -428,7 +428,7 @@ def run_sweep(
     instance_of(grid, SweepGrid, "grid", "SweepGrid(postures=..., directions=..., lengths=...)")
     settings = SweepSettings() if settings is None else settings
     instance_of(settings, SweepSettings, "settings", "SweepSettings(...)")
-    from ..common.paths import check_output_folder  # the command line's own check of --out
+    from ...common.paths import check_output_folder  # the command line's own check of --out
 
     check_output_folder(path_like(out_dir, "out_dir"), "out_dir")
     if parquet:
@@ -542,7 +542,7 @@ def _sweep_locked(
     executor = executor or LocalExecutor(jobs=max(1, len(todo)))
     bar = None
     if progress:
-        from ..common.progress import progress_bar
+        from ...common.progress import progress_bar
 
         bar = progress_bar(len(jobs), initial=resumed, file=sys.stderr, dynamic_ncols=True)
     try:
@@ -567,7 +567,7 @@ def _sweep_locked(
         write_parquet(rows, columns, parquet_path)
     figure_path = None
     if figure:
-        from .stability_map import plot_stability_map
+        from ..stability_map import plot_stability_map
 
         figure_path = plot_stability_map(
             rows,

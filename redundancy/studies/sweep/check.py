@@ -1,6 +1,6 @@
 """Checks of a resumed sweep's rows: a row read back is kept only if a run could have written it.
 
-A resumed sweep (:func:`redundancy.studies.sweep.run_sweep`) keeps the rows it
+A resumed sweep (:func:`redundancy.studies.sweep.run.run_sweep`) keeps the rows it
 finds in its table and runs only the missing jobs, so a row edited by hand or
 damaged on disk would otherwise reach the final table, the map and the
 summary. :func:`row_problem` says what is wrong with a row, or None: the
@@ -20,7 +20,7 @@ A row passes when:
 - its flags are those its metrics give under the sweep's thresholds:
   ``whip`` is ``diverged or max_qd2 >= whip_threshold``, ``ends_moving`` is
   ``diverged or end_qd2 > ends_moving`` (the rules of
-  :func:`redundancy.studies.sweep.run_job`).
+  :func:`redundancy.studies.sweep.run.run_job`).
 """
 
 from __future__ import annotations
@@ -28,8 +28,8 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-from .sweep_grid import Job
-from .sweep_table import METRIC_COLUMNS
+from .grid import Job
+from .table import METRIC_COLUMNS
 
 #: Columns that can never be negative (metrics are squares, norms, times).
 NON_NEGATIVE = ("length", "duration", "qd2_ratio", *METRIC_COLUMNS)

@@ -2,7 +2,7 @@
 
 An :class:`Executor` maps a picklable function over picklable items and
 yields the results as they finish, in any order. The sweep
-(:mod:`redundancy.studies.sweep`) needs nothing more, so any backend that can run a
+(:mod:`redundancy.studies.sweep.run`) needs nothing more, so any backend that can run a
 function remotely fits:
 
 - :class:`LocalExecutor`: a pool of local processes, one per core available
@@ -35,8 +35,8 @@ from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from itertools import islice
 from typing import Any, ClassVar
 
-from ..exceptions import InvalidInput, MissingDependency
-from ..processes import frozen_heap, local_cores, start_method, start_worker, worker_initargs
+from ...exceptions import InvalidInput, MissingDependency
+from ...processes import frozen_heap, local_cores, start_method, start_worker, worker_initargs
 
 #: Tasks kept in flight per worker (a task is a job, or a local chunk of jobs).
 JOBS_PER_WORKER = 4

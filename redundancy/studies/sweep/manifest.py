@@ -3,7 +3,7 @@
 A sweep resumes into a folder only if the folder's manifest is the sweep's own
 (:func:`check_manifest`), so the rows it keeps were run as the new ones will be.
 The settings are :func:`dataclasses.asdict` of the
-:class:`~redundancy.studies.sweep.SweepSettings`, the simulation settings nested
+:class:`~redundancy.studies.sweep.run.SweepSettings`, the simulation settings nested
 under ``"simulation"``. A manifest of format 1 (the settings flat, before the
 sweep's settings contained a :class:`~redundancy.simulation.settings.SimulationSettings`)
 is read as the format 2 it stands for (:func:`upgraded`), so such a sweep resumes.
@@ -15,10 +15,10 @@ import json
 from dataclasses import asdict, fields
 from pathlib import Path
 
-from ..common.files import write_file
-from ..common.finite import to_json
-from ..exceptions import InvalidInput
-from ..simulation.settings import MAX_SPEED, SimulationSettings
+from ...common.files import write_file
+from ...common.finite import to_json
+from ...exceptions import InvalidInput
+from ...simulation.settings import MAX_SPEED, SimulationSettings
 
 #: Version of the table and manifest layout (2: the simulation settings nested).
 FORMAT_VERSION = 2
@@ -30,9 +30,9 @@ def build_manifest(robot: dict, grid: dict, settings, columns, name: str) -> dic
     """The manifest of a sweep, as its JSON reads back.
 
     Args:
-        robot: The robot's identity (:meth:`~redundancy.studies.sweep_robot.RobotSpec.identity`).
+        robot: The robot's identity (:meth:`~redundancy.studies.sweep.robot.RobotSpec.identity`).
         grid: The grid in plain lists.
-        settings: The :class:`~redundancy.studies.sweep.SweepSettings`.
+        settings: The :class:`~redundancy.studies.sweep.run.SweepSettings`.
         columns: The table's (name, type) columns.
         name: The manifest's file name, for messages.
     """

@@ -19,7 +19,7 @@ The grid (:class:`SweepGrid`):
 Every job (grid point x law x parameter value) has a stable key, a hash of
 its parameters (:attr:`Job.key`), so a table already holding a key is not
 run again: a sweep killed midway resumes where it stopped
-(:func:`redundancy.studies.sweep.run_sweep` runs the jobs).
+(:func:`redundancy.studies.sweep.run.run_sweep` runs the jobs).
 """
 
 from __future__ import annotations
@@ -33,18 +33,18 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..common.budget import MAX_JOBS, MAX_SAMPLES, check_job_count, check_run_samples
-from ..exceptions import InvalidInput
-from ..inputs import real_vector, real_vectors, text
-from ..laws import LAWS, make_law
-from ..laws.plugins import LawFile, law_file_of, load_law_file
-from ..model.limits import check_within_limits
-from ..model.robot import Robot
-from ..simulation.simulate import check_path_steps
-from ..simulation.trajectories import StraightLine, position_rows
+from ...common.budget import MAX_JOBS, MAX_SAMPLES, check_job_count, check_run_samples
+from ...exceptions import InvalidInput
+from ...inputs import real_vector, real_vectors, text
+from ...laws import LAWS, make_law
+from ...laws.plugins import LawFile, law_file_of, load_law_file
+from ...model.limits import check_within_limits
+from ...model.robot import Robot
+from ...simulation.simulate import check_path_steps
+from ...simulation.trajectories import StraightLine, position_rows
 
 if TYPE_CHECKING:  # sweep.py imports this module
-    from .sweep import SweepSettings
+    from .run import SweepSettings
 
 #: Laws a sweep runs when none are named: the paper's comparison.
 DEFAULT_LAWS = ("torque_min", "balanced_velocity", "balanced_accel")

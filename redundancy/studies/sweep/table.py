@@ -1,6 +1,6 @@
 """The resumable table of a sweep: one CSV row per job, appended as it finishes.
 
-Rows (:func:`redundancy.studies.sweep.run_job` fills them; the columns are
+Rows (:func:`redundancy.studies.sweep.run.run_job` fills them; the columns are
 :func:`table_columns`) hold the key, the parameters (``q0_1 .. q0_n`` [rad],
 ``dir_x, dir_y[, dir_z]``, ``length`` [m], the start position
 ``start_x, ...`` [m], ``param``/``value``), a ``status`` (:data:`STATUSES`)
@@ -24,9 +24,9 @@ from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import TextIO
 
-from ..common.files import output_error, refuse_link, write_file
-from ..common.finite import require_finite
-from ..exceptions import InvalidInput, MissingDependency
+from ...common.files import output_error, refuse_link, write_file
+from ...common.finite import require_finite
+from ...exceptions import InvalidInput, MissingDependency
 
 #: Statuses of a row.
 STATUSES = ("ok", "diverged", "unreachable", "failed")
