@@ -48,31 +48,27 @@ import math
 import sys
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
 
 import numpy as np
 
 from ..common.budget import MAX_NODES, add_budget_options, check_optimum_nodes, positive_count
 from ..common.finite import to_json
 from ..common.paths import check_output_folder
-from ..exceptions import InvalidInput, SingularJacobian
+from ..exceptions import InvalidInput
 from ..laws import LAWS, Law, limitless_laws, make_law
-from ..laws.algebra import DEFAULT_SINGULARITY, SingularityPolicy
+from ..laws.algebra import DEFAULT_SINGULARITY
 from ..model.limits import check_within_limits, limits_held
 from ..model.robot import Robot
 from ..output.folder import OutputFolder
 from ..output.run_series import trajectory
 from ..simulation.control import ResolvedAcceleration
 from ..simulation.simulate import check_law_at_start
-from ..simulation.trajectories import TIMINGS, line_from, position_rows
-from ..studies.start_posture import StartChoice, choose_start, condition
+from ..simulation.trajectories import TIMINGS
+from ..studies.plan import StudyPlan, plan_study
 from ..studies.study import PathSpec, Run, run_study
-from ..studies.suites import DEFAULT_SUITE, SUITES, get_suite
+from ..studies.suites import SUITES
 from ..studies.suites_spatial import (
     SkippedPath,
-    comfortable_start,
-    default_length,
-    plan_default_suite,
 )
 from ..studies.sweep.grid import law_parameters
 from .compare_output import output_files, write_outputs
@@ -104,24 +100,6 @@ from .video_options import (
 
 #: Default output folder, relative to the working directory.
 DEFAULT_OUT = "redundancy-out"
-
-#: Name of the one path given by ``--q0`` and ``--goal``.
-CUSTOM_PATH = "custom"
-
-
-@dataclass(frozen=True)
-class StudyPlan:
-    """The paths a study runs, those it leaves out, and the automatic start.
-
-    Attributes:
-        paths: The paths to simulate.
-        skipped: The paths not simulated, with their reasons.
-        start: The start chosen automatically, or None (a suite's or the user's own).
-    """
-
-    paths: list[PathSpec]
-    skipped: list[SkippedPath]
-    start: StartChoice | None = None
 
 
 def add_parser(subparsers, name: str = "compare") -> argparse.ArgumentParser:
@@ -427,10 +405,8 @@ def paths_from_args(args: argparse.Namespace, robot: Robot) -> list[PathSpec]:
 
 
 def plan_from_args(args: argparse.Namespace, robot: Robot) -> StudyPlan:
-    """The paths: a line by ``--goal`` (from ``--q0`` or the automatic start), the default lines
-    from ``--q0`` alone, a ``--suite``, or the robot's default suite.
-
-    ``--timing`` and ``--accel`` override every path's own.
+    """The paths of ``--goal``, ``--q0``, ``--suite``, ``--timing`` and ``--accel``
+    (:func:`~redundancy.studies.plan.plan_study`).
 
     Raises:
         InvalidInput: On a suite and a line together, a vector of the wrong
@@ -440,61 +416,21 @@ def plan_from_args(args: argparse.Namespace, robot: Robot) -> StudyPlan:
     """
     if args.accel is not None and not (math.isfinite(args.accel) and args.accel > 0):
         raise InvalidInput(f"--accel must be positive [m/s^2]; got {args.accel}")
-    overrides = {}
-    if args.timing is not None:
-        overrides["timing"] = args.timing
-    if args.accel is not None:
-        overrides["accel"] = args.accel
-    singularity = getattr(args, "singularity", DEFAULT_SINGULARITY)
     if (args.q0 is not None or args.goal is not None) and args.suite is not None:
         raise InvalidInput("give --suite or a line by --q0 and --goal, not both")
     if args.deg and args.q0 is None:
         raise InvalidInput("--deg applies to --q0; give --q0 with it")
     q0 = None if args.q0 is None else joint_vector(robot, args.q0, args.deg)
-    start, skipped = None, []
-    if args.goal is not None:
-        if q0 is None:
-            start = choose_start(robot, default_length(robot), comfortable_start(robot))
-            q0 = start.q0
-        paths = [custom_path(robot, q0, args.goal)]
-    elif q0 is not None or (args.suite is None and robot.name not in DEFAULT_SUITE):
-        suite = plan_default_suite(robot, q0=q0, singularity=singularity)
-        paths, skipped, start = suite.paths, suite.skipped, suite.start
-    else:
-        paths, skipped = singular_starts_left_out(robot, suite_for(robot, args.suite), singularity)
-    paths = [replace(spec, **overrides) for spec in paths]
-    for spec in paths:
-        spec.line(robot)  # the reach check, with the timing and acceleration that will run
-    return StudyPlan(paths, skipped, start)
-
-
-def singular_starts_left_out(
-    robot: Robot, paths: list[PathSpec], singularity: str
-) -> tuple[list[PathSpec], list[SkippedPath]]:
-    """The paths whose start is not singular, and the others as skipped (``"raise"`` only).
-
-    Raises:
-        SingularJacobian: If every path starts singular.
-    """
-    if singularity == "damped":
-        return paths, []
-    threshold = SingularityPolicy().threshold
-    kept, skipped = [], []
-    for spec in paths:
-        ratio = condition(robot, spec.q0)
-        if ratio < threshold:
-            skipped.append(
-                SkippedPath(
-                    spec.name,
-                    f"singular start: inverse condition of J {ratio:.2g} < {threshold:g} "
-                    "(run with --singularity damped)",
-                )
-            )
-        else:
-            kept.append(spec)
-    if not kept:
-        raise SingularJacobian(np.array(paths[0].q0), ratio, threshold)
-    return kept, skipped
+    goal = None if args.goal is None else parse_vector(args.goal, "goal")
+    return plan_study(
+        robot,
+        q0=q0,
+        goal=goal,
+        suite=args.suite,
+        timing=args.timing,
+        accel=args.accel,
+        singularity=getattr(args, "singularity", DEFAULT_SINGULARITY),
+    )
 
 
 def joint_vector(robot: Robot, text: str, degrees: bool) -> np.ndarray:
@@ -511,51 +447,6 @@ def joint_vector(robot: Robot, text: str, degrees: bool) -> np.ndarray:
         )
     check_within_limits(robot, q0, "--q0")
     return q0
-
-
-def custom_path(robot: Robot, q0: np.ndarray, goal_text: str) -> PathSpec:
-    """The one path from ``q0`` [rad] to ``--goal``, checked for size and reach.
-
-    Raises:
-        InvalidInput: On a goal of the wrong size.
-        Unreachable: If the line leaves the workspace.
-    """
-    goal = parse_vector(goal_text, "goal")
-    rows = position_rows(robot)
-    if goal.shape != (len(rows),):
-        raise InvalidInput(
-            f"--goal must have {len(rows)} coordinates ({', '.join('xyz'[r] for r in rows)}) "
-            f"[m] for task {robot.task!r}; got {goal.size}"
-        )
-    line = line_from(robot, q0, goal)
-    description = (
-        f"{line.length:.3g} m from {np.round(line.start, 3).tolist()} to "
-        f"{np.round(line.goal, 3).tolist()} m, q0 = {np.round(q0, 4).tolist()} rad"
-    )
-    return PathSpec(
-        CUSTOM_PATH, tuple(float(v) for v in q0), tuple(float(v) for v in goal), description
-    )
-
-
-def suite_for(robot: Robot, name: str | None) -> list[PathSpec]:
-    """The named suite, else the robot's default, else lines along the task axes.
-
-    Raises:
-        InvalidInput: On an unknown suite, or one whose start configurations
-            do not fit the robot's joints.
-    """
-    if name is None:
-        name = DEFAULT_SUITE.get(robot.name)
-        if name is None:
-            return plan_default_suite(robot).paths
-    suite = get_suite(name)
-    wrong = [spec.name for spec in suite if len(spec.q0) != robot.nv]
-    if wrong:
-        raise InvalidInput(
-            f"suite {name!r} does not fit robot {robot.name!r} ({robot.nv} joints): the start "
-            f"configurations of {', '.join(wrong)} have {len(suite[0].q0)} entries"
-        )
-    return list(suite)
 
 
 def json_report(
