@@ -39,15 +39,12 @@ from ..laws.base import Law, LawOutput
 from ..laws.control_kernel import (
     CHAIN,
     GEOMETRY,
-    GEOMETRY_ROW,
     LAYOUT,
     PARAMS,
-    PRISMATIC,
-    REVOLUTE,
-    forward_kinematics,
     state_shape,
 )
 from ..model.dynamics import MIN_LINK_LENGTH, refuse_complex
+from ..model.kinematics_kernel import GEOMETRY_ROW, PRISMATIC, REVOLUTE, forward_kinematics
 from ..model.robot import Robot
 from .control import ResolvedAcceleration
 from .gravity_hold import MidpointGravity

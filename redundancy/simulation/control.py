@@ -5,7 +5,7 @@ For the ``pose`` task the orientation is held at its start value ``R_d``:
 the rotational rows command ``Kp log3(R_d R^T) - Kv w`` (the error in the
 world frame, as the Jacobian's rows are LOCAL_WORLD_ALIGNED).
 
-The arithmetic is :func:`redundancy.laws.control_kernel.command_into`,
+The arithmetic is :func:`redundancy.model.task_command.command_into`,
 compiled, used by the plain controller and by the compiled control step alike.
 """
 
@@ -18,8 +18,8 @@ import pinocchio as pin
 
 from ..exceptions import InvalidInput
 from ..laws.algebra import real_number
-from ..laws.control_kernel import command_into
 from ..model.dynamics import DynamicsTerms
+from ..model.task_command import command_into
 
 #: The paper's gains: position [1/s^2] and velocity [1/s].
 DEFAULT_KP, DEFAULT_KV = 200.0, 30.0
