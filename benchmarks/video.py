@@ -1,11 +1,11 @@
-"""Benchmark of the videos (:func:`redundancy.output.video.render_video`): time per frame.
+"""Benchmark of the videos (:func:`redundancy.output.scene.video.render_video`): time per frame.
 
 For the paper's arm (three laws on its first path) and, with ``--robots planar_rrr,panda``,
 Panda's meshes, it prints one JSON object per robot and size:
 
 - ``start_s``: starting headless Chromium and attaching to its page;
 - ``frames``: frames of the video (real time, ``--fps``);
-- ``render_s``: :func:`~redundancy.output.video.render_video` with that browser (page
+- ``render_s``: :func:`~redundancy.output.scene.video.render_video` with that browser (page
   written and loaded, every frame seeked, captured, decoded, encoded to MP4);
 - ``per_frame_ms``: ``render_s / frames``;
 - ``realtime_ratio``: ``render_s`` over the video's duration (1 renders in real time).
@@ -25,8 +25,8 @@ import time
 from pathlib import Path
 
 from redundancy import SimulationSettings, get_suite, load_robot, make_law, run_study
-from redundancy.output.devtools import Chromium
-from redundancy.output.video import parse_size, render_video
+from redundancy.output.scene.devtools import Chromium
+from redundancy.output.scene.video import parse_size, render_video
 from redundancy.studies.suites_spatial import PANDA_SUITE
 
 LAWS = ("torque_min", "balanced_velocity", "balanced_accel")

@@ -29,7 +29,7 @@ from redundancy.model.fk_check import check_forward_kinematics
 from redundancy.model.limits import format_limit_violations
 from redundancy.model.planar_arm import planar_arm_urdf
 from redundancy.model.robot import load_robot
-from redundancy.output.law_curves import law_curves_figure
+from redundancy.output.figures.law_curves import law_curves_figure
 from redundancy.studies.study import PathSpec, run_study
 from redundancy.studies.suites_spatial import default_suite_for
 

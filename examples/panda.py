@@ -29,7 +29,7 @@ from redundancy.laws import LAWS, make_law
 from redundancy.model.fk_check import check_forward_kinematics
 from redundancy.model.limits import format_limit_violations
 from redundancy.model.robot import TASKS, load_robot
-from redundancy.output.law_curves import law_curves_figure
+from redundancy.output.figures.law_curves import law_curves_figure
 from redundancy.studies.study import run_study
 from redundancy.studies.suites_spatial import PANDA_SUITE
 

@@ -21,8 +21,8 @@ from pathlib import Path
 
 from redundancy.laws import make_law
 from redundancy.model.robot import load_robot
-from redundancy.output.figures import law_grid_figure, tradeoff_data, tradeoff_figure
-from redundancy.output.report import file_stem, tradeoff_path
+from redundancy.output.figures.runs import law_grid_figure, tradeoff_data, tradeoff_figure
+from redundancy.output.report.pages import file_stem, tradeoff_path
 from redundancy.studies.study import run_study
 from redundancy.studies.suites import SUITES
 

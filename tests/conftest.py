@@ -26,7 +26,7 @@ import pytest
 
 from redundancy.model.planar_arm import planar_arm_urdf
 from redundancy.model.robot import Robot, load_robot
-from redundancy.output.browser import BrowserNotFound
+from redundancy.output.scene.browser import BrowserNotFound
 
 #: Seed of the ``rng`` fixture: every run draws the same states.
 SEED = 19960301

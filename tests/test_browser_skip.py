@@ -2,7 +2,7 @@
 
 Each case runs a real screenshot test of the suite in a pytest subprocess
 whose Chromium candidates point nowhere (a plugin replaces
-``redundancy.output.browser.CHROMIUM_CANDIDATES``, ``REDUNDANCY_CHROMIUM``
+``redundancy.output.scene.browser.CHROMIUM_CANDIDATES``, ``REDUNDANCY_CHROMIUM``
 is unset, ``PATH`` holds only the interpreter's folder).
 """
 
@@ -22,7 +22,7 @@ ROOT = Path(__file__).resolve().parents[1]
 BROWSER_TEST = "tests/test_viewer.py::test_robot_without_visual_geometry_is_drawn_as_a_stick_figure"
 
 NO_CHROMIUM_PLUGIN = """
-import redundancy.output.browser as browser
+import redundancy.output.scene.browser as browser
 
 browser.CHROMIUM_CANDIDATES = ("/nonexistent/chromium", "no-such-chromium")
 """

@@ -141,8 +141,8 @@ def test_the_notebooks_inline_3d_view_shows_both_laws(executed_notebook, tmp_pat
     from matplotlib.colors import rgb_to_hsv
     from PIL import Image
 
-    from redundancy.output.browser import screenshot
     from redundancy.output.colours import hue, law_colour
+    from redundancy.output.scene.browser import screenshot
 
     notebook, _ = executed_notebook
     (frame,) = [html for html in outputs_of(notebook, "text/html") if "<iframe srcdoc=" in html]

@@ -1,4 +1,4 @@
-"""Tests of redundancy.output.figures and .report: files written, pixels drawn, links work."""
+"""Tests of redundancy.output.figures.runs and .report: files written, pixels drawn, links work."""
 
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ from redundancy.exceptions import InvalidInput, MissingDependency
 from redundancy.laws import make_law
 from redundancy.model.robot import load_robot
 from redundancy.output.colours import PALETTE, law_colours
-from redundancy.output.figures import (
+from redundancy.output.figures.runs import (
     TradeoffPoint,
     drawing_axes,
     law_grid_figure,
@@ -24,7 +24,7 @@ from redundancy.output.figures import (
     tradeoff_data,
     tradeoff_figure,
 )
-from redundancy.output.report import file_stem, tradeoff_path, whips, write_report
+from redundancy.output.report.pages import file_stem, tradeoff_path, whips, write_report
 from redundancy.simulation.settings import SimulationSettings
 from redundancy.simulation.simulate import simulate
 from redundancy.simulation.trajectories import StraightLine
@@ -109,7 +109,7 @@ def test_law_grid_rows_follow_the_runs(robot, runs, tmp_path):
 
 def figure_texts(monkeypatch) -> list[str]:
     """The texts of the next figures saved (filled in as they are saved)."""
-    import redundancy.output.canvas as canvas
+    import redundancy.output.figures.canvas as canvas
 
     texts: list[str] = []
     save = canvas.save
@@ -255,7 +255,7 @@ PAPER_GAINS = (
 
 def test_tradeoff_labels_do_not_overlap(tmp_path, monkeypatch):
     """The k labels (ticks, alpha ranges, plane labels) as drawn: no two boxes overlap."""
-    import redundancy.output.canvas as canvas
+    import redundancy.output.figures.canvas as canvas
 
     boxes: dict[int, list] = {}
     save = canvas.save

@@ -10,7 +10,7 @@ from redundancy.exceptions import InvalidInput
 from redundancy.laws import LAWS, make_law
 from redundancy.model.robot import load_robot
 from redundancy.output.colours import law_colour
-from redundancy.output.law_curves import identical_to, law_curves_figure
+from redundancy.output.figures.law_curves import identical_to, law_curves_figure
 from redundancy.studies.study import PathSpec, run_study
 
 LONG = PathSpec("long_left", tuple(np.deg2rad((-30.0, 90.0, 60.0))), (-1.0, 1.0))
@@ -34,7 +34,7 @@ def test_identical_to():
 def test_every_law_in_its_toolkit_colour_identical_curves_visible(runs, tmp_path):
     """balanced_velocity lies on velocity_min (and balanced_accel on accel_min) at the paper's k:
     each still shows in its own colour, and the legend says which curves are identical."""
-    import redundancy.output.law_curves as law_curves
+    import redundancy.output.figures.law_curves as law_curves
 
     curves = [law_curves.qd2(run) for run in runs]
     same = identical_to(curves)
@@ -49,7 +49,7 @@ def test_every_law_in_its_toolkit_colour_identical_curves_visible(runs, tmp_path
 
 
 def test_the_legend_names_the_identical_curves(runs, tmp_path, monkeypatch):
-    import redundancy.output.canvas as canvas
+    import redundancy.output.figures.canvas as canvas
 
     legends = []
     save = canvas.save

@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 from redundancy.model.robot import load_robot
-from redundancy.output.live import LiveViewer
-from redundancy.output.meshcat_server import request_allowed
+from redundancy.output.scene.live import LiveViewer
+from redundancy.output.scene.meshcat_server import request_allowed
 
 PORT = 7000
 

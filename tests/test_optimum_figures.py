@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from redundancy import load_robot, make_law
-from redundancy.output import canvas, figures
+from redundancy.output.figures import canvas
+from redundancy.output.figures import runs as figures
 from redundancy.studies.study import PathSpec, run_study
 
 #: A short line of the paper's arm: (60, -90, -60) deg, 0.6 m to the left.

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from redundancy.output.figures import TradeoffPoint, tradeoff_figure
-from redundancy.output.ticks import (
+from redundancy.output.figures.runs import TradeoffPoint, tradeoff_figure
+from redundancy.output.figures.ticks import (
     plain_axis,
     plain_tick_labels,
     relative_span,
@@ -73,7 +73,7 @@ def low_enough(ax, value: float) -> bool:
 
 def test_the_tradeoff_figure_has_plain_torque_axes_and_names_the_tiny_range(tmp_path, monkeypatch):
     """Torque integrals 0.05 % apart (as on Panda): no offset anywhere, the note on the k panel."""
-    import redundancy.output.canvas as canvas
+    import redundancy.output.figures.canvas as canvas
 
     seen = []
     save = canvas.save

@@ -12,7 +12,7 @@ import pytest
 import redundancy.cli.compare as compare
 from redundancy.cli.main import main
 from redundancy.cli.table import COLUMNS
-from redundancy.output.report import COLUMNS as REPORT_COLUMNS
+from redundancy.output.report.pages import COLUMNS as REPORT_COLUMNS
 
 #: A 0.35 m line of the paper's arm.
 LINE = ["--q0=-30,90,60", "--deg", "--goal=0.6,1.0", "--no-progress"]

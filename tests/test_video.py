@@ -23,9 +23,9 @@ from conftest import ROOT, colour_pixels
 from redundancy.cli.main import main
 from redundancy.exceptions import InvalidInput
 from redundancy.model.robot import load_robot
-from redundancy.output import browser
 from redundancy.output.colours import law_colours
-from redundancy.output.video import VIDEO_FORMATS, frame_times, parse_size, video_format
+from redundancy.output.scene import browser
+from redundancy.output.scene.video import VIDEO_FORMATS, frame_times, parse_size, video_format
 from redundancy.simulation.settings import SimulationSettings
 from redundancy.studies.suites import get_suite
 
@@ -199,7 +199,7 @@ def test_compare_writes_one_video_per_path_beside_the_pages(capsys, tmp_path):
 def test_chromium_ends_with_the_process_that_drives_it(tmp_path):
     script = (
         "import sys, time\n"
-        "from redundancy.output.devtools import Chromium\n"
+        "from redundancy.output.scene.devtools import Chromium\n"
         "browser = Chromium((64, 64))\n"
         "print(browser.pid, browser._profile.name, flush=True)\n"
         "time.sleep(600)\n"

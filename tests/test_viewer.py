@@ -30,9 +30,10 @@ from redundancy.exceptions import InvalidInput, MissingDependency, RedundancyErr
 from redundancy.laws import LAWS
 from redundancy.model.planar_arm import planar_arm_urdf
 from redundancy.model.robot import load_robot
-from redundancy.output import browser, colours
-from redundancy.output.browser import BrowserNotFound, ScreenshotFailed, screenshot
-from redundancy.output.viewer import LiveViewer, export_html, watch
+from redundancy.output import colours
+from redundancy.output.scene import browser
+from redundancy.output.scene.browser import BrowserNotFound, ScreenshotFailed, screenshot
+from redundancy.output.scene.viewer import LiveViewer, export_html, watch
 
 DT = 0.04
 FRAMES = 50
@@ -370,7 +371,7 @@ def test_page_of_panda_with_seven_laws_stays_light(tmp_path, panda):
 def test_simplified_meshes_keep_their_shape_within_a_cell():
     from pinocchio.visualize.meshcat_visualizer import createCapsule
 
-    from redundancy.output.arms import simplify
+    from redundancy.output.scene.arms import simplify
 
     # A finely tessellated capsule [m]: a cylinder of radius 0.05, length 0.2, round ends.
     capsule = createCapsule(0.2, 0.05, radial_resolution=120, cap_resolution=40)
@@ -556,7 +557,7 @@ def test_server_without_the_death_signal_still_ends_with_its_parent():
             sys.executable,
             "-c",
             "import time\n"
-            "from redundancy.output.live import start_server\n"
+            "from redundancy.output.scene.live import start_server\n"
             "process, zmq_url, web_url = start_server(death_signal=False)\n"
             "print(process.pid, flush=True)\n"
             "time.sleep(120)\n",
@@ -587,7 +588,7 @@ def test_live_viewer_stops_its_server_on_ctrl_c(arm, arm_motions):
 
 
 def test_live_viewer_stops_its_server_when_the_scene_fails(monkeypatch, arm, arm_motions):
-    import redundancy.output.live as viewer_module
+    import redundancy.output.scene.live as viewer_module
 
     started = []
     real_build = viewer_module.build_scene

@@ -28,7 +28,7 @@ def output_files(
 ) -> list:
     """The names of every file the report, the 3D pages and the videos may write (checked
     before the runs)."""
-    from ..output.report import page_name, report_files
+    from ..output.report.pages import page_name, report_files
 
     names = [spec.name for spec in paths]
     pages = [] if args.no_3d else [page_name(name) for name in names]
@@ -46,7 +46,7 @@ def write_outputs(
 ) -> Path:
     """The 3D pages (unless ``--no-3d``), the videos (``--video``) and the report into the open
     ``folder``; the report's ``index.html``."""
-    from ..output.report import write_report
+    from ..output.report.pages import write_report
 
     if not args.no_3d:
         write_path_pages(folder, robot, runs)
@@ -67,8 +67,8 @@ def write_path_pages(folder: OutputFolder, robot: Robot, runs: list[Run]) -> lis
 
     The report links each page from its path's section.
     """
-    from ..output.report import page_name
-    from ..output.viewer import export_html
+    from ..output.report.pages import page_name
+    from ..output.scene.viewer import export_html
 
     pages = []
     for name in dict.fromkeys(run.path.name for run in runs):

@@ -198,7 +198,7 @@ def run(args: argparse.Namespace) -> int:
         study = horizon_study(robot, plan.paths, horizons, local_laws, settings, **window_options)
         report = study_report(args, robot.name, study, plan.paths)
         if folder is not None:
-            from ..output.horizon_figure import horizon_figure
+            from ..output.figures.horizon import horizon_figure
 
             title = f"{robot.name}: receding horizon"
             horizon_figure(study, folder.claim("horizon.png"), title=title)

@@ -1,4 +1,4 @@
-"""The video options of ``view`` and ``compare`` (:mod:`redundancy.output.video`).
+"""The video options of ``view`` and ``compare`` (:mod:`redundancy.output.scene.video`).
 
 ``view --video FILE`` writes one video of the path it shows; ``compare --video
 [FORMAT]`` writes one per path beside the 3D pages (``<path>_3d.mp4``). Both take
@@ -16,7 +16,7 @@ from pathlib import Path
 from ..common.paths import check_output_file
 from ..model.robot import Robot
 from ..output.folder import OutputFolder
-from ..output.video import (
+from ..output.scene.video import (
     DEFAULT_FPS,
     DEFAULT_SIZE,
     VIDEO_FORMATS,
@@ -107,7 +107,7 @@ def video_from_args(args: argparse.Namespace, per_path: bool) -> VideoOptions | 
     """
     if args.video is None:
         return None
-    from ..output.browser import find_chromium
+    from ..output.scene.browser import find_chromium
 
     if per_path:
         target = f".{args.video}"
@@ -125,7 +125,7 @@ def video_from_args(args: argparse.Namespace, per_path: bool) -> VideoOptions | 
 
 def video_name(path: str, video: VideoOptions) -> str:
     """The file name of a path's video in ``compare --out``: ``<path>_3d.mp4`` (or the format)."""
-    from ..output.report import file_stem
+    from ..output.report.pages import file_stem
 
     return f"{file_stem(path)}_3d{video.target}"
 
@@ -137,8 +137,8 @@ def write_path_videos(
 
     One headless Chromium renders them all.
     """
-    from ..output.devtools import Chromium
-    from ..output.video import render_video
+    from ..output.scene.devtools import Chromium
+    from ..output.scene.video import render_video
 
     files = []
     with Chromium(video.size) as browser:

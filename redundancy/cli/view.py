@@ -7,7 +7,7 @@ server listens on 127.0.0.1 only, unless ``--host`` names another address,
 and always ends with the command, even when that is killed), or, with
 ``--html FILE``, writes one self-contained page that plays offline, or, with
 ``--video FILE`` (``.mp4``, ``.webm``, ``.gif``), a video of the same scene
-(:mod:`redundancy.output.video`). Examples::
+(:mod:`redundancy.output.scene.video`). Examples::
 
     redundancy view                                   # the paper's first path, three laws
     redundancy view --path climb --laws torque_min,balanced_velocity
@@ -24,7 +24,7 @@ import argparse
 
 from ..common.paths import check_output_file
 from ..exceptions import InvalidInput
-from ..output.live import LOOPBACK, check_host
+from ..output.scene.live import LOOPBACK, check_host
 from .compare import add_study_options, laws_from_args, paths_from_args, study_from_args
 from .options import robot_from_args
 from .video_options import add_video_options, video_from_args
@@ -76,8 +76,8 @@ def run(args: argparse.Namespace) -> int:
     Raises:
         RedundancyError: On a bad option, robot, law or path (the CLI prints it, exit 2).
     """
-    from ..output.video import render_video
-    from ..output.viewer import export_html, watch
+    from ..output.scene.video import render_video
+    from ..output.scene.viewer import export_html, watch
 
     host = check_host(args.host)
     if args.html is not None:

@@ -1,6 +1,6 @@
 """An output folder: one command at a time, every file it writes listed, no one else's replaced.
 
-``redundancy compare --out DIR`` (and :func:`~redundancy.output.report.write_report`)
+``redundancy compare --out DIR`` (and :func:`~redundancy.output.report.pages.write_report`)
 write through an :class:`OutputFolder`:
 
 - it holds the folder's lock (:mod:`redundancy.common.folder_lock`) while it is

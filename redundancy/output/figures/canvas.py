@@ -14,8 +14,8 @@ import textwrap
 from pathlib import Path
 from typing import Any, Literal
 
-from ..common.files import output_error, write_file
-from ..exceptions import MissingDependency
+from ...common.files import output_error, write_file
+from ...exceptions import MissingDependency
 
 #: Resolution [dots per inch] of the PNG files.
 DPI = 120

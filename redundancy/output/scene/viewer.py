@@ -8,15 +8,15 @@ the same robot):
 - :class:`LiveViewer` (and :func:`watch` on top of it, for the command line)
   starts a meshcat server on localhost and plays the motions in a browser tab.
 
-The pieces: :mod:`redundancy.output.scene` builds the scene (the same for both),
-:mod:`redundancy.output.page` writes the offline page, :mod:`redundancy.output.live`
+The pieces: :mod:`redundancy.output.scene.meshcat_scene` builds the scene (the same for both),
+:mod:`redundancy.output.scene.page` writes the offline page, :mod:`redundancy.output.scene.live`
 runs the live server.
 """
 
 from __future__ import annotations
 
 from .live import LiveViewer, watch
+from .meshcat_scene import LAYOUTS, SceneInfo
 from .page import export_html
-from .scene import LAYOUTS, SceneInfo
 
 __all__ = ["LAYOUTS", "LiveViewer", "SceneInfo", "export_html", "watch"]

@@ -34,8 +34,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
-from ..model.robot import Robot
-from .colours import PATH_COLOUR, hex_colour
+from ...model.robot import Robot
+from ..colours import PATH_COLOUR, hex_colour
 
 #: The scene node (under meshcat's root) that holds every copy of the arm.
 ARMS_NODE = "arms"

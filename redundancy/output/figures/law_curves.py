@@ -19,11 +19,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ..studies.study import Run
+from ...studies.study import Run
+from ..colours import law_colours
 from . import canvas
 from .canvas import DPI
-from .colours import law_colours
-from .figures import one_path_runs
+from .runs import one_path_runs
 
 #: Two curves are identical (drawn one over the other, to the line width) when they
 #: differ by at most this fraction of their peak.

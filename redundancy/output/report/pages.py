@@ -4,14 +4,14 @@
 
 - ``suite.png``: the study's paths in the workspace (:func:`~.suite_paths.suite_figure`);
 - ``grid_<path>.png``: per path, every law's three panels, one row per law
-  (:func:`~redundancy.output.figures.law_grid_figure`), the paper's figures 2-4;
+  (:func:`~redundancy.output.figures.runs.law_grid_figure`), the paper's figures 2-4;
 - ``runs/<path>_<law>.png``: per run, its three panels
-  (:func:`~redundancy.output.figures.run_figure`), only with ``per_run=True``: the
+  (:func:`~redundancy.output.figures.runs.run_figure`), only with ``per_run=True``: the
   grids already show every run's panels, and drawing 40-odd more figures
   would triple the report's drawing time (about 0.4 s of CPU each against
   about 1 s per seven-row grid, measured on the paper's arm);
 - ``tradeoff_<path>.png``: the trade-off of ``balanced_velocity`` on one path
-  (:func:`~redundancy.output.tradeoff.tradeoff_data`, 17 simulations by default): the
+  (:func:`~redundancy.output.figures.tradeoff.tradeoff_data`, 17 simulations by default): the
   first path on which ``torque_min`` whips (:func:`whips`), else the first path;
 - ``metrics.csv``: one row per run (the metrics of :mod:`redundancy.simulation.metrics`);
 - ``index.html``: all of it, with relative links, so the folder can be moved
@@ -36,16 +36,16 @@ from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..common.files import write_file
-from ..common.finite import finite_rows
-from ..exceptions import InvalidInput, RedundancyError
-from ..model.robot import Robot
-from ..optimum.result import OptimumResult
-from ..simulation.metrics import WHIP_THRESHOLD
-from ..simulation.settings import SimulationSettings
-from ..studies.study import PathSpec, Run
-from .colours import hex_colour, law_colours
-from .figures import (
+from ...common.files import write_file
+from ...common.finite import finite_rows
+from ...exceptions import InvalidInput, RedundancyError
+from ...model.robot import Robot
+from ...optimum.result import OptimumResult
+from ...simulation.metrics import WHIP_THRESHOLD
+from ...simulation.settings import SimulationSettings
+from ...studies.study import PathSpec, Run
+from ..colours import hex_colour, law_colours
+from ..figures.runs import (
     DEFAULT_ALPHAS,
     DEFAULT_KS,
     DPI,
@@ -56,7 +56,7 @@ from .figures import (
     tradeoff_data,
     tradeoff_figure,
 )
-from .folder import OutputFolder
+from ..folder import OutputFolder
 
 #: The law whose whipping picks the trade-off path, and the law swept on it.
 WHIPPING_LAW = "torque_min"

@@ -25,7 +25,7 @@ The scene (built by the same code for the offline page and the live server):
 
 The arm is drawn from the robot's visual geometry (the meshes
 :func:`redundancy.model.robot.load_robot` read), recoloured, every copy in one
-meshcat object that stores each mesh once (:mod:`redundancy.output.arms`); a
+meshcat object that stores each mesh once (:mod:`redundancy.output.scene.arms`); a
 robot with no visual geometry is drawn as a stick figure (a sphere at each
 joint, a cylinder along each link, a small sphere at the end-effector frame),
 and so is a link whose mesh the loader did not read. Collision geometry is
@@ -46,10 +46,10 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
-from ..exceptions import InvalidInput, MissingDependency
-from ..model.robot import Robot
+from ...exceptions import InvalidInput, MissingDependency
+from ...model.robot import Robot
+from ..colours import hex_colour, law_colours
 from .arms import ARMS_NODE, ArmCopy, ArmsScene, arms_object, build_arms
-from .colours import hex_colour, law_colours
 from .framing import draw_floor, frame_camera, translation, view_axes
 
 #: Arrangements of the copies of the arm, one per law.
@@ -169,7 +169,7 @@ class SceneInfo:
     Attributes:
         laws: The law names, in the order drawn (left to right when side by side).
         nodes: The name of each law's copy (``arm_<law>``), a group in the
-            scene node :data:`~redundancy.output.arms.ARMS_NODE`.
+            scene node :data:`~redundancy.output.scene.arms.ARMS_NODE`.
         parts: For each copy's name, the names of its moving parts.
         colours: The colour of each law, RGB in [0, 1].
         offsets: The offset [m] of each law's copy from the robot's base.

@@ -16,8 +16,8 @@ from typing import Any
 
 import numpy as np
 
-from ..model.robot import Robot
-from ..simulation.trajectories import StraightLine, position_rows
+from ...model.robot import Robot
+from ...simulation.trajectories import StraightLine, position_rows
 
 _AXIS_NAMES = "xyz"
 

@@ -10,11 +10,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ..common.files import write_file
-from ..exceptions import RedundancyError
-from ..model.robot import Robot
-from .colours import hex_colour
-from .scene import SceneInfo, build_scene, check_inputs, import_meshcat
+from ...common.files import write_file
+from ...exceptions import RedundancyError
+from ...model.robot import Robot
+from ..colours import hex_colour
+from .meshcat_scene import SceneInfo, build_scene, check_inputs, import_meshcat
 
 
 class SceneRecorder:

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from .colours import hex_colour
+from ..colours import hex_colour
 
 #: Colour of the floor grid, RGB in [0, 1].
 FLOOR_COLOUR = (0.72, 0.74, 0.78)

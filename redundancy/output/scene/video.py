@@ -1,10 +1,10 @@
 """Videos of the viewer's scene: MP4, WebM or GIF, rendered frame by frame in headless Chromium.
 
-A video shows exactly what the 3D page shows (:func:`redundancy.output.page.export_html`:
+A video shows exactly what the 3D page shows (:func:`redundancy.output.scene.page.export_html`:
 every law's arm in its colour, the desired path, the names, the legend), for
 someone who will not open a 3D page: a talk, a paper's supplement, a pull
 request. The page is opened once in one headless Chromium
-(:class:`redundancy.output.devtools.Chromium`); for each frame the page's
+(:class:`redundancy.output.scene.devtools.Chromium`); for each frame the page's
 animation is paused and set to the frame's time (meshcat's
 ``viewer.animator.seek``), drawn, and captured; the frames go to ffmpeg
 through imageio-ffmpeg (``pip install 'redundancy[video]'``: its wheel
@@ -28,8 +28,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..exceptions import InvalidInput, MissingDependency
-from ..model.robot import Robot
+from ...exceptions import InvalidInput, MissingDependency
+from ...model.robot import Robot
 
 
 @dataclass(frozen=True)
@@ -198,7 +198,7 @@ def render_video(
         layout: ``"side-by-side"`` or ``"overlay"``, as the 3D page.
         title: The legend's heading; None names the robot and laws.
         progress: Show a progress bar (frames) on stderr.
-        browser: A :class:`~redundancy.output.devtools.Chromium` of this size to reuse
+        browser: A :class:`~redundancy.output.scene.devtools.Chromium` of this size to reuse
             (several videos, one browser), or None to start one.
 
     Returns:
@@ -240,7 +240,7 @@ def _encode(browser, ffmpeg, encoding, file: Path, times, fps, size, progress) -
     """Capture a frame per time and pipe it to ffmpeg; the file appears only when complete."""
     from PIL import Image
 
-    from ..common.progress import progress_bar
+    from ...common.progress import progress_bar
 
     partial = file.with_name(f".{file.stem}.partial{file.suffix}")
     writer = ffmpeg.write_frames(

@@ -1,6 +1,6 @@
 """The live viewer: a meshcat server on localhost playing the motions in a browser tab.
 
-The server is a child process running :mod:`redundancy.output.meshcat_server`:
+The server is a child process running :mod:`redundancy.output.scene.meshcat_server`:
 its web page is served on 127.0.0.1 only (another address only when asked
 for, with a warning), its ZMQ command socket always on 127.0.0.1, and it ends
 when this process ends, however that happens (``q``, Ctrl-C, closed input,
@@ -25,10 +25,10 @@ from typing import IO, cast
 
 import numpy as np
 
-from ..exceptions import InvalidInput, RedundancyError
-from ..model.robot import Robot
+from ...exceptions import InvalidInput, RedundancyError
+from ...model.robot import Robot
+from .meshcat_scene import build_scene, check_inputs, import_meshcat
 from .page import SceneRecorder, export_html
-from .scene import build_scene, check_inputs, import_meshcat
 
 #: Answers to the prompt of :func:`watch` that quit.
 QUIT_ANSWERS = ("q", "quit", "exit")
@@ -92,7 +92,7 @@ def start_server(host: str = LOOPBACK, *, death_signal: bool = True):
         sys.executable,
         "-u",
         "-m",
-        "redundancy.output.meshcat_server",
+        "redundancy.output.scene.meshcat_server",
         "--host",
         host,
         "--parent-pid",

@@ -23,9 +23,9 @@ visits elsewhere cannot read the scene through DNS rebinding (its name
 resolving to 127.0.0.1 would still be its own name in ``Host``), nor open the
 WebSocket from its own origin.
 
-Run by :class:`redundancy.output.live.LiveViewer`::
+Run by :class:`redundancy.output.scene.live.LiveViewer`::
 
-    python -m redundancy.output.meshcat_server --host 127.0.0.1 --parent-pid PID
+    python -m redundancy.output.scene.meshcat_server --host 127.0.0.1 --parent-pid PID
 
 It prints ``zmq_url=...`` and ``web_url=...`` (one line each), as meshcat's
 server does, then serves until it is killed or its parent is gone.
@@ -41,7 +41,7 @@ import sys
 import warnings
 from urllib.parse import urlsplit
 
-from ..processes import parent_is_gone, set_parent_death_signal
+from ...processes import parent_is_gone, set_parent_death_signal
 
 #: Seconds between two checks that the parent process is still alive.
 PARENT_POLL = 0.2

@@ -15,12 +15,12 @@ from pathlib import Path
 
 import numpy as np
 
-from ..optimum.horizon_study import AT_REST, TORQUE_FACTOR, HorizonStudy
-from ..optimum.receding_horizon import FULL
-from ..optimum.result import OPTIMUM
+from ...optimum.horizon_study import AT_REST, TORQUE_FACTOR, HorizonStudy
+from ...optimum.receding_horizon import FULL
+from ...optimum.result import OPTIMUM
+from ..colours import law_colours
 from . import canvas
 from .canvas import DIVERGED_COLOUR, DPI, OPTIMUM_STYLE
-from .colours import law_colours
 
 #: Lower limit [rad^2/s^2] of the end-velocity axis (a run can end exactly at rest).
 END_FLOOR = 1e-12

@@ -7,11 +7,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ..exceptions import InvalidInput
-from ..model.robot import Robot
-from ..studies.study import PathSpec
+from ...exceptions import InvalidInput
+from ...model.robot import Robot
+from ...studies.study import PathSpec
+from ..colours import PALETTE
 from . import canvas
-from .colours import PALETTE
 from .plane import Limits, drawing_axes, frame_workspace, region, task_columns
 
 

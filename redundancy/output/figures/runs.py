@@ -19,7 +19,7 @@ velocity), :func:`~.tradeoff.tradeoff_figure` from the simulations of
 :func:`~.suite_paths.suite_figure`.
 
 Every function writes one PNG (120 dpi by default) and returns its path,
-drawn on the canvas of :mod:`redundancy.output.canvas`. Colours come from
+drawn on the canvas of :mod:`redundancy.output.figures.canvas`. Colours come from
 :mod:`redundancy.output.colours`, shared with the 3D viewer.
 """
 
@@ -30,13 +30,13 @@ from pathlib import Path
 
 import numpy as np
 
-from ..exceptions import InvalidInput
-from ..model.robot import Robot
-from ..optimum.result import OPTIMUM
-from ..studies.study import Run
+from ...exceptions import InvalidInput
+from ...model.robot import Robot
+from ...optimum.result import OPTIMUM
+from ...studies.study import Run
+from ..colours import PATH_COLOUR, law_colours
 from . import canvas
 from .canvas import DPI
-from .colours import PATH_COLOUR, law_colours
 from .plane import drawing_axes, frame_workspace, region, task_columns
 from .suite_paths import suite_figure
 from .tradeoff import DEFAULT_ALPHAS, DEFAULT_KS, TradeoffPoint, tradeoff_data, tradeoff_figure

@@ -14,7 +14,7 @@ import subprocess
 import tempfile
 from pathlib import Path
 
-from ..exceptions import RedundancyError
+from ...exceptions import RedundancyError
 
 #: Where Chromium is looked for, in order, after the ``REDUNDANCY_CHROMIUM`` variable.
 CHROMIUM_CANDIDATES = ("/usr/bin/chromium", "chromium", "chromium-browser")

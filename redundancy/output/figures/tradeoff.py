@@ -16,15 +16,15 @@ from typing import Any
 
 import numpy as np
 
-from ..exceptions import InvalidInput
-from ..laws import make_law
-from ..model.robot import Robot
-from ..simulation.metrics import Metrics
-from ..simulation.settings import SimulationSettings, given_settings
-from ..simulation.simulate import simulate
-from ..studies.study import PathSpec
+from ...exceptions import InvalidInput
+from ...laws import make_law
+from ...model.robot import Robot
+from ...simulation.metrics import Metrics
+from ...simulation.settings import SimulationSettings, given_settings
+from ...simulation.simulate import simulate
+from ...studies.study import PathSpec
+from ..colours import PALETTE
 from . import canvas
-from .colours import PALETTE
 from .ticks import plain_axis, small_range_note
 
 #: Constant alphas of the default trade-off sweep (0: torque minimization, 1: velocity min.).

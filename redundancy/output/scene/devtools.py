@@ -1,6 +1,6 @@
 """One headless Chromium driven through the DevTools protocol on a pipe (for videos).
 
-Starting Chromium once per screenshot (:func:`redundancy.output.browser.screenshot`)
+Starting Chromium once per screenshot (:func:`redundancy.output.scene.browser.screenshot`)
 costs about a second each; a video needs hundreds of frames. :class:`Chromium`
 starts it once with ``--remote-debugging-pipe`` (the protocol's JSON messages,
 each ended by a NUL byte, read from its file descriptor 3 and written to its
@@ -27,8 +27,8 @@ import tempfile
 import time
 from typing import Any
 
-from ..exceptions import RedundancyError
-from ..processes import set_parent_death_signal
+from ...exceptions import RedundancyError
+from ...processes import set_parent_death_signal
 from .browser import CHROMIUM_FLAGS, find_chromium
 
 #: Seconds [s] one DevTools command may take before the browser is deemed stuck.

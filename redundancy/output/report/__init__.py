@@ -1,0 +1,1 @@
+"""The study's report: its figures, its metrics table and one HTML page per path (``pages``)."""
