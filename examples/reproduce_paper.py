@@ -21,10 +21,11 @@ from pathlib import Path
 
 from redundancy.laws import make_law
 from redundancy.model.robot import load_robot
-from redundancy.output.figures.runs import law_grid_figure, tradeoff_data, tradeoff_figure
+from redundancy.output.figures.runs import law_grid_figure, tradeoff_figure
 from redundancy.output.report.pages import file_stem, tradeoff_path
 from redundancy.studies.study import run_study
 from redundancy.studies.suites import SUITES
+from redundancy.studies.tradeoff import tradeoff_data
 
 #: The laws the paper's figures 2-4 compare.
 PAPER_LAWS = ("torque_min", "balanced_velocity", "balanced_accel")

@@ -16,12 +16,10 @@ from redundancy.laws import make_law
 from redundancy.model.robot import load_robot
 from redundancy.output.colours import PALETTE, law_colours
 from redundancy.output.figures.runs import (
-    TradeoffPoint,
     drawing_axes,
     law_grid_figure,
     run_figure,
     suite_figure,
-    tradeoff_data,
     tradeoff_figure,
 )
 from redundancy.output.report.pages import file_stem, tradeoff_path, whips, write_report
@@ -29,6 +27,7 @@ from redundancy.simulation.settings import SimulationSettings
 from redundancy.simulation.simulate import simulate
 from redundancy.simulation.trajectories import StraightLine
 from redundancy.studies.study import PathSpec, Run, run_study
+from redundancy.studies.tradeoff import TradeoffPoint, tradeoff_data
 
 #: Low resolution keeps the tests fast; sizes are checked against it.
 DPI = 50

@@ -10,6 +10,7 @@ from redundancy import load_robot, make_law
 from redundancy.output.figures import canvas
 from redundancy.output.figures import runs as figures
 from redundancy.studies.study import PathSpec, run_study
+from redundancy.studies.tradeoff import tradeoff_data
 
 #: A short line of the paper's arm: (60, -90, -60) deg, 0.6 m to the left.
 PATH = PathSpec("nudge", tuple(np.deg2rad([60.0, -90.0, -60.0])), (0.5, -1.232))
@@ -60,7 +61,7 @@ def test_every_law_row_carries_the_optimum_s_curves(study, drawn, tmp_path):
 def test_the_trade_off_marks_the_optimum(study, drawn, tmp_path):
     robot, runs = study
     best = runs[-1].result.metrics
-    points = figures.tradeoff_data(robot, PATH, alphas=(0.0, 1.0), ks=(0.002,))
+    points = tradeoff_data(robot, PATH, alphas=(0.0, 1.0), ks=(0.002,))
     figures.tradeoff_figure(points, tmp_path / "tradeoff.png", dpi=40, optimum=best)
     plane = drawn[0][0]
     (star,) = [line for line in plane if line.get_label().startswith("whole-path optimum")]

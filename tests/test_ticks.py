@@ -5,13 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from redundancy.output.figures.runs import TradeoffPoint, tradeoff_figure
+from redundancy.output.figures.runs import tradeoff_figure
 from redundancy.output.figures.ticks import (
     plain_axis,
     plain_tick_labels,
     relative_span,
     small_range_note,
 )
+from redundancy.studies.tradeoff import TradeoffPoint
 
 
 def test_labels_are_full_numbers_with_the_fewest_shared_decimals():

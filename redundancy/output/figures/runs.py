@@ -15,7 +15,7 @@ balanced law). The arm is drawn in the plane :func:`~.plane.drawing_axes`
 picks. The other figures live in their own modules and are importable from
 here too: the trade-off the paper describes (lower torque costs non-zero end
 velocity), :func:`~.tradeoff.tradeoff_figure` from the simulations of
-:func:`~.tradeoff.tradeoff_data`, and a suite's paths,
+:func:`~redundancy.studies.tradeoff.tradeoff_data`, and a suite's paths,
 :func:`~.suite_paths.suite_figure`.
 
 Every function writes one PNG (120 dpi by default) and returns its path,
@@ -39,7 +39,7 @@ from . import canvas
 from .canvas import DPI
 from .plane import drawing_axes, frame_workspace, region, task_columns
 from .suite_paths import suite_figure
-from .tradeoff import DEFAULT_ALPHAS, DEFAULT_KS, TradeoffPoint, tradeoff_data, tradeoff_figure
+from .tradeoff import tradeoff_figure
 
 #: Interval [s] between the postures drawn in panel (a).
 ARM_INTERVAL = 0.1
@@ -407,14 +407,10 @@ def _time_span(runs: Sequence[Run]) -> float:
 
 __all__ = [
     "ARM_INTERVAL",
-    "DEFAULT_ALPHAS",
-    "DEFAULT_KS",
     "DPI",
-    "TradeoffPoint",
     "drawing_axes",
     "law_grid_figure",
     "run_figure",
     "suite_figure",
-    "tradeoff_data",
     "tradeoff_figure",
 ]

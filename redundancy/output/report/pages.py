@@ -11,7 +11,7 @@
   would triple the report's drawing time (about 0.4 s of CPU each against
   about 1 s per seven-row grid, measured on the paper's arm);
 - ``tradeoff_<path>.png``: the trade-off of ``balanced_velocity`` on one path
-  (:func:`~redundancy.output.figures.tradeoff.tradeoff_data`, 17 simulations by default): the
+  (:func:`~redundancy.studies.tradeoff.tradeoff_data`, 17 simulations by default): the
   first path on which ``torque_min`` whips (:func:`whips`), else the first path;
 - ``metrics.csv``: one row per run (the metrics of :mod:`redundancy.simulation.metrics`);
 - ``index.html``: all of it, with relative links, so the folder can be moved
@@ -44,16 +44,13 @@ from ...optimum.result import OptimumResult
 from ...simulation.metrics import WHIP_THRESHOLD
 from ...simulation.settings import SimulationSettings
 from ...studies.study import PathSpec, Run
+from ...studies.tradeoff import DEFAULT_ALPHAS, DEFAULT_KS, TradeoffPoint, tradeoff_data
 from ..colours import hex_colour, law_colours
 from ..figures.runs import (
-    DEFAULT_ALPHAS,
-    DEFAULT_KS,
     DPI,
-    TradeoffPoint,
     law_grid_figure,
     run_figure,
     suite_figure,
-    tradeoff_data,
     tradeoff_figure,
 )
 from ..folder import OutputFolder
