@@ -858,11 +858,8 @@ def test_stability_map_colours_whips_fine_runs_and_unreachable_postures(tmp_path
     import matplotlib
     from matplotlib.image import imread
 
-    from redundancy.studies.stability_map import (
-        UNREACHABLE_COLOUR,
-        plot_stability_map,
-        posture_fractions,
-    )
+    from redundancy.output.figures.stability_map import UNREACHABLE_COLOUR, plot_stability_map
+    from redundancy.studies.stability_map import posture_fractions
 
     rows = map_rows()
     fractions = posture_fractions([r for r in rows if r["law"] == "torque_min"], "ends_moving")

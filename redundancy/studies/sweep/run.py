@@ -50,7 +50,7 @@ robot, the grid and the settings: resuming into a folder that holds a different
 study is refused. When every job is done the table is rewritten in grid order,
 so a local and a distributed run of the same study write the same rows in the
 same order (bit for bit when every worker runs the same code on the same kind of
-machine); then the stability map (:mod:`redundancy.studies.stability_map`) and, on request, a
+machine); then the stability map (:mod:`redundancy.output.figures.stability_map`) and, on request, a
 Parquet copy (needs ``pyarrow``). One sweep at a time may write a folder: it
 holds the folder's lock (:mod:`redundancy.common.folder_lock`) while it runs,
 as ``redundancy compare`` does. Every file is written whole or not at all and
@@ -567,7 +567,7 @@ def _sweep_locked(
         write_parquet(rows, columns, parquet_path)
     figure_path = None
     if figure:
-        from ..stability_map import plot_stability_map
+        from ...output.figures.stability_map import plot_stability_map
 
         figure_path = plot_stability_map(
             rows,
