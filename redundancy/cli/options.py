@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from typing import overload
 
 import numpy as np
@@ -15,10 +16,16 @@ from ..laws.plugins import LawFile, load_entry_point_laws, load_law_file
 from ..model.integrators import INTEGRATORS
 from ..model.limits import POSITION_LIMITS
 from ..model.mesh_paths import package_folders
-from ..model.robot import TASKS, Robot, load_robot, warn
+from ..model.robot import TASKS, Robot, load_robot
 from ..model.xacro_files import parse_xacro_args
 from ..simulation.gravity_hold import GRAVITY_HOLDS
 from ..simulation.settings import SimulationSettings
+
+
+def warn(notes: list[str]) -> None:
+    """Print the loader's notes (:attr:`~redundancy.model.robot.Robot.notes`) on stderr."""
+    for note in notes:
+        print(f"note: {note}", file=sys.stderr)
 
 
 def add_robot_options(parser: argparse.ArgumentParser) -> None:

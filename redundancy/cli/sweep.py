@@ -31,7 +31,7 @@ from ..common.paths import check_output_folder
 from ..exceptions import InvalidInput
 from ..laws import LAWS
 from ..laws.velocity_min import NULL_DAMPING
-from ..model.robot import Robot, warn
+from ..model.robot import Robot
 from ..simulation.metrics import WHIP_THRESHOLD
 from ..simulation.simulate import check_law_at_start
 from ..simulation.trajectories import TIMINGS, StraightLine, position_rows
@@ -66,6 +66,7 @@ from .options import (
     robot_options,
     simulation_settings,
     takers_text,
+    warn,
 )
 
 #: Law parameters a sweep sets once for every law rather than sweeps: the one value of

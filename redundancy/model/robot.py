@@ -8,7 +8,6 @@ whether it is planar, a comfortable home configuration.
 
 from __future__ import annotations
 
-import sys
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from importlib import resources
@@ -690,12 +689,6 @@ def _home(model: pin.Model, full_model: pin.Model, reference: np.ndarray) -> np.
             value = wrapped if revolute and wrapped <= upper else 0.5 * (lower + upper)
         q[i] = value
     return q
-
-
-def warn(notes: list[str]) -> None:
-    """Print the loader's notes on stderr (used by the CLI)."""
-    for note in notes:
-        print(f"note: {note}", file=sys.stderr)
 
 
 __all__ = ["Robot", "load_robot", "available_robots", "TASKS", "CONTINUOUS_LIMIT"]
