@@ -44,7 +44,6 @@ KNOWN_UPWARD_IMPORTS = {
 KNOWN_LONG_MODULES = {
     "redundancy.cli.sweep",
     "redundancy.model.robot",
-    "redundancy.studies.sweep.run",
 }
 
 #: Functions over MAX_FUNCTION_LINES lines, as ``module:qualified name``.

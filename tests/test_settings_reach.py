@@ -107,7 +107,7 @@ def sweep_row(urdf, tmp_path, settings: SweepSettings) -> dict:
 
 
 def sweep_line(arm, settings: SweepSettings) -> StraightLine:
-    """The line of the sweep's one job, as :func:`~redundancy.studies.sweep.run.run_job` builds
+    """The line of the sweep's one job, as :func:`~redundancy.studies.sweep.job.run_job` builds
     it."""
     start = arm.joint_positions(np.array(Q0))[-1][[0, 2]]
     u = STEP / np.linalg.norm(STEP)

@@ -420,12 +420,12 @@ def test_a_singular_start_is_a_failed_row_and_the_sweep_finishes_and_resumes(tmp
 
 def test_a_run_that_raises_is_a_failed_row_naming_the_error(monkeypatch):
     # Fault injection: the run's own code raising what no law was written to raise.
-    import redundancy.studies.sweep.run as sweep_module
+    import redundancy.studies.sweep.job as job_module
 
     def broken(*args, **kwargs):
         raise ValueError("could not broadcast input array from shape (0,) into shape (0,2)")
 
-    monkeypatch.setattr(sweep_module, "least_qd2", broken)
+    monkeypatch.setattr(job_module, "least_qd2", broken)
     job = small_grid().jobs()[0]
     row = run_job(RobotSpec(), SweepSettings(), job)
     assert row["status"] == "failed"

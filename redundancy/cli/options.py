@@ -269,7 +269,7 @@ def add_simulation_options(group: argparse._ArgumentGroup) -> None:
 def simulation_settings(args: argparse.Namespace, fast: bool = False) -> SimulationSettings:
     """The simulation options (:func:`add_simulation_options`) as the
     :class:`~redundancy.simulation.settings.SimulationSettings` every run of the command
-    takes (a sweep's inside its :class:`~redundancy.studies.sweep.run.SweepSettings`, the
+    takes (a sweep's inside its :class:`~redundancy.studies.sweep.settings.SweepSettings`, the
     optimum's inside its :class:`~redundancy.optimum.settings.OptimumSettings`).
 
     Args:

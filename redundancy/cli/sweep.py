@@ -70,7 +70,7 @@ from .options import (
 )
 
 #: Law parameters a sweep sets once for every law rather than sweeps: the one value of
-#: its settings (:class:`~redundancy.studies.sweep.run.SweepSettings`), ``--null-damping``.
+#: its settings (:class:`~redundancy.studies.sweep.settings.SweepSettings`), ``--null-damping``.
 FIXED_PARAMETERS = ("null_damping",)
 
 

@@ -2,7 +2,7 @@
 
 :func:`redundancy.simulation.simulate.simulate`, the studies
 (:func:`~redundancy.studies.study.run_study`), the trade-off, the sweeps (whose
-:class:`~redundancy.studies.sweep.run.SweepSettings` contain one), the optimum (its
+:class:`~redundancy.studies.sweep.settings.SweepSettings` contain one), the optimum (its
 :class:`~redundancy.optimum.settings.OptimumSettings` contain one, for its
 warm-start runs and its node spacing) and the CLI all take a
 :class:`SimulationSettings`: each setting has this one home. Its defaults are

@@ -48,7 +48,7 @@ def plot_stability_map(
     """Draw the stability map of a sweep's rows and write it as a PNG.
 
     Args:
-        rows: The sweep's rows (:func:`redundancy.studies.sweep.run.run_job`).
+        rows: The sweep's rows (:func:`redundancy.studies.sweep.job.run_job`).
         path: The PNG to write.
         axes: Joints (0-based) of the posture grid
             (:attr:`~redundancy.studies.sweep.grid.SweepGrid.axes`); with one or two, a heat

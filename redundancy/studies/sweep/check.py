@@ -20,7 +20,7 @@ A row passes when:
 - its flags are those its metrics give under the sweep's thresholds:
   ``whip`` is ``diverged or max_qd2 >= whip_threshold``, ``ends_moving`` is
   ``diverged or end_qd2 > ends_moving`` (the rules of
-  :func:`redundancy.studies.sweep.run.run_job`).
+  :func:`redundancy.studies.sweep.job.run_job`).
 """
 
 from __future__ import annotations

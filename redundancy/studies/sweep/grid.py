@@ -44,7 +44,7 @@ from ...simulation.simulate import check_path_steps
 from ...simulation.trajectories import StraightLine, position_rows
 
 if TYPE_CHECKING:  # sweep.py imports this module
-    from .run import SweepSettings
+    from .settings import SweepSettings
 
 #: Laws a sweep runs when none are named: the paper's comparison.
 DEFAULT_LAWS = ("torque_min", "balanced_velocity", "balanced_accel")

@@ -3,7 +3,7 @@
 A sweep resumes into a folder only if the folder's manifest is the sweep's own
 (:func:`check_manifest`), so the rows it keeps were run as the new ones will be.
 The settings are :func:`dataclasses.asdict` of the
-:class:`~redundancy.studies.sweep.run.SweepSettings`, the simulation settings nested
+:class:`~redundancy.studies.sweep.settings.SweepSettings`, the simulation settings nested
 under ``"simulation"``. A manifest of format 1 (the settings flat, before the
 sweep's settings contained a :class:`~redundancy.simulation.settings.SimulationSettings`)
 is read as the format 2 it stands for (:func:`upgraded`), so such a sweep resumes.
@@ -32,7 +32,7 @@ def build_manifest(robot: dict, grid: dict, settings, columns, name: str) -> dic
     Args:
         robot: The robot's identity (:meth:`~redundancy.studies.sweep.robot.RobotSpec.identity`).
         grid: The grid in plain lists.
-        settings: The :class:`~redundancy.studies.sweep.run.SweepSettings`.
+        settings: The :class:`~redundancy.studies.sweep.settings.SweepSettings`.
         columns: The table's (name, type) columns.
         name: The manifest's file name, for messages.
     """

@@ -1,6 +1,6 @@
 """The resumable table of a sweep: one CSV row per job, appended as it finishes.
 
-Rows (:func:`redundancy.studies.sweep.run.run_job` fills them; the columns are
+Rows (:func:`redundancy.studies.sweep.job.run_job` fills them; the columns are
 :func:`table_columns`) hold the key, the parameters (``q0_1 .. q0_n`` [rad],
 ``dir_x, dir_y[, dir_z]``, ``length`` [m], the start position
 ``start_x, ...`` [m], ``param``/``value``), a ``status`` (:data:`STATUSES`)
