@@ -43,7 +43,6 @@ KNOWN_UPWARD_IMPORTS = {
 #: Modules over MAX_MODULE_LINES lines.
 KNOWN_LONG_MODULES = {
     "redundancy.cli.sweep",
-    "redundancy.model.robot",
 }
 
 #: Functions over MAX_FUNCTION_LINES lines, as ``module:qualified name``.
