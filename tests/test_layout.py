@@ -41,13 +41,10 @@ KNOWN_UPWARD_IMPORTS = {
 }
 
 #: Modules over MAX_MODULE_LINES lines.
-KNOWN_LONG_MODULES = {
-    "redundancy.cli.sweep",
-}
+KNOWN_LONG_MODULES: set[str] = set()
 
 #: Functions over MAX_FUNCTION_LINES lines, as ``module:qualified name``.
 KNOWN_LONG_FUNCTIONS = {
-    "redundancy.cli.sweep:add_parser",
     "redundancy.model.planar_arm:planar_arm_urdf",
     "redundancy.model.robot:load_robot",
     "redundancy.model.urdf_checks:check_urdf",

@@ -30,14 +30,11 @@ from ..common.finite import to_json
 from ..common.paths import check_output_folder
 from ..exceptions import InvalidInput
 from ..laws import LAWS
-from ..laws.velocity_min import NULL_DAMPING
 from ..model.robot import Robot
-from ..simulation.metrics import WHIP_THRESHOLD
 from ..simulation.simulate import check_law_at_start
-from ..simulation.trajectories import TIMINGS, StraightLine, position_rows
+from ..simulation.trajectories import StraightLine, position_rows
 from ..studies.sweep.executors import make_executor
 from ..studies.sweep.grid import (
-    DEFAULT_LAWS,
     Job,
     SweepGrid,
     default_postures,
@@ -46,7 +43,6 @@ from ..studies.sweep.grid import (
     task_directions,
 )
 from ..studies.sweep.run import (
-    ENDS_MOVING_QD2,
     TABLE_NAME,
     RobotSpec,
     SweepSettings,
@@ -54,24 +50,23 @@ from ..studies.sweep.run import (
     run_sweep,
 )
 from .options import (
-    add_law_file_option,
-    add_law_parameter_options,
-    add_law_settings,
     add_robot_options,
-    add_simulation_options,
     law_parameter_options,
     limit_options,
     load_laws_from_args,
     parse_vector,
     robot_options,
     simulation_settings,
-    takers_text,
     warn,
 )
-
-#: Law parameters a sweep sets once for every law rather than sweeps: the one value of
-#: its settings (:class:`~redundancy.studies.sweep.settings.SweepSettings`), ``--null-damping``.
-FIXED_PARAMETERS = ("null_damping",)
+from .sweep_options import (
+    FIXED_PARAMETERS,
+    add_execution_options,
+    add_law_choice,
+    add_line_and_law_options,
+    add_posture_options,
+    add_sweep_simulation_options,
+)
 
 
 def swept_parameters() -> list[str]:
@@ -95,127 +90,12 @@ def add_parser(subparsers, name: str = "sweep") -> argparse.ArgumentParser:
     )
     add_robot_options(parser)
     study = parser.add_argument_group("study")
-    study.add_argument(
-        "--laws",
-        default=",".join(DEFAULT_LAWS),
-        metavar="LIST",
-        help=f"comma-separated laws (default: {','.join(DEFAULT_LAWS)}; available: "
-        f"{', '.join(LAWS)})",
-    )
-    postures = parser.add_argument_group(
-        "start postures (one source; default: a q2 x q3 grid if planar, else random)"
-    )
-    postures.add_argument(
-        "--q0",
-        action="append",
-        default=[],
-        metavar="Q",
-        help="a start posture, comma-separated [rad; deg with --deg] (repeatable)",
-    )
-    postures.add_argument(
-        "--grid",
-        action="append",
-        default=[],
-        metavar="JOINT=START:STOP:COUNT",
-        help="a grid over one joint (1-based index, qN or joint name), START to STOP in COUNT "
-        "steps, or JOINT=V1,V2,... [rad; deg with --deg] (repeatable; the others at --base). "
-        "Default for a planar arm: --grid 2=-150:150:7 --grid 3=-150:150:7 --deg",
-    )
-    postures.add_argument(
-        "--base",
-        metavar="Q",
-        help="posture of the joints not on --grid [rad; deg with --deg] (default: robot's home)",
-    )
-    postures.add_argument(
-        "--random",
-        type=int,
-        metavar="N",
-        help="N random perturbations of the home posture (default for spatial arms: 16)",
-    )
-    postures.add_argument(
-        "--spread",
-        type=float,
-        default=None,
-        metavar="S",
-        help="half-width of the random perturbations [rad; deg with --deg] (default 0.5 rad)",
-    )
-    postures.add_argument("--seed", type=int, default=0, help="seed of --random (default 0)")
-    postures.add_argument(
-        "--deg", action="store_true", help="read --q0, --grid, --base and --spread in degrees"
-    )
-    study.add_argument(
-        "--directions",
-        type=int,
-        metavar="N",
-        help="number of line directions: evenly spaced angles in the task plane (default 8), "
-        "or in 3D +-x, +-y, +-z for 6 (the default) and a Fibonacci sphere otherwise",
-    )
-    study.add_argument(
-        "--lengths",
-        default="0.5,1.0",
-        metavar="LIST",
-        help="comma-separated line lengths [m] (default 0.5,1.0)",
-    )
-    swept = study.add_mutually_exclusive_group()
-    add_law_parameter_options(swept, lists=True, skip=FIXED_PARAMETERS)
-    add_law_settings(study)
-    study.add_argument(
-        "--null-damping",
-        type=float,
-        default=NULL_DAMPING.default,
-        metavar="KN",
-        help=f"{NULL_DAMPING.describe()}; one value for every law that takes it: "
-        f"{takers_text('null_damping')}",
-    )
-    add_law_file_option(study)
-
-    sim = parser.add_argument_group("simulation")
-    add_simulation_options(sim)
-    sim.add_argument(
-        "--accel", type=float, default=1.0, help="peak path acceleration [m/s^2] (default 1)"
-    )
-    sim.add_argument("--timing", choices=TIMINGS, default="bang_bang", help="path timing")
-    sim.add_argument(
-        "--whip-threshold",
-        type=float,
-        metavar="QD2",
-        default=WHIP_THRESHOLD,
-        help=f"max_qd2 from which a run whips [rad^2/s^2] (default {WHIP_THRESHOLD:g}, "
-        "the toolkit's)",
-    )
-    sim.add_argument(
-        "--ends-moving",
-        type=float,
-        metavar="QD2",
-        default=ENDS_MOVING_QD2,
-        help=f"end_qd2 above which a run ends moving [rad^2/s^2] (default {ENDS_MOVING_QD2:g})",
-    )
-
+    add_law_choice(study)
+    add_posture_options(parser)
+    add_line_and_law_options(study)
+    add_sweep_simulation_options(parser)
     add_budget_options(parser, jobs=True)
-    output = parser.add_argument_group("execution and output")
-    output.add_argument("--out", required=True, metavar="DIR", help="output folder")
-    output.add_argument(
-        "--workers", type=int, metavar="N", help="local worker processes (default: all cores)"
-    )
-    output.add_argument(
-        "--scheduler",
-        metavar="ADDRESS",
-        help="run on the Dask distributed cluster of this scheduler (tcp://host:8786)",
-    )
-    output.add_argument(
-        "--resume",
-        action=argparse.BooleanOptionalAction,
-        default=True,
-        help="keep the finished rows of the same sweep in --out (default); --no-resume starts over",
-    )
-    output.add_argument(
-        "--parquet", action="store_true", help="also write sweep.parquet (needs pyarrow)"
-    )
-    output.add_argument("--no-figure", action="store_true", help="do not draw the stability map")
-    output.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
-    output.add_argument(
-        "--json", action="store_true", help="print one JSON object on stdout instead of text"
-    )
+    add_execution_options(parser)
     parser.set_defaults(run=run)
     return parser
 
