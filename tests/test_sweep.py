@@ -519,6 +519,9 @@ def test_a_job_error_in_a_chunk_keeps_the_jobs_before_it_and_names_the_worker_li
     class EightJobs:  # chunks of 8 whatever the jobs take: the zero is 5th of its chunk
         size = 8
 
+        def __init__(self, seconds, max_jobs):
+            pass
+
         def finished(self, jobs, seconds):
             pass
 

@@ -13,15 +13,19 @@ function remotely fits:
   imported only here (``pip install 'redundancy[sweep]'``).
 
 Adding a backend (Ray, an HPC batch system, ...) is one :class:`Executor`
-subclass and one line in :data:`EXECUTORS`.
+subclass (a :class:`ChunkedExecutor` and its three hooks where the backend
+has futures) and one line in :data:`EXECUTORS`.
 
-Both executors keep a bounded number of tasks in flight (``window``), so a
-sweep of a million jobs never holds a million futures, and a sweep stopped
-midway has submitted little more than it finished. The local pool sends
-short jobs in chunks of about :data:`CHUNK_SECONDS` of work: each task costs
-the parent process time of its own (futures, pipes, threads), which it takes
-from the workers where they have every core (docs/benchmarks.md has the
-figures).
+Both built-in executors are chunked: they send short jobs to their workers
+in chunks sized from the work (:class:`ChunkSizer`: about
+:data:`CHUNK_SECONDS` of it on the local pool, :data:`DASK_CHUNK_SECONDS` on
+Dask, whose tasks cost more each) and keep a bounded number of chunks in
+flight (:data:`JOBS_PER_WORKER` per worker), so a sweep of a million jobs
+never holds a million futures, a chunk's results come back as soon as it
+finishes, and a sweep stopped midway loses at most the chunks in flight.
+Each task costs the sweep's process (and Dask's scheduler) time of its own
+(futures, pipes, threads, messages), which it takes from the workers where
+they share the cores.
 """
 
 from __future__ import annotations
@@ -38,7 +42,7 @@ from typing import Any, ClassVar
 from ..exceptions import InvalidInput, MissingDependency
 from ..processes import frozen_heap, local_cores, start_method, start_worker, worker_initargs
 
-#: Tasks kept in flight per worker (a task is a job, or a local chunk of jobs).
+#: Tasks kept in flight per worker (a task is a chunk of one or more jobs).
 JOBS_PER_WORKER = 4
 
 #: Seconds of work a local task aims at: jobs shorter than this go to a worker
@@ -49,6 +53,15 @@ CHUNK_SECONDS = 0.05
 
 #: The most jobs in one local chunk.
 MAX_CHUNK = 16
+
+#: Seconds of work a Dask task aims at. A Dask task costs several milliseconds of the
+#: client's, the scheduler's and the worker's time (messages, pickling, bookkeeping), on
+#: the workers' cores when the cluster is this machine, against a fraction of one for
+#: the local pool's; chunks of about this much work keep that under a few percent.
+DASK_CHUNK_SECONDS = 0.25
+
+#: The most jobs in one Dask chunk.
+DASK_MAX_CHUNK = 64
 
 #: Seconds to wait for a Dask scheduler to answer.
 DASK_CONNECT_TIMEOUT = 10.0
@@ -93,7 +106,73 @@ class Executor(ABC):
         self.close()
 
 
-class LocalExecutor(Executor):
+class ChunkedExecutor(Executor):
+    """An executor whose workers take chunks of jobs: the loop every such backend shares.
+
+    :meth:`imap_unordered` sends the items in chunks (:func:`run_chunk` of
+    ``fn`` over each), sized by a :class:`ChunkSizer` of the backend's
+    :attr:`chunk_seconds` and :attr:`max_chunk`, keeps
+    :data:`JOBS_PER_WORKER` chunks per worker in flight, and yields each
+    chunk's results as it finishes. A job's error is raised after the results
+    of every chunk that finished before it (those of its own chunk's earlier
+    jobs included); no chunk is sent after it, and those in flight are
+    cancelled. A backend implements three hooks on its futures:
+    :meth:`_submit`, :meth:`_wait_first` and :meth:`_cancel`.
+
+    Attributes:
+        chunk_seconds: Seconds of work a chunk aims at.
+        max_chunk: The most jobs in one chunk.
+    """
+
+    chunk_seconds: ClassVar[float] = CHUNK_SECONDS
+    max_chunk: ClassVar[int] = MAX_CHUNK
+
+    def imap_unordered(self, fn: Callable[[Any], Any], items: Iterable) -> Iterator[Any]:
+        iterator = iter(items)
+        sizer = ChunkSizer(self.chunk_seconds, self.max_chunk)
+        pending: set = set()
+
+        def submit() -> None:
+            chunk = list(islice(iterator, sizer.size))
+            if chunk:
+                pending.add(self._submit(fn, chunk))
+
+        try:
+            for _ in range(JOBS_PER_WORKER * self._window_workers()):
+                submit()
+            while pending:
+                done, pending = self._wait_first(pending)
+                outcomes = [future.result() for future in done]
+                errors = [error for _, _, error in outcomes if error is not None]
+                for results, seconds, error in outcomes:
+                    sizer.finished(len(results) + (error is not None), seconds)
+                    if not errors:
+                        submit()
+                    yield from results
+                if errors:  # after every result that finished before it; nothing more sent
+                    raise errors[0]
+        finally:
+            if pending:
+                self._cancel(pending)
+
+    def _window_workers(self) -> int:
+        """The workers whose chunks are kept in flight (:attr:`workers` unless overridden)."""
+        return self.workers
+
+    @abstractmethod
+    def _submit(self, fn: Callable[[Any], Any], chunk: list) -> Any:
+        """Start ``run_chunk(fn, chunk)`` on a worker; return its future."""
+
+    @abstractmethod
+    def _wait_first(self, pending: set) -> tuple[set, set]:
+        """Block until one of ``pending`` finishes; return the finished and the others."""
+
+    @abstractmethod
+    def _cancel(self, pending: set) -> None:
+        """Cancel the futures of ``pending`` (the run stops: their results are not wanted)."""
+
+
+class LocalExecutor(ChunkedExecutor):
     """A pool of local worker processes, forked where it is safe, else spawned.
 
     :func:`~redundancy.processes.start_method` decides. Where workers are
@@ -124,13 +203,13 @@ class LocalExecutor(Executor):
     def __init__(self, workers: int | None = None, jobs: int | None = None):
         self.workers, self.note = local_workers(workers, jobs)
         self._pool: ProcessPoolExecutor | None = None
+        self._forking = False  # a fork pool that has not forked its workers yet
 
     def imap_unordered(self, fn, items):
         if self.workers == 1:
             for item in items:
                 yield fn(item)
             return
-        forking = False
         if self._pool is None:
             method = start_method()
             size = min(self.workers, len(items)) if isinstance(items, Sized) else self.workers
@@ -140,35 +219,23 @@ class LocalExecutor(Executor):
                 initializer=start_worker,
                 initargs=worker_initargs(),
             )
-            forking = method == "fork"
-        pool, iterator = self._pool, iter(items)
-        sizer = ChunkSizer()
+            self._forking = method == "fork"
+        yield from super().imap_unordered(fn, items)
 
-        def submit():
-            chunk = list(islice(iterator, sizer.size))
-            if chunk:
-                pending.add(pool.submit(run_chunk, fn, chunk))
+    def _submit(self, fn, chunk):
+        assert self._pool is not None
+        with frozen_heap(self._forking):  # a fork pool forks every worker at its first submit
+            future = self._pool.submit(run_chunk, fn, chunk)
+        self._forking = False
+        return future
 
-        pending: set = set()
-        try:
-            with frozen_heap(forking):  # a fork pool forks every worker at its first submit
-                submit()
-            for _ in range(JOBS_PER_WORKER * self.workers - 1):
-                submit()
-            while pending:
-                done, pending = wait(pending, return_when=FIRST_COMPLETED)
-                outcomes = [future.result() for future in done]
-                errors = [error for _, _, error in outcomes if error is not None]
-                for results, seconds, error in outcomes:
-                    sizer.finished(len(results) + (error is not None), seconds)
-                    if not errors:
-                        submit()
-                    yield from results
-                if errors:  # after every result that finished before it; nothing more sent
-                    raise errors[0]
-        finally:
-            for future in pending:
-                future.cancel()
+    def _wait_first(self, pending):
+        done, pending = wait(pending, return_when=FIRST_COMPLETED)
+        return done, pending
+
+    def _cancel(self, pending):
+        for future in pending:
+            future.cancel()
 
     def close(self) -> None:
         if self._pool is not None:
@@ -200,22 +267,28 @@ def local_workers(workers: int | None, jobs: int | None = None) -> tuple[int, st
 
 
 class ChunkSizer:
-    """How many jobs the next local task takes: about :data:`CHUNK_SECONDS` of work.
+    """How many jobs the next task takes: about ``seconds`` of work (the rule of every
+    :class:`ChunkedExecutor`).
 
-    One job until a task returns, then ``CHUNK_SECONDS`` over the time per job
-    of the last task that finished, between 1 and :data:`MAX_CHUNK`: jobs that
-    grow slow midway make the next chunks small at once.
+    One job until a task returns, then ``seconds`` over the time per job of
+    the last task that finished, between 1 and ``max_jobs``: jobs that grow
+    slow midway make the next chunks small at once.
+
+    Args:
+        seconds: Seconds of work a chunk aims at [s].
+        max_jobs: The most jobs in one chunk.
     """
 
-    def __init__(self):
+    def __init__(self, seconds: float = CHUNK_SECONDS, max_jobs: int = MAX_CHUNK):
+        self.seconds, self.max_jobs = seconds, max_jobs
         self.size = 1
 
     def finished(self, jobs: int, seconds: float) -> None:
         """Size the next chunk from a task of ``jobs`` jobs that took ``seconds`` in a worker."""
         if jobs:
             per_job = max(seconds, 0.0) / jobs
-            fit = CHUNK_SECONDS / per_job if per_job > 0.0 else MAX_CHUNK
-            self.size = int(min(max(fit, 1), MAX_CHUNK))
+            fit = self.seconds / per_job if per_job > 0.0 else self.max_jobs
+            self.size = int(min(max(fit, 1), self.max_jobs))
 
 
 def run_chunk(fn, items: list) -> tuple[list, float, Exception | None]:
@@ -237,8 +310,13 @@ def run_chunk(fn, items: list) -> tuple[list, float, Exception | None]:
     return results, time.perf_counter() - start, error
 
 
-class DaskExecutor(Executor):
+class DaskExecutor(ChunkedExecutor):
     """A Dask distributed cluster, reached through its scheduler.
+
+    Jobs go to the workers in chunks of about :data:`DASK_CHUNK_SECONDS` of
+    work (at most :data:`DASK_MAX_CHUNK` jobs), :data:`JOBS_PER_WORKER` chunks
+    per worker thread in flight (the threads counted at each call, so workers
+    that joined since count too).
 
     Args:
         scheduler: The scheduler's address (``tcp://127.0.0.1:8786``), or an
@@ -251,6 +329,8 @@ class DaskExecutor(Executor):
     """
 
     name = "dask"
+    chunk_seconds = DASK_CHUNK_SECONDS
+    max_chunk = DASK_MAX_CHUNK
 
     def __init__(self, scheduler, timeout: float = DASK_CONNECT_TIMEOUT):
         try:
@@ -274,35 +354,30 @@ class DaskExecutor(Executor):
                 ) from err
             self._owns_client = True
         self.address = self.client.scheduler.address
-        self.workers = max(1, sum(self.client.nthreads().values()))
+        self.workers = self._threads()
 
     def describe(self) -> str:
         return f"dask executor at {self.address}, {self.workers} worker thread(s)"
 
-    def imap_unordered(self, fn, items):
-        iterator = iter(items)
-        window = JOBS_PER_WORKER * self.workers
-        completed = self._distributed.as_completed()
-        in_flight = []
+    def _threads(self) -> int:
+        assert self.client is not None
+        return max(1, sum(self.client.nthreads().values()))
 
-        def submit(item):
-            future = self.client.submit(fn, item, pure=False)
-            in_flight.append(future)
-            completed.add(future)
+    def _window_workers(self) -> int:
+        self.workers = self._threads()
+        return self.workers
 
-        try:
-            for item in islice(iterator, window):
-                submit(item)
-            for future in completed:
-                result = future.result()
-                in_flight.remove(future)
-                future.release()
-                for item in islice(iterator, 1):
-                    submit(item)
-                yield result
-        finally:
-            if in_flight:
-                self.client.cancel(in_flight)
+    def _submit(self, fn, chunk):
+        assert self.client is not None
+        return self.client.submit(run_chunk, fn, chunk, pure=False)
+
+    def _wait_first(self, pending):
+        done, pending = self._distributed.wait(pending, return_when="FIRST_COMPLETED")
+        return set(done), set(pending)
+
+    def _cancel(self, pending):
+        if self.client is not None:
+            self.client.cancel(list(pending))
 
     def close(self) -> None:
         if self._owns_client and self.client is not None:
