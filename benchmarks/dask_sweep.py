@@ -8,17 +8,20 @@ into a fresh folder:
 
 - ``pool``: on the local pool, ``--workers 2``;
 - ``dask (fresh workers)``: on the cluster just started, whose workers import the toolkit
-  and load its compiled kernels during the sweep (the pool forks them loaded);
+  during the sweep (the pool forks its workers with the imports done; ``--preload``
+  starts the Dask workers with them done too) and load its compiled kernels (as the
+  pool's workers do);
 - ``dask (warm workers)``: again on the same cluster, as a long-lived cluster runs sweeps.
 
 It checks that the three tables hold the same rows, bit for bit, and prints each wall
 time [s], its ratio to the pool's and the load average before and after: the ratios are
 measured in one run, and the machine may be shared (the figures are then noisy; run it
-on a quiet machine). The cluster's processes end with this script: the kernel kills
-them when it dies (``prctl(PR_SET_PDEATHSIG)``, Linux), the workers also when the
-scheduler goes (``--death-timeout``), and the script stops them on any exit. Run::
+on a quiet machine). The cluster's processes and the sweeps end with this script: the
+kernel kills them when it dies (``prctl(PR_SET_PDEATHSIG)``, Linux), the workers also
+when the scheduler goes (``--death-timeout``), and the script stops the cluster on any
+exit. Run::
 
-    python benchmarks/dask_sweep.py [--quick] [--keep DIR]
+    python benchmarks/dask_sweep.py [--quick] [--keep DIR] [--preload]
 
 Exit status 1 if the rows differ.
 """
@@ -80,9 +83,21 @@ def stop(process: subprocess.Popen, grace: float = 10.0) -> None:
             process.wait()
 
 
+def scheduler_address(file: Path) -> str | None:
+    """The address in a scheduler's ``--scheduler-file``, or None before it is written whole."""
+    try:
+        return json.loads(file.read_text())["address"]
+    except (FileNotFoundError, json.JSONDecodeError, KeyError):
+        return None
+
+
 @contextmanager
-def local_cluster(folder: Path, workers: int = 2) -> Iterator[str]:
-    """A scheduler on 127.0.0.1 and ``workers`` single-thread workers; yields its address."""
+def local_cluster(folder: Path, workers: int = 2, preload: bool = False) -> Iterator[str]:
+    """A scheduler on 127.0.0.1 and ``workers`` single-thread workers; yields its address.
+
+    With ``preload``, the workers import the sweep's modules as they start
+    (``--preload redundancy.studies.sweep``), not during their first chunk.
+    """
     from distributed import Client
 
     dask = [sys.executable, "-m", "dask"]
@@ -96,16 +111,15 @@ def local_cluster(folder: Path, workers: int = 2) -> Iterator[str]:
     ]  # fmt: skip
     try:
         deadline = time.monotonic() + START_TIMEOUT
-        while not file.exists():
+        while (address := scheduler_address(file)) is None:
             if processes[0].poll() is not None or time.monotonic() > deadline:
                 raise RuntimeError(f"the scheduler did not start; see {folder / 'scheduler.log'}")
             time.sleep(0.1)
-        time.sleep(0.2)  # the file is written whole soon after it appears
-        address = json.loads(file.read_text())["address"]
         processes.append(
             child(
                 [*dask, "worker", address, "--nworkers", str(workers), "--nthreads", "1",
-                 "--host", "127.0.0.1", "--no-dashboard", "--death-timeout", str(DEATH_TIMEOUT)],
+                 "--host", "127.0.0.1", "--no-dashboard", "--death-timeout", str(DEATH_TIMEOUT),
+                 *(["--preload", "redundancy.studies.sweep"] if preload else [])],
                 folder / "workers.log",
             )
         )  # fmt: skip
@@ -121,7 +135,13 @@ def timed_sweep(out: Path, options: list[str]) -> float:
     """Wall time [s] of one ``redundancy sweep`` command into ``out``."""
     argv = [sys.executable, "-m", "redundancy", "sweep", "--out", str(out), "--no-progress"]
     start = time.perf_counter()
-    done = subprocess.run([*argv, *options], capture_output=True, text=True, timeout=SWEEP_TIMEOUT)
+    done = subprocess.run(
+        [*argv, *options],
+        capture_output=True,
+        text=True,
+        timeout=SWEEP_TIMEOUT,
+        preexec_fn=_die_with_this_process,
+    )
     seconds = time.perf_counter() - start
     if done.returncode != 0:
         raise RuntimeError(f"the sweep into {out} failed:\n{done.stderr}")
@@ -146,6 +166,11 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="196 runs of the default sweep")
     parser.add_argument("--keep", metavar="DIR", help="write the sweeps and logs here, kept")
+    parser.add_argument(
+        "--preload",
+        action="store_true",
+        help="start the workers with --preload redundancy.studies.sweep (imports done)",
+    )
     args = parser.parse_args(argv)
     options = QUICK if args.quick else []
     print(load(), flush=True)
@@ -153,7 +178,7 @@ def main(argv=None) -> int:
         folder = Path(args.keep or scratch)
         folder.mkdir(parents=True, exist_ok=True)
         times = {"pool": timed_sweep(folder / "pool", [*options, "--workers", "2"])}
-        with local_cluster(folder) as address:
+        with local_cluster(folder, preload=args.preload) as address:
             on_dask = [*options, "--scheduler", address]
             times["dask (fresh workers)"] = timed_sweep(folder / "dask-fresh", on_dask)
             times["dask (warm workers)"] = timed_sweep(folder / "dask-warm", on_dask)

@@ -54,10 +54,11 @@ CHUNK_SECONDS = 0.05
 #: The most jobs in one local chunk.
 MAX_CHUNK = 16
 
-#: Seconds of work a Dask task aims at. A Dask task costs several milliseconds of the
-#: client's, the scheduler's and the worker's time (messages, pickling, bookkeeping), on
-#: the workers' cores when the cluster is this machine, against a fraction of one for
-#: the local pool's; chunks of about this much work keep that under a few percent.
+#: Seconds of work a Dask task aims at. A Dask task costs milliseconds of the client's,
+#: the scheduler's and the worker's time (messages, pickling, bookkeeping), on the
+#: workers' cores when the cluster is this machine: 11 ms a task against 0.2 ms for the
+#: local pool's, on a loopback cluster of 2 single-thread workers on 2 busy cores (load
+#: 7). Chunks of about this much work keep that to a few percent.
 DASK_CHUNK_SECONDS = 0.25
 
 #: The most jobs in one Dask chunk.
