@@ -41,7 +41,7 @@ from contextlib import contextmanager
 from pathlib import Path
 
 from redundancy.processes import set_parent_death_signal
-from redundancy.studies.sweep import TABLE_NAME, read_table
+from redundancy.studies.sweep.run import TABLE_NAME, read_table
 
 #: Options that make the default sweep a twelfth of its size (``--quick``): one law of three,
 #: one length of two, half the directions: 196 runs.
@@ -96,7 +96,7 @@ def local_cluster(folder: Path, workers: int = 2, preload: bool = False) -> Iter
     """A scheduler on 127.0.0.1 and ``workers`` single-thread workers; yields its address.
 
     With ``preload``, the workers import the sweep's modules as they start
-    (``--preload redundancy.studies.sweep``), not during their first chunk.
+    (``--preload redundancy.studies.sweep.run``), not during their first chunk.
     """
     from distributed import Client
 
@@ -119,7 +119,7 @@ def local_cluster(folder: Path, workers: int = 2, preload: bool = False) -> Iter
             child(
                 [*dask, "worker", address, "--nworkers", str(workers), "--nthreads", "1",
                  "--host", "127.0.0.1", "--no-dashboard", "--death-timeout", str(DEATH_TIMEOUT),
-                 *(["--preload", "redundancy.studies.sweep"] if preload else [])],
+                 *(["--preload", "redundancy.studies.sweep.run"] if preload else [])],
                 folder / "workers.log",
             )
         )  # fmt: skip
@@ -169,7 +169,7 @@ def main(argv=None) -> int:
     parser.add_argument(
         "--preload",
         action="store_true",
-        help="start the workers with --preload redundancy.studies.sweep (imports done)",
+        help="start the workers with --preload redundancy.studies.sweep.run (imports done)",
     )
     args = parser.parse_args(argv)
     options = QUICK if args.quick else []

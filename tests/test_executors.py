@@ -18,7 +18,7 @@ from conftest import SWEEP_96, reaped, signal_when, start, table_rows, wait_for
 from test_sweep import assert_same_rows, reciprocal, rows_by_key
 
 from redundancy.cli.main import main
-from redundancy.studies.executors import (
+from redundancy.studies.sweep.executors import (
     CHUNK_SECONDS,
     DASK_CHUNK_SECONDS,
     DASK_MAX_CHUNK,
@@ -29,7 +29,7 @@ from redundancy.studies.executors import (
     ChunkSizer,
     DaskExecutor,
 )
-from redundancy.studies.sweep import read_table
+from redundancy.studies.sweep.run import read_table
 
 #: A sweep of 96 runs of about 60 ms each (10 s held at the goal): several chunks per worker.
 HELD_96 = [*SWEEP_96, "--hold", "10"]
