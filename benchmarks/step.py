@@ -83,11 +83,11 @@ from qp_step import qp_items, qp_report
 
 from redundancy.laws import limitless_laws, make_law
 from redundancy.model.robot import Robot, load_robot
+from redundancy.paths.line import line_from
 from redundancy.simulation.compiled_step import CompiledStep
 from redundancy.simulation.gravity_hold import held_gravity
 from redundancy.simulation.settings import SimulationSettings
 from redundancy.simulation.simulate import simulate
-from redundancy.simulation.trajectories import line_from
 from redundancy.studies.suites import DEFAULT_SUITE, get_suite
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -302,7 +302,7 @@ def sweep_grid(paths: int):
 def sweep_lines(grid, count: int):
     """(line, q0) of the first ``count`` reachable jobs of the grid, as the sweep builds them."""
     from redundancy.exceptions import Unreachable
-    from redundancy.simulation.trajectories import StraightLine, check_reachable
+    from redundancy.paths.line import StraightLine, check_reachable
 
     robot = load_robot()
     lines = []

@@ -37,6 +37,7 @@ from redundancy.laws.algebra import inverse_condition
 from redundancy.laws.alpha import DeterminantAlpha
 from redundancy.model.planar_arm import planar_arm_urdf
 from redundancy.model.robot import load_robot
+from redundancy.paths.line import StraightLine, line_from
 from redundancy.simulation.compiled_step import (
     RESULTS,
     CompiledStep,
@@ -46,7 +47,6 @@ from redundancy.simulation.compiled_step import (
 )
 from redundancy.simulation.settings import SimulationSettings
 from redundancy.simulation.simulate import simulate
-from redundancy.simulation.trajectories import StraightLine, line_from
 from redundancy.studies.suites import get_suite
 
 #: Random states per robot and law.

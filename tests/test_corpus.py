@@ -24,8 +24,8 @@ from redundancy.exceptions import InvalidInput, RedundancyError, RobotLoadError
 from redundancy.laws import make_law
 from redundancy.model.limits import limit_violations
 from redundancy.model.robot import available_robots, load_robot
+from redundancy.paths.line import line_from
 from redundancy.simulation.simulate import simulate
-from redundancy.simulation.trajectories import line_from
 from redundancy.studies.start_posture import axis_goals, check_line, condition
 from redundancy.studies.suites_spatial import plan_default_suite
 

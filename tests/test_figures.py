@@ -25,9 +25,9 @@ from redundancy.output.figures import (
     tradeoff_figure,
 )
 from redundancy.output.report import file_stem, tradeoff_path, whips, write_report
+from redundancy.paths.line import StraightLine
 from redundancy.simulation.settings import SimulationSettings
 from redundancy.simulation.simulate import simulate
-from redundancy.simulation.trajectories import StraightLine
 from redundancy.studies.study import PathSpec, Run, run_study
 
 #: Low resolution keeps the tests fast; sizes are checked against it.

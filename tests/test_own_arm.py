@@ -20,8 +20,8 @@ from redundancy.exceptions import InvalidInput
 from redundancy.laws import make_law
 from redundancy.model.limits import limit_violations
 from redundancy.model.robot import load_robot
+from redundancy.paths.line import line_from
 from redundancy.simulation.simulate import simulate
-from redundancy.simulation.trajectories import line_from
 from redundancy.studies.start_posture import (
     LIMIT_MARGIN,
     check_line,

@@ -18,7 +18,7 @@ import pytest
 from redundancy import InvalidInput, SimulationSettings, load_robot, make_law, simulate
 from redundancy.model.planar_arm import planar_arm_urdf
 from redundancy.optimum import OptimumSettings, optimum
-from redundancy.simulation.trajectories import StraightLine
+from redundancy.paths.line import StraightLine
 from redundancy.studies.executors import LocalExecutor
 from redundancy.studies.study import PathSpec, run_study
 from redundancy.studies.sweep import RobotSpec, SweepGrid, SweepSettings, run_sweep

@@ -14,12 +14,12 @@ from redundancy.exceptions import InvalidInput
 from redundancy.laws import make_law
 from redundancy.laws.torque_min import TorqueMin
 from redundancy.model.robot import load_robot
+from redundancy.paths.line import StraightLine, line_from
 from redundancy.simulation.control import ResolvedAcceleration
 from redundancy.simulation.integrators import step
 from redundancy.simulation.metrics import WHIP_THRESHOLD, Metrics
 from redundancy.simulation.settings import SimulationSettings
 from redundancy.simulation.simulate import MAX_TORQUE, simulate
-from redundancy.simulation.trajectories import StraightLine, line_from
 from redundancy.studies.suites import get_suite
 from redundancy.studies.suites_spatial import PANDA_SUITE
 

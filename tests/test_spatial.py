@@ -18,10 +18,10 @@ from redundancy.laws.alpha import PAPER_K
 from redundancy.model.limits import limit_violations
 from redundancy.model.planar_arm import planar_arm_urdf
 from redundancy.model.robot import load_robot
+from redundancy.paths.line import check_reachable, line_from
 from redundancy.simulation.control import ResolvedAcceleration
 from redundancy.simulation.settings import SimulationSettings
 from redundancy.simulation.simulate import simulate
-from redundancy.simulation.trajectories import check_reachable, line_from
 from redundancy.studies import study
 from redundancy.studies.study import PathSpec, run_study
 from redundancy.studies.suites_spatial import (

@@ -60,9 +60,9 @@ from ..model.robot import Robot
 from ..output.finite import to_json
 from ..output.folder import OutputFolder
 from ..output.run_series import trajectory
+from ..paths.line import TIMINGS, line_from, position_rows
 from ..simulation.control import ResolvedAcceleration
 from ..simulation.simulate import check_law_at_start
-from ..simulation.trajectories import TIMINGS, line_from, position_rows
 from ..studies.budget import MAX_NODES, add_budget_options, check_optimum_nodes, positive_count
 from ..studies.start_posture import StartChoice, choose_start, condition
 from ..studies.study import PathSpec, Run, run_study

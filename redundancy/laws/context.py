@@ -23,7 +23,7 @@ if TYPE_CHECKING:  # typing only: the simulation imports the laws
 
 
 class TaskPath(Protocol):
-    """The desired task motion a run tracks (a :class:`~redundancy.simulation.trajectories.
+    """The desired task motion a run tracks (a :class:`~redundancy.paths.line.
     StraightLine`)."""
 
     @property

@@ -30,7 +30,7 @@ import numpy as np
 from ..exceptions import MissingDependency
 from ..model.limits import joint_limits
 from ..model.robot import Robot
-from ..simulation.trajectories import StraightLine, position_rows
+from ..paths.line import StraightLine, position_rows
 from .settings import OptimumSettings
 
 #: Bound [rad or m, rad/s or m/s, N m] standing for "no limit" in the barrier.

@@ -31,8 +31,8 @@ from ..laws.algebra import real_number
 from ..laws.base import Law
 from ..laws.parameters import Parameter
 from ..model.dynamics import DynamicsTerms
+from ..paths.line import StraightLine
 from ..simulation.simulate import simulate
-from ..simulation.trajectories import StraightLine
 from .problem import import_crocoddyl
 from .settings import OptimumSettings
 from .starts import START_LAWS, cold_start, distinct_stable_starts

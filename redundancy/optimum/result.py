@@ -15,11 +15,11 @@ import numpy as np
 import pinocchio as pin
 
 from ..model.robot import Robot
+from ..paths.line import StraightLine, position_rows
 from ..simulation.integrators import Integrator
 from ..simulation.metrics import compute_metrics
 from ..simulation.settings import MAX_SPEED
 from ..simulation.simulate import SimulationResult
-from ..simulation.trajectories import StraightLine, position_rows
 
 #: The ``law`` of an optimum's result, rows and figures.
 OPTIMUM = "optimum"

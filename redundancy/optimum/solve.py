@@ -23,8 +23,8 @@ from ..exceptions import InvalidInput
 from ..laws.base import Law
 from ..model.limits import LIMIT_KINDS, limit_violations
 from ..model.robot import Robot
+from ..paths.line import StraightLine
 from ..simulation.simulate import SimulationResult, check_path_start
-from ..simulation.trajectories import StraightLine
 from ..studies.budget import check_optimum_nodes
 from .parallel import new_solver, solve_starts
 from .problem import PathProblem, build_problem, end_step, import_crocoddyl

@@ -16,9 +16,9 @@ import numpy as np
 from ..exceptions import InvalidInput
 from ..laws import Law, make_law
 from ..model.robot import Robot
+from ..paths.line import StraightLine
 from ..simulation.settings import SimulationSettings
 from ..simulation.simulate import SimulationResult, simulate
-from ..simulation.trajectories import StraightLine
 
 #: The label of the start at rest.
 COLD = "cold"

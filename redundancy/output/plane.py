@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from ..model.robot import Robot
-from ..simulation.trajectories import StraightLine, position_rows
+from ..paths.line import StraightLine, position_rows
 
 _AXIS_NAMES = "xyz"
 

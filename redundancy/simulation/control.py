@@ -88,7 +88,7 @@ def commanded_accelerations(robot, controller: ResolvedAcceleration, path, resul
     Args:
         robot: The robot of the run.
         controller: Its controller.
-        path: Its path (a :class:`~redundancy.simulation.trajectories.StraightLine`).
+        path: Its path (a :class:`~redundancy.paths.line.StraightLine`).
         result: The run (its ``t`` [s], ``q`` [rad], ``qd`` [rad/s]).
     """
     samples = len(result.t)

@@ -44,6 +44,7 @@ from ..laws.context import LawContext
 from ..laws.control_kernel import TORQUE_LIMIT
 from ..model.dynamics import refuse_complex
 from ..model.robot import Robot
+from ..paths.line import StraightLine
 from ..studies.budget import MAX_SAMPLES, check_run_samples
 from .compiled_step import compiled_state, compiled_support, kernel_inputs
 from .entry_points import entry_point
@@ -51,7 +52,6 @@ from .gravity_hold import MidpointGravity, held_gravity
 from .integrators import Integrator, state_health
 from .metrics import Metrics, compute_metrics
 from .settings import MAX_SPEED, MAX_TORQUE, SimulationSettings, given_settings
-from .trajectories import StraightLine
 
 #: Largest distance [m] between a path's start and the start posture's task position.
 START_TOLERANCE = 1e-6

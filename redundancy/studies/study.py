@@ -18,9 +18,9 @@ from ..inputs import instance_of, real_vector
 from ..laws.base import Law
 from ..model.limits import limit_violations
 from ..model.robot import Robot
+from ..paths.line import StraightLine, line_from
 from ..simulation.settings import SimulationSettings, given_settings
 from ..simulation.simulate import SimulationResult, check_path_steps, simulate
-from ..simulation.trajectories import StraightLine, line_from
 from .budget import MAX_SAMPLES, check_run_samples
 
 
