@@ -73,7 +73,7 @@ def main(argv=None) -> None:
     for name in args.robots.split(","):
         robot = load_robot(name)
         for spec in SUITES[name]()[: args.paths]:
-            line, q0 = spec.line(robot), np.array(spec.q0)
+            line, q0 = spec.trajectory(robot), np.array(spec.q0)
             runs = simulate_laws(robot, line, q0, settings.simulation)
             solve = partial(optimum, robot, line, q0, settings)
             full_s, full = best_of(args.repeat, partial(solve, runs=runs))

@@ -56,7 +56,7 @@ def main(argv=None) -> None:
     rows, every = [], []
     for spec in suite[: args.paths]:
         law = RecedingHorizon(horizon=args.horizon)
-        result = simulate(robot, law, spec.line(robot), np.array(spec.q0))
+        result = simulate(robot, law, spec.trajectory(robot), np.array(spec.q0))
         times = 1e3 * np.asarray(law.solve_times[1:])  # the first step solves to convergence
         every.extend(times)
         rows.append(

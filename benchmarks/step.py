@@ -83,7 +83,7 @@ from qp_step import qp_items, qp_report
 
 from redundancy.laws import limitless_laws, make_law
 from redundancy.model.robot import Robot, load_robot
-from redundancy.paths.line import line_from
+from redundancy.paths import line_from
 from redundancy.simulation.compiled_step import CompiledStep
 from redundancy.simulation.gravity_hold import held_gravity
 from redundancy.simulation.settings import SimulationSettings
@@ -150,7 +150,7 @@ def benchmark_path(robot: Robot):
     suite = DEFAULT_SUITE.get(robot.name)
     if suite is not None:
         spec = get_suite(suite)[0]
-        return f"{suite}/{spec.name}", spec.line(robot), np.array(spec.q0)
+        return f"{suite}/{spec.name}", spec.trajectory(robot), np.array(spec.q0)
     q0 = robot.q_home.copy()
     offset = np.zeros(len(robot.task_rows[robot.task_rows < 3]))
     offset[1 if len(offset) > 1 else 0] = 0.4
@@ -302,7 +302,7 @@ def sweep_grid(paths: int):
 def sweep_lines(grid, count: int):
     """(line, q0) of the first ``count`` reachable jobs of the grid, as the sweep builds them."""
     from redundancy.exceptions import Unreachable
-    from redundancy.paths.line import StraightLine, check_reachable
+    from redundancy.paths import StraightLine, check_reachable
 
     robot = load_robot()
     lines = []

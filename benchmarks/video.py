@@ -54,7 +54,7 @@ def main() -> None:
                     robot,
                     motions,
                     runs[0].result.dt,
-                    runs[0].line.points(),
+                    runs[0].trajectory.points(),
                     Path(folder) / "bench.mp4",
                     fps=args.fps,
                     size=size,

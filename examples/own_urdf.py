@@ -30,7 +30,8 @@ from redundancy.model.limits import format_limit_violations
 from redundancy.model.planar_arm import planar_arm_urdf
 from redundancy.model.robot import load_robot
 from redundancy.output.law_curves import law_curves_figure
-from redundancy.studies.study import PathSpec, run_study
+from redundancy.paths.spec import PathSpec
+from redundancy.studies.study import run_study
 from redundancy.studies.suites_spatial import default_suite_for
 
 #: Link lengths [m] and masses [kg] of the arm (2 m of reach, like the paper's 3 m arm scaled).

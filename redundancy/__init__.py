@@ -40,12 +40,13 @@ from .model.robot import Robot, available_robots, load_robot
 # The receding-horizon law lives with the optimum whose problem it solves (above the laws,
 # so the laws do not import it); registered here, it is a built-in law like the others.
 from .optimum.receding_horizon import RecedingHorizon
-from .paths.line import StraightLine, line_from
+from .paths import StraightLine, line_from
+from .paths.spec import PathSpec
 from .simulation.control import ResolvedAcceleration
 from .simulation.metrics import Metrics
 from .simulation.settings import SimulationSettings
 from .simulation.simulate import SimulationResult, simulate
-from .studies.study import PathSpec, Run, run_study
+from .studies.study import Run, run_study
 from .studies.suites import SUITES, get_suite
 from .studies.sweep import RobotSpec, SweepGrid, SweepSettings, run_sweep
 

@@ -34,7 +34,7 @@ WRONG = ["abc", [1, 2], [[1, 2, 3]], [1, "a", 3], {"a": 1}, object(), 1j, b"x", 
 
 ROBOT = load_robot()
 SPEC = get_suite("paper")[0]
-LINE = SPEC.line(ROBOT)
+LINE = SPEC.trajectory(ROBOT)
 Q0 = np.array(SPEC.q0)
 LAW = make_law("torque_min")
 GRID = {"postures": ((0.0, 1.0, 1.0),), "directions": ((1.0, 0.0),), "lengths": (0.1,)}
@@ -58,8 +58,8 @@ ENTRIES = {
     "StraightLine(accel)": lambda bad: StraightLine([0.0, 0.0], [1.0, 1.0], bad),
     "line_from(q0)": lambda bad: line_from(ROBOT, bad, [1.0, 1.0]),
     "line_from(goal)": lambda bad: line_from(ROBOT, Q0, bad),
-    "PathSpec(q0)": lambda bad: PathSpec("p", bad, (1.0, 1.0)).line(ROBOT),
-    "PathSpec(goal)": lambda bad: PathSpec("p", SPEC.q0, bad).line(ROBOT),
+    "PathSpec(q0)": lambda bad: PathSpec("p", bad, (1.0, 1.0)).trajectory(ROBOT),
+    "PathSpec(goal)": lambda bad: PathSpec("p", SPEC.q0, bad).trajectory(ROBOT),
     "get_suite": lambda bad: get_suite(bad),
     "planar_arm_urdf(lengths)": lambda bad: planar_arm_urdf(bad, [1.0] * 4),  # never built
     "planar_arm_urdf(plane)": lambda bad: planar_arm_urdf([1.0, 1.0], [1.0, 1.0], plane=bad),

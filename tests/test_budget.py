@@ -34,7 +34,7 @@ from redundancy.studies.sweep_grid import task_directions
 def paper_run():
     robot = load_robot()
     spec = get_suite("paper")[0]
-    return robot, spec, spec.line(robot), np.array(spec.q0)
+    return robot, spec, spec.trajectory(robot), np.array(spec.q0)
 
 
 def peak_of(call) -> tuple[BaseException, float]:

@@ -9,7 +9,7 @@ import pytest
 
 from redundancy.cli.main import main
 from redundancy.model.robot import load_robot
-from redundancy.paths.line import line_from
+from redundancy.paths import line_from
 
 ONE_LINE = ("--q0=-30,90,60", "--deg", "--goal=-1,1")
 

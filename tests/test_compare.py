@@ -69,7 +69,7 @@ def study() -> dict:
 @pytest.fixture(scope="module")
 def suite():
     robot = load_robot()
-    return {spec.name: (spec, spec.line(robot)) for spec in get_suite("paper")}
+    return {spec.name: (spec, spec.trajectory(robot)) for spec in get_suite("paper")}
 
 
 def by_path(study: dict, law: str) -> dict[str, dict]:

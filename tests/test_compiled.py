@@ -37,7 +37,7 @@ from redundancy.laws.algebra import inverse_condition
 from redundancy.laws.alpha import DeterminantAlpha
 from redundancy.model.planar_arm import planar_arm_urdf
 from redundancy.model.robot import load_robot
-from redundancy.paths.line import StraightLine, line_from
+from redundancy.paths import StraightLine, line_from
 from redundancy.simulation.compiled_step import (
     RESULTS,
     CompiledStep,
@@ -320,7 +320,7 @@ def test_what_does_not_compile_is_declared_and_runs_plain_in_simulate(paper_arm,
     callable_alpha = make_law("balanced_velocity", alpha=lambda terms: 0.5)
     assert callable_alpha.compiled_parameters() is None
     spec = get_suite("paper")[0]
-    line, q0 = spec.line(paper_arm), np.array(spec.q0)
+    line, q0 = spec.trajectory(paper_arm), np.array(spec.q0)
     plain = simulate(paper_arm, law, line, q0)
     fast = simulate(paper_arm, law, line, q0, SimulationSettings(fast=True))
     np.testing.assert_array_equal(fast.tau, plain.tau)
@@ -357,7 +357,7 @@ def assert_same_run(fast, plain, tol: float = 1e-9) -> None:
 @pytest.mark.parametrize("variant", law_variants())
 def test_a_compiled_simulation_of_a_suite_path_equals_the_plain_one(paper_arm, variant, integrator):
     spec = get_suite("paper")[0]
-    line, q0 = spec.line(paper_arm), np.array(spec.q0)
+    line, q0 = spec.trajectory(paper_arm), np.array(spec.q0)
     name, params = variant
     law = make_law(name, **params)
     plain = simulate(paper_arm, law, line, q0, SimulationSettings(integrator=integrator))
@@ -398,7 +398,7 @@ def test_a_fast_simulation_on_panda_equals_the_plain_one(robot_name):
 
 def test_settings_and_divergences_are_those_of_the_plain_loop(paper_arm):
     spec = get_suite("paper")[0]
-    line, q0 = spec.line(paper_arm), np.array(spec.q0)
+    line, q0 = spec.trajectory(paper_arm), np.array(spec.q0)
     law = make_law("velocity_min")
     options = [
         dict(integrator="semi_implicit_euler", dt=0.002),
@@ -494,7 +494,7 @@ def test_a_law_from_its_own_module_runs_on_both_paths_after_one_registration(
             terms = paper_arm.terms(q, qd)
             assert_close(terms.J @ plain.qdd + terms.Jd @ qd, xdd, 1e-9, "task consistency")
         suite = get_suite("paper")[0]
-        line, q0 = suite.line(paper_arm), np.array(suite.q0)
+        line, q0 = suite.trajectory(paper_arm), np.array(suite.q0)
         plain_run = simulate(paper_arm, law, line, q0)
         fast_run = simulate(paper_arm, law, line, q0, SimulationSettings(fast=True))
         assert not plain_run.diverged

@@ -24,7 +24,7 @@ from redundancy.exceptions import InvalidInput, RedundancyError, RobotLoadError
 from redundancy.laws import make_law
 from redundancy.model.limits import limit_violations
 from redundancy.model.robot import available_robots, load_robot
-from redundancy.paths.line import line_from
+from redundancy.paths import line_from
 from redundancy.simulation.simulate import simulate
 from redundancy.studies.start_posture import axis_goals, check_line, condition
 from redundancy.studies.suites_spatial import plan_default_suite
@@ -96,7 +96,7 @@ def test_every_arm_of_the_corpus_gets_a_start_and_tracks_its_first_line(name):
     lower, upper = robot.model.lowerPositionLimit, robot.model.upperPositionLimit
     assert all(lo <= v <= up for v, lo, up in zip(q0, lower, upper, strict=True)), q0
     spec = suite.paths[0]
-    result = simulate(robot, make_law("balanced_velocity"), spec.line(robot), q0)
+    result = simulate(robot, make_law("balanced_velocity"), spec.trajectory(robot), q0)
     metrics, where = result.metrics, f"{name} {spec.name}"
     assert not metrics.diverged, f"{where}: {result.reason}"
     assert metrics.max_err < 1e-3, f"{where}: max_err {metrics.max_err:.3g} m"
@@ -143,5 +143,5 @@ def test_ur3_velocity_laws_diverged_from_its_stretched_reference_and_not_from_th
     for spec in suite.paths:
         if spec.name in ("x_plus", "y_plus"):
             for law in ("velocity_min", "balanced_velocity"):
-                result = simulate(robot, make_law(law), spec.line(robot), spec.q0)
+                result = simulate(robot, make_law(law), spec.trajectory(robot), spec.q0)
                 assert not result.diverged and result.metrics.max_qd2 < 100.0, (spec.name, law)

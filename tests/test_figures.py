@@ -25,10 +25,11 @@ from redundancy.output.figures import (
     tradeoff_figure,
 )
 from redundancy.output.report import file_stem, tradeoff_path, whips, write_report
-from redundancy.paths.line import StraightLine
+from redundancy.paths import StraightLine
+from redundancy.paths.spec import PathSpec
 from redundancy.simulation.settings import SimulationSettings
 from redundancy.simulation.simulate import simulate
-from redundancy.studies.study import PathSpec, Run, run_study
+from redundancy.studies.study import Run, run_study
 
 #: Low resolution keeps the tests fast; sizes are checked against it.
 DPI = 50
@@ -149,7 +150,7 @@ def test_law_grid_rejects_bad_input(robot, runs, tmp_path):
 
 def test_diverged_runs_are_drawn_with_their_stop(robot, runs, tmp_path):
     """A run cut short (joint speed limit) and one that stops at its first step both draw."""
-    line = LONG.line(robot)
+    line = LONG.trajectory(robot)
     cut = simulate(
         robot, make_law("torque_min"), line, np.array(LONG.q0), SimulationSettings(max_speed=2.0)
     )
@@ -181,7 +182,7 @@ def test_drawing_axes_of_a_spatial_arm():
     assert drawing_axes(panda, points) == tuple(sorted(np.argsort(-spread)[:2]))
     # A line along y is never seen end-on, whatever the posture's spread.
     spec = PathSpec("left", tuple(panda.q_home), tuple(points[-1] + (0.0, 0.3, 0.0)))
-    assert 1 in drawing_axes(panda, points, [spec.line(panda)])
+    assert 1 in drawing_axes(panda, points, [spec.trajectory(panda)])
 
 
 def test_suite_figure(robot, tmp_path):

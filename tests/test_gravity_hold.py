@@ -54,7 +54,7 @@ def test_the_change_is_half_a_step_of_the_gravity_derivative(panda):
 )
 def test_midpoint_gravity_ends_every_panda_path_at_rest(panda, spec, name):
     """With KN = 5 every suite path ends below 1e-3; so it does with no damping at all."""
-    q0, line = np.array(spec.q0), spec.line(panda)
+    q0, line = np.array(spec.q0), spec.trajectory(panda)
     ends = {}
     for hold in ("start", "midpoint"):
         for gain in (0.0, 5.0):
@@ -74,7 +74,7 @@ def test_midpoint_gravity_ends_every_panda_path_at_rest(panda, spec, name):
 def test_compiled_and_plain_steps_agree_under_midpoint_gravity(panda):
     spec = PANDA_SUITE[0]
     law = make_law("balanced_velocity", null_damping=5.0)
-    args = (panda, law, spec.line(panda), np.array(spec.q0))
+    args = (panda, law, spec.trajectory(panda), np.array(spec.q0))
     plain = simulate(*args, settings=SimulationSettings(gravity_hold="midpoint"))
     fast = simulate(*args, settings=SimulationSettings(gravity_hold="midpoint", fast=True))
     start = simulate(*args, settings=SimulationSettings(gravity_hold="start", fast=True))
@@ -90,7 +90,7 @@ def test_a_chain_gravity_does_no_work_on_runs_the_same_bit_for_bit(paper_arm):
     assert gravity_acts(shared_robot("panda").model, free_panda.q_home)
     spec = get_suite("paper")[0]
     law = make_law("balanced_velocity")
-    args = (paper_arm, law, spec.line(paper_arm), np.array(spec.q0))
+    args = (paper_arm, law, spec.trajectory(paper_arm), np.array(spec.q0))
     for fast in (False, True):
         start = simulate(*args, settings=SimulationSettings(gravity_hold="start", fast=fast))
         midpoint = simulate(*args, settings=SimulationSettings(gravity_hold="midpoint", fast=fast))

@@ -11,7 +11,8 @@ from redundancy.laws import LAWS, make_law
 from redundancy.model.robot import load_robot
 from redundancy.output.colours import law_colour
 from redundancy.output.law_curves import identical_to, law_curves_figure
-from redundancy.studies.study import PathSpec, run_study
+from redundancy.paths.spec import PathSpec
+from redundancy.studies.study import run_study
 
 LONG = PathSpec("long_left", tuple(np.deg2rad((-30.0, 90.0, 60.0))), (-1.0, 1.0))
 

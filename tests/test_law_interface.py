@@ -70,7 +70,7 @@ def arm():
 @pytest.fixture(scope="module")
 def long_left(arm):
     spec = get_suite("paper")[0]
-    return spec.line(arm), np.array(spec.q0)
+    return spec.trajectory(arm), np.array(spec.q0)
 
 
 def test_a_law_written_from_terms_alone_runs_like_the_built_in_torque_min(arm, long_left):

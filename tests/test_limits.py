@@ -159,7 +159,7 @@ def test_table_cell(arm):
 def test_panda_torque_min_whips_beyond_its_limits_and_velocity_min_does_not():
     robot = shared_robot("panda")
     spec = PANDA_SUITE[1]  # 0.40 m to the left
-    line, q0 = spec.line(robot), np.array(spec.q0)
+    line, q0 = spec.trajectory(robot), np.array(spec.q0)
     whip = limit_violations(robot, simulate(robot, make_law("torque_min"), line, q0))
     calm = limit_violations(robot, simulate(robot, make_law("velocity_min"), line, q0))
     assert whip["velocity"] > 0.5 and whip["max_velocity_ratio"] > 10

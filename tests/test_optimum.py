@@ -134,7 +134,7 @@ def test_the_second_method_s_dynamics_are_the_arm_s(arm, rng):
 @pytest.mark.optimum
 def test_the_optimum_agrees_with_a_second_method_and_beats_every_stable_law(arm, name):
     spec = next(spec for spec in get_suite("paper") if spec.name == name)
-    line, q0 = spec.line(arm), np.array(spec.q0)
+    line, q0 = spec.trajectory(arm), np.array(spec.q0)
     runs = simulate_laws(arm, line, q0, SimulationSettings(dt=DT))
     best = optimum(arm, line, q0, runs=runs)
     assert best.converged, best.reason
@@ -158,7 +158,7 @@ def test_the_optimum_is_the_euler_transcription_of_its_torques(arm):
     """Replaying the torques through the project's semi-implicit Euler gives the same
     motion (crocoddyl's Euler is symplectic); through RK4 it drifts by replay_drift."""
     spec = next(spec for spec in get_suite("paper") if spec.name == "nudge_left")
-    line, q0 = spec.line(arm), np.array(spec.q0)
+    line, q0 = spec.trajectory(arm), np.array(spec.q0)
     best = optimum(arm, line, q0, runs={})
     assert best.converged, best.reason
     assert np.abs(replay(arm, best, "semi_implicit_euler") - best.q).max() < 1e-8
@@ -173,7 +173,7 @@ def test_the_optimum_is_the_euler_transcription_of_its_torques(arm):
 def test_a_replay_that_leaves_the_finite_states_has_no_drift_not_a_nan(arm):
     """Torques that spin the arm past the speed bound open-loop: no distance, never inf/NaN."""
     spec = next(spec for spec in get_suite("paper") if spec.name == "nudge_left")
-    best = optimum(arm, spec.line(arm), np.array(spec.q0), runs={})
+    best = optimum(arm, spec.trajectory(arm), np.array(spec.q0), runs={})
     wild = dataclasses.replace(best, tau=best.tau * 1e4)
     replayed = replay(arm, wild)
     assert 1 < len(replayed) < len(best.q) and np.all(np.isfinite(replayed))
@@ -186,7 +186,7 @@ def test_a_replay_that_leaves_the_finite_states_has_no_drift_not_a_nan(arm):
 @pytest.mark.optimum
 def test_a_run_that_does_not_converge_is_not_an_optimum(arm):
     spec = next(spec for spec in get_suite("paper") if spec.name == "nudge_left")
-    line, q0 = spec.line(arm), np.array(spec.q0)
+    line, q0 = spec.trajectory(arm), np.array(spec.q0)
     result = optimum(arm, line, q0, OptimumSettings(max_iterations=1), runs={})
     assert not result.converged
     assert result.reason.startswith("no start converged")
@@ -197,7 +197,7 @@ def test_a_run_that_does_not_converge_is_not_an_optimum(arm):
 def test_panda_optimum_meets_every_bound_and_beats_every_stable_law():
     robot = shared_robot("panda")
     spec = PANDA_SUITE[0]
-    line, q0 = spec.line(robot), np.array(spec.q0)
+    line, q0 = spec.trajectory(robot), np.array(spec.q0)
     runs = simulate_laws(robot, line, q0, SimulationSettings(dt=DT))
     # One warm start keeps the test short (a cold start on Panda with gravity is the slowest)
     one_start = OptimumSettings(cold_start=False)
@@ -220,7 +220,7 @@ def test_panda_optimum_meets_every_bound_and_beats_every_stable_law():
 def test_the_pose_task_holds_the_start_orientation():
     robot = shared_robot("panda", task="pose")
     spec = PANDA_SUITE[0]
-    line, q0 = spec.line(robot), np.array(spec.q0)
+    line, q0 = spec.trajectory(robot), np.array(spec.q0)
     law = simulate(robot, make_law("accel_min"), line, q0)
     best = optimum(robot, line, q0, OptimumSettings(cold_start=False), runs={"accel_min": law})
     assert best.converged, best.reason
@@ -239,7 +239,7 @@ def test_the_pose_task_holds_the_start_orientation():
 
 def test_a_path_that_does_not_start_at_the_frame_is_refused(arm):
     spec = get_suite("paper")[0]
-    line = spec.line(arm)
+    line = spec.trajectory(arm)
     with pytest.raises(InvalidInput) as err:
         optimum(arm, line, np.zeros(3), runs={})
     gap = np.linalg.norm(line.start - [3.0, 0.0])
@@ -251,7 +251,7 @@ def test_a_path_that_does_not_start_at_the_frame_is_refused(arm):
 
 def test_a_law_run_on_another_step_is_refused(arm):
     spec = get_suite("paper")[-1]
-    line, q0 = spec.line(arm), np.array(spec.q0)
+    line, q0 = spec.trajectory(arm), np.array(spec.q0)
     run = simulate(arm, make_law("velocity_min"), line, q0, SimulationSettings(dt=0.01))
     with pytest.raises(InvalidInput) as err:
         optimum(arm, line, q0, runs={"velocity_min": run})

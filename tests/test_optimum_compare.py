@@ -13,7 +13,7 @@ import pytest
 from redundancy import load_robot, simulate
 from redundancy.cli.main import main
 from redundancy.laws import make_law
-from redundancy.paths.line import line_from
+from redundancy.paths import line_from
 
 #: A short line of the paper's arm (0.72 m up-left from the zig-zag posture).
 ONE_LINE = ("--q0=0,90,-90", "--deg", "--goal=1.42,1.42", "--no-progress")

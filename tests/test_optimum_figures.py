@@ -8,7 +8,8 @@ import pytest
 
 from redundancy import load_robot, make_law
 from redundancy.output import canvas, figures
-from redundancy.studies.study import PathSpec, run_study
+from redundancy.paths.spec import PathSpec
+from redundancy.studies.study import run_study
 
 #: A short line of the paper's arm: (60, -90, -60) deg, 0.6 m to the left.
 PATH = PathSpec("nudge", tuple(np.deg2rad([60.0, -90.0, -60.0])), (0.5, -1.232))

@@ -42,7 +42,7 @@ def cpu(who):
 
 arm = load_robot()
 spec = next(spec for spec in get_suite("paper") if spec.name == "reach_down")
-line, q0 = spec.line(arm), np.array(spec.q0)
+line, q0 = spec.trajectory(arm), np.array(spec.q0)
 runs = simulate_laws(arm, line, q0, SimulationSettings())
 optimum(arm, line, q0, OptimumSettings(workers=1), runs=runs)  # imports, kernels: once
 results, spent = [], []
@@ -87,7 +87,7 @@ def test_the_starts_solved_in_worker_processes_give_the_answer_of_this_process(t
 def short_path():
     arm = load_robot()
     spec = next(spec for spec in get_suite("paper") if spec.name == "nudge_left")
-    line, q0 = spec.line(arm), np.array(spec.q0)
+    line, q0 = spec.trajectory(arm), np.array(spec.q0)
     return arm, line, q0, simulate_laws(arm, line, q0, SimulationSettings())
 
 
@@ -190,7 +190,7 @@ from redundancy.optimum import OptimumSettings, optimum
 from redundancy.studies.suites_spatial import PANDA_SUITE
 robot = load_robot("panda")
 spec = PANDA_SUITE[0]
-line, q0 = spec.line(robot), np.array(spec.q0)
+line, q0 = spec.trajectory(robot), np.array(spec.q0)
 settings = OptimumSettings(SimulationSettings(dt=0.0005), workers=2)  # 2,200 nodes: half a minute
 laws = {name: make_law(name) for name in ("accel_min", "velocity_min")}
 optimum(robot, line, q0, settings, laws=laws)  # three starts: cold and the two laws'

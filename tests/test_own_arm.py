@@ -20,7 +20,7 @@ from redundancy.exceptions import InvalidInput
 from redundancy.laws import make_law
 from redundancy.model.limits import limit_violations
 from redundancy.model.robot import load_robot
-from redundancy.paths.line import line_from
+from redundancy.paths import line_from
 from redundancy.simulation.simulate import simulate
 from redundancy.studies.start_posture import (
     LIMIT_MARGIN,

@@ -7,7 +7,7 @@ import pytest
 from conftest import assert_close
 
 from redundancy.exceptions import InvalidInput, Unreachable
-from redundancy.paths.line import StraightLine, check_reachable, line_from
+from redundancy.paths import StraightLine, check_reachable, line_from
 
 START = np.array([0.866, 1.232])
 GOAL = np.array([-1.0, 1.0])

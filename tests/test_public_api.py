@@ -45,7 +45,7 @@ LAW_NAMES = (
 def run_inputs():
     robot = load_robot()
     spec = get_suite("paper")[0]
-    return robot, spec.line(robot), np.array(spec.q0), make_law("torque_min")
+    return robot, spec.trajectory(robot), np.array(spec.q0), make_law("torque_min")
 
 
 def refusals(robot, line, q0, law):
@@ -84,7 +84,8 @@ def refusals(robot, line, q0, law):
         ),
         (
             lambda: simulate(robot, law, None, q0),
-            "path must be a StraightLine (line_from(robot, q0, goal)); got None",
+            "path must be a redundancy.paths.Path (line_from(robot, q0, goal), a CircleArc, "
+            "Waypoints or SampledPath); got None",
         ),
         (
             lambda: simulate(robot, law, line, q0, settings="x"),

@@ -297,7 +297,7 @@ def test_far_from_every_bound_each_qp_law_runs_as_its_law_on_the_paper_suite(
 
     robot = far(paper_arm)
     for spec in get_suite("paper"):
-        line, q0 = spec.line(robot), np.array(spec.q0)
+        line, q0 = spec.trajectory(robot), np.array(spec.q0)
         run = simulate(robot, make_law(qp_name), line, q0)
         expected = simulate(robot, make_law(name), line, q0, SimulationSettings(fast=False))
         assert len(run.t) == len(expected.t) and not run.relaxed.any()
@@ -316,7 +316,7 @@ def test_the_stable_qp_laws_keep_panda_within_its_limits_and_report_no_relaxed_s
 
     robot = load_robot("panda")
     for spec in get_suite(DEFAULT_SUITE["panda"]):
-        line, q0 = spec.line(robot), np.array(spec.q0)
+        line, q0 = spec.trajectory(robot), np.array(spec.q0)
         for qp_name in ("qp_velocity_min", "qp_balanced"):
             run = simulate(robot, make_law(qp_name), line, q0)
             report = limit_violations(robot, run)

@@ -13,7 +13,7 @@ from redundancy.exceptions import InvalidInput, MissingDependency
 from redundancy.model.dynamics import compute_terms
 from redundancy.optimum import optimum
 from redundancy.optimum.receding_horizon import MAX_WINDOW_NODES, RecedingHorizon
-from redundancy.paths.line import line_from
+from redundancy.paths import line_from
 from redundancy.studies.suites import ahead
 
 

@@ -10,7 +10,7 @@ from redundancy.model.robot import load_robot
 from redundancy.optimum.problem import build_problem, end_step, node_costs
 from redundancy.optimum.settings import OptimumSettings
 from redundancy.optimum.window import RecedingWindow, null_velocity_residual
-from redundancy.paths.line import line_from
+from redundancy.paths import line_from
 from redundancy.studies.suites import ahead
 
 DT = 0.005

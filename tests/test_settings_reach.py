@@ -18,9 +18,10 @@ import pytest
 from redundancy import InvalidInput, SimulationSettings, load_robot, make_law, simulate
 from redundancy.model.planar_arm import planar_arm_urdf
 from redundancy.optimum import OptimumSettings, optimum
-from redundancy.paths.line import StraightLine
+from redundancy.paths import StraightLine
+from redundancy.paths.spec import PathSpec
 from redundancy.studies.executors import LocalExecutor
-from redundancy.studies.study import PathSpec, run_study
+from redundancy.studies.study import run_study
 from redundancy.studies.sweep import RobotSpec, SweepGrid, SweepSettings, run_sweep
 from redundancy.studies.sweep_table import METRIC_COLUMNS
 
@@ -90,7 +91,7 @@ def test_a_setting_given_to_a_study_reaches_its_runs(arm, name):
     laws = {LAW: make_law(LAW), "accel_min": make_law("accel_min")}
     settings = replace(BASE, **{name: CHANGES[name]})
     runs = run_study(arm, [spec], laws, settings)
-    line = spec.line(arm)
+    line = spec.trajectory(arm)
     for run in runs:
         law = make_law(run.result.law)
         expected = simulate(arm, law, line, np.array(Q0), settings)
@@ -155,7 +156,7 @@ def test_the_optimum_warm_starts_from_runs_under_its_settings(arm, name):
     """The optimum simulates its warm starts under its own simulation settings: its answer
     is the one from a start simulated with them, not from one under the defaults."""
     x0 = arm.joint_positions(np.array(Q0))[-1][[0, 2]]
-    line = PathSpec("step", Q0, tuple(x0 + STEP)).line(arm)
+    line = PathSpec("step", Q0, tuple(x0 + STEP)).trajectory(arm)
     settings = replace(BASE, **{name: CHANGES[name]})
     own = solved(arm, line, settings)
     given = solved(arm, line, settings, runs={LAW: direct(arm, line, settings)})
@@ -176,7 +177,7 @@ def test_the_optimum_warm_starts_from_runs_under_its_settings(arm, name):
 def test_the_optimum_warm_starts_keep_its_speed_bound(arm):
     """A warm start that breaks the optimum's speed bound diverged: no start is left."""
     x0 = arm.joint_positions(np.array(Q0))[-1][[0, 2]]
-    line = PathSpec("step", Q0, tuple(x0 + STEP)).line(arm)
+    line = PathSpec("step", Q0, tuple(x0 + STEP)).trajectory(arm)
     assert [start.label for start in solved(arm, line, BASE).starts] == [LAW]
     with pytest.raises(InvalidInput, match="no law's run is stable and cold_start is off"):
         solved(arm, line, replace(BASE, max_speed=CHANGES["max_speed"]))
@@ -193,4 +194,4 @@ def test_per_field_keywords_are_refused_naming_the_settings_to_write(arm):
         "SimulationSettings) instead of gravity_hold="
     )
     with pytest.raises(TypeError, match="got an unexpected keyword argument 'dtt'"):
-        simulate(arm, make_law(LAW), spec.line(arm), np.array(Q0), dtt=0.001)
+        simulate(arm, make_law(LAW), spec.trajectory(arm), np.array(Q0), dtt=0.001)

@@ -14,7 +14,7 @@ from redundancy.exceptions import InvalidInput
 from redundancy.laws import make_law
 from redundancy.laws.torque_min import TorqueMin
 from redundancy.model.robot import load_robot
-from redundancy.paths.line import StraightLine, line_from
+from redundancy.paths import StraightLine, line_from
 from redundancy.simulation.control import ResolvedAcceleration
 from redundancy.simulation.integrators import step
 from redundancy.simulation.metrics import WHIP_THRESHOLD, Metrics
@@ -101,7 +101,7 @@ def test_step_rejects_an_unknown_method(free_arm):
 @pytest.fixture(scope="module")
 def nudge(paper_arm_module):
     spec = next(p for p in get_suite("paper") if p.name == "nudge_left")
-    return spec.line(paper_arm_module), np.array(spec.q0)
+    return spec.trajectory(paper_arm_module), np.array(spec.q0)
 
 
 @pytest.fixture(scope="module")
@@ -235,7 +235,7 @@ def assert_finite_metrics(m: Metrics) -> None:
 def long_left(paper_arm_module):
     spec = get_suite("paper")[0]
     assert spec.name == "long_left"
-    return spec.line(paper_arm_module), np.array(spec.q0)
+    return spec.trajectory(paper_arm_module), np.array(spec.q0)
 
 
 def test_a_joint_speed_limit_stops_the_run(paper_arm_module, long_left):
@@ -382,7 +382,7 @@ def panda_with_gravity():
 
 def _end_qd2(robot, spec, name: str, null_damping: float) -> float:
     law = make_law(name, null_damping=null_damping)
-    line, q0 = spec.line(robot), np.array(spec.q0)
+    line, q0 = spec.trajectory(robot), np.array(spec.q0)
     result = simulate(robot, law, line, q0, SimulationSettings(fast=True, gravity_hold="start"))
     assert not result.diverged and result.metrics.max_err < 1e-3, result.reason
     return result.metrics.end_qd2
@@ -415,7 +415,7 @@ def test_what_is_left_on_the_slow_path_is_the_torque_held_under_gravity(panda_wi
         result = simulate(
             robot,
             law,
-            spec.line(robot),
+            spec.trajectory(robot),
             q0,
             SimulationSettings(dt=dt, fast=True, gravity_hold="start"),
         )

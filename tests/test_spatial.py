@@ -18,12 +18,13 @@ from redundancy.laws.alpha import PAPER_K
 from redundancy.model.limits import limit_violations
 from redundancy.model.planar_arm import planar_arm_urdf
 from redundancy.model.robot import load_robot
-from redundancy.paths.line import check_reachable, line_from
+from redundancy.paths import check_reachable, line_from
+from redundancy.paths.spec import PathSpec
 from redundancy.simulation.control import ResolvedAcceleration
 from redundancy.simulation.settings import SimulationSettings
 from redundancy.simulation.simulate import simulate
 from redundancy.studies import study
-from redundancy.studies.study import PathSpec, run_study
+from redundancy.studies.study import run_study
 from redundancy.studies.suites_spatial import (
     PANDA_HOME,
     PANDA_SUITE,
@@ -75,7 +76,7 @@ def _panda_case(panda, task):
     """Panda, the suite's first line (0.30 m forward from the ready posture)."""
     robot = panda[task]
     spec = PANDA_SUITE[0]
-    return robot, spec.line(robot), np.array(spec.q0)
+    return robot, spec.trajectory(robot), np.array(spec.q0)
 
 
 def _four_link_case(four_link, task):
@@ -225,7 +226,7 @@ def test_panda_suite_is_reachable_and_tracked_within_the_limits(panda, task):
     runs = run_study(robot, PANDA_SUITE, {"velocity_min": make_law("velocity_min")})
     assert [run.path.name for run in runs] == [spec.name for spec in PANDA_SUITE]
     for run in runs:
-        assert 0.2 <= run.line.length <= 0.5, (run.path.name, run.line.length)
+        assert 0.2 <= run.trajectory.length <= 0.5, (run.path.name, run.trajectory.length)
         metrics = run.result.metrics
         assert not metrics.diverged and metrics.max_qd2 < WHIP, (run.path.name, metrics)
         assert metrics.max_err < TRACKING, (run.path.name, metrics.max_err)
@@ -261,8 +262,8 @@ def test_default_suite_is_tracked_from_the_comfortable_start(arm, name):
     ]
     start = robot.terms(comfortable_start(robot)).x
     for run in run_study(robot, suite, {"velocity_min": make_law("velocity_min")}):
-        assert_close(run.line.start, start, what=run.path.name)
-        assert_close(run.line.length, 0.3, what=run.path.name)
+        assert_close(run.trajectory.start, start, what=run.path.name)
+        assert_close(run.trajectory.length, 0.3, what=run.path.name)
         metrics = run.result.metrics
         assert not metrics.diverged and metrics.max_err < TRACKING, (run.path.name, metrics)
         limits = limit_violations(robot, run.result)
@@ -396,7 +397,7 @@ def test_xarm7_torque_min_divergence_is_physics_not_the_loader(arm):
     mass, (cx, cy), izz = 0.17, (0.0, -0.00677), 0.000132  # link7's <inertial> in the URDF
     assert_close(terms.H[6, 6], izz + mass * (cx**2 + cy**2), tol=1e-9, what="H77")
 
-    line = default_suite_for(robot, q0=q0)[0].line(robot)
+    line = default_suite_for(robot, q0=q0)[0].trajectory(robot)
     xdd = ResolvedAcceleration().command(terms, *line.sample(0.0), None)
     start = make_law("torque_min")(terms, xdd)
     assert abs(terms.g[6]) < 1e-9 and abs(start.tau[6]) > 1.0  # torque where none is needed

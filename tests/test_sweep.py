@@ -282,7 +282,7 @@ def test_a_worker_loads_a_urdf_with_the_meshes_load_robot_finds(tmp_path):
 def paper_job(law: str) -> Job:
     """The paper's long path (1.88 m to the upper left) as a sweep job."""
     spec = PAPER_SUITE[0]
-    line = spec.line(RobotSpec().load())
+    line = spec.trajectory(RobotSpec().load())
     return Job(law, "", None, 0, spec.q0, 0, tuple(line.direction), line.length)
 
 

@@ -146,7 +146,7 @@ def test_a_missing_chromium_is_named_with_how_to_install_it(
 def motion_duration(path_index: int = 0) -> float:
     """How long the simulated motion of a paper path lasts [s]: the line, then the hold."""
     spec = get_suite("paper")[path_index]
-    return spec.line(load_robot()).duration + SimulationSettings().hold
+    return spec.trajectory(load_robot()).duration + SimulationSettings().hold
 
 
 @pytest.mark.slow

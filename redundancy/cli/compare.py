@@ -60,12 +60,13 @@ from ..model.robot import Robot
 from ..output.finite import to_json
 from ..output.folder import OutputFolder
 from ..output.run_series import trajectory
-from ..paths.line import TIMINGS, line_from, position_rows
+from ..paths import TIMINGS, line_from, position_rows
+from ..paths.spec import PathSpec
 from ..simulation.control import ResolvedAcceleration
 from ..simulation.simulate import check_law_at_start
 from ..studies.budget import MAX_NODES, add_budget_options, check_optimum_nodes, positive_count
 from ..studies.start_posture import StartChoice, choose_start, condition
-from ..studies.study import PathSpec, Run, run_study
+from ..studies.study import Run, run_study
 from ..studies.suites import DEFAULT_SUITE, SUITES, get_suite
 from ..studies.suites_spatial import (
     SkippedPath,
@@ -310,7 +311,7 @@ def study_from_args(
     first = paths[0]
     for law in laws.values():
         if law.source:  # a law from outside the package: its first torque checked now
-            check_law_at_start(robot, law, first.line(robot), np.array(first.q0), settings)
+            check_law_at_start(robot, law, first.trajectory(robot), np.array(first.q0), settings)
     return run_study(
         robot,
         paths,
@@ -353,7 +354,7 @@ def check_paths_for_optimum(args: argparse.Namespace, robot: Robot, paths: list[
     from ..optimum.problem import end_step
 
     for spec in paths:
-        nodes = end_step(spec.line(robot), args.dt)
+        nodes = end_step(spec.trajectory(robot), args.dt)
         check_optimum_nodes(nodes, f"path {spec.name!r}", args.max_nodes)
 
 
@@ -464,7 +465,7 @@ def plan_from_args(args: argparse.Namespace, robot: Robot) -> StudyPlan:
         paths, skipped = singular_starts_left_out(robot, suite_for(robot, args.suite), singularity)
     paths = [replace(spec, **overrides) for spec in paths]
     for spec in paths:
-        spec.line(robot)  # the reach check, with the timing and acceleration that will run
+        spec.trajectory(robot)  # the reach check, with the timing and acceleration that will run
     return StudyPlan(paths, skipped, start)
 
 

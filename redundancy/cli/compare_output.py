@@ -15,7 +15,8 @@ from pathlib import Path
 from ..laws import Law
 from ..model.robot import Robot
 from ..output.folder import OutputFolder
-from ..studies.study import PathSpec, Run
+from ..paths.spec import PathSpec
+from ..studies.study import Run
 from .options import simulation_settings
 from .video_options import VideoOptions, video_name, write_path_videos
 
@@ -78,7 +79,7 @@ def write_path_pages(folder: OutputFolder, robot: Robot, runs: list[Run]) -> lis
             robot,
             {run.law_label: run.motion() for run in group},
             group[0].result.dt,
-            path_points=group[0].line.points(),
+            path_points=group[0].trajectory.points(),
             file=page,
             title=f"{robot.name}: {name}",
         )

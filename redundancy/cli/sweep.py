@@ -30,7 +30,7 @@ from ..laws import LAWS
 from ..laws.velocity_min import NULL_DAMPING
 from ..model.robot import Robot, warn
 from ..output.finite import to_json
-from ..paths.line import TIMINGS, StraightLine, position_rows
+from ..paths import TIMINGS, StraightLine, position_rows
 from ..simulation.metrics import WHIP_THRESHOLD
 from ..simulation.simulate import check_law_at_start
 from ..studies.budget import MAX_JOBS, add_budget_options, check_job_count

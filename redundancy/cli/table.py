@@ -125,7 +125,7 @@ def format_paths(runs: list[Run]) -> str:
         seen.setdefault(run.path.name, run)
     width = max(len(name) for name in seen)
     return "\n".join(
-        f"  {name:<{width}}  {run.line.length:5.2f} m  {run.line.duration:5.2f} s  "
+        f"  {name:<{width}}  {run.trajectory.length:5.2f} m  {run.trajectory.duration:5.2f} s  "
         f"{run.path.description}"
         for name, run in seen.items()
     )

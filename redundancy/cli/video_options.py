@@ -149,7 +149,7 @@ def write_path_videos(
                 robot,
                 {run.law_label: run.motion() for run in group},
                 group[0].result.dt,
-                group[0].line.points(),
+                group[0].trajectory.points(),
                 file,
                 fps=video.fps,
                 size=video.size,

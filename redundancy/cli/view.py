@@ -101,7 +101,7 @@ def run(args: argparse.Namespace) -> int:
                 f"note: {run.law_label} diverged at {run.result.diverged_at:.3f} s "
                 f"({run.result.reason}); it holds its last posture"
             )
-    dt, points = runs[0].result.dt, runs[0].line.points()
+    dt, points = runs[0].result.dt, runs[0].trajectory.points()
     title = f"{robot.name}: {paths[0].name}"
     if args.html is not None:
         export_html(robot, motions, dt, points, args.html, layout=args.layout, title=title)

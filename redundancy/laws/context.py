@@ -23,8 +23,8 @@ if TYPE_CHECKING:  # typing only: the simulation imports the laws
 
 
 class TaskPath(Protocol):
-    """The desired task motion a run tracks (a :class:`~redundancy.paths.line.
-    StraightLine`)."""
+    """The desired task motion a run tracks (a :class:`~redundancy.paths.Path`: a line,
+    a circle arc, waypoints or samples)."""
 
     @property
     def duration(self) -> float:

@@ -17,9 +17,10 @@ import numpy as np
 
 from ..laws.base import Law
 from ..model.robot import Robot
+from ..paths.spec import PathSpec
 from ..simulation.settings import SimulationSettings
 from ..simulation.simulate import simulate
-from ..studies.study import PathSpec, Run, run_study
+from ..studies.study import Run, run_study
 from .receding_horizon import FULL, RecedingHorizon
 from .settings import OptimumSettings
 from .study import optimum_run
@@ -90,7 +91,7 @@ def horizon_point(
     int_tau2_opt: float | None,
 ) -> HorizonPoint:
     """Simulate ``law`` on ``spec`` and rate it against the optimum's ``int_tau2_opt``."""
-    line = spec.line(robot)
+    line = spec.trajectory(robot)
     result = simulate(robot, law, line, np.array(spec.q0), settings)
     figures = law.run_figures()
     metrics = result.metrics
@@ -148,7 +149,7 @@ def rated(run: Run, int_tau2_opt: float | None) -> Run:
     """``run`` as a :class:`~redundancy.optimum.study.RatedRun` of the optimum's integral."""
     from .study import RatedRun
 
-    return RatedRun(run.path, run.line, run.result, run.limits, int_tau2_opt=int_tau2_opt)
+    return RatedRun(run.path, run.trajectory, run.result, run.limits, int_tau2_opt=int_tau2_opt)
 
 
 def shortest_good_horizon(points: Sequence[HorizonPoint]) -> float | str | None:

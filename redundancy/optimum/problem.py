@@ -30,7 +30,7 @@ import numpy as np
 from ..exceptions import MissingDependency
 from ..model.limits import joint_limits
 from ..model.robot import Robot
-from ..paths.line import StraightLine, position_rows
+from ..paths import Path, position_rows
 from .settings import OptimumSettings
 
 #: Bound [rad or m, rad/s or m/s, N m] standing for "no limit" in the barrier.
@@ -54,7 +54,7 @@ def import_crocoddyl():
     return crocoddyl
 
 
-def end_step(path: StraightLine, dt: float) -> int:
+def end_step(path: Path, dt: float) -> int:
     """Index N of the node at the end of motion: the first sample at or after T."""
     return int(np.ceil(path.duration / dt - 1e-9))
 
@@ -93,7 +93,7 @@ class PathProblem:
         self.path_weight = weight
 
 
-def position_reference(robot: Robot, path: StraightLine, start: np.ndarray, t: float) -> np.ndarray:
+def position_reference(robot: Robot, path: Path, start: np.ndarray, t: float) -> np.ndarray:
     """The frame's desired world position [m] at time t [s]: the line's point in the task's
     coordinates, the frame's ``start`` position [m] in the others (weighted zero)."""
     reference = start.copy()
@@ -240,7 +240,7 @@ def node_costs(robot: Robot, q0: np.ndarray, settings: OptimumSettings) -> NodeC
 
 
 def build_problem(
-    robot: Robot, path: StraightLine, q0: np.ndarray, settings: OptimumSettings
+    robot: Robot, path: Path, q0: np.ndarray, settings: OptimumSettings
 ) -> PathProblem:
     """The shooting problem of ``path`` from rest at ``q0`` (see the module docstring).
 

@@ -31,7 +31,7 @@ from ..laws.algebra import real_number
 from ..laws.base import Law
 from ..laws.parameters import Parameter
 from ..model.dynamics import DynamicsTerms
-from ..paths.line import StraightLine
+from ..paths import Path
 from ..simulation.simulate import simulate
 from .problem import import_crocoddyl
 from .settings import OptimumSettings
@@ -229,7 +229,7 @@ class RecedingHorizon(Law):
         context = self.context
         assert context is not None and context.path is not None, "bound by simulate first"
         robot, path, settings = context.robot, context.path, context.settings
-        assert isinstance(path, StraightLine)  # simulate binds the law to its line
+        assert isinstance(path, Path)  # simulate binds the law to its path
         nodes, node_dt = self.window_nodes(settings.dt, path.duration)
         q0 = x[: robot.nv]
         optimum_settings = self.optimum_settings

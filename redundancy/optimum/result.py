@@ -15,7 +15,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..model.robot import Robot
-from ..paths.line import StraightLine, position_rows
+from ..paths import Path, position_rows
 from ..simulation.integrators import Integrator
 from ..simulation.metrics import compute_metrics
 from ..simulation.settings import MAX_SPEED
@@ -109,7 +109,7 @@ def task_positions(robot: Robot, q: np.ndarray) -> np.ndarray:
     return np.array(positions)
 
 
-def node_series(robot: Robot, path: StraightLine, xs, us, dt: float) -> OptimumResult:
+def node_series(robot: Robot, path: Path, xs, us, dt: float) -> OptimumResult:
     """The result of a solved trajectory at its nodes, with its metrics (solve fields unset).
 
     The torque of the terminal node (after the end of motion, not in ``int_tau2``) is the

@@ -23,7 +23,7 @@ from ..exceptions import InvalidInput
 from ..laws.base import Law
 from ..model.limits import LIMIT_KINDS, limit_violations
 from ..model.robot import Robot
-from ..paths.line import StraightLine
+from ..paths import Path
 from ..simulation.simulate import SimulationResult, check_path_start
 from ..studies.budget import check_optimum_nodes
 from .parallel import new_solver, solve_starts
@@ -35,7 +35,7 @@ from .starts import simulate_laws, starts_from
 
 def optimum(
     robot: Robot,
-    path: StraightLine,
+    path: Path,
     q0,
     settings: OptimumSettings | None = None,
     *,

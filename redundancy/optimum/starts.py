@@ -16,7 +16,7 @@ import numpy as np
 from ..exceptions import InvalidInput
 from ..laws import Law, make_law
 from ..model.robot import Robot
-from ..paths.line import StraightLine
+from ..paths import Path
 from ..simulation.settings import SimulationSettings
 from ..simulation.simulate import SimulationResult, simulate
 
@@ -87,7 +87,7 @@ def check_fits(label: str, result: SimulationResult, nodes: int, dt: float) -> N
 
 def simulate_laws(
     robot: Robot,
-    path: StraightLine,
+    path: Path,
     q0: np.ndarray,
     settings: SimulationSettings,
     laws: Mapping[str, Law] | None = None,

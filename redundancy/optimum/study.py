@@ -68,12 +68,12 @@ def optimum_run(
     settings = settings or OptimumSettings(simulation=SimulationSettings(dt=first.result.dt))
     result = optimum(
         robot,
-        first.line,
+        first.trajectory,
         np.array(first.path.q0),
         settings,
         runs={run.result.law: run.result for run in path_runs},
     )
-    return OptimumRun(first.path, first.line, result, limit_violations(robot, result))
+    return OptimumRun(first.path, first.trajectory, result, limit_violations(robot, result))
 
 
 def with_optimum(
@@ -100,7 +100,7 @@ def with_optimum(
         result = best.result
         reference = result.metrics.int_tau2 if result.converged else None
         out += [
-            RatedRun(run.path, run.line, run.result, run.limits, int_tau2_opt=reference)
+            RatedRun(run.path, run.trajectory, run.result, run.limits, int_tau2_opt=reference)
             for run in group
         ]
         out.append(best)

@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from ..model.robot import Robot
-from ..paths.line import position_rows
+from ..paths import position_rows
 from .problem import NodeCosts, end_step, node_costs
 from .settings import OptimumSettings
 

@@ -122,14 +122,15 @@ def _draw_arm(ax, robot, run, postures, axes, colour, limits) -> None:
             zorder=2,
             label="end-effector trace",
         )
+    desired = run.trajectory.points()
     ax.plot(
-        [run.line.start[c0], run.line.goal[c0]],
-        [run.line.start[c1], run.line.goal[c1]],
+        desired[:, c0],
+        desired[:, c1],
         ls="--",
         color=PATH_COLOUR,
         lw=1.0,
         zorder=3,
-        label="desired line",
+        label="desired path",
     )
     start, end = flat[0], flat[-1]
     ax.plot(
@@ -262,7 +263,7 @@ def run_figure(
     _check_interval(interval)
     colour = colour or law_colours([run.result.law])[run.result.law]
     postures = _postures(robot, run, interval)
-    axes = drawing_axes(robot, postures, [run.line])
+    axes = drawing_axes(robot, postures, [run.trajectory])
     limits = region(_arm_points(robot, [run], [postures], axes))
     figure = canvas.new_figure(13.0, 4.3)
     ax_arm, ax_qd, ax_tau = figure.subplots(1, 3, width_ratios=[1.0, 1.15, 1.15])
@@ -327,7 +328,7 @@ def law_grid_figure(
     # The whole-path optimum, if among the runs, is also drawn over every law's (b) and (c).
     reference = next((run for run in runs if run.result.law == OPTIMUM), None)
     all_postures = [_postures(robot, run, interval) for run in runs]
-    axes = drawing_axes(robot, np.concatenate(all_postures), [run.line for run in runs])
+    axes = drawing_axes(robot, np.concatenate(all_postures), [run.trajectory for run in runs])
     limits = region(_arm_points(robot, runs, all_postures, axes))
     t_max = _time_span(runs)
     rows = len(runs)
@@ -384,12 +385,12 @@ def law_grid_figure(
 
 
 def _arm_points(robot, runs, all_postures, axes) -> np.ndarray:
-    """Every 2D point panel (a) draws: postures, the desired line, the end-effector trace."""
+    """Every 2D point panel (a) draws: postures, the desired path, the end-effector trace."""
     a, b = axes
     c0, c1 = task_columns(robot, axes)
     points = [p[:, :, [a, b]].reshape(-1, 2) for p in all_postures]
     for run in runs:
-        points.append(np.array([run.line.start[[c0, c1]], run.line.goal[[c0, c1]]]))
+        points.append(run.trajectory.points()[:, [c0, c1]])
         if len(run.result.x):
             points.append(run.result.x[:, [c0, c1]])
     return np.concatenate(points)

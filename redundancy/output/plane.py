@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from ..model.robot import Robot
-from ..paths.line import StraightLine, position_rows
+from ..paths import Path, position_rows
 
 _AXIS_NAMES = "xyz"
 
@@ -25,22 +25,20 @@ _AXIS_NAMES = "xyz"
 Limits = tuple[tuple[float, float], tuple[float, float]]
 
 
-def drawing_axes(
-    robot: Robot, points: np.ndarray, lines: Sequence[StraightLine] = ()
-) -> tuple[int, int]:
+def drawing_axes(robot: Robot, points: np.ndarray, paths: Sequence[Path] = ()) -> tuple[int, int]:
     """World axes (0 x, 1 y, 2 z) of the plane a figure is drawn in.
 
     Args:
         robot: The robot.
         points: World positions [m] that the figure shows, shape (..., 3).
-        lines: The desired lines the figure shows, if any.
+        paths: The desired paths the figure shows, if any.
 
     Returns:
         Two axes among the task's position axes, ascending. For a planar
         chain, its plane (the axes across its joint axis). For a spatial arm,
-        the axis along which the lines travel most (so that a line is never
+        the axis along which the paths travel most (so that a line is never
         seen end-on), then the axis along which ``points`` spread most among
-        the others; with no lines, the two axes of largest spread.
+        the others; with no paths, the two axes of largest spread.
     """
     rows = [int(r) for r in position_rows(robot)]
     if len(rows) == 2:
@@ -50,10 +48,10 @@ def drawing_axes(
         return tuple(a for a in range(3) if a != normal)  # type: ignore[return-value]
     spread = np.ptp(np.asarray(points).reshape(-1, 3), axis=0)
     by_spread = sorted(rows, key=lambda a: -spread[a])
-    if not lines:
+    if not paths:
         first, second = sorted(by_spread[:2])
         return first, second
-    travel = np.sum([np.abs(line.goal - line.start) for line in lines], axis=0)
+    travel = np.sum([np.ptp(path.points(), axis=0) for path in paths], axis=0)
     main = rows[int(np.argmax(travel))]
     other = next(a for a in by_spread if a != main)
     first, second = sorted((main, other))

@@ -39,9 +39,10 @@ from pathlib import Path
 from ..exceptions import InvalidInput, RedundancyError
 from ..model.robot import Robot
 from ..optimum.result import OptimumResult
+from ..paths.spec import PathSpec
 from ..simulation.metrics import WHIP_THRESHOLD
 from ..simulation.settings import SimulationSettings
-from ..studies.study import PathSpec, Run
+from ..studies.study import Run
 from .colours import hex_colour, law_colours
 from .figures import (
     DEFAULT_ALPHAS,

@@ -23,7 +23,7 @@ def trajectory(robot: Robot, run: Run, controller: ResolvedAcceleration) -> dict
         "q": result.q.tolist(),
         "qd": result.qd.tolist(),
         "tau": result.tau.tolist(),
-        "xdd": commanded_accelerations(robot, controller, run.line, result).tolist(),
+        "xdd": commanded_accelerations(robot, controller, run.trajectory, result).tolist(),
     }
     if result.relaxed is not None and result.slack is not None:
         series["relaxed"] = result.relaxed.tolist()

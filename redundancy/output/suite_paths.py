@@ -9,7 +9,7 @@ import numpy as np
 
 from ..exceptions import InvalidInput
 from ..model.robot import Robot
-from ..studies.study import PathSpec
+from ..paths.spec import PathSpec
 from . import canvas
 from .colours import PALETTE
 from .plane import Limits, drawing_axes, frame_workspace, region, task_columns
@@ -50,7 +50,7 @@ def suite_figure(
     specs = list(specs)
     if not specs:
         raise InvalidInput("suite_figure needs at least one path")
-    lines = [spec.line(robot) for spec in specs]
+    lines = [spec.trajectory(robot) for spec in specs]
     postures = [robot.joint_positions(np.array(spec.q0)) for spec in specs]
     reach = float(np.sum(np.linalg.norm(np.diff(postures[0], axis=0), axis=1)))
     planes = [
@@ -93,17 +93,16 @@ def suite_figure(
             label="start posture",
         )
         ax.plot(flat[0, 0], flat[0, 1], marker="s", ms=8, color="black", ls="none")
-        ax.annotate(
+        drawn = line.points()[:, [c0, c1]]
+        ax.plot(drawn[:, 0], drawn[:, 1], color=colour, lw=2.0, label="desired path")
+        ax.annotate(  # the sense of travel, at the end
             "",
-            xy=(line.goal[c0], line.goal[c1]),
-            xytext=(line.start[c0], line.start[c1]),
+            xy=tuple(drawn[-1]),
+            xytext=tuple(drawn[-2]),
             arrowprops={"arrowstyle": "-|>", "color": colour, "lw": 2.0, "mutation_scale": 14},
         )
-        ax.plot([], [], color=colour, lw=2.0, label="line to the goal")
-        ax.plot(line.goal[c0], line.goal[c1], "o", ms=5, mfc="white", mec=colour, mew=1.5)
-        limits = shared or region(
-            np.concatenate([flat, [line.start[[c0, c1]], line.goal[[c0, c1]]]]), pad=0.1
-        )
+        ax.plot(*drawn[-1], "o", ms=5, mfc="white", mec=colour, mew=1.5)
+        limits = shared or region(np.concatenate([flat, drawn]), pad=0.1)
         frame_workspace(ax, limits, a, b)
         header = f"{spec.name}: {line.length:.2f} m, T = {line.duration:.2f} s"
         if spec.description:

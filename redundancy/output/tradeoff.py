@@ -19,10 +19,10 @@ import numpy as np
 from ..exceptions import InvalidInput
 from ..laws import make_law
 from ..model.robot import Robot
+from ..paths.spec import PathSpec
 from ..simulation.metrics import Metrics
 from ..simulation.settings import SimulationSettings, given_settings
 from ..simulation.simulate import simulate
-from ..studies.study import PathSpec
 from . import canvas
 from .colours import PALETTE
 from .ticks import plain_axis, small_range_note
@@ -104,7 +104,7 @@ def tradeoff_data(
         Unreachable: If the path leaves the workspace.
     """
     settings = given_settings(settings, removed, "tradeoff_data")
-    line = spec.line(robot)
+    line = spec.trajectory(robot)
     q0 = np.array(spec.q0)
     jobs = [("constant", float(a), {"alpha": float(a)}) for a in alphas]
     jobs += [("determinant", float(k), {"k": float(k)}) for k in ks]

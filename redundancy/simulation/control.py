@@ -88,7 +88,8 @@ def commanded_accelerations(robot, controller: ResolvedAcceleration, path, resul
     Args:
         robot: The robot of the run.
         controller: Its controller.
-        path: Its path (a :class:`~redundancy.paths.line.StraightLine`).
+        path: Its path (a :class:`~redundancy.paths.Path`: a line, a circle arc,
+            waypoints or samples).
         result: The run (its ``t`` [s], ``q`` [rad], ``qd`` [rad/s]).
     """
     samples = len(result.t)

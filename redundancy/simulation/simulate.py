@@ -44,7 +44,7 @@ from ..laws.context import LawContext
 from ..laws.control_kernel import TORQUE_LIMIT
 from ..model.dynamics import refuse_complex
 from ..model.robot import Robot
-from ..paths.line import StraightLine
+from ..paths import Path
 from ..studies.budget import MAX_SAMPLES, check_run_samples
 from .compiled_step import compiled_state, compiled_support, kernel_inputs
 from .entry_points import entry_point
@@ -265,38 +265,37 @@ def check_run(robot: Robot, law, path, q: np.ndarray, settings: SimulationSettin
             f"{law.who} defines no torque: give it a method torque(self, terms, xdd) "
             "returning the joint torque [N m]"
         )
-    if not isinstance(path, StraightLine):
+    if not isinstance(path, Path):
         raise InvalidInput(
-            f"path must be a StraightLine (line_from(robot, q0, goal)); got {path!r}"
+            "path must be a redundancy.paths.Path (line_from(robot, q0, goal), a CircleArc, "
+            f"Waypoints or SampledPath); got {path!r:.80}"
         )
     check_path_start(robot, path, q)
     check_path_steps(path, settings.dt)
     law.check_robot(robot)
 
 
-def check_path_steps(path: StraightLine, dt: float) -> None:
+def check_path_steps(path: Path, dt: float) -> None:
     """Refuse a path that lasts fewer than :data:`MIN_STEPS` steps of ``dt`` [s].
 
-    The message gives the largest acceleration that fits (the duration goes as
-    ``1 / sqrt(accel)``), and the step that would, when that step is not absurd.
+    The message says what would fit (:meth:`~redundancy.paths.Path.too_short_hint`: for a
+    timed path the largest acceleration, and the step that would, when that step is not
+    absurd).
 
     Raises:
-        InvalidInput: Naming the path's length, acceleration and duration.
+        InvalidInput: Naming the path's length, timing and duration.
     """
     if path.duration >= MIN_STEPS * dt:
         return
-    fitting_accel = path.accel * (path.duration / (MIN_STEPS * dt)) ** 2
-    fitting_dt = path.duration / MIN_STEPS
-    smaller_dt = f", or a step dt <= {fitting_dt:.3g} s" if fitting_dt >= 1e-6 else ""
     raise InvalidInput(
-        f"the path lasts {path.duration:.3g} s ({path.length:.3g} m at a peak acceleration of "
-        f"{path.accel:.3g} m/s^2), shorter than {MIN_STEPS} steps of dt = {dt:g} s; use an "
-        f"acceleration of at most {fitting_accel:.3g} m/s^2{smaller_dt}"
+        f"the path lasts {path.duration:.3g} s ({path.length:.3g} m{path.timing_note()}), "
+        f"shorter than "
+        f"{MIN_STEPS} steps of dt = {dt:g} s; use {path.too_short_hint(MIN_STEPS, dt)}"
     )
 
 
 def check_law_at_start(
-    robot: Robot, law: Law, path: StraightLine, q0, settings: SimulationSettings | None = None
+    robot: Robot, law: Law, path: Path, q0, settings: SimulationSettings | None = None
 ) -> None:
     """Ask a law for its torque once, at rest at ``q0`` (a run's first step), before long work.
 
@@ -333,7 +332,7 @@ def check_law_at_start(
         law.reset()
 
 
-def check_path_start(robot: Robot, path: StraightLine, q: np.ndarray) -> None:
+def check_path_start(robot: Robot, path: Path, q: np.ndarray) -> None:
     """Refuse a path of the wrong dimension or that does not start at the task position of
     ``q`` (1e-6 m): the simulation and the optimum both start there.
 
@@ -359,7 +358,7 @@ def check_path_start(robot: Robot, path: StraightLine, q: np.ndarray) -> None:
 def simulate(
     robot: Robot,
     law: Law,
-    path: StraightLine,
+    path: Path,
     q0,
     settings: SimulationSettings | None = None,
     *,
@@ -371,7 +370,8 @@ def simulate(
     Args:
         robot: The robot.
         law: A law instance (:func:`redundancy.laws.make_law`).
-        path: The desired line; it must start at the frame position of q0 (1e-6 m).
+        path: The desired path (:class:`~redundancy.paths.Path`); it must start at the
+            frame position of q0 (1e-6 m).
         q0: Start configuration [rad].
         settings: The simulation settings, the one home of the step, the gains, the
             integrator, the holds, the speed bound and ``fast`` (default

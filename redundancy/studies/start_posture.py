@@ -34,7 +34,7 @@ import pinocchio as pin
 from ..exceptions import Unreachable
 from ..laws.algebra import SingularityPolicy, inverse_condition
 from ..model.robot import Robot
-from ..paths.line import line_from, position_rows
+from ..paths import line_from, position_rows
 
 #: Fraction of each joint's range kept free at both ends.
 LIMIT_MARGIN = 0.1

@@ -14,46 +14,15 @@ from typing import Any
 import numpy as np
 
 from ..exceptions import InvalidInput
-from ..inputs import instance_of, real_vector
+from ..inputs import instance_of
 from ..laws.base import Law
 from ..model.limits import limit_violations
 from ..model.robot import Robot
-from ..paths.line import StraightLine, line_from
+from ..paths import Path
+from ..paths.spec import PathSpec
 from ..simulation.settings import SimulationSettings, given_settings
 from ..simulation.simulate import SimulationResult, check_path_steps, simulate
 from .budget import MAX_SAMPLES, check_run_samples
-
-
-@dataclass(frozen=True)
-class PathSpec:
-    """A named straight-line path: a start configuration and a goal.
-
-    Attributes:
-        name: Short name used in tables and file names.
-        q0: Start configuration [rad].
-        goal: Goal position [m] in the task's position coordinates.
-        description: One line for the README and reports.
-        timing: ``"bang_bang"`` or ``"quintic"``.
-        accel: Peak acceleration [m/s^2].
-    """
-
-    name: str
-    q0: tuple[float, ...]
-    goal: tuple[float, ...]
-    description: str = ""
-    timing: str = "bang_bang"
-    accel: float = 1.0
-
-    def line(self, robot: Robot) -> StraightLine:
-        """The checked straight line of this path on ``robot``.
-
-        Raises:
-            InvalidInput: On a q0 or goal that is not a vector of numbers, or does not fit.
-            Unreachable: If the line leaves the workspace.
-        """
-        q0 = real_vector(self.q0, f"path {self.name!r}: q0", "rad")
-        goal = real_vector(self.goal, f"path {self.name!r}: goal", "m")
-        return line_from(robot, q0, goal, self.accel, self.timing)
 
 
 @dataclass
@@ -62,14 +31,14 @@ class Run:
 
     Attributes:
         path: The path's specification.
-        line: Its checked straight line.
+        trajectory: Its checked, timed path on the run's robot.
         result: The simulation.
         limits: The run's joint-limit report (:func:`redundancy.model.limits.limit_violations`),
             or None if not computed.
     """
 
     path: PathSpec
-    line: StraightLine
+    trajectory: Path
     result: SimulationResult
     limits: dict | None = None
 
@@ -90,8 +59,8 @@ class Run:
         return {
             "path": self.path.name,
             "q0": [float(v) for v in self.path.q0],
-            "goal": [float(v) for v in self.path.goal],
-            "duration": float(self.line.duration),
+            **self.path.shape(),
+            "duration": float(self.trajectory.duration),
             "law": self.result.law,
             "law_label": self.law_label,
             **self.result.metrics.as_dict(),
@@ -157,20 +126,22 @@ def run_study(
     """
     settings = given_settings(settings, removed, "run_study")
     paths = check_study(paths, laws)
-    lines = [spec.line(robot) for spec in paths]
-    for spec, line in zip(paths, lines, strict=True):  # every path, before any simulation
-        check_path_steps(line, settings.dt)
+    trajectories = [spec.trajectory(robot) for spec in paths]
+    for spec, path in zip(paths, trajectories, strict=True):  # every path, before any simulation
+        check_path_steps(path, settings.dt)
         check_run_samples(
-            line.duration,
+            path.duration,
             settings.hold,
             settings.dt,
             nv=robot.nv,
-            p=len(line.start),
+            p=len(path.start),
             what=f"a run of path {spec.name!r}",
             max_samples=max_samples,
         )
     jobs = [
-        (spec, line, law) for spec, line in zip(paths, lines, strict=True) for law in laws.values()
+        (spec, path, law)
+        for spec, path in zip(paths, trajectories, strict=True)
+        for law in laws.values()
     ]
     bar = None
     if progress:
@@ -179,13 +150,13 @@ def run_study(
         bar = progress_bar(len(jobs), file=sys.stderr, leave=False)
     runs = []
     try:
-        for spec, line, law in jobs:
+        for spec, path, law in jobs:
             if bar is not None:
                 bar.set_postfix_str(f"{spec.name} / {law.name}")  # the run in progress
             result = simulate(
-                robot, law, line, np.array(spec.q0), settings, max_samples=max_samples
+                robot, law, path, np.array(spec.q0), settings, max_samples=max_samples
             )
-            runs.append(Run(spec, line, result, limit_violations(robot, result)))
+            runs.append(Run(spec, path, result, limit_violations(robot, result)))
             if bar is not None:
                 bar.update()
     finally:  # an error or Ctrl-C too: the bar clears its line for what is printed next

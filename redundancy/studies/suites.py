@@ -41,7 +41,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..exceptions import InvalidInput
-from .study import PathSpec
+from ..paths.spec import PathSpec
 from .suites_spatial import PANDA_SUITE
 
 #: Link lengths [m] of the paper's arm, for the goals of its suite.

@@ -26,8 +26,8 @@ import numpy as np
 from ..exceptions import InvalidInput, SingularJacobian, Unreachable
 from ..laws.algebra import DEFAULT_SINGULARITY, SingularityPolicy
 from ..model.robot import Robot
+from ..paths.spec import PathSpec
 from .start_posture import StartChoice, axis_goals, check_line, choose_start, condition
-from .study import PathSpec
 
 #: Panda's ready posture (example-robot-data's SRDF), end-effector at (0.307, 0, 0.487) m.
 PANDA_HOME = (0.0, -0.785398, 0.0, -2.35619, 0.0, 1.5707, 0.785398)

@@ -23,7 +23,7 @@ Each row (:func:`run_job`) has a ``status``:
   posture) or raised an error; ``reason`` says which; no metrics. One run's
   failure never ends a sweep, and a resumed sweep keeps the row.
 - ``unreachable``: the line leaves the workspace
-  (:func:`redundancy.paths.line.check_reachable`); kept as a row, with no
+  (:func:`redundancy.paths.check_reachable`); kept as a row, with no
   metrics, so the table is the whole grid whatever runs it.
 
 The classifications (thresholds in :class:`SweepSettings`, kept in the manifest;
@@ -87,7 +87,7 @@ from ..model.robot import Robot
 from ..output.files import output_error, refuse_link
 from ..output.finite import first_non_finite
 from ..output.folder_lock import FolderLock
-from ..paths.line import TIMINGS, StraightLine, check_reachable, position_rows
+from ..paths import TIMINGS, StraightLine, check_reachable, position_rows
 from ..simulation.metrics import WHIP_THRESHOLD
 from ..simulation.settings import SimulationSettings
 from ..simulation.simulate import simulate

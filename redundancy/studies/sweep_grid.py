@@ -39,7 +39,7 @@ from ..laws import LAWS, make_law
 from ..laws.plugins import LawFile, law_file_of, load_law_file
 from ..model.limits import check_within_limits
 from ..model.robot import Robot
-from ..paths.line import StraightLine, position_rows
+from ..paths import StraightLine, position_rows
 from ..simulation.simulate import check_path_steps
 from .budget import MAX_JOBS, MAX_SAMPLES, check_job_count, check_run_samples
 
