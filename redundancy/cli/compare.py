@@ -60,7 +60,7 @@ from ..model.robot import Robot
 from ..output.finite import to_json
 from ..output.folder import OutputFolder
 from ..output.run_series import trajectory
-from ..paths import TIMINGS, line_from, position_rows
+from ..paths import TIMINGS
 from ..paths.spec import PathSpec
 from ..simulation.control import ResolvedAcceleration
 from ..simulation.simulate import check_law_at_start
@@ -90,6 +90,13 @@ from .options import (
     simulation_settings,
     takers,
 )
+from .path_options import (
+    add_path_shape_options,
+    check_path_options,
+    custom_path,
+    paths_from_file,
+    shape_options_given,
+)
 from .paths import check_output_folder
 from .table import (
     format_limits,
@@ -105,9 +112,6 @@ from .video_options import (
 
 #: Default output folder, relative to the working directory.
 DEFAULT_OUT = "redundancy-out"
-
-#: Name of the one path given by ``--q0`` and ``--goal``.
-CUSTOM_PATH = "custom"
 
 
 @dataclass(frozen=True)
@@ -190,7 +194,9 @@ def add_study_options(parser: argparse.ArgumentParser, laws_default: str | None 
         laws_default: Comma-separated laws run without ``--laws`` (None: every law).
     """
     add_robot_options(parser)
-    paths = parser.add_argument_group("paths (a suite, or one line by --q0 and --goal)")
+    paths = parser.add_argument_group(
+        "paths (a suite, a path file, or one path from --q0: a line, circle, waypoints, samples)"
+    )
     paths.add_argument(
         "--suite",
         metavar="NAME",
@@ -205,12 +211,7 @@ def add_study_options(parser: argparse.ArgumentParser, laws_default: str | None 
         "lines along the task axes from there (default: chosen automatically)",
     )
     paths.add_argument("--deg", action="store_true", help="read --q0 in degrees")
-    paths.add_argument(
-        "--goal",
-        metavar="X",
-        help="goal of the line, comma-separated task position coordinates [m] "
-        "(x,y for the planar task; x,y,z otherwise)",
-    )
+    add_path_shape_options(paths)
     paths.add_argument(
         "--timing", choices=TIMINGS, help="path timing (default: each path's, bang_bang)"
     )
@@ -428,7 +429,8 @@ def paths_from_args(args: argparse.Namespace, robot: Robot) -> list[PathSpec]:
 
 
 def plan_from_args(args: argparse.Namespace, robot: Robot) -> StudyPlan:
-    """The paths: a line by ``--goal`` (from ``--q0`` or the automatic start), the default lines
+    """The paths: a path file (``--paths``), one path by ``--goal``, ``--circle``,
+    ``--waypoints`` or ``--path-csv`` (from ``--q0`` or the automatic start), the default lines
     from ``--q0`` alone, a ``--suite``, or the robot's default suite.
 
     ``--timing`` and ``--accel`` override every path's own.
@@ -447,17 +449,24 @@ def plan_from_args(args: argparse.Namespace, robot: Robot) -> StudyPlan:
     if args.accel is not None:
         overrides["accel"] = args.accel
     singularity = getattr(args, "singularity", DEFAULT_SINGULARITY)
-    if (args.q0 is not None or args.goal is not None) and args.suite is not None:
-        raise InvalidInput("give --suite or a line by --q0 and --goal, not both")
+    check_path_options(args)
+    one_path = shape_options_given(args)
+    if (args.q0 is not None or one_path) and args.suite is not None:
+        raise InvalidInput(
+            f"give --suite or one path by --q0 and {one_path[0] if one_path else '--goal'}, "
+            "not both"
+        )
     if args.deg and args.q0 is None:
         raise InvalidInput("--deg applies to --q0; give --q0 with it")
     q0 = None if args.q0 is None else joint_vector(robot, args.q0, args.deg)
     start, skipped = None, []
-    if args.goal is not None:
+    if args.paths is not None:
+        paths = paths_from_file(args, robot)
+    elif one_path:
         if q0 is None:
             start = choose_start(robot, default_length(robot), comfortable_start(robot))
             q0 = start.q0
-        paths = [custom_path(robot, q0, args.goal)]
+        paths = [custom_path(robot, q0, args)]
     elif q0 is not None or (args.suite is None and robot.name not in DEFAULT_SUITE):
         suite = plan_default_suite(robot, q0=q0, singularity=singularity)
         paths, skipped, start = suite.paths, suite.skipped, suite.start
@@ -512,30 +521,6 @@ def joint_vector(robot: Robot, text: str, degrees: bool) -> np.ndarray:
         )
     check_within_limits(robot, q0, "--q0")
     return q0
-
-
-def custom_path(robot: Robot, q0: np.ndarray, goal_text: str) -> PathSpec:
-    """The one path from ``q0`` [rad] to ``--goal``, checked for size and reach.
-
-    Raises:
-        InvalidInput: On a goal of the wrong size.
-        Unreachable: If the line leaves the workspace.
-    """
-    goal = parse_vector(goal_text, "goal")
-    rows = position_rows(robot)
-    if goal.shape != (len(rows),):
-        raise InvalidInput(
-            f"--goal must have {len(rows)} coordinates ({', '.join('xyz'[r] for r in rows)}) "
-            f"[m] for task {robot.task!r}; got {goal.size}"
-        )
-    line = line_from(robot, q0, goal)
-    description = (
-        f"{line.length:.3g} m from {np.round(line.start, 3).tolist()} to "
-        f"{np.round(line.goal, 3).tolist()} m, q0 = {np.round(q0, 4).tolist()} rad"
-    )
-    return PathSpec(
-        CUSTOM_PATH, tuple(float(v) for v in q0), tuple(float(v) for v in goal), description
-    )
 
 
 def suite_for(robot: Robot, name: str | None) -> list[PathSpec]:

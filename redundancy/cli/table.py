@@ -76,11 +76,18 @@ COLUMNS: dict[str, Column] = {
     ),
 }
 
+#: The keys of a path's shape in a row (:meth:`redundancy.paths.spec.PathSpec.shape`).
+PATH_SHAPE_KEYS = (
+    "kind", "goal", "center", "arc_deg", "normal", "waypoints", "samples", "samples_file",
+    "accel", "timing",
+)  # fmt: skip
+
 #: Row keys the table leaves out: they describe the path (listed above the
 #: table) or are shown in another column.
 NOT_IN_TABLE = (
-    "q0", "goal", "duration", "diverged_at", "law_label", "diverged_reason",
+    "q0", "duration", "diverged_at", "law_label", "diverged_reason",
     "solve_ms_p99", "realtime_factor", "seed_ms",
+    *PATH_SHAPE_KEYS,
 )  # fmt: skip
 
 

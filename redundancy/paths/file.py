@@ -49,7 +49,7 @@ from .spec import KINDS, PathSpec
 if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover - Python 3.10
-    import tomli as tomllib  # type: ignore[import-not-found, no-redef]
+    import tomli as tomllib  # type: ignore[import-not-found]
 
 #: The keys a path's table may hold.
 PATH_KEYS = (
