@@ -216,7 +216,7 @@ HEAD = "[[paths]]\nname='a'\nq0_deg=[0,90,0]\n"
         (HEAD + "goal=[1,'x']\n", r"goal\[1\] must be a finite number"),
         (HEAD + "goal=[1,1]\ncenter=[0,0]\n", "'center' belongs to"),
         ((HEAD + "goal=[1,1]\n") * 2, r"\['a'\] repeat"),
-        (HEAD + "kind='samples'\nfile='../x.csv'\n", "outside the path file's folder"),
+        (HEAD + "kind='samples'\nfile='../x.csv'\n", "cannot read the samples file"),
         ("paths = 3\n", "give at least one"),
         ("[[paths]\n", "is not valid TOML"),
     ],

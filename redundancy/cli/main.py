@@ -22,6 +22,7 @@ COMMANDS = {
     "view": "view",
     "sweep": "sweep",
     "horizon": "horizon",
+    "bench": "bench",
 }
 
 

@@ -39,7 +39,10 @@ TASKS = ("planar", "position", "pose")
 DEFAULT_ROBOT = "planar_rrr"
 
 #: Built-in robots: file in ``redundancy.robots``, end-effector frame, task.
-BUILTIN_ROBOTS = {"planar_rrr": ("planar_rrr.urdf", "ee", "planar")}
+BUILTIN_ROBOTS = {
+    "planar_rrr": ("planar_rrr.urdf", "ee", "planar"),
+    "planar_4r": ("planar_4r.urdf", "ee", "planar"),
+}
 
 #: End-effector frames of example-robot-data arms (their fingers are locked).
 EXAMPLE_ROBOT_FRAMES = {

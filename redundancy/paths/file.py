@@ -31,7 +31,7 @@ The schema, one ``[[paths]]`` table per path (units: m, s, deg as named)::
     kind = "samples"
     file = "recorded.csv"      # rows t, x, y[, z] [s, m], beside this file
 
-A samples file is read only from the path file's own folder (or below it).
+A samples file's name is read relative to the path file's folder.
 """
 
 from __future__ import annotations
@@ -202,17 +202,11 @@ def number_list(value, what: str) -> list[float]:
 
 
 def samples_file(name, where: str, folder: FilePath) -> FilePath:
-    """The samples file ``name``, resolved in ``folder`` and refused outside it.
+    """The file ``name`` as the path file writes it, relative to the path file's ``folder``.
 
     Raises:
-        InvalidInput: On a name that is not a string, or a file outside the path file's folder.
+        InvalidInput: On a name that is not a non-empty string.
     """
     if not isinstance(name, str) or not name:
-        raise InvalidInput(f"{where}: file must be the name of a CSV file; got {name!r}")
-    file = (folder / name).resolve()
-    if not file.is_relative_to(folder):
-        raise InvalidInput(
-            f"{where}: the samples file {name} lies outside the path file's folder {folder}; "
-            "samples are read only from beside the path file (or below it)"
-        )
-    return file
+        raise InvalidInput(f"{where}: file must be the name of a file; got {name!r}")
+    return folder / name
