@@ -134,16 +134,25 @@ def manifest(definition: BenchDefinition, laws: Sequence[str], context: BenchCon
 
 
 def read_rows(file: Path) -> dict[str, dict]:
-    """The rows of an earlier run by job key; a last line cut short by a kill is dropped."""
+    """The rows of an earlier run by job key. A last line cut short by a kill is cut off the
+    file, so the rows appended next start on a line of their own."""
     rows: dict[str, dict] = {}
     if not file.exists():
         return rows
-    for line in file.read_text(encoding="utf-8").splitlines():
+    text = file.read_bytes()
+    complete = text[: text.rfind(b"\n") + 1]
+    if len(complete) < len(text):
+        with open(file, "r+b") as handle:
+            handle.truncate(len(complete))
+    for number, line in enumerate(complete.decode("utf-8", "replace").splitlines(), start=1):
         try:
             row = json.loads(line)
-        except ValueError:
-            continue  # the line being written when the run was killed
-        rows[f"{row['robot']}/{row['path']}/{row['law']}"] = row
+            rows[f"{row['robot']}/{row['path']}/{row['law']}"] = row
+        except (ValueError, KeyError, TypeError):
+            raise InvalidInput(
+                f"{file}: line {number} is not a row of the benchmark; use --no-resume to "
+                "start over, or another --out folder"
+            ) from None
     return rows
 
 

@@ -191,7 +191,7 @@ def run(args: argparse.Namespace) -> int:
                     **summary,
                     "runs": result.rows,
                     "leaderboard": result.leaderboard,
-                    "arms": result.arms,
+                    "per_arm": result.arms,
                 },
                 "the benchmark",
             )
