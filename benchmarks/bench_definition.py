@@ -51,7 +51,10 @@ def moved_start(robot, q0: np.ndarray) -> np.ndarray:
     lower, upper = robot.model.lowerPositionLimit, robot.model.upperPositionLimit
     bounded = np.isfinite(lower) & np.isfinite(upper) & (upper - lower < 1e3)
     span = np.where(bounded, upper - lower, 0.0)
-    low, high = np.where(bounded, lower + 0.1 * span, -np.inf), np.where(bounded, upper - 0.1 * span, np.inf)
+    low, high = (
+        np.where(bounded, lower + 0.1 * span, -np.inf),
+        np.where(bounded, upper - 0.1 * span, np.inf),
+    )
     return np.clip(q, low, high)
 
 
@@ -185,7 +188,10 @@ def main() -> None:
             lines += ["[[robots.paths]]", f'name = "{spec.name}"']
             lines.append(f"q0 = {toml_value(spec.q0)}")
             for key, value in spec.shape().items():
-                if key in ("accel", "timing") and value == {"accel": 1.0, "timing": "bang_bang"}[key]:
+                if (
+                    key in ("accel", "timing")
+                    and value == {"accel": 1.0, "timing": "bang_bang"}[key]
+                ):
                     continue
                 lines.append(f"{key} = {toml_value(value)}")
             lines.append("")

@@ -8,15 +8,15 @@ import math
 import numpy as np
 import pytest
 
-from redundancy.exceptions import InvalidInput
-from redundancy.output.finite import (
+from redundancy.common.finite import (
     NonFiniteOutput,
     finite_rows,
     first_non_finite,
     require_finite,
     to_json,
 )
-from redundancy.studies.sweep import SweepTable, table_columns
+from redundancy.exceptions import InvalidInput
+from redundancy.studies.sweep.run import SweepTable, table_columns
 
 
 def test_the_first_non_finite_number_is_found_with_its_place():

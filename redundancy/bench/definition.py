@@ -32,7 +32,7 @@ from ..exceptions import InvalidInput
 from ..model.robot import Robot, load_robot
 from ..paths.file import path_specs, read_toml
 from ..paths.spec import PathSpec
-from ..studies.sweep_robot import RobotSpec
+from ..studies.sweep.robot import RobotSpec
 
 #: The keys of a ``[[robots]]`` table.
 ROBOT_KEYS = ("name", "robot", "urdf", "frame", "task", "paths")

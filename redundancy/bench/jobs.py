@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..common.budget import MAX_SAMPLES
 from ..exceptions import RedundancyError
 from ..laws import make_law
 from ..laws.plugins import LawFile, load_law_file
@@ -25,9 +26,8 @@ from ..optimum.study import OptimumRun
 from ..paths.spec import PathSpec
 from ..simulation.settings import SimulationSettings
 from ..simulation.simulate import simulate
-from ..studies.budget import MAX_SAMPLES
 from ..studies.study import Run
-from ..studies.sweep_robot import RobotSpec
+from ..studies.sweep.robot import RobotSpec
 
 #: The law name of an optimum job.
 OPTIMUM = "optimum"

@@ -19,11 +19,11 @@ import json
 from dataclasses import asdict
 from pathlib import Path
 
+from ..common.files import write_file
+from ..common.finite import to_json
 from ..exceptions import InvalidInput
 from ..kernel_cache import user_cache_folder
 from ..machine import versions
-from ..output.files import write_file
-from ..output.finite import to_json
 from .jobs import BenchContext, BenchJob
 
 #: The packages whose versions enter the key.

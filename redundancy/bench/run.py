@@ -21,17 +21,17 @@ from dataclasses import asdict, dataclass, field
 from functools import partial
 from pathlib import Path
 
+from ..common.budget import MAX_SAMPLES, check_run_samples
+from ..common.files import output_error, refuse_link, write_file
+from ..common.finite import to_json
+from ..common.folder_lock import FolderLock
 from ..exceptions import InvalidInput
 from ..laws import LAWS
 from ..laws.plugins import law_file_of
 from ..optimum.settings import OptimumSettings
-from ..output.files import output_error, refuse_link, write_file
-from ..output.finite import to_json
-from ..output.folder_lock import FolderLock
 from ..simulation.settings import SimulationSettings
 from ..simulation.simulate import check_path_steps
-from ..studies.budget import MAX_SAMPLES, check_run_samples
-from ..studies.executors import Executor, LocalExecutor
+from ..studies.sweep.executors import Executor, LocalExecutor
 from .definition import BenchDefinition
 from .jobs import OPTIMUM, BenchContext, BenchJob, run_bench_job
 from .leaderboard import leaderboard, per_arm, rate_runs
@@ -279,7 +279,7 @@ def _run_jobs(context, todo, executor, cache, keys, keep, progress) -> int:
     executor = executor or LocalExecutor(jobs=len(todo))
     bar = None
     if progress:
-        from ..output.progress import progress_bar
+        from ..common.progress import progress_bar
 
         bar = progress_bar(len(todo), file=sys.stderr, leave=False)
     solved = 0

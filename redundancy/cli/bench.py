@@ -23,29 +23,29 @@ from ..bench.definition import read_bench_file, standard_bench
 from ..bench.jobs import OPTIMUM
 from ..bench.optimum_cache import OptimumCache, default_cache_folder
 from ..bench.run import BenchResult, run_bench
+from ..common.budget import add_budget_options
+from ..common.files import write_file
+from ..common.finite import to_json
+from ..common.paths import check_output_folder
 from ..exceptions import InvalidInput, MissingDependency
 from ..laws import LAWS, make_law
 from ..machine import machine
-from ..output.bench_report import (
+from ..output.folder import OutputFolder
+from ..output.report.bench import (
     bench_page,
     header_lines,
     leaderboard_markdown,
     leaderboard_table,
     tau_ratio_figure,
 )
-from ..output.files import write_file
-from ..output.finite import to_json
-from ..output.folder import OutputFolder
 from ..simulation.simulate import check_law_at_start
-from ..studies.budget import add_budget_options
-from ..studies.executors import make_executor
+from ..studies.sweep.executors import make_executor
 from .options import (
     add_law_file_option,
     add_simulation_options,
     load_laws_from_args,
     simulation_settings,
 )
-from .paths import check_output_folder
 
 #: The default output folder.
 DEFAULT_OUT = "redundancy-bench"

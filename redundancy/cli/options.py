@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from typing import overload
 
 import numpy as np
@@ -12,13 +13,19 @@ from ..laws import LAWS, Law
 from ..laws.algebra import DEFAULT_SINGULARITY, SINGULARITY_MODES
 from ..laws.parameters import Parameter, takes
 from ..laws.plugins import LawFile, load_entry_point_laws, load_law_file
+from ..model.integrators import INTEGRATORS
 from ..model.limits import POSITION_LIMITS
 from ..model.mesh_paths import package_folders
-from ..model.robot import TASKS, Robot, load_robot, warn
+from ..model.robot import TASKS, Robot, load_robot
 from ..model.xacro_files import parse_xacro_args
 from ..simulation.gravity_hold import GRAVITY_HOLDS
-from ..simulation.integrators import INTEGRATORS
 from ..simulation.settings import SimulationSettings
+
+
+def warn(notes: list[str]) -> None:
+    """Print the loader's notes (:attr:`~redundancy.model.robot.Robot.notes`) on stderr."""
+    for note in notes:
+        print(f"note: {note}", file=sys.stderr)
 
 
 def add_robot_options(parser: argparse.ArgumentParser) -> None:
@@ -262,7 +269,7 @@ def add_simulation_options(group: argparse._ArgumentGroup) -> None:
 def simulation_settings(args: argparse.Namespace, fast: bool = False) -> SimulationSettings:
     """The simulation options (:func:`add_simulation_options`) as the
     :class:`~redundancy.simulation.settings.SimulationSettings` every run of the command
-    takes (a sweep's inside its :class:`~redundancy.studies.sweep.SweepSettings`, the
+    takes (a sweep's inside its :class:`~redundancy.studies.sweep.settings.SweepSettings`, the
     optimum's inside its :class:`~redundancy.optimum.settings.OptimumSettings`).
 
     Args:

@@ -9,17 +9,12 @@ from __future__ import annotations
 
 import argparse
 
-import numpy as np
-
 from ..exceptions import InvalidInput
 from ..model.robot import Robot
 from ..paths import read_samples_csv
 from ..paths.file import read_path_file
 from ..paths.spec import PathSpec
 from .options import parse_vector
-
-#: Name of the one path the options give.
-CUSTOM_PATH = "custom"
 
 #: The options that each give the one path.
 SHAPE_OPTIONS = ("goal", "circle", "waypoints", "path_csv")
@@ -110,42 +105,34 @@ def paths_from_file(args: argparse.Namespace, robot: Robot) -> list[PathSpec]:
     return specs
 
 
-def custom_path(robot: Robot, q0: np.ndarray, args: argparse.Namespace) -> PathSpec:
-    """The one path the options give, from ``q0`` [rad], checked for size and reach.
+def shape_from_args(args: argparse.Namespace, robot: Robot) -> dict | None:
+    """The one path's shape the options give (:func:`~redundancy.studies.plan.plan_study`'s
+    ``shape``), or None when none is given.
 
     Raises:
-        InvalidInput: On coordinates of the wrong size or a path its kind refuses.
-        Unreachable: If the path leaves the workspace.
+        InvalidInput: On coordinates of the wrong size, or a samples file that does not read.
     """
-    q = tuple(float(v) for v in q0)
-    spec: PathSpec
     if args.goal is not None:
-        spec = PathSpec(CUSTOM_PATH, q, point_tuple(robot, args.goal, "goal"))
-    elif args.circle is not None:
+        return {"goal": point_tuple(robot, args.goal, "goal")}
+    if args.circle is not None:
         normal = parse_vector(args.normal, "normal")
-        spec = PathSpec(
-            CUSTOM_PATH,
-            q,
-            kind="circle",
-            center=point_tuple(robot, args.circle, "circle"),
-            arc_deg=360.0 if args.arc is None else args.arc,
-            normal=None if normal is None else tuple(float(v) for v in normal),
-        )
-    elif args.waypoints is not None:
+        return {
+            "kind": "circle",
+            "center": point_tuple(robot, args.circle, "circle"),
+            "arc_deg": 360.0 if args.arc is None else args.arc,
+            "normal": None if normal is None else tuple(float(v) for v in normal),
+        }
+    if args.waypoints is not None:
         points = [p for p in args.waypoints.split(";") if p.strip()]
         if not points:
             raise InvalidInput('--waypoints is empty; give points like "0.5,1.0;0.5,1.5" [m]')
-        spec = PathSpec(
-            CUSTOM_PATH,
-            q,
-            kind="waypoints",
-            waypoints=tuple(point_tuple(robot, p, "waypoints") for p in points),
-        )
-    else:
-        spec = PathSpec(CUSTOM_PATH, q, kind="samples", samples=read_samples_csv(args.path_csv))
-    path = spec.trajectory(robot)
-    description = f"{path.describe()}, {path.length:.3g} m, q0 = {np.round(q0, 4).tolist()} rad"
-    return PathSpec(**{**spec.__dict__, "description": description})
+        return {
+            "kind": "waypoints",
+            "waypoints": tuple(point_tuple(robot, p, "waypoints") for p in points),
+        }
+    if args.path_csv is not None:
+        return {"kind": "samples", "samples": read_samples_csv(args.path_csv)}
+    return None
 
 
 def point_tuple(robot: Robot, text: str, option: str) -> tuple[float, ...]:

@@ -14,9 +14,9 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
+from ..model.integrators import Integrator
 from ..model.robot import Robot
 from ..paths import Path, position_rows
-from ..simulation.integrators import Integrator
 from ..simulation.metrics import compute_metrics
 from ..simulation.settings import MAX_SPEED
 from ..simulation.simulate import SimulationResult

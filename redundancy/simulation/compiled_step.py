@@ -32,24 +32,21 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from ..common.entry_points import entry_point
 from ..exceptions import InvalidInput
 from ..laws import kernels
 from ..laws.base import Law, LawOutput
 from ..laws.control_kernel import (
     CHAIN,
     GEOMETRY,
-    GEOMETRY_ROW,
     LAYOUT,
     PARAMS,
-    PRISMATIC,
-    REVOLUTE,
-    forward_kinematics,
     state_shape,
 )
 from ..model.dynamics import MIN_LINK_LENGTH, refuse_complex
+from ..model.kinematics_kernel import GEOMETRY_ROW, PRISMATIC, REVOLUTE, forward_kinematics
 from ..model.robot import Robot
 from .control import ResolvedAcceleration
-from .entry_points import entry_point
 from .gravity_hold import MidpointGravity
 from .settings import MAX_TORQUE
 

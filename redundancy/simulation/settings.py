@@ -2,7 +2,7 @@
 
 :func:`redundancy.simulation.simulate.simulate`, the studies
 (:func:`~redundancy.studies.study.run_study`), the trade-off, the sweeps (whose
-:class:`~redundancy.studies.sweep.SweepSettings` contain one), the optimum (its
+:class:`~redundancy.studies.sweep.settings.SweepSettings` contain one), the optimum (its
 :class:`~redundancy.optimum.settings.OptimumSettings` contain one, for its
 warm-start runs and its node spacing) and the CLI all take a
 :class:`SimulationSettings`: each setting has this one home. Its defaults are
@@ -18,9 +18,9 @@ import numpy as np
 
 from ..exceptions import InvalidInput
 from ..laws.algebra import real_number
+from ..model.integrators import INTEGRATORS
 from .control import DEFAULT_KP, DEFAULT_KV, ResolvedAcceleration
 from .gravity_hold import DEFAULT_GRAVITY_HOLD, GRAVITY_HOLDS
-from .integrators import INTEGRATORS
 
 #: The default step [s] (the paper's 5 ms).
 DEFAULT_DT = 0.005

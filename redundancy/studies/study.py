@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from ..common.budget import MAX_SAMPLES, check_run_samples
 from ..exceptions import InvalidInput
 from ..inputs import instance_of
 from ..laws.base import Law
@@ -22,7 +23,6 @@ from ..paths import Path
 from ..paths.spec import PathSpec
 from ..simulation.settings import SimulationSettings, given_settings
 from ..simulation.simulate import SimulationResult, check_path_steps, simulate
-from .budget import MAX_SAMPLES, check_run_samples
 
 
 @dataclass
@@ -145,7 +145,7 @@ def run_study(
     ]
     bar = None
     if progress:
-        from ..output.progress import progress_bar
+        from ..common.progress import progress_bar
 
         bar = progress_bar(len(jobs), file=sys.stderr, leave=False)
     runs = []
