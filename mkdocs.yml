@@ -71,9 +71,11 @@ nav:
       - Robot files and meshes: robot_files.md
       - Joint limits: limits.md
       - Your own law: own_law.md
+      - Paths: paths.md
       - Studies and sweeps: studies.md
       - The whole-path optimum: optimum.md
       - The receding horizon: receding_horizon.md
+      - The benchmark: bench.md
       - The viewer: viewer.md
       - Video: video.md
       - Safety: safety.md

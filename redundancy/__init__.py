@@ -18,6 +18,9 @@ from .kernel_cache import configure_kernel_cache
 # never the installed package's own (see redundancy.kernel_cache).
 configure_kernel_cache()
 
+from .bench.definition import BenchDefinition, read_bench_file, standard_bench
+from .bench.leaderboard import leaderboard
+from .bench.run import BenchResult, run_bench
 from .exceptions import (
     FrameNotFound,
     InvalidInput,
@@ -40,7 +43,16 @@ from .model.robot import Robot, available_robots, load_robot
 # The receding-horizon law lives with the optimum whose problem it solves (above the laws,
 # so the laws do not import it); registered here, it is a built-in law like the others.
 from .optimum.receding_horizon import RecedingHorizon
-from .paths import StraightLine, line_from
+from .paths import (
+    CircleArc,
+    Path,
+    SampledPath,
+    StraightLine,
+    Waypoints,
+    line_from,
+    read_samples_csv,
+)
+from .paths.file import read_path_file
 from .paths.spec import PathSpec
 from .simulation.control import ResolvedAcceleration
 from .simulation.metrics import Metrics
@@ -58,6 +70,9 @@ except PackageNotFoundError:  # pragma: no cover - a source tree that was never 
     __version__ = "0+unknown"
 
 __all__ = [
+    "BenchDefinition",
+    "BenchResult",
+    "CircleArc",
     "ConstantAlpha",
     "ConstrainedLaw",
     "DeterminantAlpha",
@@ -72,6 +87,7 @@ __all__ = [
     "Metrics",
     "MissingDependency",
     "OutputError",
+    "Path",
     "PathSpec",
     "RecedingHorizon",
     "RedundancyError",
@@ -81,6 +97,7 @@ __all__ = [
     "RobotSpec",
     "Run",
     "SUITES",
+    "SampledPath",
     "SimulationDiverged",
     "SimulationResult",
     "SimulationSettings",
@@ -91,17 +108,24 @@ __all__ = [
     "SweepSettings",
     "UnknownRobot",
     "Unreachable",
+    "Waypoints",
     "available_robots",
     "compute_terms",
     "constrained",
     "get_suite",
+    "leaderboard",
     "line_from",
     "load_robot",
     "make_law",
     "planar_arm_urdf",
+    "read_bench_file",
+    "read_path_file",
+    "read_samples_csv",
     "register_law",
+    "run_bench",
     "run_study",
     "run_sweep",
     "simulate",
+    "standard_bench",
     "virtual_determinants",
 ]

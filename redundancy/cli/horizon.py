@@ -35,6 +35,7 @@ from ..optimum.receding_horizon import RecedingHorizon, check_horizon
 from ..output.folder import OutputFolder
 from .compare import add_study_options, laws_from_args, plan_from_args
 from .options import given_law_parameters, law_keywords, robot_from_args, simulation_settings
+from .path_options import path_words
 
 #: Default horizons [s]: from 2 nodes of 5 ms to the whole path.
 DEFAULT_HORIZONS = "0.01,0.05,0.1,0.2,0.4,0.8,full"
@@ -117,8 +118,7 @@ def reproduce(args: argparse.Namespace, robot_name: str, point: HorizonPoint, sp
     """The ``compare`` command that reproduces ``point`` (the law, the optimum, its path)."""
     words = ["redundancy", "compare", "--robot", robot_name]
     words += [f"--q0={','.join(f'{np.degrees(v):.10g}' for v in spec.q0)}", "--deg"]
-    words += [f"--goal={','.join(f'{v:.10g}' for v in spec.goal)}"]
-    words += ["--timing", spec.timing, "--accel", f"{spec.accel:g}"]
+    words += path_words(spec)
     words += ["--laws", "receding_horizon", "--horizon", str(point.horizon)]
     for name, value in receding_options(args).items():
         words += [f"--{name.replace('_', '-')}", format_value(value)]

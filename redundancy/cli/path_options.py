@@ -149,3 +149,22 @@ def point_tuple(robot: Robot, text: str, option: str) -> tuple[float, ...]:
             f"[m] for task {robot.task!r}; got {point.size}"
         )
     return tuple(float(v) for v in point)
+
+
+def path_words(spec: PathSpec) -> list[str]:
+    """The options that give ``spec``'s shape on the command line (``--goal=...``,
+    ``--circle=... --arc ...``, ...), its timing and acceleration after them."""
+
+    def joined(values) -> str:
+        return ",".join(f"{v:.10g}" for v in values)
+
+    if spec.kind == "line":
+        words = [f"--goal={joined(spec.goal or ())}"]
+    elif spec.kind == "circle":
+        words = [f"--circle={joined(spec.center or ())}", "--arc", f"{spec.arc_deg:g}"]
+        words += [f"--normal={joined(spec.normal)}"] if spec.normal is not None else []
+    elif spec.kind == "waypoints":
+        words = ["--waypoints", ";".join(joined(p) for p in spec.waypoints or ())]
+    else:
+        return ["--path-csv", spec.samples.source if spec.samples is not None else ""]
+    return [*words, "--timing", spec.timing, "--accel", f"{spec.accel:g}"]
