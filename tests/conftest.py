@@ -277,6 +277,20 @@ def table_rows(path: Path) -> int:
 
 
 @pytest.fixture
+def builtin_laws_only():
+    """The test starts and ends with the built-in laws alone: a law file it loads is gone after."""
+    from redundancy.laws import LAWS, plugins
+
+    before = dict(LAWS)
+    yield
+    LAWS.clear()
+    LAWS.update(before)
+    plugins._LOADED.clear()
+    plugins._FILE_OF.clear()
+    plugins._entry_points_loaded = False
+
+
+@pytest.fixture
 def no_simulation(monkeypatch):
     """Make every command's first simulating call fail the test: a refusal must come first."""
 

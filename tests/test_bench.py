@@ -106,6 +106,7 @@ def test_the_shipped_benchmark_has_seven_arms_of_twelve_paths_of_every_kind():
     assert [len(arm.paths) for arm in quick.robots] == [4, 4]
 
 
+@pytest.mark.usefixtures("builtin_laws_only")
 def test_a_users_definition_with_its_own_arm_and_law_ranks_that_law(tmp_path, capsys):
     law_file = tmp_path / "my_law.py"
     law_file.write_text(MY_LAW)

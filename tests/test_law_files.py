@@ -21,7 +21,7 @@ from conftest import SEED, assert_close
 
 from redundancy import InvalidInput, get_suite, load_robot, make_law
 from redundancy.cli.main import main
-from redundancy.laws import LAWS, plugins
+from redundancy.laws import LAWS
 from redundancy.laws.plugins import LawFile, law_file_of, load_entry_point_laws, load_law_file
 from redundancy.output.colours import law_colours
 from redundancy.studies.sweep.grid import Job
@@ -32,16 +32,8 @@ EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "my_law.py"
 METRICS = ("max_qd2", "end_qd2", "int_tau2", "max_tau2", "max_err", "duration")
 
 
-@pytest.fixture(autouse=True)
-def registry():
-    """Each test starts and ends with the built-in laws alone."""
-    before = dict(LAWS)
-    yield
-    LAWS.clear()
-    LAWS.update(before)
-    plugins._LOADED.clear()
-    plugins._FILE_OF.clear()
-    plugins._entry_points_loaded = False
+#: Each test starts and ends with the built-in laws alone.
+pytestmark = pytest.mark.usefixtures("builtin_laws_only")
 
 
 def law_file(tmp_path: Path, body: str, name: str = "law.py") -> Path:

@@ -219,7 +219,7 @@ def test_unknown_frame_lists_the_frames():
 
 def test_unknown_robot_name():
     with pytest.raises(
-        UnknownRobot, match=r"unknown robot 'no_such_arm'; built-in: planar_rrr; .*panda"
+        UnknownRobot, match=r"unknown robot 'no_such_arm'; built-in: planar_rrr, planar_4r; .*panda"
     ):
         load_robot("no_such_arm")
 
