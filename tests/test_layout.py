@@ -1,7 +1,7 @@
 """The package's layout: stages that import only downwards, no circle, modules and functions short.
 
-The stages, in the order the data goes through them: ``model -> laws -> simulation ->
-studies / optimum -> output -> cli``. The modules at the package's top level and in
+The stages, in the order the data goes through them: ``model -> paths -> laws -> simulation
+-> studies / optimum -> bench -> output -> cli``. The modules at the package's top level and in
 ``redundancy/common`` are the base every stage may use; they import no stage. Every import
 counts, at a module's top, inside a function or under ``TYPE_CHECKING``.
 
@@ -20,7 +20,17 @@ PACKAGE = Path(__file__).resolve().parent.parent / "redundancy"
 
 #: The stage of each room (a subpackage of ``redundancy``); a room imports only from its own
 #: stage or a lower one, and from the base.
-STAGES = {"model": 0, "laws": 1, "simulation": 2, "studies": 3, "optimum": 3, "output": 4, "cli": 5}
+STAGES = {
+    "model": 0,
+    "paths": 1,
+    "laws": 2,
+    "simulation": 3,
+    "studies": 4,
+    "optimum": 4,
+    "bench": 5,
+    "output": 6,
+    "cli": 7,
+}
 
 #: Rooms that every stage may use: they import no stage.
 BASE_ROOMS = {"common"}

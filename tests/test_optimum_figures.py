@@ -9,7 +9,8 @@ import pytest
 from redundancy import load_robot, make_law
 from redundancy.output.figures import canvas
 from redundancy.output.figures import runs as figures
-from redundancy.studies.study import PathSpec, run_study
+from redundancy.paths.spec import PathSpec
+from redundancy.studies.study import run_study
 from redundancy.studies.tradeoff import tradeoff_data
 
 #: A short line of the paper's arm: (60, -90, -60) deg, 0.6 m to the left.

@@ -61,11 +61,12 @@ from ..model.limits import check_within_limits, limits_held
 from ..model.robot import Robot
 from ..output.folder import OutputFolder
 from ..output.run_series import trajectory
+from ..paths import TIMINGS
+from ..paths.spec import PathSpec
 from ..simulation.control import ResolvedAcceleration
 from ..simulation.simulate import check_law_at_start
-from ..simulation.trajectories import TIMINGS
 from ..studies.plan import StudyPlan, plan_study
-from ..studies.study import PathSpec, Run, run_study
+from ..studies.study import Run, run_study
 from ..studies.suites import SUITES
 from ..studies.suites_spatial import (
     SkippedPath,
@@ -85,6 +86,13 @@ from .options import (
     robot_from_args,
     simulation_settings,
     takers,
+)
+from .path_options import (
+    add_path_shape_options,
+    check_path_options,
+    paths_from_file,
+    shape_from_args,
+    shape_options_given,
 )
 from .table import (
     format_limits,
@@ -167,7 +175,9 @@ def add_study_options(parser: argparse.ArgumentParser, laws_default: str | None 
         laws_default: Comma-separated laws run without ``--laws`` (None: every law).
     """
     add_robot_options(parser)
-    paths = parser.add_argument_group("paths (a suite, or one line by --q0 and --goal)")
+    paths = parser.add_argument_group(
+        "paths (a suite, a path file, or one path from --q0: a line, circle, waypoints, samples)"
+    )
     paths.add_argument(
         "--suite",
         metavar="NAME",
@@ -182,12 +192,7 @@ def add_study_options(parser: argparse.ArgumentParser, laws_default: str | None 
         "lines along the task axes from there (default: chosen automatically)",
     )
     paths.add_argument("--deg", action="store_true", help="read --q0 in degrees")
-    paths.add_argument(
-        "--goal",
-        metavar="X",
-        help="goal of the line, comma-separated task position coordinates [m] "
-        "(x,y for the planar task; x,y,z otherwise)",
-    )
+    add_path_shape_options(paths)
     paths.add_argument(
         "--timing", choices=TIMINGS, help="path timing (default: each path's, bang_bang)"
     )
@@ -288,7 +293,7 @@ def study_from_args(
     first = paths[0]
     for law in laws.values():
         if law.source:  # a law from outside the package: its first torque checked now
-            check_law_at_start(robot, law, first.line(robot), np.array(first.q0), settings)
+            check_law_at_start(robot, law, first.trajectory(robot), np.array(first.q0), settings)
     return run_study(
         robot,
         paths,
@@ -331,7 +336,7 @@ def check_paths_for_optimum(args: argparse.Namespace, robot: Robot, paths: list[
     from ..optimum.problem import end_step
 
     for spec in paths:
-        nodes = end_step(spec.line(robot), args.dt)
+        nodes = end_step(spec.trajectory(robot), args.dt)
         check_optimum_nodes(nodes, f"path {spec.name!r}", args.max_nodes)
 
 
@@ -405,7 +410,8 @@ def paths_from_args(args: argparse.Namespace, robot: Robot) -> list[PathSpec]:
 
 
 def plan_from_args(args: argparse.Namespace, robot: Robot) -> StudyPlan:
-    """The paths of ``--goal``, ``--q0``, ``--suite``, ``--timing`` and ``--accel``
+    """The paths of ``--paths``, ``--goal``, ``--circle``, ``--waypoints``, ``--path-csv``,
+    ``--q0``, ``--suite``, ``--timing`` and ``--accel``
     (:func:`~redundancy.studies.plan.plan_study`).
 
     Raises:
@@ -416,20 +422,25 @@ def plan_from_args(args: argparse.Namespace, robot: Robot) -> StudyPlan:
     """
     if args.accel is not None and not (math.isfinite(args.accel) and args.accel > 0):
         raise InvalidInput(f"--accel must be positive [m/s^2]; got {args.accel}")
-    if (args.q0 is not None or args.goal is not None) and args.suite is not None:
-        raise InvalidInput("give --suite or a line by --q0 and --goal, not both")
+    check_path_options(args)
+    one_path = shape_options_given(args)
+    if (args.q0 is not None or one_path) and args.suite is not None:
+        raise InvalidInput(
+            f"give --suite or one path by --q0 and {one_path[0] if one_path else '--goal'}, "
+            "not both"
+        )
     if args.deg and args.q0 is None:
         raise InvalidInput("--deg applies to --q0; give --q0 with it")
     q0 = None if args.q0 is None else joint_vector(robot, args.q0, args.deg)
-    goal = None if args.goal is None else parse_vector(args.goal, "goal")
     return plan_study(
         robot,
         q0=q0,
-        goal=goal,
+        shape=shape_from_args(args, robot),
         suite=args.suite,
         timing=args.timing,
         accel=args.accel,
         singularity=getattr(args, "singularity", DEFAULT_SINGULARITY),
+        paths=paths_from_file(args, robot) if args.paths is not None else None,
     )
 
 

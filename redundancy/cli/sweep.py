@@ -31,8 +31,8 @@ from ..common.paths import check_output_folder
 from ..exceptions import InvalidInput
 from ..laws import LAWS
 from ..model.robot import Robot
+from ..paths import StraightLine, position_rows
 from ..simulation.simulate import check_law_at_start
-from ..simulation.trajectories import StraightLine, position_rows
 from ..studies.sweep.executors import make_executor
 from ..studies.sweep.grid import (
     Job,

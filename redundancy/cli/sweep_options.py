@@ -6,8 +6,8 @@ import argparse
 
 from ..laws import LAWS
 from ..laws.velocity_min import NULL_DAMPING
+from ..paths import TIMINGS
 from ..simulation.metrics import WHIP_THRESHOLD
-from ..simulation.trajectories import TIMINGS
 from ..studies.sweep.grid import DEFAULT_LAWS
 from ..studies.sweep.settings import ENDS_MOVING_QD2
 from .options import (

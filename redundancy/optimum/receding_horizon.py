@@ -31,8 +31,8 @@ from ..laws.algebra import real_number
 from ..laws.base import Law
 from ..laws.parameters import Parameter
 from ..model.dynamics import DynamicsTerms
+from ..paths import Path
 from ..simulation.simulate import simulate
-from ..simulation.trajectories import StraightLine
 from .problem import import_crocoddyl
 from .settings import OptimumSettings
 from .starts import START_LAWS, cold_start, distinct_stable_starts
@@ -229,7 +229,7 @@ class RecedingHorizon(Law):
         context = self.context
         assert context is not None and context.path is not None, "bound by simulate first"
         robot, path, settings = context.robot, context.path, context.settings
-        assert isinstance(path, StraightLine)  # simulate binds the law to its line
+        assert isinstance(path, Path)  # simulate binds the law to its path
         nodes, node_dt = self.window_nodes(settings.dt, path.duration)
         q0 = x[: robot.nv]
         optimum_settings = self.optimum_settings

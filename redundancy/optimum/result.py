@@ -16,10 +16,10 @@ import pinocchio as pin
 
 from ..model.integrators import Integrator
 from ..model.robot import Robot
+from ..paths import Path, position_rows
 from ..simulation.metrics import compute_metrics
 from ..simulation.settings import MAX_SPEED
 from ..simulation.simulate import SimulationResult
-from ..simulation.trajectories import StraightLine, position_rows
 
 #: The ``law`` of an optimum's result, rows and figures.
 OPTIMUM = "optimum"
@@ -109,7 +109,7 @@ def task_positions(robot: Robot, q: np.ndarray) -> np.ndarray:
     return np.array(positions)
 
 
-def node_series(robot: Robot, path: StraightLine, xs, us, dt: float) -> OptimumResult:
+def node_series(robot: Robot, path: Path, xs, us, dt: float) -> OptimumResult:
     """The result of a solved trajectory at its nodes, with its metrics (solve fields unset).
 
     The torque of the terminal node (after the end of motion, not in ``int_tau2``) is the

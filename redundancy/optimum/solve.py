@@ -24,8 +24,8 @@ from ..exceptions import InvalidInput
 from ..laws.base import Law
 from ..model.limits import LIMIT_KINDS, limit_violations
 from ..model.robot import Robot
+from ..paths import Path
 from ..simulation.simulate import SimulationResult, check_path_start
-from ..simulation.trajectories import StraightLine
 from .parallel import new_solver, solve_starts
 from .problem import PathProblem, build_problem, end_step, import_crocoddyl
 from .result import OptimumResult, StartOutcome, node_series, replay_drift
@@ -35,7 +35,7 @@ from .starts import simulate_laws, starts_from
 
 def optimum(
     robot: Robot,
-    path: StraightLine,
+    path: Path,
     q0,
     settings: OptimumSettings | None = None,
     *,

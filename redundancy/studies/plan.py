@@ -1,5 +1,6 @@
 """The paths a study runs: a line, a named suite or the robot's default suite, planned before
-any simulation (the command line's ``--goal``, ``--q0``, ``--suite``, ``--timing``, ``--accel``)."""
+any simulation (the command line's ``--goal``, ``--circle``, ``--waypoints``, ``--path-csv``,
+``--paths``, ``--q0``, ``--suite``, ``--timing``, ``--accel``)."""
 
 from __future__ import annotations
 
@@ -11,13 +12,12 @@ import numpy as np
 from ..exceptions import InvalidInput, SingularJacobian
 from ..laws.algebra import DEFAULT_SINGULARITY, SingularityPolicy
 from ..model.robot import Robot
-from ..simulation.trajectories import line_from, position_rows
+from ..paths.spec import PathSpec
 from .start_posture import StartChoice, choose_start, condition
-from .study import PathSpec
 from .suites import DEFAULT_SUITE, get_suite
 from .suites_spatial import SkippedPath, comfortable_start, default_length, plan_default_suite
 
-#: Name of the one path given by ``--q0`` and ``--goal``.
+#: Name of the one path given by ``q0`` and a shape (``--goal``, ``--circle``, ...).
 CUSTOM_PATH = "custom"
 
 
@@ -39,20 +39,31 @@ class StudyPlan:
 def plan_study(
     robot: Robot,
     q0: np.ndarray | None = None,
-    goal: np.ndarray | None = None,
+    shape: dict | None = None,
     suite: str | None = None,
     timing: str | None = None,
     accel: float | None = None,
     singularity: str = DEFAULT_SINGULARITY,
+    paths: list[PathSpec] | None = None,
 ) -> StudyPlan:
-    """The paths: a line to ``goal`` [m] (from ``q0`` [rad] or the automatic start), the default
-    lines from ``q0`` alone, a ``suite``, or the robot's default suite.
+    """The paths: the given ``paths`` (a path file's), one path of ``shape`` (from ``q0`` [rad]
+    or the automatic start), the default lines from ``q0`` alone, a ``suite``, or the robot's
+    default suite.
 
-    ``timing`` and ``accel`` [m/s^2] override every path's own.
+    Args:
+        robot: The robot.
+        q0: The start posture of the one path or of the default lines.
+        shape: The one path's :class:`~redundancy.paths.spec.PathSpec` fields but its name and
+            start: ``{"goal": (x, y)}`` for a line, ``{"kind": "circle", "center": ...}``, ...
+        suite: A named suite.
+        timing: Overrides every path's own timing.
+        accel: Overrides every path's own peak acceleration [m/s^2].
+        singularity: ``"raise"`` leaves out the paths that start singular.
+        paths: The paths to run, as given.
 
     Raises:
-        InvalidInput: On a goal of the wrong size, or a suite made for another robot.
-        Unreachable: If a line leaves the workspace (checked before any simulation).
+        InvalidInput: On a shape its kind refuses, or a suite made for another robot.
+        Unreachable: If a path leaves the workspace (checked before any simulation).
         SingularJacobian: At a singular ``q0`` (unless ``singularity`` is ``"damped"``).
     """
     overrides: dict[str, Any] = {}
@@ -61,11 +72,13 @@ def plan_study(
     if accel is not None:
         overrides["accel"] = accel
     start, skipped = None, []
-    if goal is not None:
+    if paths is not None:
+        paths = list(paths)
+    elif shape is not None:
         if q0 is None:
             start = choose_start(robot, default_length(robot), comfortable_start(robot))
             q0 = start.q0
-        paths = [custom_path(robot, q0, goal)]
+        paths = [custom_path(robot, q0, shape)]
     elif q0 is not None or (suite is None and robot.name not in DEFAULT_SUITE):
         default = plan_default_suite(robot, q0=q0, singularity=singularity)
         paths, skipped, start = default.paths, default.skipped, default.start
@@ -73,7 +86,7 @@ def plan_study(
         paths, skipped = singular_starts_left_out(robot, suite_for(robot, suite), singularity)
     paths = [replace(spec, **overrides) for spec in paths]
     for spec in paths:
-        spec.line(robot)  # the reach check, with the timing and acceleration that will run
+        spec.trajectory(robot)  # the reach check, with the timing and acceleration that will run
     return StudyPlan(paths, skipped, start)
 
 
@@ -106,27 +119,17 @@ def singular_starts_left_out(
     return kept, skipped
 
 
-def custom_path(robot: Robot, q0: np.ndarray, goal: np.ndarray) -> PathSpec:
-    """The one path from ``q0`` [rad] to ``goal`` [m] (``--goal``), checked for size and reach.
+def custom_path(robot: Robot, q0: np.ndarray, shape: dict) -> PathSpec:
+    """The one path of ``shape`` from ``q0`` [rad], checked for reach, described in words.
 
     Raises:
-        InvalidInput: On a goal of the wrong size.
-        Unreachable: If the line leaves the workspace.
+        InvalidInput: On a shape its kind refuses.
+        Unreachable: If the path leaves the workspace.
     """
-    rows = position_rows(robot)
-    if goal.shape != (len(rows),):
-        raise InvalidInput(
-            f"--goal must have {len(rows)} coordinates ({', '.join('xyz'[r] for r in rows)}) "
-            f"[m] for task {robot.task!r}; got {goal.size}"
-        )
-    line = line_from(robot, q0, goal)
-    description = (
-        f"{line.length:.3g} m from {np.round(line.start, 3).tolist()} to "
-        f"{np.round(line.goal, 3).tolist()} m, q0 = {np.round(q0, 4).tolist()} rad"
-    )
-    return PathSpec(
-        CUSTOM_PATH, tuple(float(v) for v in q0), tuple(float(v) for v in goal), description
-    )
+    spec = PathSpec(CUSTOM_PATH, tuple(float(v) for v in q0), **shape)
+    path = spec.trajectory(robot)
+    description = f"{path.describe()}, {path.length:.3g} m, q0 = {np.round(q0, 4).tolist()} rad"
+    return replace(spec, description=description)
 
 
 def suite_for(robot: Robot, name: str | None) -> list[PathSpec]:

@@ -93,7 +93,7 @@ def tradeoff_data(
         Unreachable: If the path leaves the workspace.
     """
     settings = given_settings(settings, removed, "tradeoff_data")
-    line = spec.line(robot)
+    line = spec.trajectory(robot)
     q0 = np.array(spec.q0)
     jobs = [("constant", float(a), {"alpha": float(a)}) for a in alphas]
     jobs += [("determinant", float(k), {"k": float(k)}) for k in ks]

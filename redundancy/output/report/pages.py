@@ -41,9 +41,10 @@ from ...common.finite import finite_rows
 from ...exceptions import InvalidInput, RedundancyError
 from ...model.robot import Robot
 from ...optimum.result import OptimumResult
+from ...paths.spec import PathSpec
 from ...simulation.metrics import WHIP_THRESHOLD
 from ...simulation.settings import SimulationSettings
-from ...studies.study import PathSpec, Run
+from ...studies.study import Run
 from ...studies.tradeoff import DEFAULT_ALPHAS, DEFAULT_KS, TradeoffPoint, tradeoff_data
 from ..colours import hex_colour, law_colours
 from ..figures.runs import (

@@ -40,8 +40,8 @@ from ...laws import LAWS, make_law
 from ...laws.plugins import LawFile, law_file_of, load_law_file
 from ...model.limits import check_within_limits
 from ...model.robot import Robot
+from ...paths import StraightLine, position_rows
 from ...simulation.simulate import check_path_steps
-from ...simulation.trajectories import StraightLine, position_rows
 
 if TYPE_CHECKING:  # sweep.py imports this module
     from .settings import SweepSettings

@@ -10,8 +10,8 @@ from ...common.budget import MAX_SAMPLES
 from ...common.finite import first_non_finite
 from ...exceptions import InvalidInput, RedundancyError, RobotLoadError, Unreachable
 from ...model.robot import Robot
+from ...paths import StraightLine, check_reachable, position_rows
 from ...simulation.simulate import simulate
-from ...simulation.trajectories import StraightLine, check_reachable, position_rows
 from .grid import Job
 from .robot import RobotSpec
 from .settings import SweepSettings

@@ -25,7 +25,7 @@ Each row (:func:`run_job`) has a ``status``:
   posture) or raised an error; ``reason`` says which; no metrics. One run's
   failure never ends a sweep, and a resumed sweep keeps the row.
 - ``unreachable``: the line leaves the workspace
-  (:func:`redundancy.simulation.trajectories.check_reachable`); kept as a row, with no
+  (:func:`redundancy.paths.check_reachable`); kept as a row, with no
   metrics, so the table is the whole grid whatever runs it.
 
 The classifications (thresholds in :class:`SweepSettings`, kept in the manifest;

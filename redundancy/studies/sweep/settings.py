@@ -11,9 +11,9 @@ from ...exceptions import InvalidInput
 from ...inputs import real_number
 from ...laws.algebra import DEFAULT_SINGULARITY, SINGULARITY_MODES
 from ...laws.velocity_min import DEFAULT_NULL_DAMPING, check_null_damping
+from ...paths import TIMINGS
 from ...simulation.metrics import WHIP_THRESHOLD
 from ...simulation.settings import SimulationSettings
-from ...simulation.trajectories import TIMINGS
 from .grid import law_parameters
 
 #: ``end_qd2`` [rad^2/s^2] above which a run ends moving.
