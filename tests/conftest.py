@@ -39,6 +39,11 @@ REQUIRE_BROWSER = "REDUNDANCY_REQUIRE_BROWSER"
 _BROWSER_SKIPS: dict[str, str] = {}
 
 
+#: The laws whose kernels the fast tier compiles (20 to 60 s each on a fresh clone): the
+#: fastest, and the paper's, which the sweeps' tests compile anyway. The others' compiled forms
+#: run as Python there (``NUMBA_DISABLE_JIT``) and compiled in the full tier (``compile``).
+FAST_TIER_LAWS = ("torque_min", "balanced_velocity")
+
 #: The markers of the slow kinds of test (pyproject.toml describes each): each implies ``slow``.
 SLOW_KINDS = ("suite", "subprocess", "browser", "install", "optimum", "compile")
 

@@ -52,6 +52,11 @@ def peak_of(call) -> tuple[BaseException, float]:
 def test_simulate_refuses_a_run_too_long_to_hold_before_allocating_it(paper_run):
     robot, _, line, q0 = paper_run
     law = make_law("torque_min")
+    # The same bound, lowered or raised on purpose: 2.743 s at 5 ms keeps 550 samples. (Run
+    # first, so that the law's compiled code is loaded before the memory is measured.)
+    with pytest.raises(BudgetExceeded, match="would take 550 samples"):
+        simulate(robot, law, line, q0, max_samples=549)
+    assert len(simulate(robot, law, line, q0, max_samples=550).t) == 550
     error, peak = peak_of(lambda: simulate(robot, law, line, q0, SimulationSettings(hold=1e9)))
     assert isinstance(error, BudgetExceeded)
     assert str(error) == (
@@ -61,10 +66,6 @@ def test_simulate_refuses_a_run_too_long_to_hold_before_allocating_it(paper_run)
         "with --max-samples"
     )
     assert peak < 16 * 2**20
-    # The same bound, lowered or raised on purpose: 2.743 s at 5 ms keeps 550 samples.
-    with pytest.raises(BudgetExceeded, match="would take 550 samples"):
-        simulate(robot, law, line, q0, max_samples=549)
-    assert len(simulate(robot, law, line, q0, max_samples=550).t) == 550
 
 
 def test_run_study_refuses_before_any_simulation(paper_run):

@@ -29,7 +29,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 import pytest
-from conftest import assert_close, random_state, shared_robot
+from conftest import FAST_TIER_LAWS, assert_close, random_state, shared_robot
 
 from redundancy.exceptions import InvalidInput, SingularJacobian
 from redundancy.laws import LAWS, kernels, make_law
@@ -121,12 +121,6 @@ PLAIN_ONLY = [
     ("weighted_torque_min", {"exponent": 2.0}),
     ("weighted_torque_min", {"exponent": -0.5}),
 ]
-
-
-#: The laws whose kernels the fast tier compiles (20 to 60 s each on a fresh clone): the
-#: fastest, and the paper's, which the sweeps' tests compile anyway. The others' compiled forms
-#: run as Python there (``NUMBA_DISABLE_JIT``) and compiled in the full tier (``compile``).
-FAST_TIER_LAWS = ("torque_min", "balanced_velocity")
 
 
 def law_variants():
@@ -396,6 +390,7 @@ def test_a_fast_simulation_on_panda_equals_the_plain_one(robot_name):
     assert_same_run(fast, plain)
 
 
+@pytest.mark.compile  # another integrator and settings: kernels of their own
 def test_settings_and_divergences_are_those_of_the_plain_loop(paper_arm):
     spec = get_suite("paper")[0]
     line, q0 = spec.trajectory(paper_arm), np.array(spec.q0)
@@ -595,6 +590,7 @@ def float_layouts(v: np.ndarray) -> dict:
     }
 
 
+@pytest.mark.compile  # each layout the entry point converts compiles a specialization
 def test_the_compiled_step_reads_every_float_layout_as_the_plain_step(paper_arm):
     """Arrays the kernel's entry point would misread go through a conversion first:
     q and qd, and xdd, which the kernel reads in place."""

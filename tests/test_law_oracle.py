@@ -18,7 +18,7 @@ from collections.abc import Callable
 
 import numpy as np
 import pytest
-from conftest import SEED
+from conftest import FAST_TIER_LAWS, SEED
 from law_oracle import Oracle, determinant_alpha
 
 from redundancy.laws import LAWS, limitless_laws, make_law
@@ -122,25 +122,51 @@ def test_the_oracle_covers_every_built_in_local_law():
     assert builtin == set(ORACLE)
 
 
-@pytest.mark.parametrize("variant", VARIANTS, ids=variant_id)
-def test_each_law_on_both_steps_is_the_oracle_s(robot, states, variant):
+def compiled_variants():
+    """The variants whose law declares a compiled form, marked ``compile`` unless the law is
+    one the fast tier compiles (:data:`conftest.FAST_TIER_LAWS`)."""
+    return [
+        pytest.param(
+            variant,
+            id=variant_id(variant),
+            marks=() if variant[0] in FAST_TIER_LAWS else pytest.mark.compile,
+        )
+        for variant in VARIANTS
+        if LAWS[variant[0]].compiled_kernel is not None
+    ]
+
+
+def assert_is_the_oracle_s(robot, states, variant, step) -> None:
+    """``step(q, qd, xdd, terms)``'s output is the oracle's at every state (1e-9 relative)."""
     name, params = variant
     law = make_law(name, **params)
-    compiled = CompiledStep(robot, law) if compiled_support(robot, law) == "" else None
     worst = 0.0
     for q, qd, xdd, terms in states:
         alpha = expected_alpha(robot, q, params) if law.has_alpha else None
         expected = ORACLE[name](Oracle(terms, xdd), params, alpha)
-        outputs = [law(terms, xdd)] + ([compiled(q, qd, xdd)] if compiled else [])
-        for out in outputs:
-            worst = max(worst, relative_error(out.tau, expected))
-            if alpha is None:
-                assert out.alpha is None
-            else:
-                assert abs(out.alpha - alpha) <= 1e-12, (out.alpha, alpha)
-            qdd = np.linalg.solve(terms.H, expected - terms.b)
-            assert relative_error(out.qdd, qdd) <= 1e-9
+        out = step(q, qd, xdd, terms)
+        worst = max(worst, relative_error(out.tau, expected))
+        if alpha is None:
+            assert out.alpha is None
+        else:
+            assert abs(out.alpha - alpha) <= 1e-12, (out.alpha, alpha)
+        qdd = np.linalg.solve(terms.H, expected - terms.b)
+        assert relative_error(out.qdd, qdd) <= 1e-9
     assert worst <= 1e-9, f"{variant_id(variant)}: {worst:.3g}"
+
+
+@pytest.mark.parametrize("variant", VARIANTS, ids=variant_id)
+def test_each_law_on_the_plain_step_is_the_oracle_s(robot, states, variant):
+    law = make_law(variant[0], **variant[1])
+    assert_is_the_oracle_s(robot, states, variant, lambda q, qd, xdd, terms: law(terms, xdd))
+
+
+@pytest.mark.parametrize("variant", compiled_variants())
+def test_each_law_on_the_compiled_step_is_the_oracle_s(robot, states, variant):
+    law = make_law(variant[0], **variant[1])
+    assert compiled_support(robot, law) == ""
+    compiled = CompiledStep(robot, law)
+    assert_is_the_oracle_s(robot, states, variant, lambda q, qd, xdd, terms: compiled(q, qd, xdd))
 
 
 @pytest.mark.parametrize("variant", VARIANTS, ids=variant_id)
