@@ -81,57 +81,16 @@ def planar_arm_urdf(
         RedundancyError: On lengths and masses of different sizes, an empty
             arm, a non-positive length or mass, or an unknown plane.
     """
-    lengths = real_vector(lengths, "lengths", "m", finite=False).tolist()
-    masses = real_vector(masses, "masses", "kg", finite=False).tolist()
-    if len(lengths) != len(masses) or not lengths:
-        raise InvalidInput(
-            f"a planar arm needs as many masses as lengths (at least one); got "
-            f"{len(lengths)} lengths and {len(masses)} masses"
-        )
-    if not all(np.isfinite(v) and v > 0 for v in lengths + masses):
-        raise InvalidInput(
-            f"link lengths and masses must be finite and positive; got lengths={lengths}, "
-            f"masses={masses}"
-        )
+    lengths, masses = _checked_links(lengths, masses)
     if not isinstance(plane, str) or plane not in _PLANES:
         raise InvalidInput(f"unknown plane {plane!r}; expected one of {sorted(_PLANES)}")
-    axis = _PLANES[plane]
     import yourdfpy  # imported here: it loads trimesh, slow for every `import redundancy`
     from lxml import etree
 
     links = [yourdfpy.Link(name="base")]
     joints = []
     for i, (length, mass) in enumerate(zip(lengths, masses, strict=True), start=1):
-        beam = mass * length**2 / 12.0
-        colour = yourdfpy.Material(
-            name=f"colour{i}", color=yourdfpy.Color(rgba=np.array(_COLOURS[(i - 1) % 6]))
-        )
-        links.append(
-            yourdfpy.Link(
-                name=f"link{i}",
-                inertial=yourdfpy.Inertial(
-                    origin=_translation(length / 2.0),
-                    mass=mass,
-                    inertia=np.diag([mass * radius**2 / 2.0, beam, beam]),
-                ),
-                visuals=[
-                    yourdfpy.Visual(
-                        name=f"link{i}_beam",
-                        origin=_cylinder_along_x(length / 2.0),
-                        geometry=yourdfpy.Geometry(
-                            cylinder=yourdfpy.Cylinder(radius=radius, length=length)
-                        ),
-                        material=colour,
-                    ),
-                    yourdfpy.Visual(
-                        name=f"link{i}_joint",
-                        origin=np.eye(4),
-                        geometry=yourdfpy.Geometry(sphere=yourdfpy.Sphere(radius=1.5 * radius)),
-                        material=colour,
-                    ),
-                ],
-            )
-        )
+        links.append(_beam_link(i, length, mass, radius))
         joints.append(
             yourdfpy.Joint(
                 name=f"joint{i}",
@@ -139,7 +98,7 @@ def planar_arm_urdf(
                 parent="base" if i == 1 else f"link{i - 1}",
                 child=f"link{i}",
                 origin=_translation(0.0 if i == 1 else lengths[i - 2]),
-                axis=axis.copy(),
+                axis=_PLANES[plane].copy(),
                 limit=yourdfpy.Limit(
                     effort=effort_limit, velocity=velocity_limit, lower=-2 * np.pi, upper=2 * np.pi
                 ),
@@ -158,3 +117,68 @@ def planar_arm_urdf(
     robot = yourdfpy.URDF(robot=yourdfpy.Robot(name=name, links=links, joints=joints))
     tree = robot.write_xml()
     return etree.tostring(tree, pretty_print=True, encoding="unicode")
+
+
+def _checked_links(
+    lengths: Sequence[float], masses: Sequence[float]
+) -> tuple[list[float], list[float]]:
+    """The link lengths [m] and masses [kg] as lists, after checking them.
+
+    Raises:
+        RedundancyError: On lengths and masses of different sizes, an empty
+            arm, or a non-finite or non-positive length or mass.
+    """
+    lengths = real_vector(lengths, "lengths", "m", finite=False).tolist()
+    masses = real_vector(masses, "masses", "kg", finite=False).tolist()
+    if len(lengths) != len(masses) or not lengths:
+        raise InvalidInput(
+            f"a planar arm needs as many masses as lengths (at least one); got "
+            f"{len(lengths)} lengths and {len(masses)} masses"
+        )
+    if not all(np.isfinite(v) and v > 0 for v in lengths + masses):
+        raise InvalidInput(
+            f"link lengths and masses must be finite and positive; got lengths={lengths}, "
+            f"masses={masses}"
+        )
+    return lengths, masses
+
+
+def _beam_link(i: int, length: float, mass: float, radius: float):
+    """Link ``link{i}``: a uniform beam of ``length`` [m] and ``mass`` [kg] along its x axis.
+
+    Its centre of mass sits at ``length / 2``; it is drawn as a cylinder of
+    ``radius`` [m] with a sphere of ``1.5 radius`` at the joint.
+
+    Returns:
+        The ``yourdfpy.Link``.
+    """
+    import yourdfpy
+
+    beam = mass * length**2 / 12.0
+    colour = yourdfpy.Material(
+        name=f"colour{i}", color=yourdfpy.Color(rgba=np.array(_COLOURS[(i - 1) % 6]))
+    )
+    return yourdfpy.Link(
+        name=f"link{i}",
+        inertial=yourdfpy.Inertial(
+            origin=_translation(length / 2.0),
+            mass=mass,
+            inertia=np.diag([mass * radius**2 / 2.0, beam, beam]),
+        ),
+        visuals=[
+            yourdfpy.Visual(
+                name=f"link{i}_beam",
+                origin=_cylinder_along_x(length / 2.0),
+                geometry=yourdfpy.Geometry(
+                    cylinder=yourdfpy.Cylinder(radius=radius, length=length)
+                ),
+                material=colour,
+            ),
+            yourdfpy.Visual(
+                name=f"link{i}_joint",
+                origin=np.eye(4),
+                geometry=yourdfpy.Geometry(sphere=yourdfpy.Sphere(radius=1.5 * radius)),
+                material=colour,
+            ),
+        ],
+    )
