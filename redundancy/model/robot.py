@@ -10,13 +10,12 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from importlib import resources
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
-from ..exceptions import FrameNotFound, InvalidInput, RobotLoadError, UnknownRobot
+from ..exceptions import FrameNotFound, InvalidInput, RobotLoadError
 from ..inputs import path_like, text
 from .chain import (
     TASKS,
@@ -25,7 +24,6 @@ from .chain import (
     check_chain,
     check_mimic,
     home_configuration,
-    joint_angle,
     planar_axis,
     reduce_to_chain,
     reference_configuration,
@@ -41,39 +39,11 @@ from .mesh_paths import (
     mesh_notes,
     package_folders,
 )
+from .robot_sources import BUILTIN_ROBOTS as BUILTIN_ROBOTS  # re-exported: their old home
+from .robot_sources import DEFAULT_ROBOT as DEFAULT_ROBOT
+from .robot_sources import EXAMPLE_ROBOT_FRAMES as EXAMPLE_ROBOT_FRAMES
+from .robot_sources import RobotSource, available_robots, named_source, urdf_source
 from .urdf_checks import CONTINUOUS_LIMIT, check_urdf
-from .xacro_files import expand_if_xacro
-
-#: The built-in robot, loaded when no robot is given.
-DEFAULT_ROBOT = "planar_rrr"
-
-#: Built-in robots: file in ``redundancy.robots``, end-effector frame, task.
-BUILTIN_ROBOTS = {
-    "planar_rrr": ("planar_rrr.urdf", "ee", "planar"),
-    "planar_4r": ("planar_4r.urdf", "ee", "planar"),
-}
-
-#: End-effector frames of example-robot-data arms (their fingers are locked).
-EXAMPLE_ROBOT_FRAMES = {
-    "panda": "panda_hand_tcp",
-    "ur3": "tool0",
-    "ur5": "tool0",
-    "ur10": "tool0",
-    "xarm7": "link_eef",
-    "kinova": "j2s6s200_end_effector",
-    "z1": "gripperStator",
-    "talos_arm": "gripper_left_base_link",
-    "panda_collision": "panda_hand_tcp",
-    "bravo7_gripper": "bravo_finger_jaws_base_link",
-    "baxter": "left_gripper",
-    "tiago": "arm_tool_link",
-    "tiago_no_hand": "arm_tool_link",
-    # Floating-base robots, studied with the base fixed in the world: the arm's end.
-    "so100": "gripper",
-    "so101": "gripper_frame_link",
-    "b1_z1": "gripperStator",
-    "anymal_kinova": "j2s6s200_end_effector",
-}
 
 
 @dataclass
@@ -210,8 +180,10 @@ def _as_vector(value, name: str, joint_names: list[str]) -> np.ndarray:
     return array
 
 
-def check_load_arguments(robot, urdf, frame, task, gravity, strict_meshes) -> None:
-    """The types of :func:`load_robot`'s arguments.
+def check_load_arguments(
+    robot, urdf, frame, task, gravity, strict_meshes, mjcf, xacro_args
+) -> None:
+    """The types of :func:`load_robot`'s arguments, and that they do not contradict each other.
 
     Raises:
         InvalidInput: Naming the argument, what it must be and what it got.
@@ -224,6 +196,10 @@ def check_load_arguments(robot, urdf, frame, task, gravity, strict_meshes) -> No
     for name, value in (("gravity", gravity), ("strict_meshes", strict_meshes)):
         if not isinstance(value, bool | np.bool_):
             raise InvalidInput(f"{name} must be True or False; got {value!r}")
+    if robot is not None and urdf is not None:
+        raise InvalidInput("give either a robot name or a URDF, not both")
+    if mjcf is not None and (robot is not None or urdf is not None):
+        raise InvalidInput("give either an MJCF file or a robot name or URDF, not both")
 
 
 def load_robot(
@@ -274,68 +250,66 @@ def load_robot(
         FrameNotFound: If ``frame`` is not a frame of the model.
         InvalidInput: On arguments that contradict each other or are malformed.
     """
-    check_load_arguments(robot, urdf, frame, task, gravity, strict_meshes)
-    if robot is not None and urdf is not None:
-        raise InvalidInput("give either a robot name or a URDF, not both")
-    if mjcf is not None and (robot is not None or urdf is not None):
-        raise InvalidInput("give either an MJCF file or a robot name or URDF, not both")
+    check_load_arguments(robot, urdf, frame, task, gravity, strict_meshes, mjcf, xacro_args)
     package_dirs = package_folders(package_dirs, "package_dirs")
-    user_dirs, urdf_file, erd_dirs = list(package_dirs), None, []
-    notes: list[str] = []
-    reference = None
+    user_dirs = list(package_dirs)
     if xacro_args and (urdf is None or str(urdf).lstrip().startswith("<")):
         raise InvalidInput("xacro arguments (--xacro-arg) apply to a xacro file given as --urdf")
     if mjcf is not None:
         return _mjcf_robot(mjcf, frame, task, gravity, package_dirs, strict_meshes)
     if urdf is not None:
-        xml, source, name = _read_urdf(urdf)
-        default_frame, default_task = None, None
-        if isinstance(urdf, Path) or not str(urdf).lstrip().startswith("<"):
-            # Only the URDF's own folder: its parents are not the user's choice.
-            urdf_file = Path(urdf)
-            package_dirs.append(str(urdf_file.resolve().parent))
-            xml, name = expand_if_xacro(urdf_file, xml, name, xacro_args, user_dirs)
+        found = urdf_source(urdf, xacro_args, user_dirs)
     else:
-        robot = DEFAULT_ROBOT if robot is None else robot
-        if robot in BUILTIN_ROBOTS:
-            filename, default_frame, default_task = BUILTIN_ROBOTS[robot]
-            path = resources.files("redundancy.robots") / filename
-            xml, source, name = path.read_text(), f"built-in robot {robot!r}", robot
-        else:
-            xml, source, name, erd_dirs, reference, default_frame, erd_notes = _example_robot(robot)
-            default_task = None
-            package_dirs += erd_dirs
-            notes += erd_notes
-    frame = frame or default_frame
-    checked = check_urdf(xml, source, keep=frame)
+        found = named_source(DEFAULT_ROBOT if robot is None else robot)
+    return _urdf_robot(found, frame, task, gravity, package_dirs, user_dirs, strict_meshes)
+
+
+def _urdf_robot(
+    found: RobotSource,
+    frame: str | None,
+    task: str | None,
+    gravity: bool,
+    package_dirs: list[str],
+    user_dirs: list[str],
+    strict_meshes: bool,
+) -> Robot:
+    """The robot of a URDF: checked, its frame found, its meshes confined, reduced to the chain.
+
+    ``package_dirs`` are the folders ``package://`` paths resolve in, ``user_dirs`` the
+    ones the user gave (see :func:`load_robot`).
+    """
+    package_dirs += found.package_dirs
+    notes = found.notes
+    frame = frame or found.frame
+    checked = check_urdf(found.xml, found.source, keep=frame)
     if checked.pruned:
         shown = ", ".join(checked.pruned[:3]) + (", ..." if len(checked.pruned) > 3 else "")
         notes.append(
             f"{len(checked.pruned)} empty fixed leaf links off the arm's end left out "
             f"(frames only): {shown}"
         )
-    full_model = build_model(checked.xml, source)
+    full_model = build_model(checked.xml, found.source)
     if frame is None:
-        frame = infer_frame(full_model, checked, source, notes)
+        frame = infer_frame(full_model, checked, found.source, notes)
     if frame_index(full_model, frame) is None:
         raise FrameNotFound(frame, [f.name for f in full_model.frames])
-    roots = allowed_mesh_roots(urdf_file, user_dirs, erd_dirs)
+    roots = allowed_mesh_roots(found.urdf_file, user_dirs, found.erd_dirs)
     search = [Path(d).resolve() for d in package_dirs]
     geometry_xml, refused = confine_meshes(checked.xml, search, roots)
     if refused and strict_meshes:
-        raise RobotLoadError(f"{source}: {'; '.join(mesh_notes(refused))} (--strict-meshes)")
+        raise RobotLoadError(f"{found.source}: {'; '.join(mesh_notes(refused))} (--strict-meshes)")
     notes += mesh_notes(refused)
-    visual, collision = build_geometry(full_model, geometry_xml, package_dirs, source, notes)
+    visual, collision = build_geometry(full_model, geometry_xml, package_dirs, found.source, notes)
     return _chain_robot(
-        name,
-        source,
+        found.name,
+        found.source,
         full_model,
         visual,
         collision,
         frame=frame,
-        task=task or default_task,
+        task=task or found.task,
         gravity=gravity,
-        reference=reference,
+        reference=found.reference,
         xml=checked.xml,
         mimic_joints=checked.mimic_joints,
         continuous_joints=checked.continuous_joints,
@@ -412,23 +386,6 @@ def _chain_robot(
     )
 
 
-def available_robots() -> list[str]:
-    """Names ``load_robot`` accepts: built-in ones first, then example-robot-data's."""
-    from example_robot_data.robots_loader import ROBOTS
-
-    return list(BUILTIN_ROBOTS) + sorted(ROBOTS)
-
-
-def _read_urdf(urdf: str | Path) -> tuple[str, str, str]:
-    text = str(urdf)
-    if not isinstance(urdf, Path) and text.lstrip().startswith("<"):
-        return text, "URDF string", "urdf"
-    path = Path(urdf)
-    if not path.is_file():
-        raise RobotLoadError(f"URDF file not found: {path} (working directory {Path.cwd()})")
-    return path.read_text(), str(path), path.stem
-
-
 def _mjcf_robot(mjcf, frame, task, gravity, package_dirs, strict_meshes) -> Robot:
     """A robot from an MJCF file (:func:`redundancy.model.mjcf.read_mjcf`)."""
     from .mjcf import read_mjcf
@@ -450,47 +407,6 @@ def _mjcf_robot(mjcf, frame, task, gravity, package_dirs, strict_meshes) -> Robo
         package_dirs=package_dirs + [str(Path(mjcf).resolve().parent)],
         refused=loaded.refused,
         notes=loaded.notes,
-    )
-
-
-def _example_robot(name: str):
-    """URDF text, package folders, SRDF posture and frame of an example-robot-data robot."""
-    try:
-        from example_robot_data.robots_loader import ROBOTS
-    except ImportError as err:  # pragma: no cover - a core dependency
-        raise UnknownRobot(
-            f"unknown robot {name!r}: example-robot-data-loaders is not installed"
-        ) from err
-    if name not in ROBOTS:
-        raise UnknownRobot(
-            f"unknown robot {name!r}; built-in: {', '.join(BUILTIN_ROBOTS)}; "
-            f"example-robot-data: {', '.join(sorted(ROBOTS))}; or give --urdf PATH"
-        )
-    loader_class = ROBOTS[name]
-    if not loader_class.urdf_filename:
-        raise RobotLoadError(f"robot {name!r} is described by SDF only; give a URDF instead")
-    loader = loader_class()
-    wrapper = loader.robot
-    reference = {
-        wrapper.model.names[j]: joint_angle(wrapper.model, j, wrapper.q0)
-        for j in range(1, wrapper.model.njoints)
-    }
-    path = Path(loader.df_path)
-    package_dir = str((Path(loader.model_path) / ".." / "..").resolve())
-    notes = []
-    if loader_class.free_flyer:
-        notes.append(
-            f"{name!r} has a floating base in example-robot-data; studied here with its base "
-            "fixed in the world (--frame chooses the arm)"
-        )
-    return (
-        path.read_text(),
-        str(path),
-        name,
-        [package_dir],
-        reference,
-        EXAMPLE_ROBOT_FRAMES.get(name),
-        notes,
     )
 
 
