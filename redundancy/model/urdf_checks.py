@@ -107,6 +107,68 @@ def check_urdf(xml: str, source: str, keep: str | None = None) -> CheckedUrdf:
     Raises:
         RobotLoadError: With a message naming the problem.
     """
+    root, link_elements, links = _parsed_links(xml, source)
+    children_of: dict[str, list[str]] = {link: [] for link in links}
+    parent_of: dict[str, str] = {}
+    joints: dict[str, ET.Element] = {}
+    parent_link: dict[str, str] = {}
+    continuous: list[str] = []
+    mimic: dict[str, str] = {}
+    movable = [j for j in root.findall("joint") if j.get("type") != "fixed"]
+    if len(movable) > MAX_MOVABLE_JOINTS:
+        raise RobotLoadError(
+            f"{source}: the URDF has {len(movable)} movable joints; the toolkit handles at most "
+            f"{MAX_MOVABLE_JOINTS} (serial arms have a few dozen)"
+        )
+    for joint in root.findall("joint"):
+        name, kind, parent, child = _checked_joint(joint, children_of, source)
+        if child in parent_of:
+            raise RobotLoadError(
+                f"{source}: link {child!r} is the child of both {parent_of[child]!r} and {name!r}: "
+                "a closed kinematic loop, which URDF and this toolkit do not support"
+            )
+        if kind != "fixed":
+            _check_axis(joint, source)
+            _check_position_limits(joint, kind, source)
+        mimicked = _mimicked_joint(joint, name, source)
+        if mimicked is not None:
+            mimic[name] = mimicked
+        parent_of[child] = name
+        joints[name] = joint
+        parent_link[name] = parent
+        children_of[parent].append(name)
+        if kind == "continuous":
+            _bound_continuous(joint)
+            continuous.append(name)
+    tree_root = _tree_root(links, parent_of, children_of, source)
+    pruned = _prune_empty_leaves(
+        root,
+        list(zip(links, link_elements, strict=True)),
+        joints,
+        parent_link,
+        parent_of,
+        children_of,
+        keep,
+    )
+    return CheckedUrdf(
+        xml=ET.tostring(root, encoding="unicode"),
+        name=root.get("name", "robot"),
+        root=tree_root,
+        parent_of=parent_of,
+        children_of=children_of,
+        continuous_joints=continuous,
+        mimic_joints=mimic,
+        pruned=pruned,
+    )
+
+
+def _parsed_links(xml: str, source: str) -> tuple[ET.Element, list[ET.Element], list[str]]:
+    """The ``<robot>`` element, its ``<link>`` elements and their names, each link checked.
+
+    Raises:
+        RobotLoadError: On malformed XML, another root element, no link, a link
+            without a name, a non-finite number or a bad mesh scale.
+    """
     try:
         root = ET.fromstring(xml)
     except ET.ParseError as err:
@@ -123,74 +185,77 @@ def check_urdf(xml: str, source: str, keep: str | None = None) -> CheckedUrdf:
     for link in link_elements:
         _check_numbers(link, "link", source)
         _check_mesh_scales(link, source)
-    children_of: dict[str, list[str]] = {link: [] for link in links}
-    parent_of: dict[str, str] = {}
-    joints: dict[str, ET.Element] = {}
-    parent_link: dict[str, str] = {}
-    continuous: list[str] = []
-    mimic: dict[str, str] = {}
-    movable = [j for j in root.findall("joint") if j.get("type") != "fixed"]
-    if len(movable) > MAX_MOVABLE_JOINTS:
+    return root, link_elements, links
+
+
+def _checked_joint(
+    joint: ET.Element, children_of: dict[str, list[str]], source: str
+) -> tuple[str, str, str, str]:
+    """A joint's name, type, parent and child link (one of ``children_of``'s keys).
+
+    Raises:
+        RobotLoadError: On a missing name, parent or child, an unknown link, a
+            floating, planar or unsupported type, or a non-finite number.
+    """
+    _check_numbers(joint, "joint", source)
+    name, kind = joint.get("name"), joint.get("type")
+    parent_element, child_element = joint.find("parent"), joint.find("child")
+    if name is None or parent_element is None or child_element is None:
         raise RobotLoadError(
-            f"{source}: the URDF has {len(movable)} movable joints; the toolkit handles at most "
-            f"{MAX_MOVABLE_JOINTS} (serial arms have a few dozen)"
+            f"{source}: joint {name!r} needs a name, a <parent link=...> and a <child link=...>"
         )
-    for joint in root.findall("joint"):
-        _check_numbers(joint, "joint", source)
-        name, kind = joint.get("name"), joint.get("type")
-        parent_element, child_element = joint.find("parent"), joint.find("child")
-        if name is None or parent_element is None or child_element is None:
+    ends = []
+    for end in (parent_element.get("link"), child_element.get("link")):
+        if end is None or end not in children_of:
             raise RobotLoadError(
-                f"{source}: joint {name!r} needs a name, a <parent link=...> and a <child link=...>"
+                f"{source}: joint {name!r} names link {end!r}, which does not exist; "
+                f"links: {', '.join(children_of)}"
             )
-        ends = []
-        for end in (parent_element.get("link"), child_element.get("link")):
-            if end is None or end not in children_of:
-                raise RobotLoadError(
-                    f"{source}: joint {name!r} names link {end!r}, which does not exist; "
-                    f"links: {', '.join(links)}"
-                )
-            ends.append(end)
-        parent, child = ends
-        if kind in ("floating", "planar"):
-            raise RobotLoadError(
-                f"{source}: joint {name!r} is {kind}: a floating or mobile base is not supported; "
-                "the toolkit handles fixed-base serial arms (revolute and prismatic joints)"
-            )
-        if kind not in SUPPORTED_JOINTS:
-            raise RobotLoadError(
-                f"{source}: joint {name!r} has type {kind!r}; "
-                f"supported: {', '.join(SUPPORTED_JOINTS)}"
-            )
-        if child in parent_of:
-            raise RobotLoadError(
-                f"{source}: link {child!r} is the child of both {parent_of[child]!r} and {name!r}: "
-                "a closed kinematic loop, which URDF and this toolkit do not support"
-            )
-        if kind != "fixed":
-            _check_axis(joint, source)
-            _check_position_limits(joint, kind, source)
-        mimic_element = joint.find("mimic")
-        if mimic_element is not None:
-            mimicked = mimic_element.get("joint")
-            if mimicked is None:
-                raise RobotLoadError(
-                    f"{source}: joint {name!r} has a <mimic> without the joint it mimics; "
-                    'give <mimic joint="NAME">'
-                )
-            mimic[name] = mimicked
-        parent_of[child] = name
-        joints[name] = joint
-        parent_link[name] = parent
-        children_of[parent].append(name)
-        if kind == "continuous":
-            joint.set("type", "revolute")
-            limit = joint.find("limit")
-            if limit is None:
-                limit = ET.SubElement(joint, "limit", effort="0", velocity="0")
-            limit.set("lower", repr(-CONTINUOUS_LIMIT))
-            limit.set("upper", repr(CONTINUOUS_LIMIT))
-            continuous.append(name)
+        ends.append(end)
+    if kind in ("floating", "planar"):
+        raise RobotLoadError(
+            f"{source}: joint {name!r} is {kind}: a floating or mobile base is not supported; "
+            "the toolkit handles fixed-base serial arms (revolute and prismatic joints)"
+        )
+    if kind not in SUPPORTED_JOINTS:
+        raise RobotLoadError(
+            f"{source}: joint {name!r} has type {kind!r}; supported: {', '.join(SUPPORTED_JOINTS)}"
+        )
+    return name, kind, ends[0], ends[1]
+
+
+def _mimicked_joint(joint: ET.Element, name: str, source: str) -> str | None:
+    """The joint that ``joint`` (named ``name``) mimics, or None if it has no ``<mimic>``."""
+    mimic_element = joint.find("mimic")
+    if mimic_element is None:
+        return None
+    mimicked = mimic_element.get("joint")
+    if mimicked is None:
+        raise RobotLoadError(
+            f"{source}: joint {name!r} has a <mimic> without the joint it mimics; "
+            'give <mimic joint="NAME">'
+        )
+    return mimicked
+
+
+def _bound_continuous(joint: ET.Element) -> None:
+    """Make a continuous joint revolute within +-CONTINUOUS_LIMIT [rad], in place."""
+    joint.set("type", "revolute")
+    limit = joint.find("limit")
+    if limit is None:
+        limit = ET.SubElement(joint, "limit", effort="0", velocity="0")
+    limit.set("lower", repr(-CONTINUOUS_LIMIT))
+    limit.set("upper", repr(CONTINUOUS_LIMIT))
+
+
+def _tree_root(
+    links: list[str], parent_of: dict[str, str], children_of: dict[str, list[str]], source: str
+) -> str:
+    """The one root link of a tree of links, connected and at most MAX_DEPTH deep.
+
+    Raises:
+        RobotLoadError: On no root or several, a link off the tree, or a tree too deep.
+    """
     roots = [link for link in links if link not in parent_of]
     if len(roots) != 1:
         raise RobotLoadError(
@@ -205,25 +270,7 @@ def check_urdf(xml: str, source: str, keep: str | None = None) -> CheckedUrdf:
             f"{source}: the URDF is {depth} links deep (from the root {roots[0]!r}); the "
             f"toolkit reads at most {MAX_DEPTH} links on one path (merge fixed dummy links)"
         )
-    pruned = _prune_empty_leaves(
-        root,
-        list(zip(links, link_elements, strict=True)),
-        joints,
-        parent_link,
-        parent_of,
-        children_of,
-        keep,
-    )
-    return CheckedUrdf(
-        xml=ET.tostring(root, encoding="unicode"),
-        name=root.get("name", "robot"),
-        root=roots[0],
-        parent_of=parent_of,
-        children_of=children_of,
-        continuous_joints=continuous,
-        mimic_joints=mimic,
-        pruned=pruned,
-    )
+    return roots[0]
 
 
 def _prune_empty_leaves(
