@@ -332,38 +332,13 @@ def law_grid_figure(
     limits = region(_arm_points(robot, runs, all_postures, axes))
     t_max = _time_span(runs)
     rows = len(runs)
-    height = 2.25 * rows + 1.1
-    # Fixed margins [inches] instead of constrained layout: with one row per law the
-    # layout solver would cost about as much as drawing, and the rows are all alike.
-    figure = canvas.new_figure(12.5, height, layout=None)
-    grid = figure.subplots(
-        rows,
-        3,
-        squeeze=False,
-        width_ratios=[1.0, 1.3, 1.3],
-        gridspec_kw={
-            "left": 0.75 / 12.5,
-            "right": 1.0 - 0.15 / 12.5,
-            "top": 1.0 - 0.85 / height,
-            "bottom": 0.75 / height,
-            "hspace": 0.42,
-            "wspace": 0.3,
-        },
-    )
+    figure, grid = _law_grid(rows)
     for row, (run, postures) in enumerate(zip(runs, all_postures, strict=True)):
         colour = colours.get(run.result.law) or law_colours([run.result.law])[run.result.law]
         ax_arm, ax_qd, ax_tau = grid[row]
         first, last = row == 0, row == rows - 1
         _draw_arm(ax_arm, robot, run, postures, axes, colour, limits)
-        qd_note, tau_note = _series_notes(run)
-        result = run.result
-        _draw_series(ax_qd, run, np.sum(result.qd**2, axis=1), colour, t_max, _QD2_LABEL, qd_note)
-        _draw_series(
-            ax_tau, run, np.sum(result.tau**2, axis=1), colour, t_max, _TAU2_LABEL, tau_note
-        )
-        if reference is not None and run is not reference:
-            _draw_reference(ax_qd, reference, np.sum(reference.result.qd**2, axis=1))
-            _draw_reference(ax_tau, reference, np.sum(reference.result.tau**2, axis=1))
+        _draw_law_series(ax_qd, ax_tau, run, colour, t_max, reference)
         ax_arm.set_title(run.law_label, fontsize=10, color=colour, fontweight="bold", loc="left")
         if first:
             ax_qd.set_title("(b) square sum of joint velocities", fontsize=10)
@@ -382,6 +357,45 @@ def law_grid_figure(
         title = f"{path.name} ({path.description}): (a) the arm every {interval:g} s"
     figure.suptitle(title, fontsize=12)
     return canvas.save(figure, file, dpi)
+
+
+def _law_grid(rows: int):
+    """A figure of ``rows`` rows of three panels, (a) narrower, its margins fixed in inches.
+
+    Returns:
+        The figure and its ``rows x 3`` array of axes.
+    """
+    height = 2.25 * rows + 1.1
+    # Fixed margins [inches] instead of constrained layout: with one row per law the
+    # layout solver would cost about as much as drawing, and the rows are all alike.
+    figure = canvas.new_figure(12.5, height, layout=None)
+    grid = figure.subplots(
+        rows,
+        3,
+        squeeze=False,
+        width_ratios=[1.0, 1.3, 1.3],
+        gridspec_kw={
+            "left": 0.75 / 12.5,
+            "right": 1.0 - 0.15 / 12.5,
+            "top": 1.0 - 0.85 / height,
+            "bottom": 0.75 / height,
+            "hspace": 0.42,
+            "wspace": 0.3,
+        },
+    )
+    return figure, grid
+
+
+def _draw_law_series(ax_qd, ax_tau, run: Run, colour, t_max: float, reference: Run | None) -> None:
+    """Panels (b) and (c) of one law: the square sums of joint velocities [rad^2/s^2] and
+    torques [N^2 m^2] up to ``t_max`` [s], the ``reference`` run drawn over them."""
+    qd_note, tau_note = _series_notes(run)
+    result = run.result
+    _draw_series(ax_qd, run, np.sum(result.qd**2, axis=1), colour, t_max, _QD2_LABEL, qd_note)
+    _draw_series(ax_tau, run, np.sum(result.tau**2, axis=1), colour, t_max, _TAU2_LABEL, tau_note)
+    if reference is not None and run is not reference:
+        _draw_reference(ax_qd, reference, np.sum(reference.result.qd**2, axis=1))
+        _draw_reference(ax_tau, reference, np.sum(reference.result.tau**2, axis=1))
 
 
 def _arm_points(robot, runs, all_postures, axes) -> np.ndarray:
