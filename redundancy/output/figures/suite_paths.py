@@ -69,51 +69,78 @@ def suite_figure(
         zip(specs, lines, postures, planes, strict=True)
     ):
         ax = grid[i // columns][i % columns]
-        a, b = axes
-        c0, c1 = task_columns(robot, axes)
         colour = PALETTE[i % len(PALETTE)]
-        flat = posture[:, [a, b]]
-        if robot.is_planar:
-            circle = np.linspace(0.0, 2.0 * np.pi, 181)
-            ax.plot(
-                flat[0, 0] + reach * np.cos(circle),
-                flat[0, 1] + reach * np.sin(circle),
-                ls=":",
-                color="0.6",
-                lw=0.9,
-                label="reach",
-            )
-        ax.plot(
-            flat[:, 0],
-            flat[:, 1],
-            "-o",
-            color=canvas.START_COLOUR,
-            lw=2.2,
-            ms=4,
-            label="start posture",
-        )
-        ax.plot(flat[0, 0], flat[0, 1], marker="s", ms=8, color="black", ls="none")
-        drawn = line.points()[:, [c0, c1]]
-        ax.plot(drawn[:, 0], drawn[:, 1], color=colour, lw=2.0, label="desired path")
-        ax.annotate(  # the sense of travel, at the end
-            "",
-            xy=tuple(drawn[-1]),
-            xytext=tuple(drawn[-2]),
-            arrowprops={"arrowstyle": "-|>", "color": colour, "lw": 2.0, "mutation_scale": 14},
-        )
-        ax.plot(*drawn[-1], "o", ms=5, mfc="white", mec=colour, mew=1.5)
-        limits = shared or region(np.concatenate([flat, drawn]), pad=0.1)
-        frame_workspace(ax, limits, a, b)
-        header = f"{spec.name}: {line.length:.2f} m, T = {line.duration:.2f} s"
-        if spec.description:
-            header += "\n" + canvas.wrap(spec.description, 48)
-        ax.set_title(header, fontsize=9, loc="left")
+        _draw_path_panel(ax, robot, spec, line, posture, axes, colour, reach, shared)
         if i == 0:
             ax.legend(fontsize=7, loc="lower left", framealpha=0.85)
     for j in range(len(specs), rows * columns):
         grid[j // columns][j % columns].set_visible(False)
     figure.suptitle(f"Paths of the suite on {robot.name}", fontsize=12)
     return canvas.save(figure, file, dpi)
+
+
+def _draw_path_panel(
+    ax,
+    robot: Robot,
+    spec: PathSpec,
+    line,
+    posture: np.ndarray,
+    axes: tuple[int, int],
+    colour,
+    reach: float,
+    shared: Limits | None,
+) -> None:
+    """One path's panel: the start posture, the line to the goal, the reach circle.
+
+    Args:
+        ax: The panel.
+        robot: The robot.
+        spec: The path.
+        line: Its trajectory (``spec.trajectory(robot)``).
+        posture: The joint positions of the start posture [m], one row per joint.
+        axes: The workspace axes drawn (0 = x, 1 = y, 2 = z).
+        colour: The line's colour.
+        reach: The sum of the link lengths [m], the radius of a planar chain's reach circle.
+        shared: The region every panel shows, or None for this panel's own.
+    """
+    a, b = axes
+    c0, c1 = task_columns(robot, axes)
+    flat = posture[:, [a, b]]
+    if robot.is_planar:
+        circle = np.linspace(0.0, 2.0 * np.pi, 181)
+        ax.plot(
+            flat[0, 0] + reach * np.cos(circle),
+            flat[0, 1] + reach * np.sin(circle),
+            ls=":",
+            color="0.6",
+            lw=0.9,
+            label="reach",
+        )
+    ax.plot(
+        flat[:, 0],
+        flat[:, 1],
+        "-o",
+        color=canvas.START_COLOUR,
+        lw=2.2,
+        ms=4,
+        label="start posture",
+    )
+    ax.plot(flat[0, 0], flat[0, 1], marker="s", ms=8, color="black", ls="none")
+    drawn = line.points()[:, [c0, c1]]
+    ax.plot(drawn[:, 0], drawn[:, 1], color=colour, lw=2.0, label="desired path")
+    ax.annotate(  # the sense of travel, at the end
+        "",
+        xy=tuple(drawn[-1]),
+        xytext=tuple(drawn[-2]),
+        arrowprops={"arrowstyle": "-|>", "color": colour, "lw": 2.0, "mutation_scale": 14},
+    )
+    ax.plot(*drawn[-1], "o", ms=5, mfc="white", mec=colour, mew=1.5)
+    limits = shared or region(np.concatenate([flat, drawn]), pad=0.1)
+    frame_workspace(ax, limits, a, b)
+    header = f"{spec.name}: {line.length:.2f} m, T = {line.duration:.2f} s"
+    if spec.description:
+        header += "\n" + canvas.wrap(spec.description, 48)
+    ax.set_title(header, fontsize=9, loc="left")
 
 
 __all__ = ["suite_figure"]
