@@ -65,46 +65,7 @@ def tradeoff_figure(
     figure = canvas.new_figure(15.0, 4.8)
     ax_plane, ax_alpha, ax_k = figure.subplots(1, 3)
 
-    def end(p: TradeoffPoint) -> float:
-        return max(p.end_qd2, _LOG_FLOOR)
-
-    labels = []
-    for series, colour, marker, label, prefix in (
-        (constant, c_alpha, "o", r"constant $\alpha$", r"$\alpha$="),
-        (gains, c_gain, "s", r"eq. (11), gain k [1/m$^2$]", "k="),
-    ):
-        if not series:
-            continue
-        ax_plane.plot(
-            [end(p) for p in series],
-            [p.int_tau2 for p in series],
-            marker=marker,
-            color=colour,
-            lw=1.0,
-            ms=5,
-            label=label,
-        )
-        labels += [(end(p), p.int_tau2, f"{prefix}{p.value:g}", colour) for p in series]
-    _cross_diverged(ax_plane, [(end(p), p.int_tau2) for p in points if p.diverged])
-    if optimum is not None:
-        ax_plane.plot(
-            max(optimum.end_qd2, _LOG_FLOOR),
-            optimum.int_tau2,
-            "*",
-            ms=14,
-            color=canvas.OPTIMUM_STYLE["color"],
-            label=f"whole-path optimum ({optimum.int_tau2:.3g})",
-            zorder=6,
-        )
-    _plain_torque_axis(ax_plane, points)
-    ax_plane.set_xscale("log")
-    ax_plane.margins(x=0.12, y=0.08)
-    _place_labels(ax_plane, labels, fontsize=7)
-    ax_plane.set_xlabel(_END_QD2_LABEL)
-    ax_plane.set_ylabel(_INT_TAU2_LABEL)
-    ax_plane.set_title("torque spent against velocity left at T", fontsize=10)
-    ax_plane.grid(True, which="major", lw=0.3, alpha=0.5)
-    ax_plane.legend(fontsize=8, loc="lower left")
+    _draw_plane(ax_plane, points, constant, gains, (c_alpha, c_gain), optimum)
 
     _sweep_panel(
         ax_alpha, constant, r"constant $\alpha$", c_alpha, log_x=False, legend="upper right"
@@ -142,6 +103,69 @@ def tradeoff_figure(
         fontsize=12,
     )
     return canvas.save(figure, file, dpi)
+
+
+def _end_on_log(p: TradeoffPoint) -> float:
+    """The point's ``end_qd2`` [rad^2/s^2], raised to the log axis' floor."""
+    return max(p.end_qd2, _LOG_FLOOR)
+
+
+def _draw_plane(
+    ax_plane,
+    points: list[TradeoffPoint],
+    constant: list[TradeoffPoint],
+    gains: list[TradeoffPoint],
+    colours: tuple,
+    optimum: Metrics | None,
+) -> None:
+    """The left panel: ``int_tau2`` [N^2 m^2 s] against ``end_qd2`` [rad^2/s^2] (log scale).
+
+    Args:
+        ax_plane: The panel.
+        points: Every point, the diverged ones crossed out.
+        constant: The constant-alpha points, by alpha.
+        gains: The eq. (11) points, by gain k [1/m^2].
+        colours: The colours of the constant-alpha and the gain series.
+        optimum: The whole-path optimum's metrics, drawn as a star, or None.
+    """
+    c_alpha, c_gain = colours
+    labels = []
+    for series, colour, marker, label, prefix in (
+        (constant, c_alpha, "o", r"constant $\alpha$", r"$\alpha$="),
+        (gains, c_gain, "s", r"eq. (11), gain k [1/m$^2$]", "k="),
+    ):
+        if not series:
+            continue
+        ax_plane.plot(
+            [_end_on_log(p) for p in series],
+            [p.int_tau2 for p in series],
+            marker=marker,
+            color=colour,
+            lw=1.0,
+            ms=5,
+            label=label,
+        )
+        labels += [(_end_on_log(p), p.int_tau2, f"{prefix}{p.value:g}", colour) for p in series]
+    _cross_diverged(ax_plane, [(_end_on_log(p), p.int_tau2) for p in points if p.diverged])
+    if optimum is not None:
+        ax_plane.plot(
+            max(optimum.end_qd2, _LOG_FLOOR),
+            optimum.int_tau2,
+            "*",
+            ms=14,
+            color=canvas.OPTIMUM_STYLE["color"],
+            label=f"whole-path optimum ({optimum.int_tau2:.3g})",
+            zorder=6,
+        )
+    _plain_torque_axis(ax_plane, points)
+    ax_plane.set_xscale("log")
+    ax_plane.margins(x=0.12, y=0.08)
+    _place_labels(ax_plane, labels, fontsize=7)
+    ax_plane.set_xlabel(_END_QD2_LABEL)
+    ax_plane.set_ylabel(_INT_TAU2_LABEL)
+    ax_plane.set_title("torque spent against velocity left at T", fontsize=10)
+    ax_plane.grid(True, which="major", lw=0.3, alpha=0.5)
+    ax_plane.legend(fontsize=8, loc="lower left")
 
 
 def _sweep_panel(ax, series, xlabel, colour, log_x: bool, legend: str) -> None:
