@@ -32,7 +32,7 @@ import csv
 import html
 import io
 import re
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -42,7 +42,6 @@ from ...exceptions import InvalidInput, RedundancyError
 from ...model.robot import Robot
 from ...optimum.result import OptimumResult
 from ...paths.spec import PathSpec
-from ...simulation.metrics import WHIP_THRESHOLD
 from ...simulation.settings import SimulationSettings
 from ...studies.study import Run
 from ...studies.tradeoff import DEFAULT_ALPHAS, DEFAULT_KS, TradeoffPoint, tradeoff_data
@@ -55,23 +54,11 @@ from ..figures.runs import (
     tradeoff_figure,
 )
 from ..folder import OutputFolder
+from .tables import COLUMNS, metrics_table, tradeoff_table
 
 #: The law whose whipping picks the trade-off path, and the law swept on it.
 WHIPPING_LAW = "torque_min"
 TRADEOFF_LAW = "balanced_velocity"
-
-#: The metrics table's columns: row key, unit (as in ``redundancy compare``'s table
-#: and JSON, "" for none), what it is (the header's tooltip).
-COLUMNS: tuple[tuple[str, str, str], ...] = (
-    ("duration", "[s]", "end of motion T"),
-    ("max_qd2", "[rad²/s²]", "peak of Σ q̇²"),
-    ("end_qd2", "[rad²/s²]", "Σ q̇² at T"),
-    ("int_tau2", "[N² m² s]", "∫ Σ τ² dt up to T"),
-    ("max_tau2", "[N² m²]", "peak of Σ τ²"),
-    ("max_err", "[m]", "largest task-position error |x − x_d|"),
-    ("whipped", "", f"peak of Σ q̇² at least {WHIP_THRESHOLD:g} rad²/s²"),
-    ("diverged_at", "[s]", "when the run stopped early"),
-)
 
 _STYLE = """
 body { font-family: sans-serif; max-width: 1600px; margin: 1em auto; padding: 0 1em; color: #222; }
@@ -251,7 +238,41 @@ def _write_report(
             )
     metrics_csv = _write_metrics(folder.claim(METRICS_TABLE), runs)
 
-    tradeoff_png, points, tradeoff_note = None, [], ""
+    tradeoff_png, points, tradeoff_note = _draw_tradeoff(folder, robot, runs, by_path, options)
+    page = _page(
+        _PageContent(
+            title=options.title or f"Redundancy resolution study on {robot.name}",
+            robot=robot,
+            by_path=by_path,
+            laws=laws,
+            colours={law: hex_colour(colours[law]) for law in laws},
+            out_dir=out_dir,
+            suite_png=suite_png,
+            grids=grids,
+            run_pngs=run_pngs,
+            metrics_csv=metrics_csv,
+            tradeoff_png=tradeoff_png,
+            points=points,
+            tradeoff_note=tradeoff_note,
+            extra_links=options.extra_links,
+            skipped=options.skipped,
+        )
+    )
+    return write_file(folder.claim(REPORT_PAGE), page)
+
+
+def _draw_tradeoff(
+    folder: OutputFolder,
+    robot: Robot,
+    runs: list[Run],
+    by_path: dict[str, list[Run]],
+    options: _Options,
+) -> tuple[Path | None, list[TradeoffPoint], str]:
+    """The trade-off's sweep and figure, if asked for: the figure (None if not drawn), its
+    points, and the note that says why this path or why no figure."""
+    tradeoff_png: Path | None = None
+    points: list[TradeoffPoint] = []
+    tradeoff_note = ""
     spec = tradeoff_path(runs) if options.tradeoff else None
     if spec is not None:
         try:
@@ -271,29 +292,11 @@ def _write_report(
             tradeoff_png = tradeoff_figure(
                 points,
                 folder.claim(tradeoff_name(spec.name)),
-                dpi=dpi,
+                dpi=options.dpi,
                 optimum=_optimum_metrics(by_path[spec.name]),
             )
             tradeoff_note = _tradeoff_reason(by_path[spec.name], spec)
-
-    page = _page(
-        options.title or f"Redundancy resolution study on {robot.name}",
-        robot,
-        by_path,
-        laws,
-        {law: hex_colour(colours[law]) for law in laws},
-        out_dir,
-        suite_png,
-        grids,
-        run_pngs,
-        metrics_csv,
-        tradeoff_png,
-        points,
-        tradeoff_note,
-        options.extra_links,
-        options.skipped,
-    )
-    return write_file(folder.claim(REPORT_PAGE), page)
+    return tradeoff_png, points, tradeoff_note
 
 
 def _optimum_metrics(path_runs: list[Run]):
@@ -334,163 +337,117 @@ def _rel(path: Path, out_dir: Path) -> str:
     return html.escape(path.relative_to(out_dir).as_posix(), quote=True)
 
 
-def _number(value) -> str:
-    if value is None:
-        return "–"
-    if isinstance(value, bool):
-        return "yes" if value else "no"
-    return f"{value:.3g}"
+@dataclass(frozen=True)
+class _PageContent:
+    """What ``index.html`` shows; every file a path in ``out_dir``, linked relative to it."""
+
+    title: str
+    robot: Robot
+    by_path: dict[str, list[Run]]  # the runs by path name, in the study's order
+    laws: list[str]
+    colours: dict[str, str]  # CSS colour by law
+    out_dir: Path
+    suite_png: Path
+    grids: dict[str, Path]  # the law grid figure by path name
+    run_pngs: dict[tuple[str, str], Path]  # the per-run figure by (path, law), if drawn
+    metrics_csv: Path
+    tradeoff_png: Path | None
+    points: list[TradeoffPoint]
+    tradeoff_note: str  # why this path, or why no trade-off figure
+    extra_links: dict[str, str]  # label -> href
+    skipped: Sequence  # the paths not simulated, with their reasons
 
 
-def _metrics_table(by_path: Mapping[str, list[Run]], colours: Mapping[str, str]) -> str:
-    head = "".join(
-        f"<th title='{html.escape(what, quote=True)}'>{html.escape(key)}"
-        + (f"<br>{html.escape(unit)}" if unit else "")
-        + "</th>"
-        for key, unit, what in COLUMNS
-    )
-    lines = [
-        f"<table><tr><th class='name'>path</th><th class='name'>law</th>{head}"
-        "<th class='name'>why it diverged</th></tr>"
-    ]
-    for name, group in by_path.items():
-        for run in group:
-            row = {**run.as_row(), "whipped": run.result.metrics.whipped}
-            law = run.result.law
-            cells = "".join(f"<td>{_number(row[key])}</td>" for key, _, _ in COLUMNS)
-            css = ' class="diverged"' if run.result.diverged else ""
-            lines.append(
-                f"<tr{css}><td class='name'>{html.escape(name)}</td>"
-                f"<td class='name'><span class='swatch' style='background:{colours[law]}'></span>"
-                f"{html.escape(run.law_label)}</td>{cells}"
-                f"<td class='name'>{html.escape(row['diverged_reason'])}</td></tr>"
-            )
-    lines.append("</table>")
-    lines += _law_figure_lines(run for group in by_path.values() for run in group)
-    return "\n".join(lines)
-
-
-def _law_figure_lines(runs: Iterable[Run]) -> list[str]:
-    """One line per run that has law figures (:meth:`~redundancy.laws.base.Law.run_figures`,
-    e.g. the receding-horizon law's solve time per control step)."""
-    return [
-        f"<p>{html.escape(run.law_label)} on {html.escape(run.path.name)}: "
-        + ", ".join(
-            f"{html.escape(key)} {_number(value)}" for key, value in run.result.law_figures.items()
-        )
-        + "</p>"
-        for run in runs
-        if run.result.law_figures
-    ]
-
-
-def _tradeoff_table(points: Sequence[TradeoffPoint]) -> str:
-    lines = [
-        "<table><tr><th class='name'>rule</th><th>alpha or k</th><th>alpha over the run</th>"
-        "<th>∫ Σ τ² dt [N² m² s]</th><th>Σ q̇² at T [rad²/s²]</th><th>max Σ q̇² [rad²/s²]</th>"
-        "<th>diverged</th></tr>"
-    ]
-    for p in points:
-        rule = "constant α" if p.rule == "constant" else "eq. (11), k [1/m²]"
-        css = ' class="diverged"' if p.diverged else ""
-        lines.append(
-            f"<tr{css}><td class='name'>{rule}</td><td>{p.value:g}</td>"
-            f"<td>{p.alpha_min:.3f} – {p.alpha_max:.3f}</td><td>{p.int_tau2:.4g}</td>"
-            f"<td>{p.end_qd2:.3g}</td><td>{p.max_qd2:.3g}</td><td>{_number(p.diverged)}</td></tr>"
-        )
-    lines.append("</table>")
-    return "\n".join(lines)
-
-
-def _page(
-    title,
-    robot,
-    by_path,
-    laws,
-    colours,
-    out_dir,
-    suite_png,
-    grids,
-    run_pngs,
-    metrics_csv,
-    tradeoff_png,
-    points,
-    tradeoff_note,
-    extra_links,
-    skipped=(),
-) -> str:
+def _page(c: _PageContent) -> str:
+    """The HTML of ``index.html``: the study's header, its metrics, a section per path and
+    the trade-off."""
     e = html.escape
-    first = next(iter(by_path.values()))[0].result
-    parts = [
-        "<!DOCTYPE html>",
-        '<html lang="en"><head><meta charset="utf-8">',
-        f"<title>{e(title)}</title><style>{_STYLE}</style></head><body>",
-        f"<h1>{e(title)}</h1>",
-        f"<p>{e(robot.describe())}.</p>",
-        f"<p>{len(laws)} laws on {len(by_path)} paths, simulated with a step of "
-        f"{first.dt * 1000:g} ms from rest: "
-        + ", ".join(
-            f"<span class='swatch' style='background:{colours[law]}'></span>{e(law)}"
-            for law in laws
-        )
-        + ".</p>",
-    ]
-    if extra_links:
-        parts.append(
-            "<p>See also: "
-            + " · ".join(
-                f'<a href="{e(href, quote=True)}">{e(label)}</a>'
-                for label, href in extra_links.items()
-            )
-            + "</p>"
-        )
+    parts = _page_head(c)
     parts += [
         "<h2>Paths</h2>",
-        f'<img src="{_rel(suite_png, out_dir)}" alt="the paths of the study">',
+        f'<img src="{_rel(c.suite_png, c.out_dir)}" alt="the paths of the study">',
         "<h2>Metrics</h2>",
         "<p class='note'>Σ q̇² is the square sum of the joint velocities, Σ τ² of the joint "
         "torques; T (duration) is the end of motion; "
         + "; ".join(f"{e(key)}: {e(what)}" for key, _, what in COLUMNS[1:])
         + "; a diverged run (red) is measured up to where it stopped. The keys and units "
         "are those of <code>redundancy compare --json</code>. Also as "
-        f'<a href="{_rel(metrics_csv, out_dir)}">metrics.csv</a>.</p>',
-        _metrics_table(by_path, colours),
+        f'<a href="{_rel(c.metrics_csv, c.out_dir)}">metrics.csv</a>.</p>',
+        metrics_table(c.by_path, c.colours),
     ]
-    if skipped:
+    if c.skipped:
         parts.append("<h3>Not simulated</h3><ul>")
-        parts += [f"<li>{e(s.path)}: {e(s.reason)}</li>" for s in skipped]
+        parts += [f"<li>{e(s.path)}: {e(s.reason)}</li>" for s in c.skipped]
         parts.append("</ul>")
-    for name, group in by_path.items():
-        spec = group[0].path
-        parts.append(f'<h2 id="{e(file_stem(name), quote=True)}">Path {e(name)}</h2>')
-        if spec.description:
-            parts.append(f"<p>{e(spec.description)}.</p>")
-        links = []
-        animation = out_dir / page_name(name)
-        if animation.is_file():
-            links.append(f'<a href="{_rel(animation, out_dir)}">3D animation</a>')
-        for run in group:
-            png = run_pngs.get((name, run.result.law))
-            if png is not None:
-                links.append(f'<a href="{_rel(png, out_dir)}">{e(run.result.law)}</a>')
-        if links:
-            parts.append("<p>" + " · ".join(links) + "</p>")
-        parts.append(
-            f'<img src="{_rel(grids[name], out_dir)}" alt="the laws on path {e(name, quote=True)}">'
-        )
-    if tradeoff_png is not None or tradeoff_note:
+    for name, group in c.by_path.items():
+        parts += _path_section(c, name, group)
+    if c.tradeoff_png is not None or c.tradeoff_note:
         parts.append("<h2>The trade-off</h2>")
         parts.append(
             "<p>Ma (1996): lower torque costs non-zero joint velocities at the end of motion. "
             f"{e(TRADEOFF_LAW)} swept over constant alphas (0 is torque minimization, 1 velocity "
             "minimization) and over the gain k of eq. (11). "
-            f"{e(tradeoff_note)}</p>"
+            f"{e(c.tradeoff_note)}</p>"
         )
-        if tradeoff_png is not None:
-            parts.append(f'<img src="{_rel(tradeoff_png, out_dir)}" alt="the trade-off">')
-            parts.append(_tradeoff_table(points))
+        if c.tradeoff_png is not None:
+            parts.append(f'<img src="{_rel(c.tradeoff_png, c.out_dir)}" alt="the trade-off">')
+            parts.append(tradeoff_table(c.points))
     parts.append("</body></html>")
     return "\n".join(parts) + "\n"
+
+
+def _page_head(c: _PageContent) -> list[str]:
+    """The page's head and first lines: the title, the robot, the laws, the extra links."""
+    e = html.escape
+    first = next(iter(c.by_path.values()))[0].result
+    parts = [
+        "<!DOCTYPE html>",
+        '<html lang="en"><head><meta charset="utf-8">',
+        f"<title>{e(c.title)}</title><style>{_STYLE}</style></head><body>",
+        f"<h1>{e(c.title)}</h1>",
+        f"<p>{e(c.robot.describe())}.</p>",
+        f"<p>{len(c.laws)} laws on {len(c.by_path)} paths, simulated with a step of "
+        f"{first.dt * 1000:g} ms from rest: "
+        + ", ".join(
+            f"<span class='swatch' style='background:{c.colours[law]}'></span>{e(law)}"
+            for law in c.laws
+        )
+        + ".</p>",
+    ]
+    if c.extra_links:
+        parts.append(
+            "<p>See also: "
+            + " · ".join(
+                f'<a href="{e(href, quote=True)}">{e(label)}</a>'
+                for label, href in c.extra_links.items()
+            )
+            + "</p>"
+        )
+    return parts
+
+
+def _path_section(c: _PageContent, name: str, group: list[Run]) -> list[str]:
+    """One path's section: its description, links to its 3D animation and run figures, its
+    law grid."""
+    e = html.escape
+    spec = group[0].path
+    parts = [f'<h2 id="{e(file_stem(name), quote=True)}">Path {e(name)}</h2>']
+    if spec.description:
+        parts.append(f"<p>{e(spec.description)}.</p>")
+    links = []
+    animation = c.out_dir / page_name(name)
+    if animation.is_file():
+        links.append(f'<a href="{_rel(animation, c.out_dir)}">3D animation</a>')
+    for run in group:
+        png = c.run_pngs.get((name, run.result.law))
+        if png is not None:
+            links.append(f'<a href="{_rel(png, c.out_dir)}">{e(run.result.law)}</a>')
+    if links:
+        parts.append("<p>" + " · ".join(links) + "</p>")
+    parts.append(
+        f'<img src="{_rel(c.grids[name], c.out_dir)}" alt="the laws on path {e(name, quote=True)}">'
+    )
+    return parts
 
 
 __all__ = ["COLUMNS", "file_stem", "tradeoff_path", "whips", "write_report"]
