@@ -27,7 +27,6 @@ integers; index arrays are 16-bit when a mesh has fewer than 65,536 vertices.
 
 from __future__ import annotations
 
-import math
 import uuid
 from dataclasses import dataclass, field
 
@@ -36,6 +35,7 @@ import pinocchio as pin
 
 from ...model.robot import Robot
 from ..colours import PATH_COLOUR, hex_colour
+from .tube import tube_triangles
 
 #: The scene node (under meshcat's root) that holds every copy of the arm.
 ARMS_NODE = "arms"
@@ -49,9 +49,6 @@ _Y_TO_Z = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
 #: draws seven copies in seconds instead of a minute, with no visible loss at
 #: page size.
 MESH_DETAIL = 40
-
-#: Segments of the tube drawn along the desired path, at most.
-PATH_TUBE_SEGMENTS = 200
 
 _NAMESPACE = uuid.UUID("6f1c3c1e-3b0a-4a43-9a55-1d3c7f0b2e10")
 
@@ -208,37 +205,6 @@ def _pose(rotation: np.ndarray, position) -> np.ndarray:
     return pose
 
 
-def _tube(points: np.ndarray, radius: float, sides: int = 8) -> tuple[np.ndarray, np.ndarray]:
-    """Triangles of a thin tube along a polyline: one open prism per segment."""
-    step = max(1, math.ceil((len(points) - 1) / PATH_TUBE_SEGMENTS))
-    knots = points[::step]
-    if not np.array_equal(knots[-1], points[-1]):
-        knots = np.vstack([knots, points[-1]])
-    angles = 2.0 * np.pi * np.arange(sides) / sides
-    vertices: list[np.ndarray] = []
-    faces: list[tuple[int, int, int]] = []
-    for a, b in zip(knots[:-1], knots[1:], strict=True):
-        axis = b - a
-        length = float(np.linalg.norm(axis))
-        if length < 1e-9:
-            continue
-        axis /= length
-        helper = np.array([1.0, 0.0, 0.0]) if abs(axis[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-        u = np.cross(axis, helper)
-        u /= np.linalg.norm(u)
-        v = np.cross(axis, u)
-        ring = radius * (np.cos(angles)[:, None] * u + np.sin(angles)[:, None] * v)
-        base = len(vertices) * 2 * sides
-        vertices.append(np.vstack([a + ring, b + ring]))
-        for k in range(sides):
-            k1 = (k + 1) % sides
-            faces += [(base + k, base + k1, base + sides + k)]
-            faces += [(base + k1, base + sides + k1, base + sides + k)]
-    if not vertices:
-        return np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64)
-    return np.vstack(vertices), np.array(faces, dtype=np.int64)
-
-
 @dataclass
 class ArmCopy:
     """One law's copy of the arm.
@@ -303,8 +269,6 @@ def build_arms(
         path_points: The desired path [m], shape (K, 3), drawn under each copy, or None.
         path_radius: Radius [m] of the path's tube.
     """
-    import meshcat.geometry as mg
-
     geometries: dict[str, dict] = {}
     shapes = []
     for geometry_object in geometry.geometryObjects:
@@ -314,31 +278,14 @@ def build_arms(
             shapes.append((geometry_object, found[0]["uuid"], found[1]))
     object_data: dict = {"geometries": [], "materials": []}
     path_parts = _path_parts(path_points, path_radius, geometries, object_data)
-
-    model, data = robot.model, robot.model.createData()
-    geometry_data = pin.GeometryData(geometry)
-    poses = np.empty((len(copies), frames, len(shapes), 4, 4))
-    for c, copy in enumerate(copies):
-        for k in range(frames):
-            q = copy.q[min(k * stride, len(copy.q) - 1)]
-            pin.forwardKinematics(model, data, q)
-            pin.updateGeometryPlacements(model, data, geometry, geometry_data)
-            for s, (geometry_object, _, rotation) in enumerate(shapes):
-                placement = geometry_data.oMg[geometry.getGeometryId(geometry_object.name)]
-                poses[c, k, s] = _pose(placement.rotation @ rotation, placement.translation)
+    poses = _shape_poses(robot, geometry, copies, shapes, frames, stride)
 
     arms: list[dict] = []
     tracks: list[dict] = []
     parts: dict[str, list[str]] = {}
     times = _float32(np.arange(frames))
     for c, copy in enumerate(copies):
-        material = mg.MeshPhongMaterial(
-            color=int(hex_colour(copy.colour)[1:], 16),
-            transparent=opacity < 1.0,
-            opacity=float(opacity),
-        )
-        material.uuid = _uuid("material", copy.name)
-        material_uuid = material.lower_in_object(object_data)
+        material_uuid = _copy_material(copy, opacity, object_data)
         children, parts[copy.name] = [], []
         for s, (geometry_object, geometry_uuid, _) in enumerate(shapes):
             name = f"{copy.name}__{geometry_object.name}"
@@ -353,19 +300,7 @@ def build_arms(
                     "matrix": _matrix(poses[c, 0, s]),
                 }
             )
-            track = poses[c, :, s]
-            if np.allclose(track, track[0], atol=1e-9):
-                continue  # a part that does not move needs no keys
-            positions = track[:, :3, 3]
-            quaternions = [pin.Quaternion(pose[:3, :3]).coeffs() for pose in track]  # x, y, z, w
-            tracks.append(
-                {"name": f"{name}.position", "type": "vector3", "times": times}
-                | {"values": _float32(positions)}
-            )
-            tracks.append(
-                {"name": f"{name}.quaternion", "type": "quaternion", "times": times}
-                | {"values": _float32(quaternions)}
-            )
+            tracks += _part_tracks(name, poses[c, :, s], times)
         if path_parts:
             children.append(_path_group(copy.name, path_parts))
         arms.append(
@@ -378,7 +313,31 @@ def build_arms(
             }
         )
     object_data["geometries"] = list(geometries.values()) + object_data["geometries"]
-    scene = {
+    scene = _arms_json(object_data, arms)
+    clip = {"fps": float(fps), "name": "default", "tracks": tracks}
+    return ArmsScene(object=scene, parts=parts, clip=clip)
+
+
+def _copy_material(copy: ArmCopy, opacity: float, object_data: dict) -> str:
+    """The copy's material (its law's colour, ``opacity`` in (0, 1]) put in ``object_data``.
+
+    Returns:
+        The material's uuid.
+    """
+    import meshcat.geometry as mg
+
+    material = mg.MeshPhongMaterial(
+        color=int(hex_colour(copy.colour)[1:], 16),
+        transparent=opacity < 1.0,
+        opacity=float(opacity),
+    )
+    material.uuid = _uuid("material", copy.name)
+    return material.lower_in_object(object_data)
+
+
+def _arms_json(object_data: dict, arms: list[dict]) -> dict:
+    """The three.js object of node :data:`ARMS_NODE`: the copies' groups and what they share."""
+    return {
         "metadata": {"version": 4.5, "type": "Object"},
         **object_data,
         "object": {
@@ -389,8 +348,49 @@ def build_arms(
             "children": arms,
         },
     }
-    clip = {"fps": float(fps), "name": "default", "tracks": tracks}
-    return ArmsScene(object=scene, parts=parts, clip=clip)
+
+
+def _shape_poses(robot: Robot, geometry, copies: list[ArmCopy], shapes, frames: int, stride: int):
+    """The world pose of every shape of every copy at every animation frame.
+
+    Args:
+        robot: The robot (its kinematics place the geometry).
+        geometry: The geometry model the shapes are from.
+        copies: The copies, each with its joint trajectory ``q``.
+        shapes: ``(geometry object, geometry uuid, rotation of the shape in its frame)``.
+        frames: Number of animation frames.
+        stride: Rows of the trajectories between two frames.
+
+    Returns:
+        Homogeneous poses [m], shape ``(copies, frames, shapes, 4, 4)``.
+    """
+    model, data = robot.model, robot.model.createData()
+    geometry_data = pin.GeometryData(geometry)
+    poses = np.empty((len(copies), frames, len(shapes), 4, 4))
+    for c, copy in enumerate(copies):
+        for k in range(frames):
+            q = copy.q[min(k * stride, len(copy.q) - 1)]
+            pin.forwardKinematics(model, data, q)
+            pin.updateGeometryPlacements(model, data, geometry, geometry_data)
+            for s, (geometry_object, _, rotation) in enumerate(shapes):
+                placement = geometry_data.oMg[geometry.getGeometryId(geometry_object.name)]
+                poses[c, k, s] = _pose(placement.rotation @ rotation, placement.translation)
+    return poses
+
+
+def _part_tracks(name: str, track: np.ndarray, times) -> list[dict]:
+    """The position [m] and quaternion keys of part ``name`` over its poses ``track``
+    (frames x 4 x 4); none for a part that does not move."""
+    if np.allclose(track, track[0], atol=1e-9):
+        return []
+    positions = track[:, :3, 3]
+    quaternions = [pin.Quaternion(pose[:3, :3]).coeffs() for pose in track]  # x, y, z, w
+    return [
+        {"name": f"{name}.position", "type": "vector3", "times": times}
+        | {"values": _float32(positions)},
+        {"name": f"{name}.quaternion", "type": "quaternion", "times": times}
+        | {"values": _float32(quaternions)},
+    ]
 
 
 def _path_parts(points, radius, geometries, object_data) -> list[tuple]:
@@ -410,7 +410,7 @@ def _path_parts(points, radius, geometries, object_data) -> list[tuple]:
     )
     # WebGL draws lines one pixel wide whatever linewidth says: a thin tube
     # keeps the path visible on a zoomed-out view.
-    tube = mesh_geometry(("path tube",), *_tube(points, radius))
+    tube = mesh_geometry(("path tube",), *tube_triangles(points, radius))
     line_geometry = {
         "uuid": _uuid("geometry", "path line"),
         "type": "BufferGeometry",
