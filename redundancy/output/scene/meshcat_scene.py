@@ -48,9 +48,10 @@ import pinocchio as pin
 
 from ...exceptions import InvalidInput, MissingDependency
 from ...model.robot import Robot
-from ..colours import hex_colour, law_colours
+from ..colours import law_colours
 from .arms import ARMS_NODE, ArmCopy, ArmsScene, arms_object, build_arms
-from .framing import draw_floor, frame_camera, translation, view_axes
+from .framing import draw_floor, frame_camera, view_axes
+from .labels import draw_labels
 
 #: Arrangements of the copies of the arm, one per law.
 LAYOUTS = ("side-by-side", "overlay")
@@ -66,15 +67,6 @@ MARGIN = 0.3
 
 #: Background gradient (top, bottom), RGB in [0, 1]: light and grey, so the law colours stand out.
 BACKGROUND = ((1.0, 1.0, 1.0), (0.88, 0.89, 0.91))
-
-#: Side [m] of the square a law's name is written on, as a fraction of the arm's reach.
-LABEL_SIZE = 0.35
-
-#: From this many copies side by side, their names are written in two staggered rows.
-STAGGERED_LABELS = 5
-
-#: Width [px] the longest name may take on meshcat's 256 px text canvas.
-LABEL_CANVAS_TEXT_WIDTH = 230
 
 
 def import_meshcat():
@@ -276,41 +268,29 @@ def drawn_geometry(robot: Robot, radius: float) -> tuple[pin.GeometryModel, bool
     return geometry, False
 
 
-def _plane_geometry(width: float, height: float):
-    import meshcat.geometry as mg
-
-    class PlaneGeometry(mg.Geometry):
-        def lower(self, object_data):
-            return {"uuid": self.uuid, "type": "PlaneGeometry", "width": width, "height": height}
-
-    return PlaneGeometry()
-
-
-def _set_label(vis, node: str, text: str, position, view_dir, size: float, font_size: int) -> None:
-    """Write ``text`` on a transparent square facing the camera (meshcat's canvas text texture)."""
-    import meshcat.geometry as mg
-
-    texture = mg.GenericTexture(
-        {"type": "_text", "text": text, "font_size": font_size, "font_face": "sans-serif"}
-    )
-    material = mg.MeshBasicMaterial(map=texture, transparent=True, opacity=1.0)
-    vis[node].set_object(mg.Mesh(_plane_geometry(size, size), material))
-    x_axis = np.array([1.0, 0.0, 0.0])
-    normal = np.asarray(view_dir, dtype=float)
-    pose = np.eye(4)
-    pose[:3, 0] = x_axis
-    pose[:3, 1] = np.cross(normal, x_axis)
-    pose[:3, 2] = normal
-    pose[:3, 3] = position
-    vis[node].set_transform(pose)
-
-
 def _joint_cloud(robot: Robot, q: np.ndarray, stride: int) -> np.ndarray:
     """The base, joint and end-effector positions [m] over a trajectory, stacked, shape (k, 3)."""
     rows = list(range(0, len(q), stride))
     if rows[-1] != len(q) - 1:
         rows.append(len(q) - 1)
     return np.vstack([np.zeros((1, 3))] + [robot.joint_positions(q[i]) for i in rows])
+
+
+def _arm_copies(
+    motions: Mapping[str, np.ndarray], colours: Mapping[str, tuple], spacing: float
+) -> list[ArmCopy]:
+    """One copy per law, in its colour, along x ``spacing`` [m] apart and centred on the base."""
+    laws = list(motions)
+    return [
+        ArmCopy(
+            law,
+            _node_name(law),
+            colours[law],
+            np.array([(i - (len(laws) - 1) / 2.0) * spacing, 0.0, 0.0]),
+            motions[law],
+        )
+        for i, law in enumerate(laws)
+    ]
 
 
 def build_scene(
@@ -324,7 +304,6 @@ def build_scene(
     labels: bool = True,
 ) -> SceneInfo:
     """Draw the arms, the path and the labels into ``vis``; record (not send) the animation."""
-    import meshcat.geometry as mg
 
     reach = _reach(robot)
     radius = float(np.clip(0.013 * reach, 0.01, 0.04))
@@ -346,17 +325,7 @@ def build_scene(
     vis["/Background"].set_property("bottom_color", list(BACKGROUND[1]))
     vis["/Axes"].set_property("visible", False)
     vis["/Grid"].set_property("visible", False)
-
-    arms = [
-        ArmCopy(
-            law,
-            _node_name(law),
-            colours[law],
-            np.array([(i - (len(laws) - 1) / 2.0) * spacing, 0.0, 0.0]),
-            motions[law],
-        )
-        for i, law in enumerate(laws)
-    ]
+    arms = _arm_copies(motions, colours, spacing)
     drawn = build_arms(
         robot,
         geometry,
@@ -383,50 +352,9 @@ def build_scene(
     elevation = 60.0 if flat else 20.0
     toward, right, up = view_axes(elevation)
     if labels:
-        # One font size for all names, fitted to the longest; a long name gets
-        # a larger square (meshcat draws the text on a 256 px square canvas).
-        longest = max(len(law) for law in laws)
-        font_size = min(56, int(LABEL_CANVAS_TEXT_WIDTH / (0.55 * longest)))
-        size = LABEL_SIZE * reach * float(np.clip(longest / 10.0, 1.0, 2.0))
-        rows = 1
-        if layout == "side-by-side" and len(laws) > 1:
-            # Many copies leave each name a narrow slot: two staggered rows
-            # give each name twice the width (the squares are transparent
-            # around the text), so that it stays readable.
-            if len(laws) >= STAGGERED_LABELS:
-                rows, size = 2, 2.0 * size
-            size = min(size, 0.95 * rows * spacing)
-        corners = []
-        for k, arm in enumerate(arms):
-            cloud = clouds[arm.law] + arm.offset
-            if layout == "overlay":
-                # A column at the left of the scene, first law on top, each
-                # name after a swatch of its colour.
-                left = points[:, 0].min() - pad - 0.5 * size
-                height = (points @ up).max() - k * 0.3 * size
-                position = left * right + height * up + (points @ toward).mean() * toward
-                text_width = min(0.55 * font_size * len(arm.law) / 256.0, 1.0) * size
-                swatch = position - (0.5 * text_width + 0.1 * size) * right
-                vis[f"labels/{arm.name}_swatch"].set_object(
-                    mg.Box([0.12 * size] * 3),
-                    mg.MeshLambertMaterial(color=int(hex_colour(arm.colour)[1:], 16)),
-                )
-                vis[f"labels/{arm.name}_swatch"].set_transform(translation(swatch))
-                corners.append(swatch - 0.1 * size * right)
-            else:
-                # In a row in front of the copies, each under its own.
-                position = (cloud.min(axis=0) + cloud.max(axis=0)) / 2.0
-                if flat:
-                    position[1] = points[:, 1].min() - pad - 0.15 * size
-                    position[2] = floor
-                else:
-                    position[1] = points[:, 1].min() - pad
-                    position[2] = floor + 0.12 * size
-                position = position - (k % rows) * 0.22 * size * up
-            _set_label(vis, f"labels/{arm.name}", arm.law, position, toward, size, font_size)
-            for du in (-0.5, 0.5):
-                for dv in (-0.12, 0.12):
-                    corners.append(position + du * size * right + dv * size * up)
+        corners = draw_labels(
+            vis, arms, clouds, points, (toward, right, up), layout, spacing, reach, pad, floor, flat
+        )
         points = np.vstack([points, corners])
     draw_floor(vis, points.min(axis=0) - pad, points.max(axis=0) + pad, floor)
     frame_camera(vis, points, pad, elevation)
