@@ -129,68 +129,10 @@ def make_bridge(host: str):
         """
 
         def send_scene(self, websocket):
-            nodes = list(zmqserver.walk(self.tree))
-            for node in nodes:
-                if node.object is not None:
-                    websocket.write_message(node.object, binary=True)
-                for blob in node.properties:
-                    websocket.write_message(blob, binary=True)
-                if node.transform is not None:
-                    websocket.write_message(node.transform, binary=True)
-            for node in nodes:
-                if node.animation is not None:
-                    websocket.write_message(node.animation, binary=True)
+            _send_objects_then_animations(zmqserver.walk(self.tree), websocket)
 
         def make_app(self):
-            import tornado.web
-
-            bridge = self
-
-            class Guarded:
-                """Refuse (403) a request whose Host or Origin is not this machine."""
-
-                def prepare(self):
-                    headers = self.request.headers
-                    port = getattr(bridge, "fileserver_port", None)
-                    if port is None or not request_allowed(
-                        headers.get("Host"), headers.get("Origin"), host, port
-                    ):
-                        raise tornado.web.HTTPError(403)
-                    return super().prepare()
-
-            class StaticFiles(Guarded, zmqserver.StaticFileHandlerNoCache):
-                pass
-
-            class SceneSocket(Guarded, zmqserver.WebSocketHandler):
-                def check_origin(self, origin):
-                    return True  # Guarded.prepare checked it, stricter than same-origin
-
-            app = tornado.web.Application(
-                [
-                    (
-                        r"/static/(.*)",
-                        StaticFiles,
-                        {"path": zmqserver.VIEWER_ROOT, "default_filename": zmqserver.VIEWER_HTML},
-                    ),
-                    (r"/", SceneSocket, {"bridge": self}),
-                ]
-            )
-            listen = app.listen
-
-            def listen_on_host(port, **kwargs):
-                try:
-                    return listen(port, address=host, **kwargs)
-                except OSError as err:
-                    if err.errno != errno.EADDRNOTAVAIL:
-                        raise  # a busy port: meshcat tries the next one
-                    # Not an address of this machine: no port will do.
-                    raise SystemExit(
-                        f"cannot serve the viewer on {host}: {err.strerror} (not an address "
-                        "of this machine)"
-                    ) from err
-
-            app.listen = listen_on_host
-            return app
+            return _guarded_app(self, host, zmqserver)
 
     # The bridge's host is where ZMQ listens (meshcat takes the first free
     # port from 6000) and what its URL names; the web app's address is the
@@ -199,6 +141,85 @@ def make_bridge(host: str):
     shown = f"[{host}]" if ":" in host else host
     bridge.web_url = f"http://{shown}:{bridge.fileserver_port}/static/"
     return bridge
+
+
+def _send_objects_then_animations(tree_nodes, websocket) -> None:
+    """Send a newly connected browser every node's object, properties and transform, then
+    every animation (which finds its parts by name in objects that must already exist)."""
+    nodes = list(tree_nodes)
+    for node in nodes:
+        if node.object is not None:
+            websocket.write_message(node.object, binary=True)
+        for blob in node.properties:
+            websocket.write_message(blob, binary=True)
+        if node.transform is not None:
+            websocket.write_message(node.transform, binary=True)
+    for node in nodes:
+        if node.animation is not None:
+            websocket.write_message(node.animation, binary=True)
+
+
+def _guarded_app(bridge, host: str, zmqserver):
+    """The bridge's tornado app: meshcat's static files and scene socket, each request's Host
+    and Origin checked (:func:`request_allowed`), listening on ``host`` only.
+
+    Args:
+        bridge: The bridge (its ``fileserver_port`` is known once the app listens).
+        host: The address the web page is served on.
+        zmqserver: The module ``meshcat.servers.zmqserver``.
+    """
+    import tornado.web
+
+    class Guarded:
+        """Refuse (403) a request whose Host or Origin is not this machine."""
+
+        def prepare(self):
+            headers = self.request.headers
+            port = getattr(bridge, "fileserver_port", None)
+            if port is None or not request_allowed(
+                headers.get("Host"), headers.get("Origin"), host, port
+            ):
+                raise tornado.web.HTTPError(403)
+            return super().prepare()
+
+    class StaticFiles(Guarded, zmqserver.StaticFileHandlerNoCache):
+        pass
+
+    class SceneSocket(Guarded, zmqserver.WebSocketHandler):
+        def check_origin(self, origin):
+            return True  # Guarded.prepare checked it, stricter than same-origin
+
+    app = tornado.web.Application(
+        [
+            (
+                r"/static/(.*)",
+                StaticFiles,
+                {"path": zmqserver.VIEWER_ROOT, "default_filename": zmqserver.VIEWER_HTML},
+            ),
+            (r"/", SceneSocket, {"bridge": bridge}),
+        ]
+    )
+    # meshcat calls app.listen(port) itself, trying ports from 7000: bind it to the host.
+    app.listen = _listen_on(app.listen, host)  # type: ignore[method-assign]
+    return app
+
+
+def _listen_on(listen, host: str):
+    """``listen`` bound to ``host``; an address that is not this machine's ends the server."""
+
+    def listen_on_host(port, **kwargs):
+        try:
+            return listen(port, address=host, **kwargs)
+        except OSError as err:
+            if err.errno != errno.EADDRNOTAVAIL:
+                raise  # a busy port: meshcat tries the next one
+            # Not an address of this machine: no port will do.
+            raise SystemExit(
+                f"cannot serve the viewer on {host}: {err.strerror} (not an address "
+                "of this machine)"
+            ) from err
+
+    return listen_on_host
 
 
 def main(argv: list[str] | None = None) -> None:
