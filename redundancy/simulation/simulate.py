@@ -425,6 +425,22 @@ def simulate(
     if settings.fast and not compiled_support(robot, law, controller):
         control = CompiledControl(robot, law, controller, ref, rotation_d, log, plain)
     integrate = Integrator(robot.model, settings.integrator)
+    kept, diverged_at, reason = _run_steps(control, integrate, q, qd, log, steps, settings)
+    result = _result(law, log, kept, path.duration, dt, diverged_at, reason)
+    result.metrics = compute_metrics(result, end_step)
+    return result
+
+
+def _run_steps(
+    control, integrate: Integrator, q, qd, log: Log, steps: int, settings: SimulationSettings
+) -> tuple[int, float | None, str]:
+    """Step the law and the integrator from ``(q, qd)`` [rad, rad/s] for ``steps`` steps of
+    ``settings.dt`` [s], the samples written in ``log``, until the end or a divergence.
+
+    Returns:
+        The samples kept, when the run diverged [s] (None if it did not) and why ("" if not).
+    """
+    dt = settings.dt
     diverged_at, reason = None, ""
     k = 0
     for k in range(steps + 1):
@@ -443,7 +459,21 @@ def simulate(
             break
         q, qd = q_next, qd_next
     kept = k + 1 if diverged_at is None else k
-    result = SimulationResult(
+    return kept, diverged_at, reason
+
+
+def _result(
+    law: Law,
+    log: Log,
+    kept: int,
+    duration: float,
+    dt: float,
+    diverged_at: float | None,
+    reason: str,
+) -> SimulationResult:
+    """The first ``kept`` samples of ``log`` as the run's result (its metrics still to
+    compute); ``duration`` [s] is the path's, ``dt`` [s] the step."""
+    return SimulationResult(
         law=law.name,
         t=np.arange(kept) * dt,
         q=log.q[:kept],
@@ -453,7 +483,7 @@ def simulate(
         x=log.x[:kept],
         x_d=log.x_d[:kept],
         alpha=log.alpha[:kept] if log.has_alpha else None,
-        duration=path.duration,
+        duration=duration,
         dt=dt,
         diverged=diverged_at is not None,
         diverged_at=diverged_at,
@@ -463,8 +493,6 @@ def simulate(
         slack=log.slack[:kept] if log.has_relaxed else None,
         law_figures=law.run_figures(),
     )
-    result.metrics = compute_metrics(result, end_step)
-    return result
 
 
 __all__ = ["MAX_SPEED", "MAX_TORQUE", "SimulationResult", "SimulationSettings", "simulate"]
