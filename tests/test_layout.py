@@ -56,7 +56,6 @@ KNOWN_LONG_MODULES: set[str] = set()
 #: Functions over MAX_FUNCTION_LINES lines, as ``module:qualified name``.
 KNOWN_LONG_FUNCTIONS = {
     "redundancy.optimum.solve:optimum",
-    "redundancy.studies.sweep.run:_sweep_locked",
 }
 
 

@@ -293,13 +293,16 @@ def reaches_workers(name: str) -> bool:
     )
 
 
-def _sweep_locked(
-    spec, grid, robot, out, settings, executor, resume, run, figure, parquet, progress
-):
-    """The body of :func:`run_sweep`, run while this process holds ``out``'s lock."""
-    columns = table_columns(robot.nv, position_axis_names(robot))
-    manifest = build_manifest(spec.identity(), grid.as_dict(), settings, columns, MANIFEST_NAME)
-    paths = {name: out / name for name in (TABLE_NAME, MANIFEST_NAME, PARQUET_NAME, FIGURE_NAME)}
+def _prepare_folder(out: Path, paths: dict[str, Path], manifest: dict, resume: bool) -> None:
+    """Make ``out`` ready for this sweep and write its manifest.
+
+    On resume, the manifest there must be this sweep's; without resume, the
+    sweep's files there go first. No output may be a link.
+
+    Raises:
+        InvalidInput: On a table without its manifest, or a manifest of other settings.
+        OutputError: On an output that is a link, or a file the sweep did not write.
+    """
     for path in paths.values():
         refuse_link(path)
     if resume and not paths[MANIFEST_NAME].exists():
@@ -316,13 +319,17 @@ def _sweep_locked(
             path.unlink(missing_ok=True)
     write_json(paths[MANIFEST_NAME], manifest)
 
-    table = SweepTable(paths[TABLE_NAME], columns)
+
+def _kept_rows(table: SweepTable, jobs: list, axes, settings) -> tuple[dict, int]:
+    """The table's rows that are this grid's jobs' and whole, by key, and how many were dropped.
+
+    A row that is not of this grid, or not what a run writes (edited, damaged),
+    is dropped and the table rewritten without it: its job runs again.
+    """
     done, dropped = table.load()
-    jobs = grid.jobs()
     by_key = {job.key: job for job in jobs}
-    axes = position_axis_names(robot)
     thresholds = settings.whip_threshold, settings.ends_moving
-    stray = [  # not this grid's, or not what a run writes (edited, damaged): run it again
+    stray = [
         key
         for key, row in done.items()
         if key not in by_key or row_problem(row, by_key[key], axes, *thresholds)
@@ -331,17 +338,20 @@ def _sweep_locked(
         del done[key]
     if stray:
         table.write_all(done.values())
-    dropped += len(stray)
-    resumed = len(done)
-    todo = [job for job in jobs if job.key not in done]
+    return done, dropped + len(stray)
 
+
+def _run_jobs(run, todo: list, table: SweepTable, done: dict, executor, total: int | None) -> None:
+    """Run ``todo`` on ``executor`` (a local pool of its own if None), each row appended to
+    ``table`` and kept in ``done`` as it comes; a progress bar on stderr over ``total`` jobs
+    (None: no bar)."""
     own_executor = executor is None
     executor = executor or LocalExecutor(jobs=max(1, len(todo)))
     bar = None
-    if progress:
+    if total is not None:
         from ...common.progress import progress_bar
 
-        bar = progress_bar(len(jobs), initial=resumed, file=sys.stderr, dynamic_ncols=True)
+        bar = progress_bar(total, initial=len(done), file=sys.stderr, dynamic_ncols=True)
     try:
         for row in executor.imap_unordered(run, todo):
             table.append(row)
@@ -356,6 +366,22 @@ def _sweep_locked(
         if own_executor:
             executor.close()
 
+
+def _sweep_locked(
+    spec, grid, robot, out, settings, executor, resume, run, figure, parquet, progress
+):
+    """The body of :func:`run_sweep`, run while this process holds ``out``'s lock."""
+    columns = table_columns(robot.nv, position_axis_names(robot))
+    manifest = build_manifest(spec.identity(), grid.as_dict(), settings, columns, MANIFEST_NAME)
+    paths = {name: out / name for name in (TABLE_NAME, MANIFEST_NAME, PARQUET_NAME, FIGURE_NAME)}
+    _prepare_folder(out, paths, manifest, resume)
+    table = SweepTable(paths[TABLE_NAME], columns)
+    jobs = grid.jobs()
+    done, dropped = _kept_rows(table, jobs, position_axis_names(robot), settings)
+    resumed = len(done)
+    todo = [job for job in jobs if job.key not in done]
+    _run_jobs(run, todo, table, done, executor, len(jobs) if progress else None)
+
     rows = [done[job.key] for job in jobs]
     table.write_all(rows)
     parquet_path = None
@@ -366,12 +392,13 @@ def _sweep_locked(
     if figure:
         from ...output.figures.stability_map import plot_stability_map
 
+        axes = position_axis_names(robot)
         figure_path = plot_stability_map(
             rows,
             paths[FIGURE_NAME],
             axes=grid.axes,
             joint_names=robot.joint_names,
-            position_axes=position_axis_names(robot),
+            position_axes=axes,
             title=f"{robot.name}: {len(rows)} runs",
         )
     return SweepResult(
