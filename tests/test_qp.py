@@ -237,6 +237,32 @@ def test_position_bounds_stop_the_joint_at_the_limit_over_the_step():
     assert q + qd * peak_time + 0.5 * hi * peak_time**2 <= upper + 1e-12
     lo, hi = position_bounds(q, qd, np.array([-np.inf]), np.array([np.inf]), DT)
     assert lo[0] == -np.inf and hi[0] == np.inf
+    # A joint past its limit (the run drifted there) is brought back to it at the next sample.
+    q = np.array([1.0 + 1e-5])
+    lo, hi = position_bounds(q, qd, np.array([-1.0]), upper, DT)
+    assert q + DT * qd + 0.5 * DT**2 * hi == pytest.approx(upper, abs=1e-12)
+
+
+def test_the_bounds_hold_on_the_state_the_run_reaches_with_its_drift():
+    """With the drift of the run's landing from the constant-qdd step added, the bound puts
+    the landing itself at the limit: position at the next sample, velocity, viability."""
+    q, qd, drift_q, drift_qd = np.array([0.9]), np.array([2.0]), 3e-6, 2e-3
+    lower, upper, velocity, a_max = np.array([-1.0]), np.array([1.0]), np.array([2.5]), 10.0
+    _, hi = position_bounds(q, qd, lower, upper, DT, drift_q)
+    assert q + DT * qd + 0.5 * DT**2 * hi + drift_q == pytest.approx(upper, abs=1e-12)
+    _, hi = acceleration_bounds(
+        np.array([0.0]), np.array([2.4]), DT, lower=lower, upper=upper, velocity=velocity,
+        drift_q=drift_q, drift_qd=drift_qd,
+    )  # fmt: skip
+    assert 2.4 + DT * hi + drift_qd == pytest.approx(2.5, abs=1e-12)
+    q, qd = np.array([0.7]), np.array([2.0])
+    _, hi = acceleration_bounds(
+        q, qd, DT, lower=lower, upper=upper, velocity=np.array([np.inf]),
+        stopping_accel=np.array([a_max]), drift_q=drift_q, drift_qd=drift_qd,
+    )  # fmt: skip
+    q_next = q + DT * qd + 0.5 * DT**2 * hi + drift_q
+    qd_next = qd + DT * hi + drift_qd
+    assert qd_next**2 == pytest.approx(2 * a_max * (upper - q_next), rel=1e-9)
 
 
 def test_the_compiled_bounds_equal_the_numpy_bounds(rng):
@@ -246,15 +272,20 @@ def test_the_compiled_bounds_equal_the_numpy_bounds(rng):
         lower, upper = rng.uniform(-3, -0.5, 7), rng.uniform(0.5, 3, 7)
         lower[0], upper[1] = -np.inf, np.inf
         q, qd = rng.uniform(-0.6, 0.6, 7), rng.uniform(-4, 4, 7)
+        q[3] = upper[3] + 1e-4  # a joint past its limit is brought back
         velocity = rng.uniform(0.5, 3, 7)
         velocity[2] = np.inf
         stopping = rng.uniform(1, 50, 7) if k % 2 else None
+        drift_q, drift_qd = rng.uniform(-1e-4, 1e-4, 7), rng.uniform(-0.01, 0.01, 7)
+        if k % 3 == 0:
+            drift_q[:] = drift_qd[:] = 0.0
         lo, hi = acceleration_bounds(
-            q, qd, DT, lower=lower, upper=upper, velocity=velocity, stopping_accel=stopping
-        )
+            q, qd, DT, lower=lower, upper=upper, velocity=velocity, stopping_accel=stopping,
+            drift_q=drift_q, drift_qd=drift_qd,
+        )  # fmt: skip
         lo_c, hi_c = np.empty(7), np.empty(7)
         every = np.full(7, np.inf) if stopping is None else stopping
-        bounds_into(q, qd, DT, lower, upper, velocity, every, lo_c, hi_c)
+        bounds_into(q, qd, DT, lower, upper, velocity, every, drift_q, drift_qd, lo_c, hi_c)
         assert np.array_equal(lo, lo_c) and np.array_equal(hi, hi_c)
         assert np.all(lo <= hi)
 

@@ -37,10 +37,10 @@ from .parameters import Parameter
 from .qp_solver import AccelerationQP, QPStep, import_proxsuite
 
 #: How far inside its limits a QP law aims, relative to each limit (see :func:`inset`).
-INSET = 1e-7
+INSET = 1e-6
 
 #: Most re-solves of a step whose integrated state lands beyond a position or velocity limit.
-REFINEMENTS = 8
+REFINEMENTS = 12
 
 #: The fraction of a velocity limit (or of a position range from its ends) from which a
 #: step is integrated to check where it lands (:meth:`ConstrainedLaw.step_error`).
@@ -60,7 +60,7 @@ def inset(limits: JointLimits) -> JointLimits:
 
 
 def check_stopping_accel(value) -> float | None:
-    """The viability bound's deceleration [rad/s^2] as a float, or None for no such bound.
+    """The viability bound's deceleration [rad/s^2] as a float (inf or None: no such bound).
 
     Raises:
         InvalidInput: Unless None or a positive real number.
@@ -73,13 +73,20 @@ def check_stopping_accel(value) -> float | None:
     return value
 
 
+#: The viability bound's default deceleration [rad/s^2]. Without a viability bound,
+#: qp_torque_min on Panda's suite rode the wrist's velocity limit into its position limit,
+#: where stopping within one step needed 3e5 rad/s^2; at 10 every path of Panda's suite
+#: (default and three times the path acceleration) stays within every limit. It is well
+#: below what each joint's own torque limit gives it (Panda: 140 to 2000 rad/s^2 from rest).
+DEFAULT_STOPPING_ACCEL = 10.0
+
 #: The viability bound's deceleration, a parameter of every QP law.
 STOPPING_ACCEL = Parameter(
     "stopping_accel",
-    None,
+    DEFAULT_STOPPING_ACCEL,
     "rad/s^2",
     "deceleration a joint can always brake at, bounding the acceleration so it can stop "
-    "inside its position limits (Del Prete 2018); none by default",
+    "inside its position limits (Del Prete 2018); inf for no such bound",
     check=check_stopping_accel,
 )
 
@@ -89,8 +96,9 @@ class ConstrainedLaw(Law):
 
     Args:
         stopping_accel: The deceleration [rad/s^2] the viability bound may count on
-            (Del Prete 2018's acceleration bound), default None: no viability bound, only
-            the position and velocity bounds over the step.
+            (Del Prete 2018's acceleration bound), default :data:`DEFAULT_STOPPING_ACCEL`;
+            inf (or None) for no viability bound, only the position and velocity bounds
+            over the step.
         **kwargs: Singularity options of :class:`~redundancy.laws.base.Law`.
 
     Raises:
@@ -147,54 +155,67 @@ class ConstrainedLaw(Law):
         limits, stopping = self._aimed
         lo, hi = np.empty(algebra.n), np.empty(algebra.n)
 
-        def bounds(q_error, qd_error):
-            q, qd = t.q + q_error, t.qd + qd_error
-            bounds_into(q, qd, dt, limits.lower, limits.upper, limits.velocity, stopping, lo, hi)
+        def bounds(drift_q, drift_qd):
+            bounds_into(
+                t.q, t.qd, dt, limits.lower, limits.upper, limits.velocity, stopping,
+                drift_q, drift_qd, lo, hi,
+            )  # fmt: skip
             return lo, hi
 
         A, a = self.objective(algebra)
         zero = np.zeros(algebra.n)
         step = self.qp.solve(A, a, t.J, algebra.x0dd, t.H, t.b, limits.effort, *bounds(zero, zero))
-        for _ in range(REFINEMENTS):
-            q_error, qd_error = self.step_error(t, step.qdd, dt)
-            if q_error is None:
+        best, least = step, np.inf
+        for refinement in range(REFINEMENTS + 1):
+            drift_q, drift_qd, beyond = self.step_error(t, step.qdd, dt)
+            if beyond < least:  # the step whose integrated state is least beyond a limit
+                best, least = step, beyond
+            if drift_q is None or beyond == 0.0 or refinement == REFINEMENTS:
                 break
-            lo, hi = bounds(q_error, qd_error)
+            lo, hi = bounds(drift_q, drift_qd)
             step = self.qp.solve(A, a, t.J, algebra.x0dd, t.H, t.b, limits.effort, lo, hi)
-        return step
+        return best
 
     def step_error(self, terms, qdd: np.ndarray, dt: float):
         """How far the run's integrator lands from the constant-``qdd`` step the bounds assume,
-        ``(q_error, qd_error)`` [rad, rad/s]; ``(None, None)`` when that step stays clear of the
-        position and velocity limits (then nothing needs correcting).
+        and how far past a position or velocity limit: ``(drift_q, drift_qd, beyond)``
+        [rad, rad/s, -]; ``(None, None, 0.0)`` when the constant-``qdd`` step stays clear of
+        the limits (then nothing needs correcting).
 
         The bounds (Del Prete 2018) take ``qdd`` constant over the step; the run holds the
         torque ``tau = H qdd + b`` instead, and the acceleration drifts within the step
         (most on light, fast distal joints: 0.02 rad/s on Panda's wrist at its velocity
         limit). One step of the run's own integrator from this state under that torque
-        gives the error, which the next solve adds to the bounds' prediction; a few such
-        refinements put the state the run reaches on the bound, not past it.
+        gives the drift, which the next solve adds to the bounds' prediction
+        (:mod:`redundancy.laws.joint_bounds`); a few such refinements put the state the run
+        reaches on the bound, not past it. ``beyond`` is the largest excess of that state
+        over a limit, relative to the velocity limit or to the position range (0 if none).
         """
         assert self.context is not None, "bound by the simulation before its first step"
         limits = self.context.limits
         q_step = terms.q + dt * terms.qd + 0.5 * dt**2 * qdd
         qd_step = terms.qd + dt * qdd
+        span = limits.upper - limits.lower
         near = (np.abs(qd_step) > NEAR * limits.velocity) | (
-            np.minimum(q_step - limits.lower, limits.upper - q_step)
-            < (1 - NEAR) * (limits.upper - limits.lower)
+            np.minimum(q_step - limits.lower, limits.upper - q_step) < (1 - NEAR) * span
         )
         if self.integrate is None or not near.any():
-            return None, None
+            return None, None, 0.0
         tau = terms.H @ qdd + terms.b
         as_float = np.ascontiguousarray
         q_next, qd_next, _ = self.integrate(
             as_float(terms.q, dtype=float), as_float(terms.qd, dtype=float), tau, dt
         )
-        velocity_ok = np.all(np.abs(qd_next) <= limits.velocity)
-        position_ok = np.all(q_next >= limits.lower) and np.all(q_next <= limits.upper)
-        if velocity_ok and position_ok:
-            return None, None
-        return q_next - q_step, qd_next - qd_step
+        with np.errstate(invalid="ignore"):  # inf - inf where a joint has no limit
+            past = np.concatenate(
+                [
+                    (np.abs(qd_next) - limits.velocity) / limits.velocity,
+                    (q_next - limits.upper) / span,
+                    (limits.lower - q_next) / span,
+                ]
+            )
+        beyond = float(np.max(np.where(np.isfinite(past), np.maximum(past, 0.0), 0.0)))
+        return q_next - q_step, qd_next - qd_step, beyond
 
     def resolve(self, algebra: TaskAlgebra) -> tuple[np.ndarray, float | None]:
         out, alpha = self.step(algebra)
@@ -229,7 +250,7 @@ class Constrained(ConstrainedLaw):
 
     summary = "the given law's torque, nearest within the limits (QP)"
 
-    def __init__(self, law: Law, stopping_accel: float | None = None):
+    def __init__(self, law: Law, stopping_accel: float | None = DEFAULT_STOPPING_ACCEL):
         if not isinstance(law, Law):
             raise InvalidInput(f"constrained() takes a Law instance; got {law!r}")
         self.law = law  # before the base class resets it
@@ -268,6 +289,6 @@ class Constrained(ConstrainedLaw):
         return f"qp({self.law.label})"
 
 
-def constrained(law: Law, stopping_accel: float | None = None) -> Constrained:
+def constrained(law: Law, stopping_accel: float | None = DEFAULT_STOPPING_ACCEL) -> Constrained:
     """``law`` under the robot's limits (see :class:`Constrained`)."""
     return Constrained(law, stopping_accel)
