@@ -336,19 +336,22 @@ def test_far_from_every_bound_each_qp_law_runs_as_its_law_on_the_paper_suite(
 
 
 @pytest.mark.slow
-def test_the_stable_qp_laws_keep_panda_within_its_limits_and_report_no_relaxed_step():
-    """qp_velocity_min and qp_balanced on every path of Panda's suite. qp_torque_min is left
-    out: it reaches states whose joint bounds its torque bounds cannot keep, diverges on 3 of
-    the 7 paths (docs/limits.md) and its infeasible steps take minutes of solver iterations;
-    its torque bound is checked exactly on the 3R arm and by KKT on Panda above."""
+@pytest.mark.parametrize("accel", [None, 3.0])
+def test_every_qp_law_keeps_panda_within_its_limits_on_its_suite(accel):
+    """Each QP law on every path of Panda's suite, at the path's acceleration and at three
+    times it: no sample past a limit, no divergence. Only qp_torque_min relaxes the task
+    (docs/limits.md: under 0.5 % of the steps by default, 2.2 % at most at --accel 3)."""
+    import dataclasses
+
     from redundancy.model.limits import limit_violations
     from redundancy.simulation.simulate import simulate
     from redundancy.studies.suites import DEFAULT_SUITE, get_suite
 
     robot = load_robot("panda")
     for spec in get_suite(DEFAULT_SUITE["panda"]):
+        spec = spec if accel is None else dataclasses.replace(spec, accel=accel)
         line, q0 = spec.line(robot), np.array(spec.q0)
-        for qp_name in ("qp_velocity_min", "qp_balanced"):
+        for qp_name in ("qp_torque_min", "qp_velocity_min", "qp_balanced"):
             run = simulate(robot, make_law(qp_name), line, q0)
             report = limit_violations(robot, run)
             relaxation = run.relaxation()
@@ -357,5 +360,30 @@ def test_the_stable_qp_laws_keep_panda_within_its_limits_and_report_no_relaxed_s
             assert report["effort"] == report["velocity"] == report["position"] == 0.0, (
                 spec.name,
                 qp_name,
+                accel,
             )
-            assert relaxation["relaxed_fraction"] == 0.0
+            if qp_name != "qp_torque_min":
+                assert relaxation["relaxed_fraction"] == 0.0
+            else:
+                assert relaxation["relaxed_fraction"] < 0.05
+
+
+@pytest.mark.slow
+def test_qp_torque_min_keeps_the_paper_arm_within_a_torque_bound():
+    """Under 100 N m on the paper suite: every torque within the bound, no divergence; the
+    task is relaxed instead (reported, docs/limits.md)."""
+    from redundancy.model.limits import limit_violations
+    from redundancy.simulation.simulate import simulate
+    from redundancy.studies.suites import get_suite
+
+    robot = load_robot("planar_rrr").with_limits(effort=100)
+    relaxed = []
+    for spec in get_suite("paper"):
+        run = simulate(robot, make_law("qp_torque_min"), spec.line(robot), np.array(spec.q0))
+        report = limit_violations(robot, run)
+        assert not run.diverged, spec.name
+        assert report["effort"] == report["velocity"] == report["position"] == 0.0, spec.name
+        relaxation = run.relaxation()
+        assert relaxation is not None
+        relaxed.append(relaxation["relaxed_fraction"])
+    assert max(relaxed) > 0.3  # the whip comes back as a relaxed task (climb)

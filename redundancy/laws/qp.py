@@ -165,15 +165,41 @@ class ConstrainedLaw(Law):
         A, a = self.objective(algebra)
         zero = np.zeros(algebra.n)
         step = self.qp.solve(A, a, t.J, algebra.x0dd, t.H, t.b, limits.effort, *bounds(zero, zero))
+
+        def resolve(drift_q, drift_qd):
+            lo, hi = bounds(drift_q, drift_qd)
+            return self.qp.solve(A, a, t.J, algebra.x0dd, t.H, t.b, limits.effort, lo, hi)
+
+        refined = self.refined(t, step, resolve)
+        assert refined is not None, "the plain solve always returns a step"
+        return refined
+
+    def refined(self, terms, step, resolve):
+        """``step`` corrected for the run's drift (:meth:`step_error`), or None if ``resolve``
+        gave up (the compiled step then runs the plain law).
+
+        Args:
+            terms: The state and dynamics (``q``, ``qd`` [rad, rad/s], ``H``, ``b``).
+            step: The first solution (its ``qdd`` [rad/s^2]), with no drift in the bounds.
+            resolve: ``(drift_q, drift_qd) ->`` the solution with those drifts [rad],
+                [rad/s] added to the bounds' prediction, or None.
+
+        Returns:
+            Of the solutions tried, the first whose integrated state is within every
+            position and velocity limit, else the one least beyond them.
+        """
+        assert self.context is not None, "bound by the simulation before its first step"
+        dt = self.context.settings.dt
         best, least = step, np.inf
         for refinement in range(REFINEMENTS + 1):
-            drift_q, drift_qd, beyond = self.step_error(t, step.qdd, dt)
+            drift_q, drift_qd, beyond = self.step_error(terms, step.qdd, dt)
             if beyond < least:  # the step whose integrated state is least beyond a limit
                 best, least = step, beyond
             if drift_q is None or beyond == 0.0 or refinement == REFINEMENTS:
                 break
-            lo, hi = bounds(drift_q, drift_qd)
-            step = self.qp.solve(A, a, t.J, algebra.x0dd, t.H, t.b, limits.effort, lo, hi)
+            step = resolve(drift_q, drift_qd)
+            if step is None:
+                return None
         return best
 
     def step_error(self, terms, qdd: np.ndarray, dt: float):

@@ -1,0 +1,74 @@
+"""The QP laws' compiled step (redundancy.laws.qp_compiled): the plain law's torque, with the
+program assembled by numba, far from the limits, near them (where the bounds are corrected
+by the run's integrator) and where the task is relaxed (the plain law runs)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import random_state
+
+from redundancy.exceptions import InvalidInput
+from redundancy.laws import make_law
+from redundancy.laws.context import LawContext
+from redundancy.laws.qp_compiled import COMPILED_OBJECTIVES, CompiledQPStep
+from redundancy.model.robot import load_robot
+
+
+def bound(name: str, robot):
+    law = make_law(name)
+    law.bind(LawContext.of(robot))
+    law.reset()
+    return law
+
+
+def relative(a: np.ndarray, b: np.ndarray) -> float:
+    return float(np.max(np.abs(a - b)) / max(np.max(np.abs(b)), 1e-300))
+
+
+@pytest.fixture(scope="module")
+def panda():
+    return load_robot("panda")
+
+
+@pytest.mark.parametrize("name", sorted(COMPILED_OBJECTIVES))
+def test_the_compiled_step_is_the_plain_law(paper_arm, panda, rng, name):
+    for robot in (paper_arm, panda):
+        step, law = CompiledQPStep(robot, bound(name, robot)), bound(name, robot)
+        for _ in range(15):
+            if robot is panda:
+                q, qd = panda.q_home + rng.uniform(-0.4, 0.4, 7), rng.uniform(-0.8, 0.8, 7)
+            else:
+                q, qd = random_state(rng, 3, qd_range=1.0)
+            xdd = rng.uniform(-2, 2, robot.task_dim)
+            out, expected = step(q, qd, xdd), law(robot.terms(q, qd), xdd)
+            assert out.relaxed == expected.relaxed
+            assert relative(out.tau, expected.tau) < 1e-6, (robot.name, name, q, qd)
+            assert relative(out.qdd, expected.qdd) < 1e-6
+
+
+def test_near_a_velocity_limit_the_compiled_step_corrects_its_bounds_as_the_plain_law(panda):
+    """At Panda's home posture moving at 0.5 rad/s, least torque drives the wrist to its
+    velocity limit within one step: the bound is active and corrected by the integrator."""
+    q, qd, xdd = panda.q_home.astype(float), np.full(7, 0.5), np.full(3, 0.5)
+    step, law = CompiledQPStep(panda, bound("qp_torque_min", panda)), bound("qp_torque_min", panda)
+    out, expected = step(q, qd, xdd), law(panda.terms(q, qd), xdd)
+    velocity = LawContext.of(panda).limits.velocity
+    assert np.isclose(abs(qd[6] + 0.005 * out.qdd[6]), velocity[6], rtol=1e-2)
+    assert relative(out.tau, expected.tau) < 1e-6
+
+
+def test_a_relaxed_step_runs_the_plain_law(paper_arm):
+    robot = paper_arm.with_limits(effort=0.5, velocity=1e9, position="off")
+    q, qd, xdd = np.array([0.3, 1.2, -0.8]), np.array([0.5, -0.4, 0.2]), np.array([4.0, -3.0])
+    out = CompiledQPStep(robot, bound("qp_torque_min", robot))(q, qd, xdd)
+    expected = bound("qp_torque_min", robot)(robot.terms(q, qd), xdd)
+    assert out.relaxed is True and out.slack == pytest.approx(expected.slack, rel=1e-6)
+    assert np.all(np.abs(out.tau) <= 0.5 + 1e-7)
+
+
+def test_laws_without_a_compiled_qp_step_and_unbound_laws_are_refused(paper_arm):
+    with pytest.raises(InvalidInput, match="has no compiled QP step"):
+        CompiledQPStep(paper_arm, bound("qp_balanced", paper_arm))
+    with pytest.raises(InvalidInput, match="bind it to a run first"):
+        CompiledQPStep(paper_arm, make_law("qp_torque_min"))
