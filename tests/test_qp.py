@@ -225,6 +225,26 @@ def test_a_relaxed_step_reports_its_task_error(paper_arm):
     assert np.all(np.abs(out.tau) <= 0.5 + 1e-7)
 
 
+def test_joint_bounds_the_torque_cannot_keep_are_widened_least_and_reported(paper_arm):
+    """A joint bound asking more acceleration than the torque bounds give: the torque
+    bounds hold, and the joint gets the most its torque gives, the closed form
+    ``sum_j |H^-1_0j| effort_j - (H^-1 b)_0`` (the torque box's best corner)."""
+    from redundancy.laws.qp_solver import AccelerationQP
+
+    terms = paper_arm.terms([0.3, 1.2, -0.8], [0.5, -0.4, 0.2])
+    effort = np.full(3, 5.0)
+    lo, hi = np.array([1000.0, -np.inf, -np.inf]), np.full(3, np.inf)
+    step = AccelerationQP().solve(
+        terms.H, -terms.b, terms.J, np.array([1.0, 0.0]), terms.H, terms.b, effort, lo, hi
+    )
+    H_inv = np.linalg.inv(terms.H)
+    most = np.abs(H_inv[0]) @ effort - H_inv[0] @ terms.b
+    assert step.relaxed and step.slack > 0
+    assert step.qdd[0] == pytest.approx(most, rel=1e-6)
+    assert step.joint_slack == pytest.approx(1000.0 - most, rel=1e-6)
+    assert np.all(np.abs(terms.H @ step.qdd + terms.b) <= effort * (1 + 1e-7))
+
+
 def test_position_bounds_stop_the_joint_at_the_limit_over_the_step():
     q, qd, upper = np.array([0.9]), np.array([2.0]), np.array([1.0])
     lo, hi = position_bounds(q, qd, np.array([-1.0]), upper, DT)

@@ -116,6 +116,8 @@ class ConstrainedLaw(Law):
         import_proxsuite()  # refuse now, not at the first step
         self.qp = AccelerationQP()
         self.integrate: Any = None  # the run's integrator, from bind
+        self._steps = self._widened = 0  # the run's steps, those with widened joint bounds
+        self._max_joint_slack = 0.0
 
     def bind(self, context) -> None:
         """Bind to a run: its limits, its step and its integrator (:meth:`step_error`)."""
@@ -127,9 +129,21 @@ class ConstrainedLaw(Law):
         self._aimed = (inset(context.limits), np.full(context.robot.nv, stopping))
 
     def reset(self) -> None:
-        """Forget the solver's warm start (a new run)."""
+        """Forget the solver's warm start and the run's figures (a new run)."""
         super().reset()
         self.qp.reset()
+        self._steps = self._widened = 0
+        self._max_joint_slack = 0.0
+
+    def run_figures(self) -> dict[str, float]:
+        """``joint_bounds_widened``: the fraction of the run's steps whose joint bounds the
+        torque bounds could not keep, so they were widened (:mod:`~redundancy.laws.qp_solver`),
+        and ``max_joint_slack`` [rad/s^2], the largest widening (both 0 when they held)."""
+        steps = self._steps
+        return {
+            "joint_bounds_widened": self._widened / steps if steps else 0.0,
+            "max_joint_slack": self._max_joint_slack,
+        }
 
     def objective(self, algebra: TaskAlgebra) -> tuple[np.ndarray, np.ndarray]:
         """``(A, a)`` of the objective ``1/2 ||A qdd - a||^2`` at this state."""
@@ -250,6 +264,10 @@ class ConstrainedLaw(Law):
     def step(self, algebra: TaskAlgebra) -> tuple[LawOutput, float | None]:
         """The checked output of one step with its extras, and the alpha."""
         solution = self.solve(algebra)
+        self._steps += 1
+        if solution.joint_slack > 0:
+            self._widened += 1
+            self._max_joint_slack = max(self._max_joint_slack, solution.joint_slack)
         alpha = self.reported_alpha(algebra)
         tau = algebra.inverse_dynamics(solution.qdd)  # qdd is the one tau implies, eq. (3)
         if not (np.all(np.isfinite(tau)) and np.all(np.isfinite(solution.qdd))):

@@ -19,8 +19,18 @@ objective's scale)::
 
 and the step says so (``relaxed``, with the task error ``slack`` [m/s^2]). When
 the torque bounds and the joint bounds cannot both hold (a state the joint
-bounds cannot keep at the available torque), the joint bounds are dropped
-for that step and the torque bounds kept: the actuators cannot do more.
+bounds cannot keep at the available torque), the torque bounds are kept (the
+actuators cannot do more) and the joint bounds are widened by the least amount
+that lets them hold: first the acceleration nearest the joint bounds within the
+torque bounds::
+
+    minimize    1/2 ||s||^2 + 1/2 EPS ||qdd||^2
+    subject to  -effort <= H qdd + b <= effort,   lo <= qdd + s <= hi
+
+then the relaxed problem above with the joint bounds widened to include it (a
+no-op where they held: so the relaxed problem is always feasible, never left to
+exhaust the solver's iterations); the step reports the widening (``joint_slack``
+[rad/s^2]).
 
 Dense ProxQP (proxsuite), each of the three problems built once and
 warm-started from its previous solution; :meth:`AccelerationQP.reset` forgets them.
@@ -46,6 +56,13 @@ HARD_MAX_ITER = 200
 #: The relaxed problem's tolerance: its task term, J^T J of rank m, leaves it ill-conditioned
 #: along the null space (only the objective divided by the large weight acts there).
 RELAXED_EPS_ABS = 1e-8
+
+#: The weight of ``||qdd||^2`` against the joint bounds' widening in the last resort: it
+#: makes that problem strictly convex without moving its answer measurably.
+NEAREST_REGULARIZATION = 1e-9
+
+#: A widening of the joint bounds [rad/s^2] below this is the solver's tolerance, not reported.
+JOINT_SLACK_TOLERANCE = 1e-6
 
 #: A bound beyond this magnitude counts as none (proxsuite's own convention for infinity).
 NO_BOUND = 1e20
@@ -74,15 +91,15 @@ class QPStep:
         qdd: The joint acceleration [rad/s^2], shape (n,).
         relaxed: True if the task could not be met within the bounds.
         slack: The task error ``||J qdd - x0dd||`` [m/s^2] (0 when not relaxed).
-        joint_bounds_dropped: True if even the relaxed problem had no solution within the
-            joint bounds at the available torque, so they were dropped for this step.
+        joint_slack: How far the joint bounds were widened [rad/s^2] because no
+            acceleration within them was within the torque bounds (0 when they held).
         iterations: The solver's iterations over the problems solved.
     """
 
     qdd: np.ndarray
     relaxed: bool
     slack: float
-    joint_bounds_dropped: bool = False
+    joint_slack: float = 0.0
     iterations: int = 0
 
 
@@ -203,23 +220,38 @@ class AccelerationQP:
         # Divided by the weight, so that the solver's absolute tolerance keeps its meaning.
         P_relaxed = P / weight + J.T @ J
         g_relaxed = g / weight - J.T @ x0dd
+        # The joint bounds widened, where the torque bounds cannot keep them, to the nearest
+        # acceleration within the torque bounds (a no-op where they can): so the relaxed
+        # problem is never infeasible (an infeasible one costs the solver its every iteration).
+        nearest, iterations_nearest = self._nearest_within_torque(H, l, u)
+        iterations += iterations_nearest
+        joint_slack = float(max(np.max(l[n:] - nearest), np.max(nearest - u[n:]), 0.0))
+        np.minimum(l[n:], nearest, out=l[n:])
+        np.maximum(u[n:], nearest, out=u[n:])
+        joint_slack = joint_slack if joint_slack > JOINT_SLACK_TOLERANCE else 0.0
         relaxed = self._problem("relaxed", n, 0, 2 * n, 10_000, RELAXED_EPS_ABS)
         solved, qdd, more = relaxed.solve(P_relaxed, g_relaxed, None, None, C, l, u)
         iterations += more
-        dropped = False
-        if not solved:  # the torque rows alone: a problem of its own, without the joint rows
-            torque_only = self._problem("torque_only", n, 0, n, 10_000, RELAXED_EPS_ABS)
-            solved, qdd, more = torque_only.solve(
-                P_relaxed, g_relaxed, None, None, C[:n], l[:n], u[:n]
-            )
-            iterations += more
-            dropped = True
-            # The last resort: an iterate within the torque bounds, even if not optimal.
-            solved = solved or torque_only.primal_residual <= 1e-6
-        if not solved:
-            raise RedundancyError(
-                "the QP has no solution even within the torque bounds alone "
-                f"(effort {effort.tolist()} N m, b {np.round(b, 6).tolist()} N m)"
-            )
+        if not (solved or relaxed.primal_residual <= 1e-6):
+            qdd = nearest  # within the torque bounds and the widened joint bounds
         slack = float(np.linalg.norm(J @ qdd - x0dd))
-        return QPStep(qdd, True, slack, joint_bounds_dropped=dropped, iterations=iterations)
+        return QPStep(qdd, True, slack, joint_slack=joint_slack, iterations=iterations)
+
+    def _nearest_within_torque(self, H, l, u) -> tuple[np.ndarray, int]:
+        """The acceleration [rad/s^2] nearest the joint bounds ``l[n:], u[n:]`` within the
+        torque bounds ``l[:n] <= H qdd <= u[:n]`` (the module docstring), and its iterations.
+
+        Raises:
+            RedundancyError: If no acceleration is within the torque bounds.
+        """
+        n = H.shape[0]
+        P = np.diag(np.concatenate([np.full(n, NEAREST_REGULARIZATION), np.ones(n)]))
+        rows = np.block([[H, np.zeros((n, n))], [np.eye(n), np.eye(n)]])
+        nearest = self._problem("nearest", 2 * n, 0, 2 * n, 10_000, RELAXED_EPS_ABS)
+        solved, x, iterations = nearest.solve(P, np.zeros(2 * n), None, None, rows, l, u)
+        if not (solved or nearest.primal_residual <= 1e-6):
+            raise RedundancyError(
+                "no acceleration is within the torque bounds "
+                f"(bounds on H qdd from {l[:n].tolist()} to {u[:n].tolist()} N m)"
+            )
+        return x[:n], iterations
