@@ -1,7 +1,7 @@
 """Each path's optimum, stored on disk so that it is solved once.
 
 The key is the SHA-256 of what the optimum depends on: the arm
-(:meth:`~redundancy.studies.sweep_robot.RobotSpec.identity`, its URDF by hash), the path
+(:meth:`~redundancy.studies.sweep.robot.RobotSpec.identity`, its URDF by hash), the path
 (its start posture, kind and shape, not its name), the optimum's settings (its
 simulation settings among them), and the versions of the toolkit, Pinocchio and
 crocoddyl. A stored optimum whose key matches is the same problem solved by the same code,

@@ -38,10 +38,10 @@ from .parameters import Parameter
 from .qp_solver import AccelerationQP, QPStep, import_proxsuite
 
 #: How far inside its limits a QP law aims, relative to each limit (see :func:`inset`).
-INSET = 1e-7
+INSET = 1e-6
 
 #: Most re-solves of a step whose integrated state lands beyond a position or velocity limit.
-REFINEMENTS = 8
+REFINEMENTS = 12
 
 #: The fraction of a velocity limit (or of a position range from its ends) from which a
 #: step is integrated to check where it lands (:meth:`ConstrainedLaw.step_error`).
@@ -61,7 +61,7 @@ def inset(limits: JointLimits) -> JointLimits:
 
 
 def check_stopping_accel(value) -> float | None:
-    """The viability bound's deceleration [rad/s^2] as a float, or None for no such bound.
+    """The viability bound's deceleration [rad/s^2] as a float (inf or None: no such bound).
 
     Raises:
         InvalidInput: Unless None or a positive real number.
@@ -74,13 +74,20 @@ def check_stopping_accel(value) -> float | None:
     return value
 
 
+#: The viability bound's default deceleration [rad/s^2]. Without a viability bound,
+#: qp_torque_min on Panda's suite rode the wrist's velocity limit into its position limit,
+#: where stopping within one step needed 3e5 rad/s^2; at 10 every path of Panda's suite
+#: (default and three times the path acceleration) stays within every limit. It is well
+#: below what each joint's own torque limit gives it (Panda: 140 to 2000 rad/s^2 from rest).
+DEFAULT_STOPPING_ACCEL = 10.0
+
 #: The viability bound's deceleration, a parameter of every QP law.
 STOPPING_ACCEL = Parameter(
     "stopping_accel",
-    None,
+    DEFAULT_STOPPING_ACCEL,
     "rad/s^2",
     "deceleration a joint can always brake at, bounding the acceleration so it can stop "
-    "inside its position limits (Del Prete 2018); none by default",
+    "inside its position limits (Del Prete 2018); inf for no such bound",
     check=check_stopping_accel,
 )
 
@@ -90,8 +97,9 @@ class ConstrainedLaw(Law):
 
     Args:
         stopping_accel: The deceleration [rad/s^2] the viability bound may count on
-            (Del Prete 2018's acceleration bound), default None: no viability bound, only
-            the position and velocity bounds over the step.
+            (Del Prete 2018's acceleration bound), default :data:`DEFAULT_STOPPING_ACCEL`;
+            inf (or None) for no viability bound, only the position and velocity bounds
+            over the step.
         **kwargs: Singularity options of :class:`~redundancy.laws.base.Law`.
 
     Raises:
@@ -109,6 +117,8 @@ class ConstrainedLaw(Law):
         import_proxsuite()  # refuse now, not at the first step
         self.qp = AccelerationQP()
         self.integrate: Any = None  # the run's integrator, from bind
+        self._steps = self._widened = 0  # the run's steps, those with widened joint bounds
+        self._max_joint_slack = 0.0
 
     def bind(self, context) -> None:
         """Bind to a run: its limits, its step and its integrator (:meth:`step_error`)."""
@@ -118,9 +128,21 @@ class ConstrainedLaw(Law):
         self._aimed = (inset(context.limits), np.full(context.robot.nv, stopping))
 
     def reset(self) -> None:
-        """Forget the solver's warm start (a new run)."""
+        """Forget the solver's warm start and the run's figures (a new run)."""
         super().reset()
         self.qp.reset()
+        self._steps = self._widened = 0
+        self._max_joint_slack = 0.0
+
+    def run_figures(self) -> dict[str, float]:
+        """``joint_bounds_widened``: the fraction of the run's steps whose joint bounds the
+        torque bounds could not keep, so they were widened (:mod:`~redundancy.laws.qp_solver`),
+        and ``max_joint_slack`` [rad/s^2], the largest widening (both 0 when they held)."""
+        steps = self._steps
+        return {
+            "joint_bounds_widened": self._widened / steps if steps else 0.0,
+            "max_joint_slack": self._max_joint_slack,
+        }
 
     def objective(self, algebra: TaskAlgebra) -> tuple[np.ndarray, np.ndarray]:
         """``(A, a)`` of the objective ``1/2 ||A qdd - a||^2`` at this state."""
@@ -146,54 +168,93 @@ class ConstrainedLaw(Law):
         limits, stopping = self._aimed
         lo, hi = np.empty(algebra.n), np.empty(algebra.n)
 
-        def bounds(q_error, qd_error):
-            q, qd = t.q + q_error, t.qd + qd_error
-            bounds_into(q, qd, dt, limits.lower, limits.upper, limits.velocity, stopping, lo, hi)
+        def bounds(drift_q, drift_qd):
+            bounds_into(
+                t.q, t.qd, dt, limits.lower, limits.upper, limits.velocity, stopping,
+                drift_q, drift_qd, lo, hi,
+            )  # fmt: skip
             return lo, hi
 
         A, a = self.objective(algebra)
         zero = np.zeros(algebra.n)
         step = self.qp.solve(A, a, t.J, algebra.x0dd, t.H, t.b, limits.effort, *bounds(zero, zero))
-        for _ in range(REFINEMENTS):
-            q_error, qd_error = self.step_error(t, step.qdd, dt)
-            if q_error is None:
+
+        def resolve(drift_q, drift_qd):
+            lo, hi = bounds(drift_q, drift_qd)
+            return self.qp.solve(A, a, t.J, algebra.x0dd, t.H, t.b, limits.effort, lo, hi)
+
+        refined = self.refined(t, step, resolve)
+        assert refined is not None, "the plain solve always returns a step"
+        return refined
+
+    def refined(self, terms, step, resolve):
+        """``step`` corrected for the run's drift (:meth:`step_error`), or None if ``resolve``
+        gave up (the compiled step then runs the plain law).
+
+        Args:
+            terms: The state and dynamics (``q``, ``qd`` [rad, rad/s], ``H``, ``b``).
+            step: The first solution (its ``qdd`` [rad/s^2]), with no drift in the bounds.
+            resolve: ``(drift_q, drift_qd) ->`` the solution with those drifts [rad],
+                [rad/s] added to the bounds' prediction, or None.
+
+        Returns:
+            Of the solutions tried, the first whose integrated state is within every
+            position and velocity limit, else the one least beyond them.
+        """
+        assert self.context is not None, "bound by the simulation before its first step"
+        dt = self.context.settings.dt
+        best, least = step, np.inf
+        for refinement in range(REFINEMENTS + 1):
+            drift_q, drift_qd, beyond = self.step_error(terms, step.qdd, dt)
+            if beyond < least:  # the step whose integrated state is least beyond a limit
+                best, least = step, beyond
+            if drift_q is None or beyond == 0.0 or refinement == REFINEMENTS:
                 break
-            lo, hi = bounds(q_error, qd_error)
-            step = self.qp.solve(A, a, t.J, algebra.x0dd, t.H, t.b, limits.effort, lo, hi)
-        return step
+            step = resolve(drift_q, drift_qd)
+            if step is None:
+                return None
+        return best
 
     def step_error(self, terms, qdd: np.ndarray, dt: float):
         """How far the run's integrator lands from the constant-``qdd`` step the bounds assume,
-        ``(q_error, qd_error)`` [rad, rad/s]; ``(None, None)`` when that step stays clear of the
-        position and velocity limits (then nothing needs correcting).
+        and how far past a position or velocity limit: ``(drift_q, drift_qd, beyond)``
+        [rad, rad/s, -]; ``(None, None, 0.0)`` when the constant-``qdd`` step stays clear of
+        the limits (then nothing needs correcting).
 
         The bounds (Del Prete 2018) take ``qdd`` constant over the step; the run holds the
         torque ``tau = H qdd + b`` instead, and the acceleration drifts within the step
         (most on light, fast distal joints: 0.02 rad/s on Panda's wrist at its velocity
         limit). One step of the run's own integrator from this state under that torque
-        gives the error, which the next solve adds to the bounds' prediction; a few such
-        refinements put the state the run reaches on the bound, not past it.
+        gives the drift, which the next solve adds to the bounds' prediction
+        (:mod:`redundancy.laws.joint_bounds`); a few such refinements put the state the run
+        reaches on the bound, not past it. ``beyond`` is the largest excess of that state
+        over a limit, relative to the velocity limit or to the position range (0 if none).
         """
         assert self.context is not None, "bound by the simulation before its first step"
         limits = self.context.limits
         q_step = terms.q + dt * terms.qd + 0.5 * dt**2 * qdd
         qd_step = terms.qd + dt * qdd
+        span = limits.upper - limits.lower
         near = (np.abs(qd_step) > NEAR * limits.velocity) | (
-            np.minimum(q_step - limits.lower, limits.upper - q_step)
-            < (1 - NEAR) * (limits.upper - limits.lower)
+            np.minimum(q_step - limits.lower, limits.upper - q_step) < (1 - NEAR) * span
         )
         if self.integrate is None or not near.any():
-            return None, None
+            return None, None, 0.0
         tau = terms.H @ qdd + terms.b
         as_float = np.ascontiguousarray
         q_next, qd_next, _ = self.integrate(
             as_float(terms.q, dtype=float), as_float(terms.qd, dtype=float), tau, dt
         )
-        velocity_ok = np.all(np.abs(qd_next) <= limits.velocity)
-        position_ok = np.all(q_next >= limits.lower) and np.all(q_next <= limits.upper)
-        if velocity_ok and position_ok:
-            return None, None
-        return q_next - q_step, qd_next - qd_step
+        with np.errstate(invalid="ignore"):  # inf - inf where a joint has no limit
+            past = np.concatenate(
+                [
+                    (np.abs(qd_next) - limits.velocity) / limits.velocity,
+                    (q_next - limits.upper) / span,
+                    (limits.lower - q_next) / span,
+                ]
+            )
+        beyond = float(np.max(np.where(np.isfinite(past), np.maximum(past, 0.0), 0.0)))
+        return q_next - q_step, qd_next - qd_step, beyond
 
     def resolve(self, algebra: TaskAlgebra) -> tuple[np.ndarray, float | None]:
         out, alpha = self.step(algebra)
@@ -202,6 +263,10 @@ class ConstrainedLaw(Law):
     def step(self, algebra: TaskAlgebra) -> tuple[LawOutput, float | None]:
         """The checked output of one step with its extras, and the alpha."""
         solution = self.solve(algebra)
+        self._steps += 1
+        if solution.joint_slack > 0:
+            self._widened += 1
+            self._max_joint_slack = max(self._max_joint_slack, solution.joint_slack)
         alpha = self.reported_alpha(algebra)
         tau = algebra.inverse_dynamics(solution.qdd)  # qdd is the one tau implies, eq. (3)
         if not (np.all(np.isfinite(tau)) and np.all(np.isfinite(solution.qdd))):
@@ -228,7 +293,7 @@ class Constrained(ConstrainedLaw):
 
     summary = "the given law's torque, nearest within the limits (QP)"
 
-    def __init__(self, law: Law, stopping_accel: float | None = None):
+    def __init__(self, law: Law, stopping_accel: float | None = DEFAULT_STOPPING_ACCEL):
         if not isinstance(law, Law):
             raise InvalidInput(f"constrained() takes a Law instance; got {law!r}")
         self.law = law  # before the base class resets it
@@ -267,6 +332,6 @@ class Constrained(ConstrainedLaw):
         return f"qp({self.law.label})"
 
 
-def constrained(law: Law, stopping_accel: float | None = None) -> Constrained:
+def constrained(law: Law, stopping_accel: float | None = DEFAULT_STOPPING_ACCEL) -> Constrained:
     """``law`` under the robot's limits (see :class:`Constrained`)."""
     return Constrained(law, stopping_accel)
