@@ -17,7 +17,7 @@ import os
 import sys
 import time
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 from functools import partial
 from pathlib import Path
 
@@ -28,6 +28,7 @@ from ..common.folder_lock import FolderLock
 from ..exceptions import InvalidInput
 from ..laws import LAWS
 from ..laws.plugins import law_file_of
+from ..optimum.problem import import_crocoddyl
 from ..optimum.settings import OptimumSettings
 from ..simulation.settings import SimulationSettings
 from ..simulation.simulate import check_path_steps
@@ -69,7 +70,6 @@ class BenchResult:
     optima_stored: int = 0
     resumed: int = 0
     seconds: float = 0.0
-    machine: dict = field(default_factory=dict)
 
 
 def check_bench(
@@ -79,12 +79,14 @@ def check_bench(
 
     Raises:
         InvalidInput: On an unknown law, or a path too short or too long for the settings.
+        MissingDependency: Without crocoddyl (``pip install 'redundancy[optimum]'``).
         Unreachable: On a path that leaves its arm's workspace.
         RobotLoadError, UnknownRobot, FrameNotFound: On an arm that does not load.
     """
     unknown = [law for law in laws if law not in LAWS]
     if unknown:
         raise InvalidInput(f"unknown law(s) {unknown}; available: {', '.join(LAWS)}")
+    import_crocoddyl()  # every path's optimum: without it, the error names the extra
     specs = []
     for arm in definition.robots:
         spec = arm.worker_spec()

@@ -18,11 +18,12 @@ from __future__ import annotations
 import argparse
 import datetime
 import sys
+from pathlib import Path
 
 from ..bench.definition import read_bench_file, standard_bench
 from ..bench.jobs import OPTIMUM
 from ..bench.optimum_cache import OptimumCache, default_cache_folder
-from ..bench.run import BenchResult, run_bench
+from ..bench.run import ROWS_NAME, BenchResult, run_bench
 from ..common.budget import add_budget_options
 from ..common.files import write_file
 from ..common.finite import to_json
@@ -164,24 +165,28 @@ def run(args: argparse.Namespace) -> int:
         else OptimumCache(args.optimum_cache or default_cache_folder())
     )
     jobs = sum(len(arm.paths) for arm in definition.robots) * (len(laws) + 1)
-    with make_executor(args.workers, args.scheduler, jobs=jobs) as executor:
-        if executor.note:
-            print(f"note: {executor.note}", file=sys.stderr)
-        print(
-            f"bench {definition.name}: {jobs} jobs into {args.out} on the {executor.describe()}",
-            file=sys.stderr,
-        )
-        result = run_bench(
-            definition,
-            laws,
-            args.out,
-            settings=simulation_settings(args),
-            executor=executor,
-            cache=cache,
-            resume=args.resume,
-            progress=not args.no_progress and not args.json,
-            max_samples=args.max_samples,
-        )
+    try:
+        with make_executor(args.workers, args.scheduler, jobs=jobs) as executor:
+            if executor.note:
+                print(f"note: {executor.note}", file=sys.stderr)
+            print(
+                f"bench {definition.name}: {jobs} jobs into {args.out} on the "
+                f"{executor.describe()}",
+                file=sys.stderr,
+            )
+            result = run_bench(
+                definition,
+                laws,
+                args.out,
+                settings=simulation_settings(args),
+                executor=executor,
+                cache=cache,
+                resume=args.resume,
+                progress=not args.no_progress and not args.json,
+                max_samples=args.max_samples,
+            )
+    except KeyboardInterrupt:
+        raise KeyboardInterrupt(interrupted_line(Path(args.out), jobs)) from None
     summary = summarize(result)
     write_outputs(args, result, summary)
     if args.json:
@@ -203,6 +208,16 @@ def run(args: argparse.Namespace) -> int:
     print(leaderboard_table(result.leaderboard))
     print(f"\nper arm, the rows and the page: {args.out}/ ({', '.join(OUTPUTS)}, runs.jsonl)")
     return 0
+
+
+def interrupted_line(out: Path, jobs: int) -> str:
+    """What a stopped benchmark says: the rows it saved, and how to resume."""
+    rows_file = out / ROWS_NAME
+    saved = rows_file.read_bytes().count(b"\n") if rows_file.exists() else 0
+    return (
+        f"bench stopped: {saved} of {jobs} rows saved in {rows_file}; run the same command "
+        "again to resume"
+    )
 
 
 def summarize(result: BenchResult) -> dict:
