@@ -88,7 +88,7 @@ def spline_values(t: np.ndarray, x: np.ndarray, m: np.ndarray, times: np.ndarray
     return out
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # arrays: equal when the same object, hashable as such
 class SampledPath(Path):
     """The clamped cubic spline through samples ``(times[k], positions[k])``.
 
