@@ -10,6 +10,11 @@ rows and the classification. Examples::
     redundancy sweep --out runs/k --laws balanced_velocity --k 0.002,0.05,0.2
     redundancy sweep --robot panda --out runs/panda --random 20 --spread 0.4
     redundancy sweep --out runs/big --scheduler tcp://10.0.0.5:8786
+    redundancy sweep --out runs/mine --paths my_paths.toml --laws torque_min,balanced_velocity
+
+With ``--paths FILE`` it runs every law on every path of a path file (lines, circles,
+waypoints, samples, each from its own start posture) in place of the grid, and draws
+no stability map.
 
 Runs in parallel on all local cores unless ``--workers`` or ``--scheduler``
 says otherwise. Killed and started again with the same options, it keeps
@@ -21,6 +26,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -31,7 +37,7 @@ from ..common.paths import check_output_folder
 from ..exceptions import InvalidInput
 from ..laws import LAWS
 from ..model.robot import Robot
-from ..paths import StraightLine, position_rows
+from ..paths import position_rows
 from ..simulation.simulate import check_law_at_start
 from ..studies.sweep.executors import make_executor
 from ..studies.sweep.grid import (
@@ -42,11 +48,12 @@ from ..studies.sweep.grid import (
     random_postures,
     task_directions,
 )
+from ..studies.sweep.path_sweep import PathJob, PathSweep
 from ..studies.sweep.run import (
     TABLE_NAME,
     RobotSpec,
     SweepSettings,
-    check_grid_bounds,
+    check_sweep_bounds,
     run_sweep,
 )
 from .options import (
@@ -59,11 +66,15 @@ from .options import (
     simulation_settings,
     warn,
 )
+from .path_options import paths_from_file
 from .sweep_options import (
+    DEFAULT_LENGTHS,
     FIXED_PARAMETERS,
+    GRID_OPTIONS,
     add_execution_options,
     add_law_choice,
     add_line_and_law_options,
+    add_path_file_option,
     add_posture_options,
     add_sweep_simulation_options,
 )
@@ -79,11 +90,13 @@ def add_parser(subparsers, name: str = "sweep") -> argparse.ArgumentParser:
     """Register ``sweep`` on the CLI's subparsers."""
     parser = subparsers.add_parser(
         name,
-        help="grid study: start postures x directions x lengths (x k or alpha), resumable",
+        help="grid study: start postures x directions x lengths (x k or alpha), or the paths "
+        "of a path file, resumable",
         description=(
             "Simulate the chosen laws on a grid of straight lines (start postures x directions "
             "x lengths, optionally x values of k or alpha), in parallel on all local cores or "
-            "on a Dask cluster; write a CSV table and a stability map. A sweep stopped midway "
+            "on a Dask cluster; write a CSV table and a stability map. With --paths FILE, run "
+            "the laws on the paths of a path file instead (no map). A sweep stopped midway "
             "resumes without redoing finished rows. Write negative vectors with '=' "
             "(--q0=-0.5,1.2,0.8)."
         ),
@@ -92,6 +105,7 @@ def add_parser(subparsers, name: str = "sweep") -> argparse.ArgumentParser:
     study = parser.add_argument_group("study")
     add_law_choice(study)
     add_posture_options(parser)
+    add_path_file_option(parser)
     add_line_and_law_options(study)
     add_sweep_simulation_options(parser)
     add_budget_options(parser, jobs=True)
@@ -108,24 +122,31 @@ def run(args: argparse.Namespace) -> int:
     """
     if args.workers is not None and args.scheduler is not None:
         raise InvalidInput("give --workers or --scheduler, not both")
+    check_path_file_options(args)
     check_output_folder(args.out, "--out")
     load_laws_from_args(args)
     spec = RobotSpec.from_options(**robot_options(args), limits=limit_options(args))
     robot = spec.load()
     warn(robot.notes)
-    grid = grid_from_args(args, robot)
     settings = SweepSettings(
         simulation=simulation_settings(args, fast=True),
-        accel=args.accel,
-        timing=args.timing,
+        accel=1.0 if args.accel is None else args.accel,
+        timing=args.timing or "bang_bang",
         whip_threshold=args.whip_threshold,
         ends_moving=args.ends_moving,
         singularity=args.singularity,
         null_damping=args.null_damping,
     )
+    grid = path_sweep_from_args(args, robot) if args.paths else grid_from_args(args, robot)
     grid.check(robot)
-    check_grid_bounds(grid, settings, robot, args.max_samples, args.max_jobs)
+    check_sweep_bounds(grid, settings, robot, args.max_samples, args.max_jobs)
     check_outside_laws(grid, settings, robot)
+    if args.paths and not args.no_figure:
+        print(
+            "note: a sweep of a path file draws no stability map (the map is of a grid's "
+            "start postures and directions): --no-figure is implied",
+            file=sys.stderr,
+        )
     total = len(grid.jobs())
     try:
         with make_executor(args.workers, args.scheduler, jobs=total) as executor:
@@ -173,26 +194,75 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def check_outside_laws(grid: SweepGrid, settings: SweepSettings, robot: Robot) -> None:
+def check_path_file_options(args: argparse.Namespace) -> None:
+    """Refuse ``--paths`` with the options of the grid of lines it replaces.
+
+    Raises:
+        InvalidInput: Naming the options that clash.
+    """
+    if args.paths is None:
+        return
+    clashing = [f"--{name}" for name in GRID_OPTIONS if getattr(args, name, None) not in (None, [])]
+    if clashing:
+        raise InvalidInput(
+            f"--paths runs the paths of its file, each from its own start posture, in place "
+            f"of the grid of lines; leave out {', '.join(clashing)}"
+        )
+
+
+def path_sweep_from_args(args: argparse.Namespace, robot: Robot) -> PathSweep:
+    """The path sweep of ``--paths``: every chosen law on every path of the file, each
+    path timed by ``--timing`` and ``--accel`` when given, else by its own.
+
+    Raises:
+        InvalidInput: On an unknown law, a malformed parameter list, a file the path file
+            reader refuses, or a start posture of another size than the robot's joints.
+    """
+    laws, param, values = law_choice(args)
+    overrides = {
+        name: value
+        for name, value in (("accel", args.accel), ("timing", args.timing))
+        if value is not None
+    }
+    specs = [replace(spec, **overrides) for spec in paths_from_file(args, robot)]
+    return PathSweep(tuple(specs), laws, param, values)
+
+
+def law_choice(args: argparse.Namespace) -> tuple[tuple[str, ...], str, tuple]:
+    """The laws of ``--laws`` and the swept parameter with its values (``--k 0.002,0.05``),
+    or "" and ().
+
+    Raises:
+        InvalidInput: On an unknown law or a malformed parameter list.
+    """
+    laws = tuple(name for name in args.laws.replace(" ", "").split(",") if name)
+    for name in laws:
+        if name not in LAWS:
+            raise InvalidInput(f"unknown law {name!r}; available: {', '.join(LAWS)}")
+    param, values = "", ()
+    for name in swept_parameters():
+        text = getattr(args, name)
+        if text is not None:
+            param, values = name, parameter_values_of(name, text)
+    return laws, param, values
+
+
+def check_outside_laws(grid: SweepGrid | PathSweep, settings: SweepSettings, robot: Robot) -> None:
     """Ask each law from outside the package (a ``--law-file``, an entry point) for its first
-    torque on the grid's first reachable line, before the sweep starts.
+    torque on the sweep's first path, before the sweep starts.
 
     Raises:
         InvalidInput: Naming the law and its file (see
             :func:`~redundancy.simulation.simulate.check_law_at_start`).
     """
     variants = [job for job in grid.jobs() if LAWS[job.law].source]
-    first: dict[str, Job] = {}
+    first: dict[str, Job | PathJob] = {}
     for job in variants:
         first.setdefault(job.law, job)
     for job in first.values():
-        q0 = np.array(job.q0)
-        start = robot.joint_positions(q0)[-1][position_rows(robot)]
-        line = StraightLine(
-            start, start + job.length * np.array(job.u), settings.accel, settings.timing
-        )
+        path = job.trajectory(robot, settings)
         law = job.make_law(singularity=settings.singularity, **settings.law_options(job.law))
-        check_law_at_start(robot, law, line, q0, settings.simulation)
+        check_law_at_start(robot, law, path, np.array(job.q0), settings.simulation)
 
 
 def interrupted_line(out: Path, total: int) -> str:
@@ -259,21 +329,13 @@ def grid_from_args(args: argparse.Namespace, robot: Robot) -> SweepGrid:
     Raises:
         InvalidInput: On an unknown law, a malformed list or range, or two posture sources.
     """
-    laws = tuple(name for name in args.laws.replace(" ", "").split(",") if name)
-    for name in laws:
-        if name not in LAWS:
-            raise InvalidInput(f"unknown law {name!r}; available: {', '.join(LAWS)}")
+    laws, param, values = law_choice(args)
     max_jobs = getattr(args, "max_jobs", MAX_JOBS)
     postures, axes = _postures(args, robot, max_jobs)
     p = len(position_rows(robot))
     count = args.directions if args.directions is not None else (8 if p == 2 else 6)
     check_job_count(count, f"--directions {count}", max_jobs)
-    lengths = tuple(parse_vector(args.lengths, "lengths"))
-    param, values = "", ()
-    for name in swept_parameters():
-        text = getattr(args, name)
-        if text is not None:
-            param, values = name, parameter_values_of(name, text)
+    lengths = tuple(parse_vector(args.lengths or DEFAULT_LENGTHS, "lengths"))
     sizes = (len(postures), count, len(lengths), len(laws), max(1, len(values)))
     check_job_count(
         math.prod(sizes),

@@ -22,6 +22,12 @@ from .options import (
 #: its settings (:class:`~redundancy.studies.sweep.settings.SweepSettings`), ``--null-damping``.
 FIXED_PARAMETERS = ("null_damping",)
 
+#: The line lengths [m] of a sweep that names none.
+DEFAULT_LENGTHS = "0.5,1.0"
+
+#: The options of the grid of lines, which a path file replaces (``--paths``).
+GRID_OPTIONS = ("q0", "grid", "base", "random", "spread", "directions", "lengths")
+
 
 def add_law_choice(study) -> None:
     """``--laws``, in the study group."""
@@ -79,6 +85,18 @@ def add_posture_options(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def add_path_file_option(parser: argparse.ArgumentParser) -> None:
+    """``--paths FILE``: the paths of a path file in place of the grid of lines."""
+    paths = parser.add_argument_group("paths (in place of the grid of lines)")
+    paths.add_argument(
+        "--paths",
+        metavar="FILE",
+        help="a TOML path file of named paths of every kind (line, circle, waypoints, "
+        "samples), each with its start posture: every law runs on every path, in place of "
+        "the grid (no --q0, --grid, --random, --directions, --lengths; no stability map)",
+    )
+
+
 def add_line_and_law_options(study) -> None:
     """The lines (directions, lengths) and how the laws run, in the study group."""
     study.add_argument(
@@ -90,9 +108,8 @@ def add_line_and_law_options(study) -> None:
     )
     study.add_argument(
         "--lengths",
-        default="0.5,1.0",
         metavar="LIST",
-        help="comma-separated line lengths [m] (default 0.5,1.0)",
+        help=f"comma-separated line lengths [m] (default {DEFAULT_LENGTHS})",
     )
     swept = study.add_mutually_exclusive_group()
     add_law_parameter_options(swept, lists=True, skip=FIXED_PARAMETERS)
@@ -113,9 +130,15 @@ def add_sweep_simulation_options(parser: argparse.ArgumentParser) -> None:
     sim = parser.add_argument_group("simulation")
     add_simulation_options(sim)
     sim.add_argument(
-        "--accel", type=float, default=1.0, help="peak path acceleration [m/s^2] (default 1)"
+        "--accel",
+        type=float,
+        help="peak path acceleration [m/s^2] (default 1; with --paths: each path's)",
     )
-    sim.add_argument("--timing", choices=TIMINGS, default="bang_bang", help="path timing")
+    sim.add_argument(
+        "--timing",
+        choices=TIMINGS,
+        help="path timing (default bang_bang; with --paths: each path's)",
+    )
     sim.add_argument(
         "--whip-threshold",
         type=float,

@@ -27,7 +27,8 @@ from ..inputs import real_vector, real_vectors, text
 from ..model.robot import Robot
 from .base import Path
 from .circle import CircleArc
-from .reach import check_reachable, line_from, start_position, task_point
+from .line import StraightLine
+from .reach import check_reachable, start_position, task_point
 from .sampled import SampledPath
 from .waypoints import Waypoints
 
@@ -105,28 +106,34 @@ class PathSpec:
             InvalidInput: On a q0 or a shape that is not numbers of the right size.
             Unreachable: If the path leaves the workspace.
         """
+        path = self.timed(robot)
+        check_reachable(robot, real_vector(self.q0, f"path {self.name!r}: q0", "rad"), path)
+        return path
+
+    def timed(self, robot: Robot) -> Path:
+        """The timed path on ``robot`` from the end effector's position at ``q0``, not yet
+        checked against the workspace (a sweep keeps an unreachable path as a row).
+
+        Raises:
+            InvalidInput: On a q0 or a shape that is not numbers of the right size.
+        """
         q0 = real_vector(self.q0, f"path {self.name!r}: q0", "rad")
         where = f"path {self.name!r}"
-        if self.kind == "line":
-            return line_from(
-                robot, q0, task_point(robot, self.goal, f"{where}: goal"), self.accel, self.timing
-            )
         start = start_position(robot, q0)
-        path: Path
+        if self.kind == "line":
+            goal = task_point(robot, self.goal, f"{where}: goal")
+            return StraightLine(start, goal, self.accel, self.timing)
         if self.kind == "circle":
             center = task_point(robot, self.center, f"{where}: center")
             normal = None if self.normal is None else np.asarray(self.normal, dtype=float)
-            path = CircleArc(start, center, self.arc_deg, self.accel, self.timing, normal)
-        elif self.kind == "waypoints":
+            return CircleArc(start, center, self.arc_deg, self.accel, self.timing, normal)
+        if self.kind == "waypoints":
             points = [
                 task_point(robot, point, f"{where}: waypoint {i + 1}")
                 for i, point in enumerate(real_vectors(self.waypoints, f"{where}: waypoints", "m"))
             ]
-            path = Waypoints(start, np.array(points), self.accel, self.timing)
-        else:
-            path = self.placed_samples(robot, start)
-        check_reachable(robot, q0, path)
-        return path
+            return Waypoints(start, np.array(points), self.accel, self.timing)
+        return self.placed_samples(robot, start)
 
     def placed_samples(self, robot: Robot, start: np.ndarray) -> SampledPath:
         """The samples translated so that the first sits at ``start`` [m].

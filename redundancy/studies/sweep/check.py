@@ -10,7 +10,8 @@ sweep drops the rows with a problem, runs their jobs again and counts them in
 A row passes when:
 
 - its parameters are its job's (law, parameter value, posture and direction
-  indices, ``q0`` [rad], direction, length [m]; the key names the job);
+  indices, ``q0`` [rad], direction, length [m]; a path job's name and kind, and
+  no direction; the key names the job);
 - every number in it is finite; lengths, durations [s] and metrics are
   >= 0 (:data:`NON_NEGATIVE`);
 - its cells fit its status: ``ok`` rows have every metric and a
@@ -29,6 +30,7 @@ import math
 from collections.abc import Sequence
 
 from .grid import Job
+from .path_sweep import PathJob
 from .table import METRIC_COLUMNS
 
 #: Columns that can never be negative (metrics are squares, norms, times).
@@ -39,7 +41,7 @@ _ALWAYS = tuple(name for name in METRIC_COLUMNS if name != "diverged_at")
 
 
 def row_problem(
-    row: dict, job: Job, axes: Sequence[str], whip_threshold: float, ends_moving: float
+    row: dict, job: Job | PathJob, axes: Sequence[str], whip_threshold: float, ends_moving: float
 ) -> str | None:
     """What is wrong with a resumed row, or None if a run of ``job`` could have written it.
 

@@ -119,6 +119,14 @@ class Job:
             "length": float(self.length),
         }
 
+    def trajectory(self, robot: Robot, settings: SweepSettings) -> StraightLine:
+        """The job's line from the end effector's position at ``q0``, timed by the
+        sweep's ``settings`` (not yet checked for reach)."""
+        start = robot.joint_positions(np.array(self.q0))[-1][position_rows(robot)]
+        return StraightLine(
+            start, start + self.length * np.array(self.u), settings.accel, settings.timing
+        )
+
     def make_law(self, **options):
         """The law instance of this job (``options``: e.g. ``singularity="damped"``)."""
         params = {} if self.value is None else {self.param: self.value}
@@ -136,6 +144,49 @@ def law_parameters(name: str) -> set[str]:
     if name not in LAWS:
         raise InvalidInput(f"unknown law {name!r}; available: {', '.join(LAWS)}")
     return {spelling for p in LAWS[name].PARAMETERS for spelling in p.spellings}
+
+
+def swept_laws(laws: Sequence[str], param: str) -> tuple[str, ...]:
+    """The laws that take the parameter ``param`` (none for "")."""
+    return tuple(law for law in laws if param in law_parameters(law)) if param else ()
+
+
+def law_variants(
+    laws: Sequence[str], param: str, values: Sequence[float]
+) -> list[tuple[str, str, float | None]]:
+    """(law, param, value) triples in table order: each value for the laws taking
+    ``param``, the others once with their defaults (param "", value None)."""
+    swept = swept_laws(laws, param)
+    variants: list[tuple[str, str, float | None]] = []
+    for law in laws:
+        if law in swept:
+            variants.extend((law, param, v) for v in values)
+        else:
+            variants.append((law, "", None))
+    return variants
+
+
+def swept_values(laws: Sequence[str], param: str, values) -> tuple[float, ...]:
+    """The swept parameter's values, checked against the laws.
+
+    Raises:
+        InvalidInput: On an unknown law, a parameter without values (or values without
+            it), duplicate values, or a parameter none of the laws takes.
+    """
+    values = tuple(real_vector(values, "values").tolist())
+    for law in laws:
+        law_parameters(law)
+    if bool(param) != bool(values):
+        raise InvalidInput("give a swept law parameter together with its values")
+    if len(set(values)) != len(values):
+        raise InvalidInput(f"the values of {param!r} hold duplicates: {list(values)}")
+    if param and not swept_laws(laws, param):
+        takers = sorted(law for law in LAWS if param in law_parameters(law))
+        raise InvalidInput(
+            f"none of the laws {', '.join(laws)} takes the parameter {param!r}; "
+            f"laws that do: {', '.join(takers) or 'none'}"
+        )
+    return values
 
 
 @dataclass(frozen=True)
@@ -189,18 +240,7 @@ class SweepGrid:
             raise InvalidInput("every direction must have the same dimension")
         if not all(np.isfinite(v) and v > 0 for v in lengths):
             raise InvalidInput(f"line lengths must be positive [m]; got {list(lengths)}")
-        for law in self.laws:
-            law_parameters(law)
-        if bool(self.param) != bool(values):
-            raise InvalidInput("give a swept law parameter together with its values")
-        if len(set(values)) != len(values):
-            raise InvalidInput(f"the values of {self.param!r} hold duplicates: {list(values)}")
-        if self.param and not self.swept_laws():
-            takers = sorted(law for law in LAWS if self.param in law_parameters(law))
-            raise InvalidInput(
-                f"none of the laws {', '.join(self.laws)} takes the parameter {self.param!r}; "
-                f"laws that do: {', '.join(takers) or 'none'}"
-            )
+        values = swept_values(self.laws, self.param, values)
         object.__setattr__(self, "postures", postures)
         object.__setattr__(self, "directions", directions)
         object.__setattr__(self, "lengths", lengths)
@@ -220,20 +260,11 @@ class SweepGrid:
 
     def swept_laws(self) -> tuple[str, ...]:
         """The laws that take the swept parameter."""
-        if not self.param:
-            return ()
-        return tuple(law for law in self.laws if self.param in law_parameters(law))
+        return swept_laws(self.laws, self.param)
 
     def law_variants(self) -> list[tuple[str, str, float | None]]:
         """(law, param, value) triples in table order: each value for laws taking it."""
-        swept = self.swept_laws()
-        variants: list[tuple[str, str, float | None]] = []
-        for law in self.laws:
-            if law in swept:
-                variants.extend((law, self.param, v) for v in self.values)
-            else:
-                variants.append((law, "", None))
-        return variants
+        return law_variants(self.laws, self.param, self.values)
 
     def jobs(self) -> list[Job]:
         """Every job, posture-major, then direction, length and law variant."""

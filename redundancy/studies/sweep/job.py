@@ -1,5 +1,6 @@
-"""One job of a sweep: its line, its run and its table row, the worker function
-(:func:`run_job`), with the least joint speed its line needs (:func:`least_qd2`)."""
+"""One job of a sweep: its path (a grid's line or a given path), its run and its table
+row, the worker function (:func:`run_job`), with the least joint speed its path needs
+(:func:`least_qd2`)."""
 
 from __future__ import annotations
 
@@ -10,9 +11,10 @@ from ...common.budget import MAX_SAMPLES
 from ...common.finite import first_non_finite
 from ...exceptions import InvalidInput, RedundancyError, RobotLoadError, Unreachable
 from ...model.robot import Robot
-from ...paths import StraightLine, check_reachable, position_rows
+from ...paths import Path, check_reachable, position_rows
 from ...simulation.simulate import simulate
 from .grid import Job
+from .path_sweep import PathJob
 from .robot import RobotSpec
 from .settings import SweepSettings
 from .table import METRIC_COLUMNS, table_columns
@@ -27,19 +29,19 @@ def position_axis_names(robot: Robot) -> tuple[str, ...]:
     return tuple(_AXIS_NAMES[r] for r in position_rows(robot))
 
 
-def least_qd2(robot: Robot, line: StraightLine, t: np.ndarray, q: np.ndarray) -> float:
+def least_qd2(robot: Robot, line: Path, t: np.ndarray, q: np.ndarray) -> float:
     """The peak of the least joint speed the desired task velocity needs along a run.
 
     At each sample, the minimum-norm joint velocity ``J+(q) xd_d(t)`` that
-    realizes the line's desired velocity at the posture the arm is in (zero
+    realizes the path's desired velocity at the posture the arm is in (zero
     angular velocity for the pose task); returns the maximum over the
-    samples of its square norm [rad^2/s^2]. A law that tracks the line with
+    samples of its square norm [rad^2/s^2]. A law that tracks the path with
     ``max_qd2`` far above this moves its joints faster than the task needs:
     that excess is the whip; the ratio is the table's ``qd2_ratio``.
 
     Args:
         robot: The robot.
-        line: The desired line.
+        line: The desired path (a line of the grid, or any path).
         t: Sample times [s], shape (K,).
         q: Joint positions at those times [rad], shape (K, n).
     """
@@ -63,7 +65,7 @@ def least_qd2(robot: Robot, line: StraightLine, t: np.ndarray, q: np.ndarray) ->
 
 
 def run_job(
-    spec: RobotSpec, settings: SweepSettings, job: Job, *, max_samples: int = MAX_SAMPLES
+    spec: RobotSpec, settings: SweepSettings, job: Job | PathJob, *, max_samples: int = MAX_SAMPLES
 ) -> dict:
     """Run one job and return its table row (the worker function of a sweep).
 
@@ -94,23 +96,26 @@ def run_job(
     return row
 
 
-def failed_row(robot: Robot, job: Job, reason: str) -> dict:
+def failed_row(robot: Robot, job: Job | PathJob, reason: str) -> dict:
     """The row of a job that failed before it had metrics: its parameters, ``failed``, why."""
     axes = position_axis_names(robot)
-    row = dict.fromkeys(name for name, _ in table_columns(robot.nv, axes))
+    row = dict.fromkeys(
+        name for name, _ in table_columns(robot.nv, axes, paths=isinstance(job, PathJob))
+    )
     row.update(job.cells(axes), status="failed", reason=reason)
     return row
 
 
-def _run_job(spec: RobotSpec, settings: SweepSettings, job: Job, max_samples: int) -> dict:
+def _run_job(
+    spec: RobotSpec, settings: SweepSettings, job: Job | PathJob, max_samples: int
+) -> dict:
     robot = spec.load()
     axes = position_axis_names(robot)
     q0 = np.array(job.q0)
-    start = robot.joint_positions(q0)[-1][position_rows(robot)]
-    line = StraightLine(
-        start, start + job.length * np.array(job.u), settings.accel, settings.timing
-    )
+    line = job.trajectory(robot, settings)  # the grid's line, or the path job's path
+    start = line.start
     row = {
+        "length": float(line.length),  # a path job's; a grid job's cells give its own
         **job.cells(axes),
         **{f"start_{a}": float(v) for a, v in zip(axes, start, strict=True)},
         "duration": float(line.duration),

@@ -91,6 +91,12 @@ def check_manifest(path: Path, manifest: dict) -> None:
     if old == manifest:
         return
     keys = sorted(k for k in set(old) | set(manifest) if old.get(k) != manifest.get(k))
+    grid = old.get("grid")
+    if "grid" in keys and isinstance(grid, dict):  # name the part: its paths, its laws, ...
+        parts = sorted(
+            k for k in set(grid) | set(manifest["grid"]) if grid.get(k) != manifest["grid"].get(k)
+        )
+        keys[keys.index("grid")] = f"grid's {', '.join(parts)}"
     settings = old.get("settings")
     if "settings" in keys and isinstance(settings, dict):
         there, now = _flat(settings), _flat(manifest["settings"])

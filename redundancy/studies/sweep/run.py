@@ -5,7 +5,11 @@ table row per run. Each run starts at rest at a start posture ``q0`` and
 tracks the straight line of length ``L`` [m] from the end-effector's start
 position along a unit direction ``u``, exactly as :func:`redundancy.studies.study.run_study`
 runs one path (bang-bang timing at 1 m/s^2, resolved acceleration control,
-5 ms RK4 steps by default; :class:`SweepSettings`).
+5 ms RK4 steps by default; :class:`SweepSettings`). A path sweep
+(:class:`PathSweep`, :mod:`redundancy.studies.sweep.path_sweep`) runs every law on
+every path it is given instead (lines, circles, waypoints, samples, e.g. of a path
+file), each timed as its own path says; its table adds the columns ``path`` and
+``kind``, and it draws no stability map.
 
 The grid and its jobs (:class:`SweepGrid`, :class:`Job`, each job with a
 stable key so a resumed sweep runs only what is missing) are in
@@ -95,6 +99,7 @@ from .grid import (
 )
 from .job import least_qd2, position_axis_names, run_job
 from .manifest import FORMAT_VERSION, build_manifest, check_manifest, write_json
+from .path_sweep import PathJob, PathSweep
 from .robot import RobotSpec
 from .settings import ENDS_MOVING_QD2, SweepSettings
 from .table import (
@@ -177,7 +182,7 @@ def summarize(rows: Iterable[dict]) -> list[dict]:
 
 def run_sweep(
     spec: RobotSpec,
-    grid: SweepGrid,
+    grid: SweepGrid | PathSweep,
     out_dir: str | Path,
     settings: SweepSettings | None = None,
     *,
@@ -193,7 +198,8 @@ def run_sweep(
 
     Args:
         spec: The robot.
-        grid: The grid.
+        grid: The grid of lines, or the paths (:class:`PathSweep`: every law on every
+            path of a list, e.g. of a path file).
         out_dir: The output folder (created if needed).
         settings: Simulation settings (defaults: the paper's).
         executor: Where the jobs run (default: a :class:`LocalExecutor` on all
@@ -201,7 +207,7 @@ def run_sweep(
         resume: Keep the rows of a previous run of the same sweep and run only
             the missing ones; False deletes the folder's sweep files first.
         progress: Show a progress bar on stderr.
-        figure: Draw the stability map.
+        figure: Draw the stability map (of a grid only: a :class:`PathSweep` draws none).
         parquet: Also write the table as Parquet (needs ``pyarrow``).
         max_samples: The most samples one run may keep (:mod:`redundancy.common.budget`).
         max_jobs: The most runs the grid may hold.
@@ -222,7 +228,13 @@ def run_sweep(
         MissingDependency: With ``parquet`` but no ``pyarrow``.
     """
     instance_of(spec, RobotSpec, "spec", "RobotSpec.from_options(...)")
-    instance_of(grid, SweepGrid, "grid", "SweepGrid(postures=..., directions=..., lengths=...)")
+    if not isinstance(grid, PathSweep):
+        instance_of(
+            grid,
+            SweepGrid,
+            "grid",
+            "SweepGrid(postures=..., directions=..., lengths=...) or PathSweep(paths=[...])",
+        )
     settings = SweepSettings() if settings is None else settings
     instance_of(settings, SweepSettings, "settings", "SweepSettings(...)")
     from ...common.paths import check_output_folder  # the command line's own check of --out
@@ -232,7 +244,7 @@ def run_sweep(
         _require_pyarrow()
     robot = spec.load()
     grid.check(robot)
-    check_grid_bounds(grid, settings, robot, max_samples, max_jobs)
+    check_sweep_bounds(grid, settings, robot, max_samples, max_jobs)
     check_laws_reach_workers(grid.laws, executor)
     out = Path(out_dir)
     try:
@@ -244,6 +256,27 @@ def run_sweep(
         return _sweep_locked(
             spec, grid, robot, out, settings, executor, resume, run, figure, parquet, progress
         )
+
+
+def check_sweep_bounds(
+    grid: SweepGrid | PathSweep,
+    settings: SweepSettings,
+    robot,
+    max_samples: int = MAX_SAMPLES,
+    max_jobs: int = MAX_JOBS,
+) -> None:
+    """Refuse, before any run, a sweep beyond the budgets or with a path too short for the
+    step (:func:`~redundancy.studies.sweep.grid.check_grid_bounds`,
+    :meth:`PathSweep.check_bounds`).
+
+    Raises:
+        BudgetExceeded: With the numbers.
+        InvalidInput: On a path too short for the step.
+    """
+    if isinstance(grid, PathSweep):
+        grid.check_bounds(settings, robot, max_samples, max_jobs)
+    else:
+        check_grid_bounds(grid, settings, robot, max_samples, max_jobs)
 
 
 def check_laws_reach_workers(laws: Iterable[str], executor: Executor | None) -> None:
@@ -297,7 +330,7 @@ def _sweep_locked(
     spec, grid, robot, out, settings, executor, resume, run, figure, parquet, progress
 ):
     """The body of :func:`run_sweep`, run while this process holds ``out``'s lock."""
-    columns = table_columns(robot.nv, position_axis_names(robot))
+    columns = table_columns(robot.nv, position_axis_names(robot), paths=isinstance(grid, PathSweep))
     manifest = build_manifest(spec.identity(), grid.as_dict(), settings, columns, MANIFEST_NAME)
     paths = {name: out / name for name in (TABLE_NAME, MANIFEST_NAME, PARQUET_NAME, FIGURE_NAME)}
     for path in paths.values():
@@ -363,7 +396,7 @@ def _sweep_locked(
         parquet_path = paths[PARQUET_NAME]
         write_parquet(rows, columns, parquet_path)
     figure_path = None
-    if figure:
+    if figure and isinstance(grid, SweepGrid):  # a map of the grid's postures and directions
         from ...output.figures.stability_map import plot_stability_map
 
         figure_path = plot_stability_map(
@@ -396,6 +429,8 @@ __all__ = [
     "MANIFEST_NAME",
     "METRIC_COLUMNS",
     "PARQUET_NAME",
+    "PathJob",
+    "PathSweep",
     "RobotSpec",
     "STATUSES",
     "SweepGrid",

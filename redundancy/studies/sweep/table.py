@@ -1,7 +1,8 @@
 """The resumable table of a sweep: one CSV row per job, appended as it finishes.
 
 Rows (:func:`redundancy.studies.sweep.job.run_job` fills them; the columns are
-:func:`table_columns`) hold the key, the parameters (``q0_1 .. q0_n`` [rad],
+:func:`table_columns`) hold the key, the parameters (a path sweep's ``path`` and
+``kind``, ``q0_1 .. q0_n`` [rad],
 ``dir_x, dir_y[, dir_z]``, ``length`` [m], the start position
 ``start_x, ...`` [m], ``param``/``value``), a ``status`` (:data:`STATUSES`)
 and the metrics of :mod:`redundancy.simulation.metrics` (:data:`METRIC_COLUMNS`).
@@ -38,13 +39,23 @@ SIMULATED = ("ok", "diverged")
 METRIC_COLUMNS = ("max_qd2", "end_qd2", "int_tau2", "max_tau2", "max_err", "diverged_at")
 
 
-def table_columns(n_joints: int, axes: Sequence[str]) -> list[tuple[str, type]]:
-    """The table's columns and their types (``float`` columns may be empty)."""
+def table_columns(
+    n_joints: int, axes: Sequence[str], paths: bool = False
+) -> list[tuple[str, type]]:
+    """The table's columns and their types (``float`` and ``int`` columns may be empty).
+
+    Args:
+        n_joints: Entries of a start posture.
+        axes: Names of the task's position coordinates.
+        paths: The table of a path sweep: with the columns ``path`` (its name) and ``kind``
+            after ``value``.
+    """
     columns = [
         ("key", str),
         ("law", str),
         ("param", str),
         ("value", float),
+        *((("path", str), ("kind", str)) if paths else ()),
         ("posture", int),
         *((f"q0_{i + 1}", float) for i in range(n_joints)),
         ("direction", int),
@@ -215,14 +226,15 @@ def read_table(path: str | Path) -> list[dict]:
     """Read a sweep's CSV table back into typed rows (in file order).
 
     The columns are read from the header; a joint count or task dimension is
-    inferred from the ``q0_*`` and ``dir_*`` names.
+    inferred from the ``q0_*`` and ``dir_*`` names, a path sweep's table from its
+    ``path`` column.
     """
     path = Path(path)
     with open(path, encoding="utf-8", newline="") as f:
         header = next(csv.reader(f))
     n = sum(1 for name in header if name.startswith("q0_"))
     axes = [name[4:] for name in header if name.startswith("dir_")]
-    table = SweepTable(path, table_columns(n, axes))
+    table = SweepTable(path, table_columns(n, axes, paths="path" in header))
     if table.names != header:
         raise InvalidInput(f"{path} is not a sweep table (its columns: {', '.join(header)})")
     with open(path, encoding="utf-8", newline="") as f:
