@@ -60,7 +60,7 @@ from .simulation.settings import SimulationSettings
 from .simulation.simulate import SimulationResult, simulate
 from .studies.study import Run, run_study
 from .studies.suites import SUITES, get_suite
-from .studies.sweep.run import RobotSpec, SweepGrid, SweepSettings, run_sweep
+from .studies.sweep.run import PathSweep, RobotSpec, SweepGrid, SweepSettings, run_sweep
 
 register_law(RecedingHorizon)
 
@@ -89,6 +89,7 @@ __all__ = [
     "OutputError",
     "Path",
     "PathSpec",
+    "PathSweep",
     "RecedingHorizon",
     "RedundancyError",
     "ResolvedAcceleration",

@@ -115,7 +115,8 @@ def add_parser(subparsers, name: str = "sweep") -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Build the grid from the options, run the sweep, print where it went; returns 0.
+    """Build the grid (or the paths of ``--paths``) from the options, run the sweep, print
+    where it went; returns 0.
 
     Raises:
         RedundancyError: On bad options, robot or grid (the CLI prints it, exit 2).
@@ -128,6 +129,7 @@ def run(args: argparse.Namespace) -> int:
     spec = RobotSpec.from_options(**robot_options(args), limits=limit_options(args))
     robot = spec.load()
     warn(robot.notes)
+    grid = path_sweep_from_args(args, robot) if args.paths else grid_from_args(args, robot)
     settings = SweepSettings(
         simulation=simulation_settings(args, fast=True),
         accel=1.0 if args.accel is None else args.accel,
@@ -137,7 +139,6 @@ def run(args: argparse.Namespace) -> int:
         singularity=args.singularity,
         null_damping=args.null_damping,
     )
-    grid = path_sweep_from_args(args, robot) if args.paths else grid_from_args(args, robot)
     grid.check(robot)
     check_sweep_bounds(grid, settings, robot, args.max_samples, args.max_jobs)
     check_outside_laws(grid, settings, robot)
