@@ -261,3 +261,22 @@ def test_spawned_workers_get_the_paths_with_their_jobs(tmp_path):
         other.join()
     assert spawned.rows == here.rows
     assert [row["kind"] for row in here.rows[-2:]] == ["samples", "samples"]
+
+
+@pytest.mark.subprocess
+def test_a_dask_cluster_runs_a_path_sweep_as_this_process_does(tmp_path, capsys):
+    from distributed import LocalCluster
+
+    file = path_file(tmp_path, PATHS + samples_path(tmp_path))
+    args = ["sweep", "--paths", str(file), "--laws", ",".join(LAWS), "--json", "--no-progress"]
+    assert main([*args, "--out", str(tmp_path / "here"), "--workers", "1"]) == 0
+    with LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as cluster:
+        scheduler = ["--scheduler", cluster.scheduler_address]
+        assert main([*args, "--out", str(tmp_path / "dask"), *scheduler]) == 0
+    report = json.loads(capsys.readouterr().out.splitlines()[-1])
+    assert report["rows"] == 8 and report["executor"].startswith("dask executor at tcp://")
+    here = read_table(tmp_path / "here" / "sweep.csv")
+    assert read_table(tmp_path / "dask" / "sweep.csv") == here
+    assert {row["status"] for row in here} == {"ok"}
