@@ -208,7 +208,9 @@ class PathSweep:
                     f"path {spec.name!r} starts at a posture of {len(spec.q0)} joints; robot "
                     f"{robot.name!r} has {robot.nv} ({', '.join(robot.joint_names)})"
                 )
-            check_within_limits(robot, np.array(spec.q0), f"path {spec.name!r}'s start posture")
+            check_within_limits(
+                robot, np.array(spec.q0), f"the start posture of path {spec.name!r}"
+            )
         for law, param, value in self.law_variants():
             make_law(law, **({} if value is None else {param: value}))
 
