@@ -225,6 +225,26 @@ def test_a_relaxed_step_reports_its_task_error(paper_arm):
     assert np.all(np.abs(out.tau) <= 0.5 + 1e-7)
 
 
+def test_joint_bounds_the_torque_cannot_keep_are_widened_least_and_reported(paper_arm):
+    """A joint bound asking more acceleration than the torque bounds give: the torque
+    bounds hold, and the joint gets the most its torque gives, the closed form
+    ``sum_j |H^-1_0j| effort_j - (H^-1 b)_0`` (the torque box's best corner)."""
+    from redundancy.laws.qp_solver import AccelerationQP
+
+    terms = paper_arm.terms([0.3, 1.2, -0.8], [0.5, -0.4, 0.2])
+    effort = np.full(3, 5.0)
+    lo, hi = np.array([1000.0, -np.inf, -np.inf]), np.full(3, np.inf)
+    step = AccelerationQP().solve(
+        terms.H, -terms.b, terms.J, np.array([1.0, 0.0]), terms.H, terms.b, effort, lo, hi
+    )
+    H_inv = np.linalg.inv(terms.H)
+    most = np.abs(H_inv[0]) @ effort - H_inv[0] @ terms.b
+    assert step.relaxed and step.slack > 0
+    assert step.qdd[0] == pytest.approx(most, rel=1e-6)
+    assert step.joint_slack == pytest.approx(1000.0 - most, rel=1e-6)
+    assert np.all(np.abs(terms.H @ step.qdd + terms.b) <= effort * (1 + 1e-7))
+
+
 def test_position_bounds_stop_the_joint_at_the_limit_over_the_step():
     q, qd, upper = np.array([0.9]), np.array([2.0]), np.array([1.0])
     lo, hi = position_bounds(q, qd, np.array([-1.0]), upper, DT)
@@ -237,6 +257,32 @@ def test_position_bounds_stop_the_joint_at_the_limit_over_the_step():
     assert q + qd * peak_time + 0.5 * hi * peak_time**2 <= upper + 1e-12
     lo, hi = position_bounds(q, qd, np.array([-np.inf]), np.array([np.inf]), DT)
     assert lo[0] == -np.inf and hi[0] == np.inf
+    # A joint past its limit (the run drifted there) is brought back to it at the next sample.
+    q = np.array([1.0 + 1e-5])
+    lo, hi = position_bounds(q, qd, np.array([-1.0]), upper, DT)
+    assert q + DT * qd + 0.5 * DT**2 * hi == pytest.approx(upper, abs=1e-12)
+
+
+def test_the_bounds_hold_on_the_state_the_run_reaches_with_its_drift():
+    """With the drift of the run's landing from the constant-qdd step added, the bound puts
+    the landing itself at the limit: position at the next sample, velocity, viability."""
+    q, qd, drift_q, drift_qd = np.array([0.9]), np.array([2.0]), 3e-6, 2e-3
+    lower, upper, velocity, a_max = np.array([-1.0]), np.array([1.0]), np.array([2.5]), 10.0
+    _, hi = position_bounds(q, qd, lower, upper, DT, drift_q)
+    assert q + DT * qd + 0.5 * DT**2 * hi + drift_q == pytest.approx(upper, abs=1e-12)
+    _, hi = acceleration_bounds(
+        np.array([0.0]), np.array([2.4]), DT, lower=lower, upper=upper, velocity=velocity,
+        drift_q=drift_q, drift_qd=drift_qd,
+    )  # fmt: skip
+    assert 2.4 + DT * hi + drift_qd == pytest.approx(2.5, abs=1e-12)
+    q, qd = np.array([0.7]), np.array([2.0])
+    _, hi = acceleration_bounds(
+        q, qd, DT, lower=lower, upper=upper, velocity=np.array([np.inf]),
+        stopping_accel=np.array([a_max]), drift_q=drift_q, drift_qd=drift_qd,
+    )  # fmt: skip
+    q_next = q + DT * qd + 0.5 * DT**2 * hi + drift_q
+    qd_next = qd + DT * hi + drift_qd
+    assert qd_next**2 == pytest.approx(2 * a_max * (upper - q_next), rel=1e-9)
 
 
 def test_the_compiled_bounds_equal_the_numpy_bounds(rng):
@@ -246,15 +292,20 @@ def test_the_compiled_bounds_equal_the_numpy_bounds(rng):
         lower, upper = rng.uniform(-3, -0.5, 7), rng.uniform(0.5, 3, 7)
         lower[0], upper[1] = -np.inf, np.inf
         q, qd = rng.uniform(-0.6, 0.6, 7), rng.uniform(-4, 4, 7)
+        q[3] = upper[3] + 1e-4  # a joint past its limit is brought back
         velocity = rng.uniform(0.5, 3, 7)
         velocity[2] = np.inf
         stopping = rng.uniform(1, 50, 7) if k % 2 else None
+        drift_q, drift_qd = rng.uniform(-1e-4, 1e-4, 7), rng.uniform(-0.01, 0.01, 7)
+        if k % 3 == 0:
+            drift_q[:] = drift_qd[:] = 0.0
         lo, hi = acceleration_bounds(
-            q, qd, DT, lower=lower, upper=upper, velocity=velocity, stopping_accel=stopping
-        )
+            q, qd, DT, lower=lower, upper=upper, velocity=velocity, stopping_accel=stopping,
+            drift_q=drift_q, drift_qd=drift_qd,
+        )  # fmt: skip
         lo_c, hi_c = np.empty(7), np.empty(7)
         every = np.full(7, np.inf) if stopping is None else stopping
-        bounds_into(q, qd, DT, lower, upper, velocity, every, lo_c, hi_c)
+        bounds_into(q, qd, DT, lower, upper, velocity, every, drift_q, drift_qd, lo_c, hi_c)
         assert np.array_equal(lo, lo_c) and np.array_equal(hi, hi_c)
         assert np.all(lo <= hi)
 
@@ -305,19 +356,22 @@ def test_far_from_every_bound_each_qp_law_runs_as_its_law_on_the_paper_suite(
 
 
 @pytest.mark.slow
-def test_the_stable_qp_laws_keep_panda_within_its_limits_and_report_no_relaxed_step():
-    """qp_velocity_min and qp_balanced on every path of Panda's suite. qp_torque_min is left
-    out: it reaches states whose joint bounds its torque bounds cannot keep, diverges on 3 of
-    the 7 paths (docs/limits.md) and its infeasible steps take minutes of solver iterations;
-    its torque bound is checked exactly on the 3R arm and by KKT on Panda above."""
+@pytest.mark.parametrize("accel", [None, 3.0])
+def test_every_qp_law_keeps_panda_within_its_limits_on_its_suite(accel):
+    """Each QP law on every path of Panda's suite, at the path's acceleration and at three
+    times it: no sample past a limit, no divergence. Only qp_torque_min relaxes the task
+    (docs/limits.md: under 0.5 % of the steps by default, 2.2 % at most at --accel 3)."""
+    import dataclasses
+
     from redundancy.model.limits import limit_violations
     from redundancy.simulation.simulate import simulate
     from redundancy.studies.suites import DEFAULT_SUITE, get_suite
 
     robot = load_robot("panda")
     for spec in get_suite(DEFAULT_SUITE["panda"]):
+        spec = spec if accel is None else dataclasses.replace(spec, accel=accel)
         line, q0 = spec.trajectory(robot), np.array(spec.q0)
-        for qp_name in ("qp_velocity_min", "qp_balanced"):
+        for qp_name in ("qp_torque_min", "qp_velocity_min", "qp_balanced"):
             run = simulate(robot, make_law(qp_name), line, q0)
             report = limit_violations(robot, run)
             relaxation = run.relaxation()
@@ -326,5 +380,30 @@ def test_the_stable_qp_laws_keep_panda_within_its_limits_and_report_no_relaxed_s
             assert report["effort"] == report["velocity"] == report["position"] == 0.0, (
                 spec.name,
                 qp_name,
+                accel,
             )
-            assert relaxation["relaxed_fraction"] == 0.0
+            if qp_name != "qp_torque_min":
+                assert relaxation["relaxed_fraction"] == 0.0
+            else:
+                assert relaxation["relaxed_fraction"] < 0.05
+
+
+@pytest.mark.slow
+def test_qp_torque_min_keeps_the_paper_arm_within_a_torque_bound():
+    """Under 100 N m on the paper suite: every torque within the bound, no divergence; the
+    task is relaxed instead (reported, docs/limits.md)."""
+    from redundancy.model.limits import limit_violations
+    from redundancy.simulation.simulate import simulate
+    from redundancy.studies.suites import get_suite
+
+    robot = load_robot("planar_rrr").with_limits(effort=100)
+    relaxed = []
+    for spec in get_suite("paper"):
+        run = simulate(robot, make_law("qp_torque_min"), spec.trajectory(robot), np.array(spec.q0))
+        report = limit_violations(robot, run)
+        assert not run.diverged, spec.name
+        assert report["effort"] == report["velocity"] == report["position"] == 0.0, spec.name
+        relaxation = run.relaxation()
+        assert relaxation is not None
+        relaxed.append(relaxation["relaxed_fraction"])
+    assert max(relaxed) > 0.3  # the whip comes back as a relaxed task (climb)

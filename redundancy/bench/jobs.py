@@ -1,7 +1,7 @@
 """The benchmark's jobs: one per arm, path and law, and one optimum per arm and path.
 
 A job is picklable and carries what a fresh worker needs (the arm's
-:class:`~redundancy.studies.sweep_robot.RobotSpec` in the :class:`BenchContext`, a law
+:class:`~redundancy.studies.sweep.robot.RobotSpec` in the :class:`BenchContext`, a law
 file's text), so it runs alike in this process, a local pool or on a Dask worker. Its
 row is the row of ``redundancy compare --json`` plus ``robot``, ``status`` and, for a
 law, ``step_us``: the run's wall time per control step [us] (the simulation's, in the
