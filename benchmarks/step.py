@@ -23,7 +23,8 @@ For the paper's arm (``planar_rrr``) and Panda, it measures:
   (:mod:`redundancy.simulation.gravity_hold`; ``gravity_us``), next to
   ``sim_step_us``, the measured cost of one simulated step (``loop_ratio`` =
   ``sim_step_us / loop_floor_us``); ``loop_floor_calls`` names them.
-- For each QP law (:mod:`qp_step`), ``qp_step_us``, ``qp_floor_us``, ``qp_ratio``.
+- For each QP law (:mod:`qp_step`), ``qp_step_us``, ``qp_floor_us``, ``qp_ratio``,
+  ``qp_plain_step_us``, whether the benchmark state is near a limit and the step's parts.
 - For each law, ``step_us``: one control step, dynamics terms plus law, on
   the fast path (:class:`redundancy.simulation.compiled_step.CompiledStep`); ``ratio`` =
   ``step_us / floor_us``; ``plain_step_us`` and ``plain_ratio``: the plain
@@ -231,7 +232,9 @@ def bench_robot(name: str, laws, loop_s: float, repeat: int, sim_repeat: int) ->
         fast(q, qd, xdd)  # compile (or load the cached kernels) before timing
         items[f"fast.{law_name}"] = lambda fast=fast: fast(q, qd, xdd)
         items[f"plain.{law_name}"] = lambda law=law: law(robot.terms(q, qd), xdd)
-    items.update(qp_items(robot, q, qd, xdd))
+    qp = qp_items(robot, q, qd, xdd)
+    qp_facts = qp.pop("facts")
+    items.update(qp)
     best = best_times(items, loop_s, repeat)
     floor = sum(best[f"pin.{call}"] for call in FLOOR_CALLS)
     law = make_law(SIM_LAW)
@@ -269,7 +272,7 @@ def bench_robot(name: str, laws, loop_s: float, repeat: int, sim_repeat: int) ->
             }
             for law_name in laws
         },
-        "qp": qp_report(best, floor),
+        "qp": qp_report(best, floor, qp_facts),
         "sim_law": SIM_LAW,
         "sim_path": path_name,
         "sim_steps": steps,
@@ -387,9 +390,12 @@ def table(report: dict) -> str:
                 f"{t['plain_step_us']:>10.2f}{t['plain_ratio']:>8.1f}"
             )
         for law, t in r["qp"].items():
+            kind = "compiled" if t["compiled"] else "plain"
+            near = f", near a limit: {t['solves']} solves" if t.get("near_limit") else ""
             lines.append(
-                f"  {law:<22}plain step {t['qp_step_us']:.2f} us, floor {t['qp_floor_us']:.2f} "
-                f"us (proxsuite {t['solve_us']:.2f}): ratio {t['qp_ratio']:.2f}"
+                f"  {law:<22}{kind} step {t['qp_step_us']:.2f} us, floor {t['qp_floor_us']:.2f} "
+                f"us (proxsuite {t['solve_us']:.2f}): ratio {t['qp_ratio']:.2f}{near}; "
+                f"plain {t['qp_plain_step_us']:.1f} us"
             )
         lines.append(
             f"  simulation of {r['sim_path']} ({r['sim_steps']} steps, {r['sim_law']}): "

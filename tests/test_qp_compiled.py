@@ -1,4 +1,5 @@
-"""The QP laws' compiled step (redundancy.laws.qp_compiled): the plain law's torque, with the
+"""The QP laws' compiled step (redundancy.simulation.compiled_qp_step, on the math of
+redundancy.laws.qp_compiled): the plain law's torque, with the
 program assembled by numba, far from the limits, near them (where the bounds are corrected
 by the run's integrator) and where the task is relaxed (the plain law runs)."""
 
@@ -11,8 +12,9 @@ from conftest import random_state
 from redundancy.exceptions import InvalidInput
 from redundancy.laws import make_law
 from redundancy.laws.context import LawContext
-from redundancy.laws.qp_compiled import COMPILED_OBJECTIVES, CompiledQPStep
+from redundancy.laws.qp_compiled import COMPILED_OBJECTIVES
 from redundancy.model.robot import load_robot
+from redundancy.simulation.compiled_qp_step import CompiledQPStep
 
 
 def bound(name: str, robot):
@@ -65,6 +67,15 @@ def test_a_relaxed_step_runs_the_plain_law(paper_arm):
     expected = bound("qp_torque_min", robot)(robot.terms(q, qd), xdd)
     assert out.relaxed is True and out.slack == pytest.approx(expected.slack, rel=1e-6)
     assert np.all(np.abs(out.tau) <= 0.5 + 1e-7)
+
+
+def test_vectors_of_another_dtype_or_layout_are_converted_first(paper_arm, rng):
+    step = CompiledQPStep(paper_arm, bound("qp_torque_min", paper_arm))
+    q, qd, xdd = rng.uniform(-1, 1, 3), rng.uniform(-0.5, 0.5, 3), rng.uniform(-1, 1, 2)
+    expected = step(q, qd, xdd).tau.copy()
+    strided = np.repeat(q, 2)[::2]  # the same values, not contiguous
+    assert not strided.flags.c_contiguous
+    assert relative(step(strided, list(qd), xdd.astype(np.float32)).tau, expected) < 1e-6
 
 
 def test_laws_without_a_compiled_qp_step_and_unbound_laws_are_refused(paper_arm):

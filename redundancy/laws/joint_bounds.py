@@ -218,3 +218,38 @@ def bounds_into(q, qd, dt, lower, upper, velocity, stopping, drift_q, drift_qd, 
             else:
                 high = low
         lo[i], hi[i] = low, high
+
+
+@njit(cache=True)
+def near_limits(q, qd, qdd, dt, lower, upper, velocity, near):
+    """Whether the constant-``qdd`` step from (q, qd) ends beyond ``near`` times a velocity
+    limit [rad/s] or within ``1 - near`` of a position range [rad] from either end, compiled."""
+    for i in range(q.shape[0]):
+        q_step = q[i] + dt * qd[i] + 0.5 * dt * dt * qdd[i]
+        qd_step = qd[i] + dt * qdd[i]
+        if abs(qd_step) > near * velocity[i]:
+            return True
+        if min(q_step - lower[i], upper[i] - q_step) < (1 - near) * (upper[i] - lower[i]):
+            return True
+    return False
+
+
+@njit(cache=True)
+def landing_into(q, qd, qdd, dt, q_next, qd_next, lower, upper, velocity, drift_q, drift_qd):
+    """The drift of the state a run reached, (q_next, qd_next), from the constant-``qdd``
+    step into ``drift_q`` [rad], ``drift_qd`` [rad/s]; returns how far that state is past a
+    limit, the largest excess relative to the velocity limit or the position range (0 if
+    none; joints without a limit do not count), compiled."""
+    beyond = 0.0
+    for i in range(q.shape[0]):
+        drift_q[i] = q_next[i] - (q[i] + dt * qd[i] + 0.5 * dt * dt * qdd[i])
+        drift_qd[i] = qd_next[i] - (qd[i] + dt * qdd[i])
+        span = upper[i] - lower[i]
+        for past in (
+            (abs(qd_next[i]) - velocity[i]) / velocity[i],
+            (q_next[i] - upper[i]) / span,
+            (lower[i] - q_next[i]) / span,
+        ):
+            if math.isfinite(past) and past > beyond:
+                beyond = past
+    return beyond

@@ -32,7 +32,7 @@ from ..exceptions import InvalidInput, RedundancyError
 from ..model.limits import JointLimits
 from .algebra import TaskAlgebra, real_number
 from .base import Law, LawOutput
-from .joint_bounds import bounds_into
+from .joint_bounds import bounds_into, landing_into, near_limits
 from .parameters import Parameter
 from .qp_solver import AccelerationQP, QPStep, import_proxsuite
 
@@ -233,29 +233,17 @@ class ConstrainedLaw(Law):
         """
         assert self.context is not None, "bound by the simulation before its first step"
         limits = self.context.limits
-        q_step = terms.q + dt * terms.qd + 0.5 * dt**2 * qdd
-        qd_step = terms.qd + dt * qdd
-        span = limits.upper - limits.lower
-        near = (np.abs(qd_step) > NEAR * limits.velocity) | (
-            np.minimum(q_step - limits.lower, limits.upper - q_step) < (1 - NEAR) * span
-        )
-        if self.integrate is None or not near.any():
+        lower, upper, velocity = limits.lower, limits.upper, limits.velocity
+        as_float = np.ascontiguousarray  # what the integrator's entry points read
+        q, qd, qdd = as_float(terms.q, float), as_float(terms.qd, float), as_float(qdd, float)
+        if self.integrate is None or not near_limits(q, qd, qdd, dt, lower, upper, velocity, NEAR):
             return None, None, 0.0
-        tau = terms.H @ qdd + terms.b
-        as_float = np.ascontiguousarray
-        q_next, qd_next, _ = self.integrate(
-            as_float(terms.q, dtype=float), as_float(terms.qd, dtype=float), tau, dt
+        q_next, qd_next, _ = self.integrate(q, qd, terms.H @ qdd + terms.b, dt)
+        drift_q, drift_qd = np.empty(len(q)), np.empty(len(q))
+        beyond = landing_into(
+            q, qd, qdd, dt, q_next, qd_next, lower, upper, velocity, drift_q, drift_qd
         )
-        with np.errstate(invalid="ignore"):  # inf - inf where a joint has no limit
-            past = np.concatenate(
-                [
-                    (np.abs(qd_next) - limits.velocity) / limits.velocity,
-                    (q_next - limits.upper) / span,
-                    (limits.lower - q_next) / span,
-                ]
-            )
-        beyond = float(np.max(np.where(np.isfinite(past), np.maximum(past, 0.0), 0.0)))
-        return q_next - q_step, qd_next - qd_step, beyond
+        return drift_q, drift_qd, beyond
 
     def resolve(self, algebra: TaskAlgebra) -> tuple[np.ndarray, float | None]:
         out, alpha = self.step(algebra)
