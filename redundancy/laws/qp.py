@@ -19,7 +19,8 @@ Any law can be constrained the same way (:func:`constrained`): its objective
 is then the distance to its own torque, ``||tau - tau_law||^2``, whose
 minimizer with no bound active is that torque.
 
-The QP laws have no compiled form: they run on the plain control step.
+A simulation runs the QP laws on the plain control step; ``qp_torque_min`` and
+``qp_velocity_min`` also have a compiled step (:mod:`redundancy.laws.qp_compiled`).
 """
 
 from __future__ import annotations

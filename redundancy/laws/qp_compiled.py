@@ -58,30 +58,11 @@ def program_arrays(n: int, m: int) -> tuple[np.ndarray, np.ndarray]:
     return Z, np.zeros((3, max(2 * n, m)))
 
 
-@njit(cache=True)
-def assemble(kind, H, b, J6, Jd6, rows, q, qd, xdd, limits, dt, Z, W, work):
-    """Fill the program of one step; :data:`READY`, or :data:`PLAIN` (run the plain law).
-
-    Args:
-        kind: 0 for ``min ||H qdd + b||^2`` (qp_torque_min), 1 for
-            ``min ||qdd - Jd^T (J J^T)^-1 xd||^2`` (qp_velocity_min, eq. 6).
-        H, b: Inertia [kg m^2] (whole) and nonlinear effects [N m].
-        J6, Jd6: The frame's 6-row Jacobian and its rate, LOCAL_WORLD_ALIGNED.
-        rows: The task's rows of them. q, qd: The state [rad], [rad/s]. xdd: Task
-            acceleration [m/s^2]. limits: (8, n), rows as :data:`AIM_LOWER` and after.
-        dt: The step [s].
-        Z, W: The program's arrays (:func:`program_arrays`), written (C's lower n rows,
-            the identity, are not touched).
-        work: Scratch, at least (4 m + 3, max(n, m)).
-    """
-    n, m = H.shape[0], rows.shape[0]
-    P, g, J, C, x0dd, l, u = program_views(Z, W, n, m)
-    for i in range(m):
-        s = xdd[i]
-        for j in range(n):
-            J[i, j] = J6[rows[i], j]
-            s -= Jd6[rows[i], j] * qd[j]
-        x0dd[i] = s
+@njit(cache=True, inline="always")
+def _objective_into(kind, H, b, J, Jd6, rows, qd, P, g, work):
+    """The law's objective ``1/2 qdd^T P qdd + g^T qdd`` into P, g (see :func:`assemble`);
+    False if ``J J^T`` is not positive definite (velocity minimization)."""
+    n, m = H.shape[0], J.shape[0]
     if kind == 0:  # A = H, a = -b: P = H^T H, g = H^T b (H symmetric)
         for i in range(n):
             s = 0.0
@@ -108,7 +89,7 @@ def assemble(kind, H, b, J6, Jd6, rows, q, qd, xdd, limits, dt, Z, W, work):
                     s += J[i, k] * J[j, k]
                 G[i, j] = G[j, i] = s
         if not spd_inverse(G, inverse, L, Li):
-            return PLAIN
+            return False
         for i in range(m):
             s = 0.0
             for k in range(m):
@@ -121,6 +102,35 @@ def assemble(kind, H, b, J6, Jd6, rows, q, qd, xdd, limits, dt, Z, W, work):
             g[i] = -s
             for j in range(n):
                 P[i, j] = 1.0 if i == j else 0.0
+    return True
+
+
+@njit(cache=True)
+def assemble(kind, H, b, J6, Jd6, rows, q, qd, xdd, limits, dt, Z, W, work):
+    """Fill the program of one step; :data:`READY`, or :data:`PLAIN` (run the plain law).
+
+    Args:
+        kind: 0 for ``min ||H qdd + b||^2`` (qp_torque_min), 1 for
+            ``min ||qdd - Jd^T (J J^T)^-1 xd||^2`` (qp_velocity_min, eq. 6).
+        H, b: Inertia [kg m^2] (whole) and nonlinear effects [N m].
+        J6, Jd6: The frame's 6-row Jacobian and its rate, LOCAL_WORLD_ALIGNED.
+        rows: The task's rows of them. q, qd: The state [rad], [rad/s]. xdd: Task
+            acceleration [m/s^2]. limits: (8, n), rows as :data:`AIM_LOWER` and after.
+        dt: The step [s].
+        Z, W: The program's arrays (:func:`program_arrays`), written (C's lower n rows,
+            the identity, are not touched).
+        work: Scratch, at least (4 m + 3, max(n, m)).
+    """
+    n, m = H.shape[0], rows.shape[0]
+    P, g, J, C, x0dd, l, u = program_views(Z, W, n, m)
+    for i in range(m):
+        s = xdd[i]
+        for j in range(n):
+            J[i, j] = J6[rows[i], j]
+            s -= Jd6[rows[i], j] * qd[j]
+        x0dd[i] = s
+    if not _objective_into(kind, H, b, J, Jd6, rows, qd, P, g, work):
+        return PLAIN
     for i in range(n):
         for j in range(n):
             C[i, j] = H[i, j]
@@ -129,19 +139,8 @@ def assemble(kind, H, b, J6, Jd6, rows, q, qd, xdd, limits, dt, Z, W, work):
     zero = work[4 * m + 2, :n]
     zero[:] = 0.0
     lo, hi = l[n:], u[n:]
-    bounds_into(
-        q,
-        qd,
-        dt,
-        limits[AIM_LOWER],
-        limits[AIM_UPPER],
-        limits[AIM_VELOCITY],
-        limits[STOPPING],
-        zero,
-        zero,
-        lo,
-        hi,
-    )
+    lower, upper, velocity = limits[AIM_LOWER], limits[AIM_UPPER], limits[AIM_VELOCITY]
+    bounds_into(q, qd, dt, lower, upper, velocity, limits[STOPPING], zero, zero, lo, hi)
     for i in range(n):
         lo[i], hi[i] = _clip(lo[i]), _clip(hi[i])
     for i in range(n):
