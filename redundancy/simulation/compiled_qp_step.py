@@ -39,7 +39,7 @@ from ..laws.qp_compiled import (
     AIM_VELOCITY,
     COMPILED_OBJECTIVES,
     NEAR_LIMIT,
-    PLAIN,
+    READY,
     STOPPING,
     assemble,
     compiled_qp_support,
@@ -115,7 +115,6 @@ class CompiledQPStep:
         settings.eps_abs, settings.eps_rel, settings.max_iter = EPS_ABS, 0.0, HARD_MAX_ITER
         settings.initial_guess = proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
         self.solved = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
-        self.built = False
         model, data, fid = robot.model, robot.model.createData(), robot.frame_id
         lwa = LWA
         crba, nle = pin.crba, pin.nonLinearEffects
@@ -129,18 +128,27 @@ class CompiledQPStep:
             return H, b, frame_jacobian(model, data, fid, lwa), frame_rate(model, data, fid, lwa)
 
         self.terms = terms
-        self._shapes = ((n,), (m,))
         # numba's type dispatch done once (entry_point): every call passes these types.
         q, qd, xdd = robot.q_home.astype(float), np.zeros(n), np.zeros(m)
         H, b, J6, Jd6 = terms(q, qd)
-        self.assemble = entry_point(assemble, self.kind, H, b, J6, Jd6, self.rows, q, qd, xdd,
-                                    self.limits, self.dt, self.Z, self.W, self.work)  # fmt: skip
+        example = (self.kind, H, b, J6, Jd6, self.rows, q, qd, xdd, self.limits, self.dt)
+        self.assemble = entry_point(assemble, *example, self.Z, self.W, self.work)
         self.finish = entry_point(finish, H, b, qd, q, qd, self.limits, self.dt, np.empty((2, n)))
+        program = (*self.program, self.l, self.u)
+        self.qp.init(*program)  # built here: each step updates it, warm-started
+        results = self.qp.results
+        # What a call reads, in one tuple: one attribute load instead of a dozen.
+        self._bound = (
+            terms, self.assemble, self.finish, self.kind, self.rows, self.limits, self.dt,
+            self.Z, self.W, self.work, self.qp.update, self.qp.solve, program,
+            results.info, results.x, self.solved, (n,), (m,),
+        )  # fmt: skip
 
     def __call__(self, q: np.ndarray, qd: np.ndarray, xdd: np.ndarray) -> LawOutput:
         """Joint torque [N m] realizing ``xdd`` [m/s^2] at (q [rad], qd [rad/s]) within the
         limits, as the plain law; ``relaxed`` and ``slack`` [m/s^2] on the output."""
-        n_shape, m_shape = self._shapes
+        (terms, assemble, finish, kind, rows, limits, dt, Z, W, work, update, solve, program,
+         info, x, solved, n_shape, m_shape) = self._bound  # fmt: skip
         # What the entry points read as such: contiguous float64 vectors of these lengths.
         if not (
             q.__class__ is qd.__class__ is xdd.__class__ is NDARRAY
@@ -152,32 +160,23 @@ class CompiledQPStep:
             and xdd.flags.c_contiguous
         ):
             return self._converted(q, qd, xdd)
-        H, b, J6, Jd6 = self.terms(q, qd)
-        if self.assemble(self.kind, H, b, J6, Jd6, self.rows, q, qd, xdd, self.limits, self.dt,
-                         self.Z, self.W, self.work):  # fmt: skip
+        H, b, J6, Jd6 = terms(q, qd)
+        if assemble(kind, H, b, J6, Jd6, rows, q, qd, xdd, limits, dt, Z, W, work):
             return self.plain(q, qd, xdd)
-        qp = self.qp
-        if self.built:
-            qp.update(*self.program, self.l, self.u)
-        else:
-            qp.init(*self.program, self.l, self.u)
-            self.built = True
-            self.info, self.x = qp.results.info, qp.results.x  # views of the solver's results
-        qp.solve()
-        if self.info.status != self.solved:
+        update(*program)
+        solve()
+        if info.status != solved:
             return self.plain(q, qd, xdd)
-        tau, qdd = out = np.empty((2, len(b)))  # x is the solver's memory: copied
-        status = self.finish(H, b, self.x, q, qd, self.limits, self.dt, out)
-        if status == PLAIN:
-            return self.plain(q, qd, xdd)
+        tau, qdd = out = np.empty((2, n_shape[0]))  # x is the solver's memory: copied
+        status = finish(H, b, x, q, qd, limits, dt, out)
+        if status == READY:
+            return LawOutput(tau, qdd, None, False, 0.0)
         if status == NEAR_LIMIT:
             first = QPStep(qdd, False, 0.0)
             step = self.law.refined(_State(q, qd, H, b), first, self._resolver(q, qd))
-            if step is None:
-                return self.plain(q, qd, xdd)
-            qdd = step.qdd
-            tau = H @ qdd + b
-        return LawOutput(tau, qdd, None, False, 0.0)
+            if step is not None:
+                return LawOutput(H @ step.qdd + b, step.qdd, None, False, 0.0)
+        return self.plain(q, qd, xdd)
 
     def _resolver(self, q, qd):
         """The re-solve with drifts in the joint bounds (for ``ConstrainedLaw.refined``): only
@@ -206,7 +205,7 @@ class CompiledQPStep:
         except (TypeError, ValueError):
             return self.plain(q, qd, xdd)
         q, qd, xdd = vectors
-        n_shape, m_shape = self._shapes
+        n_shape, m_shape = self._bound[-2:]
         if not (q.shape == qd.shape == n_shape and xdd.shape == m_shape):
             return self.plain(q, qd, xdd)
         return self(q, qd, xdd)
