@@ -119,3 +119,19 @@ def test_the_null_space_velocity_residual_and_its_derivatives(arm, rng):
         numeric[:, i] = (ahead_r - np.array(data.r)) / 2e-6
     residual.calcDiff(data, x)
     assert np.allclose(data.Rx, numeric, atol=1e-6)
+
+
+def test_the_shifted_warm_start_holds_each_node_s_next_torque(arm, line):
+    """One control step later, node j starts from the last solution's node j + 1 (its torque
+    held, its state), whatever the rounding of the node times: over 300 shifts."""
+    ahead_window = window(arm, line, 20)
+    nodes = ahead_window.nodes
+    us = np.arange(nodes, dtype=float)[:, None] * np.ones(3)
+    xs = np.arange(nodes + 1, dtype=float)[:, None] * np.ones(6)
+    x = np.full(6, -1.0)
+    for k in range(1, 301):
+        ahead_window.xs, ahead_window.us, ahead_window.time = xs, us, (k - 1) * DT
+        new_xs, new_us = ahead_window.warm_start(k * DT, x)
+        assert [u[0] for u in new_us] == [*range(1, nodes), nodes - 1]
+        assert np.array(new_xs)[1:, 0] == pytest.approx([*range(2, nodes + 1), nodes])
+        assert np.array_equal(new_xs[0], x)

@@ -35,6 +35,11 @@ START_LAWS = (
     "torque_min_damped",
 )
 
+#: Fraction of a step by which a node time may fall short of a sample time and still hold that
+#: sample's torque: ``t + j dt`` and ``(t - dt) + (j + 1) dt`` differ by rounding, and without it
+#: about a quarter of the receding window's shifts held some torque one node late.
+SAME_TIME = 1e-6
+
 #: Largest joint distance [rad] over the path under which two laws' runs count as one start
 #: (velocity minimization and its balanced form often run within it): solving from both
 #: would cost a solve and find nothing new.
@@ -99,12 +104,25 @@ def simulate_laws(
     return {law.label: simulate(robot, law, path, q0, settings) for law in laws.values()}
 
 
+def held_samples(sample_times: np.ndarray, times: np.ndarray) -> np.ndarray:
+    """Index of the sample whose torque is held at each of ``times`` [s]: the last sample at or
+    before it (to :data:`SAME_TIME` of a step), clamped to the samples there are.
+
+    Args:
+        sample_times: Increasing, evenly spaced sample times [s] (at least two).
+        times: The times [s] to hold the torque at.
+    """
+    tolerance = SAME_TIME * (sample_times[1] - sample_times[0])
+    index = np.searchsorted(sample_times, times + tolerance, side="right") - 1
+    return np.clip(index, 0, len(sample_times) - 1)
+
+
 def resampled_start(label: str, result: SimulationResult, times: np.ndarray) -> Start:
     """A law's run at other node ``times`` [s]: states interpolated, torques held, both
     clamped to the run's last sample after its end."""
     states = np.hstack([result.q, result.qd])
     xs = np.array([np.interp(times, result.t, column) for column in states.T]).T
-    held = np.clip(np.searchsorted(result.t, times[:-1], side="right") - 1, 0, len(result.t) - 1)
+    held = held_samples(result.t, times[:-1])
     return Start(label, list(xs), list(result.tau[held]))
 
 

@@ -14,20 +14,27 @@ updates it in place instead of rebuilding it:
 - the terminal node of a window that ends before T carries the chosen terminal
   term (:data:`TERMINAL_TERMS`) at its weight.
 
+Its state barrier is :mod:`redundancy.optimum.barrier`'s: the same cost with curvature in
+a band before each bound, so that one solver iteration per step can follow an arm that
+rides its velocity limits.
+
 The solution of the last step, shifted to the new times, is the warm start.
 """
 
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
 
 from ..model.robot import Robot
 from ..simulation.trajectories import position_rows
+from .barrier import state_barrier
 from .problem import NodeCosts, end_step, node_costs
 from .settings import OptimumSettings
+from .starts import held_samples
 
 #: The terminal terms: none, joint velocity ``|qd|^2 / 2``, or null-space velocity
 #: ``|(I - J+ J) qd|^2 / 2`` (the self-motion the task does not need).
@@ -105,7 +112,11 @@ class RecedingWindow:
         self.robot, self.path, self.settings = robot, path, settings
         self.node_dt = node_dt
         self.end = end_step(path, node_dt) * node_dt
-        parts = node_costs(robot, q0, settings)
+        # The same costs, but a barrier whose curvature a one-iteration step can see coming
+        # (redundancy.optimum.barrier): the plain one refuses every step on a limit-riding arm.
+        parts = replace(
+            node_costs(robot, q0, settings), barrier=state_barrier(robot, settings.limit_margin)
+        )
         self.start = parts.start
         self.rows = position_rows(robot)
         crocoddyl = parts.crocoddyl
@@ -179,7 +190,7 @@ class RecedingWindow:
         old = self.node_times(self.time)
         new = self.node_times(t)
         xs = np.array([np.interp(new, old, column) for column in self.xs.T]).T
-        held = np.clip(np.searchsorted(old, new[:-1], side="right") - 1, 0, self.nodes - 1)
+        held = held_samples(old[:-1], new[:-1])
         xs[0] = x
         return list(xs), list(self.us[held])
 
