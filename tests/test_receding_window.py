@@ -65,16 +65,26 @@ def test_the_window_is_updated_in_place_not_rebuilt(arm, line):
     assert reference[:2] == pytest.approx(line.sample(DT + 3 * DT)[0])
 
 
-def test_nodes_after_the_end_hold_the_arm_at_rest(arm, line):
+def test_nodes_after_the_end_are_identities_and_the_window_ends_at_rest(arm, line):
+    """Past T a node keeps its state and costs nothing (its step is 0), whatever its torque;
+    the terminal node then asks for rest at end_weight, as the whole-path problem's last node."""
     ahead_window = window(arm, line, 20)
     t = line.duration - 5 * DT
-    ahead_window.update(t, np.concatenate([np.radians(Q0_DEG), np.zeros(3)]))
-    on = [costs.costs["at_rest"].active for costs in ahead_window.running_costs]
-    torque = [costs.costs["torque"].weight for costs in ahead_window.running_costs]
-    # node 5 is at T itself; from node 6 on every node lies after the last node of the path
-    assert not any(on[:5]) and all(on[6:])
-    assert torque[:5] == [2.0] * 5 and max(torque[6:]) < 1e-5
+    x = np.concatenate([np.radians(Q0_DEG), np.zeros(3)])
+    ahead_window.update(t, x)
+    steps = [action.dt for action in ahead_window.problem.runningModels]
+    # node 5 is at T itself (its step lies on the path's last sample); from node 6 on
+    # every node lies after the path's last node
+    assert steps[:5] == [DT] * 5 and steps[6:] == [0.0] * 14
+    moving = np.concatenate([np.radians(Q0_DEG), [0.3, -0.2, 0.1]])
+    data = ahead_window.problem.runningModels[7].createData()
+    ahead_window.problem.runningModels[7].calc(data, moving, np.array([5.0, -3.0, 1.0]))
+    assert np.array_equal(data.xnext, moving) and data.cost == 0.0
     assert ahead_window.terminal_costs.costs["at_rest"].active
+    assert ahead_window.terminal_costs.costs["at_rest"].weight == OptimumSettings().end_weight
+    ahead_window.update(0.0, x)
+    assert [action.dt for action in ahead_window.problem.runningModels] == [DT] * 20
+    assert not ahead_window.terminal_costs.costs["at_rest"].active
 
 
 def test_the_warm_start_takes_fewer_iterations_than_a_cold_start(arm, line):

@@ -8,9 +8,10 @@ updates it in place instead of rebuilding it:
 
 - the start state ``x0`` becomes the measured state;
 - each node's path reference becomes the path's point at the node's time;
-- a node at or after the end of motion T holds the arm at rest at the goal (its
-  ``at_rest`` cost on, its torque cost at a residual weight), so a window that
-  reaches T ends the motion at rest as the whole-path problem does;
+- a node at or after the end of motion T is an identity of no cost (its step set to
+  0: the state stays, the torque does nothing), and the terminal node of a window past
+  T asks for rest at ``end_weight``: a window that reaches T is the rest of the
+  whole-path problem, whose last node is the one at T;
 - the terminal node of a window that ends before T carries the chosen terminal
   term (:data:`TERMINAL_TERMS`) at its weight.
 
@@ -39,11 +40,6 @@ from .starts import held_samples
 #: The terminal terms: none, joint velocity ``|qd|^2 / 2``, or null-space velocity
 #: ``|(I - J+ J) qd|^2 / 2`` (the self-motion the task does not need).
 TERMINAL_TERMS = ("none", "qd", "null_qd")
-
-#: Weight of ``|tau|^2`` on nodes after the end of motion, relative to before: small,
-#: so that holding the goal costs next to nothing, and not zero, so that the control
-#: Hessian of those nodes stays positive definite.
-HOLD_TORQUE_WEIGHT = 1e-6
 
 
 def null_velocity_residual(parts: NodeCosts):
@@ -122,13 +118,16 @@ class RecedingWindow:
         crocoddyl = parts.crocoddyl
         weight = settings.path_weight
         self.running_costs: list[Any] = []
-        running = []
+        self.running: list[Any] = []
         for _ in range(nodes):
             action, costs = parts.node(parts.start, node_dt, False, weight)
-            costs.addCost("at_rest", parts.at_rest(), settings.end_weight / node_dt, False)
-            running.append(action)
+            self.running.append(action)
             self.running_costs.append(costs)
-        terminal_action, self.terminal_costs = parts.node(parts.start, node_dt, True, weight)
+        # weight dt on the terminal's path cost, as the whole-path problem's (it is not
+        # multiplied by a step)
+        terminal_action, self.terminal_costs = parts.node(
+            parts.start, node_dt, True, weight * node_dt
+        )
         if terminal != "none":
             residual = (
                 null_velocity_residual(parts)
@@ -146,7 +145,7 @@ class RecedingWindow:
             self.terminal_costs.addCost("terminal", term, terminal_weight)
         self.terminal = terminal
         x0 = np.concatenate([q0, np.zeros(robot.nv)])
-        self.problem = crocoddyl.ShootingProblem(x0, running, terminal_action)
+        self.problem = crocoddyl.ShootingProblem(x0, self.running, terminal_action)
         self.problem.nthreads = 1
         self.solver = crocoddyl.SolverFDDP(self.problem)
         self.solver.th_stop = settings.stop_threshold
@@ -170,12 +169,15 @@ class RecedingWindow:
         after_end = times >= self.end - 1e-9
         references = np.tile(self.start, (len(times), 1))
         references[:, self.rows] = self.path.samples(times)[:, 0]
-        for costs, reference, past in zip(
-            self.running_costs, references[:-1], after_end[:-1], strict=True
+        # A node past the end is an identity (step 0, no cost) rather than a node that holds
+        # the goal at rest: an at-rest cost of end_weight on every node after the end made the
+        # window so stiff (Panda's down and back_up with the whole path in view) that FDDP
+        # took no step, and it is not the whole-path problem, which ends at T.
+        for action, costs, reference, past in zip(
+            self.running, self.running_costs, references[:-1], after_end[:-1], strict=True
         ):
             costs.costs["path"].cost.residual.reference = reference
-            costs.costs["torque"].weight = 2.0 * (HOLD_TORQUE_WEIGHT if past else 1.0)
-            costs.changeCostStatus("at_rest", bool(past))
+            action.dt = 0.0 if past else self.node_dt
         self.terminal_costs.costs["path"].cost.residual.reference = references[-1]
         self.terminal_costs.changeCostStatus("at_rest", bool(after_end[-1]))
         if self.terminal != "none":
