@@ -82,9 +82,12 @@ def test_nodes_after_the_end_are_identities_and_the_window_ends_at_rest(arm, lin
     assert np.array_equal(data.xnext, moving) and data.cost == 0.0
     assert ahead_window.terminal_costs.costs["at_rest"].active
     assert ahead_window.terminal_costs.costs["at_rest"].weight == OptimumSettings().end_weight
+    path_weight = OptimumSettings().path_weight
+    assert ahead_window.terminal_costs.costs["path"].weight == pytest.approx(path_weight * DT)
     ahead_window.update(0.0, x)
     assert [action.dt for action in ahead_window.problem.runningModels] == [DT] * 20
     assert not ahead_window.terminal_costs.costs["at_rest"].active
+    assert ahead_window.terminal_costs.costs["path"].weight == path_weight  # cut off: held firm
 
 
 def test_the_warm_start_takes_fewer_iterations_than_a_cold_start(arm, line):

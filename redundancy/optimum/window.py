@@ -123,11 +123,8 @@ class RecedingWindow:
             action, costs = parts.node(parts.start, node_dt, False, weight)
             self.running.append(action)
             self.running_costs.append(costs)
-        # weight dt on the terminal's path cost, as the whole-path problem's (it is not
-        # multiplied by a step)
-        terminal_action, self.terminal_costs = parts.node(
-            parts.start, node_dt, True, weight * node_dt
-        )
+        terminal_action, self.terminal_costs = parts.node(parts.start, node_dt, True, weight)
+        self.on_line = parts.on_line
         if terminal != "none":
             residual = (
                 null_velocity_residual(parts)
@@ -180,6 +177,13 @@ class RecedingWindow:
             action.dt = 0.0 if past else self.node_dt
         self.terminal_costs.costs["path"].cost.residual.reference = references[-1]
         self.terminal_costs.changeCostStatus("at_rest", bool(after_end[-1]))
+        # At or past T the terminal is the whole-path problem's last node, its path weight
+        # w_path dt (it is not multiplied by a step); before T it is where the window is cut
+        # off, and the frame is held on the path there at w_path, as firmly as MPC's
+        # stabilizing terminal cost would.
+        line_weight = self.settings.path_weight * (self.node_dt if after_end[-1] else 1.0)
+        for name in self.on_line:
+            self.terminal_costs.costs[name].weight = line_weight
         if self.terminal != "none":
             self.terminal_costs.changeCostStatus("terminal", not bool(after_end[-1]))
 
