@@ -3,18 +3,18 @@
 The whole-path problem penalizes the state past its bounds with crocoddyl's quadratic
 barrier, ``|r - clip(r, low, high)|^2 / 2`` (:mod:`redundancy.optimum.problem`), whose
 Gauss-Newton Hessian is 1 past a bound and 0 inside. The torque-least motion of an arm
-under gravity rides its velocity limits (on Panda's ``right`` four joints run at the
-barrier for most of the motion), so after each shift some riding nodes sit a hair
+under gravity rides its velocity limits (on Panda's ``right`` the optimum takes four
+joints to the barrier), so after each shift some riding nodes sit a hair
 inside: the solver's model sees no curvature there, and its step drives those speeds
 far past the bound. Along that step the cost rises as ``1.5e8 alpha^2`` against an
-expected fall of ``13 alpha`` (Panda, 20 nodes): every step length is refused, and with
+expected fall of ``13 alpha`` (Panda, 20 nodes): most step lengths are refused, and with
 one iteration per control step the law replays its last plan open loop until it
 diverges.
 
-:class:`BandedBarrier` is the same cost and gradient with the Hessian switched on a
-``band`` before each bound as well: a safe over-estimate (the step is damped for nodes
-in the band, never sent past the bound unseen), so the objective and its minimum are
-the whole-path problem's and the first step length is taken.
+:func:`banded_barrier` is the same cost and gradient with the Hessian switched on in a
+``band`` before each bound as well: an over-estimate of the curvature, which damps the
+step for nodes in the band instead of sending them past the bound unseen. The objective
+and its minimum stay the whole-path problem's; on Panda the full step is then taken.
 """
 
 from __future__ import annotations
