@@ -9,6 +9,7 @@ import pytest
 from redundancy.model.robot import load_robot
 from redundancy.optimum.problem import build_problem, end_step, node_costs
 from redundancy.optimum.settings import OptimumSettings
+from redundancy.optimum.starts import resampled
 from redundancy.optimum.window import RecedingWindow, null_velocity_residual
 from redundancy.simulation.trajectories import line_from
 from redundancy.studies.suites import ahead
@@ -148,3 +149,16 @@ def test_the_shifted_warm_start_holds_each_node_s_next_torque(arm, line):
         assert [u[0] for u in new_us] == [*range(1, nodes), nodes - 1]
         assert np.array(new_xs)[1:, 0] == pytest.approx([*range(2, nodes + 1), nodes])
         assert np.array_equal(new_xs[0], x)
+
+
+def test_resampling_off_the_grid_interpolates_states_and_holds_torques(rng):
+    """Against numpy's interpolation and a plain search, at times between and past samples."""
+    states, torques = rng.normal(size=(30, 4)), rng.normal(size=(29, 2))
+    start, step = 0.3, 0.02
+    sample_times = start + step * np.arange(30)
+    times = np.sort(rng.uniform(start, start + 40 * step, 25))
+    xs, us = resampled(start, step, states, torques, times)
+    expected = np.array([np.interp(times, sample_times, column) for column in states.T]).T
+    assert xs == pytest.approx(expected, abs=1e-12)
+    held = [min(np.flatnonzero(sample_times <= t)[-1], 28) for t in times[:-1]]
+    assert np.array_equal(us, torques[held])

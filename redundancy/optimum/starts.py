@@ -104,26 +104,36 @@ def simulate_laws(
     return {law.label: simulate(robot, law, path, q0, settings) for law in laws.values()}
 
 
-def held_samples(sample_times: np.ndarray, times: np.ndarray) -> np.ndarray:
-    """Index of the sample whose torque is held at each of ``times`` [s]: the last sample at or
-    before it (to :data:`SAME_TIME` of a step), clamped to the samples there are.
+def resampled(
+    start: float, step: float, states: np.ndarray, torques: np.ndarray, times: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """A trajectory sampled every ``step`` [s] from ``start`` [s], at other ``times`` [s]:
+    the states interpolated, the torques held (each time takes the last sample at or before
+    it, to :data:`SAME_TIME` of a step), both clamped to the samples there are.
 
     Args:
-        sample_times: Increasing, evenly spaced sample times [s] (at least two).
-        times: The times [s] to hold the torque at.
+        start, step: The first sample's time and the spacing [s].
+        states: The states at the samples, shape (K, 2n).
+        torques: The torques at the samples, shape (K', n), K' <= K.
+        times: The new node times [s], increasing.
+
+    Returns:
+        The states at ``times`` and the torques held at ``times[:-1]``.
     """
-    tolerance = SAME_TIME * (sample_times[1] - sample_times[0])
-    index = np.searchsorted(sample_times, times + tolerance, side="right") - 1
-    return np.clip(index, 0, len(sample_times) - 1)
+    last = len(states) - 1
+    position = np.clip((times - start) / step, 0.0, last)
+    index = np.minimum(np.floor(position + SAME_TIME).astype(int), last)
+    fraction = np.clip(position - index, 0.0, 1.0)[:, None]
+    xs = states[index] * (1.0 - fraction) + states[np.minimum(index + 1, last)] * fraction
+    return xs, torques[np.minimum(index[:-1], len(torques) - 1)]
 
 
 def resampled_start(label: str, result: SimulationResult, times: np.ndarray) -> Start:
     """A law's run at other node ``times`` [s]: states interpolated, torques held, both
     clamped to the run's last sample after its end."""
     states = np.hstack([result.q, result.qd])
-    xs = np.array([np.interp(times, result.t, column) for column in states.T]).T
-    held = held_samples(result.t, times[:-1])
-    return Start(label, list(xs), list(result.tau[held]))
+    xs, us = resampled(float(result.t[0]), result.dt, states, result.tau, times)
+    return Start(label, list(xs), list(us))
 
 
 def distinct_stable_starts(runs: Mapping[str, SimulationResult], times: np.ndarray) -> list[Start]:

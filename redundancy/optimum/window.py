@@ -35,7 +35,7 @@ from ..simulation.trajectories import position_rows
 from .barrier import state_barrier
 from .problem import NodeCosts, end_step, node_costs
 from .settings import OptimumSettings
-from .starts import held_samples
+from .starts import resampled
 
 #: The terminal terms: none, joint velocity ``|qd|^2 / 2``, or null-space velocity
 #: ``|(I - J+ J) qd|^2 / 2`` (the self-motion the task does not need).
@@ -124,7 +124,6 @@ class RecedingWindow:
             self.running.append(action)
             self.running_costs.append(costs)
         terminal_action, self.terminal_costs = parts.node(parts.start, node_dt, True, weight)
-        self.on_line = parts.on_line
         if terminal != "none":
             residual = (
                 null_velocity_residual(parts)
@@ -141,6 +140,14 @@ class RecedingWindow:
             term = crocoddyl.CostModelResidual(parts.state, activation, residual)
             self.terminal_costs.addCost("terminal", term, terminal_weight)
         self.terminal = terminal
+        # handles on what update moves, each looked up once (a lookup through crocoddyl's
+        # cost map costs microseconds, at every node of every step)
+        self.path_residuals = [
+            costs.costs["path"].cost.residual
+            for costs in [*self.running_costs, self.terminal_costs]
+        ]
+        self.terminal_on_line = [self.terminal_costs.costs[name] for name in parts.on_line]
+        self.past = np.zeros(nodes, dtype=bool)
         x0 = np.concatenate([q0, np.zeros(robot.nv)])
         self.problem = crocoddyl.ShootingProblem(x0, self.running, terminal_action)
         self.problem.nthreads = 1
@@ -170,20 +177,19 @@ class RecedingWindow:
         # the goal at rest: an at-rest cost of end_weight on every node after the end made the
         # window so stiff (Panda's down and back_up with the whole path in view) that FDDP
         # took no step, and it is not the whole-path problem, which ends at T.
-        for action, costs, reference, past in zip(
-            self.running, self.running_costs, references[:-1], after_end[:-1], strict=True
-        ):
-            costs.costs["path"].cost.residual.reference = reference
-            action.dt = 0.0 if past else self.node_dt
-        self.terminal_costs.costs["path"].cost.residual.reference = references[-1]
+        for residual, reference in zip(self.path_residuals, references, strict=True):
+            residual.reference = reference
+        for j in np.flatnonzero(after_end[:-1] != self.past):
+            self.running[j].dt = 0.0 if after_end[j] else self.node_dt
+        self.past = after_end[:-1]
         self.terminal_costs.changeCostStatus("at_rest", bool(after_end[-1]))
         # At or past T the terminal is the whole-path problem's last node, its path weight
         # w_path dt (it is not multiplied by a step); before T it is where the window is cut
         # off, and the frame is held on the path there at w_path, as firmly as MPC's
         # stabilizing terminal cost would.
         line_weight = self.settings.path_weight * (self.node_dt if after_end[-1] else 1.0)
-        for name in self.on_line:
-            self.terminal_costs.costs[name].weight = line_weight
+        for item in self.terminal_on_line:
+            item.weight = line_weight
         if self.terminal != "none":
             self.terminal_costs.changeCostStatus("terminal", not bool(after_end[-1]))
 
@@ -191,14 +197,11 @@ class RecedingWindow:
         """The last solution moved to the nodes of time t: each new node takes the state
         interpolated at its time and the torque held there; the first state is ``x``."""
         if self.xs is None or self.us is None or self.time is None:
-            xs = [x.copy() for _ in range(self.nodes + 1)]
-            return xs, list(self.problem.quasiStatic(xs[:-1]))
-        old = self.node_times(self.time)
-        new = self.node_times(t)
-        xs = np.array([np.interp(new, old, column) for column in self.xs.T]).T
-        held = held_samples(old[:-1], new[:-1])
+            at_rest = [x.copy() for _ in range(self.nodes + 1)]
+            return at_rest, list(self.problem.quasiStatic(at_rest[:-1]))
+        xs, us = resampled(self.time, self.node_dt, self.xs, self.us, self.node_times(t))
         xs[0] = x
-        return list(xs), list(self.us[held])
+        return list(xs), list(us)
 
     def seed(self, x: np.ndarray, starts: list[tuple[list, list | None]]) -> int:
         """The window's first solve, at t = 0 from the state ``x``: from every start
