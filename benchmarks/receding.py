@@ -5,7 +5,10 @@ Simulates ``receding_horizon`` on the first paths of Panda's suite (position tas
 step) and prints, per path and over all of them, the median and 99th percentile solve
 time per control step [ms] and the real-time factor (the control step over the median
 solve). The target of the receding-horizon issue: a median of at most 2.5 ms, so the law
-runs faster than real time at 5 ms control. The machine, its load average before and
+runs faster than real time at 5 ms control. Beside the wall-clock figures it prints the
+median CPU time of the solving thread per step (``cpu``), which other jobs on the cores
+inflate less (on 19 December 2026 at load 6: 9.4 ms wall, 3.9 ms CPU for the same steps),
+though not at all is only on a quiet machine. The machine, its load average before and
 after, and the versions are printed with the figures. Run::
 
     .venv/bin/python benchmarks/receding.py [--robot panda] [--horizon 0.1] [--paths 2] [--json]
@@ -17,6 +20,7 @@ import argparse
 import json
 import os
 import platform
+import time
 
 import numpy as np
 
@@ -26,6 +30,20 @@ from redundancy.studies.suites import DEFAULT_SUITE, get_suite
 
 #: The issue's bound on the median solve time [ms] at H = 0.1 s on Panda.
 TARGET_MS = 2.5
+
+
+class CpuTimed(RecedingHorizon):
+    """The law, with the CPU time [s] of the solving thread recorded per control step."""
+
+    def reset(self) -> None:
+        super().reset()
+        self.cpu_times: list[float] = []
+
+    def torque_at(self, t, terms, xdd):
+        clock = time.thread_time()
+        tau = super().torque_at(t, terms, xdd)
+        self.cpu_times.append(time.thread_time() - clock)
+        return tau
 
 
 def machine() -> dict:
@@ -53,12 +71,14 @@ def main(argv=None) -> None:
     before = machine()
     robot = load_robot(args.robot)
     suite = get_suite(DEFAULT_SUITE[args.robot])
-    rows, every = [], []
+    rows, every, every_cpu = [], [], []
     for spec in suite[: args.paths]:
-        law = RecedingHorizon(horizon=args.horizon)
+        law = CpuTimed(horizon=args.horizon)
         result = simulate(robot, law, spec.line(robot), np.array(spec.q0))
         times = 1e3 * np.asarray(law.solve_times[1:])  # the first step solves to convergence
+        cpu = 1e3 * np.asarray(law.cpu_times[1:])
         every.extend(times)
+        every_cpu.extend(cpu)
         rows.append(
             {
                 "path": spec.name,
@@ -66,6 +86,7 @@ def main(argv=None) -> None:
                 "first_solve_ms": 1e3 * law.solve_times[0],
                 "solve_ms_median": float(np.median(times)),
                 "solve_ms_p99": float(np.percentile(times, 99)),
+                "cpu_ms_median": float(np.median(cpu)),
                 "diverged": result.diverged,
             }
         )
@@ -78,6 +99,7 @@ def main(argv=None) -> None:
         "solve_ms_median": median,
         "solve_ms_p99": float(np.percentile(every, 99)),
         "realtime_factor": 5.0 / median,
+        "cpu_ms_median": float(np.median(every_cpu)),
         "target_ms": TARGET_MS,
         "machine_before": before,
         "load_after": [round(v, 2) for v in os.getloadavg()],
@@ -88,11 +110,13 @@ def main(argv=None) -> None:
     for row in rows:
         print(
             f"{row['path']:<12} {row['steps']:>5} steps  median {row['solve_ms_median']:.2f} ms"
-            f"  p99 {row['solve_ms_p99']:.2f} ms  (first {row['first_solve_ms']:.1f} ms)"
+            f"  p99 {row['solve_ms_p99']:.2f} ms  cpu {row['cpu_ms_median']:.2f} ms"
+            f"  (first {row['first_solve_ms']:.1f} ms){'  diverged' if row['diverged'] else ''}"
         )
     print(
         f"all: median {median:.2f} ms (target <= {TARGET_MS} ms), p99 "
-        f"{report['solve_ms_p99']:.2f} ms, real-time factor {report['realtime_factor']:.2f}"
+        f"{report['solve_ms_p99']:.2f} ms, real-time factor {report['realtime_factor']:.2f}, "
+        f"cpu median {report['cpu_ms_median']:.2f} ms"
     )
     print(f"machine: {before}; load after {report['load_after']}")
 
