@@ -3,6 +3,7 @@ gradient, curvature in a band before each bound, and the step it lets one iterat
 
 from __future__ import annotations
 
+import crocoddyl  # the test extra installs it: no silent skip
 import numpy as np
 import pytest
 
@@ -14,8 +15,6 @@ from redundancy.optimum.settings import OptimumSettings
 from redundancy.optimum.starts import cold_start
 from redundancy.optimum.window import RecedingWindow
 from redundancy.studies.suites import DEFAULT_SUITE, get_suite
-
-crocoddyl = pytest.importorskip("crocoddyl")
 
 DT = 0.005
 
