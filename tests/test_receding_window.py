@@ -9,6 +9,7 @@ import pytest
 from redundancy.model.robot import load_robot
 from redundancy.optimum.problem import build_problem, end_step, node_costs
 from redundancy.optimum.settings import OptimumSettings
+from redundancy.optimum.starts import resampled
 from redundancy.optimum.window import RecedingWindow, null_velocity_residual
 from redundancy.paths import line_from
 from redundancy.studies.suites import ahead
@@ -65,16 +66,29 @@ def test_the_window_is_updated_in_place_not_rebuilt(arm, line):
     assert reference[:2] == pytest.approx(line.sample(DT + 3 * DT)[0])
 
 
-def test_nodes_after_the_end_hold_the_arm_at_rest(arm, line):
+def test_nodes_after_the_end_are_identities_and_the_window_ends_at_rest(arm, line):
+    """Past T a node keeps its state and costs nothing (its step is 0), whatever its torque;
+    the terminal node then asks for rest at end_weight, as the whole-path problem's last node."""
     ahead_window = window(arm, line, 20)
     t = line.duration - 5 * DT
-    ahead_window.update(t, np.concatenate([np.radians(Q0_DEG), np.zeros(3)]))
-    on = [costs.costs["at_rest"].active for costs in ahead_window.running_costs]
-    torque = [costs.costs["torque"].weight for costs in ahead_window.running_costs]
-    # node 5 is at T itself; from node 6 on every node lies after the last node of the path
-    assert not any(on[:5]) and all(on[6:])
-    assert torque[:5] == [2.0] * 5 and max(torque[6:]) < 1e-5
+    x = np.concatenate([np.radians(Q0_DEG), np.zeros(3)])
+    ahead_window.update(t, x)
+    steps = [action.dt for action in ahead_window.problem.runningModels]
+    # node 5 is at T itself (its step lies on the path's last sample); from node 6 on
+    # every node lies after the path's last node
+    assert steps[:5] == [DT] * 5 and steps[6:] == [0.0] * 14
+    moving = np.concatenate([np.radians(Q0_DEG), [0.3, -0.2, 0.1]])
+    data = ahead_window.problem.runningModels[7].createData()
+    ahead_window.problem.runningModels[7].calc(data, moving, np.array([5.0, -3.0, 1.0]))
+    assert np.array_equal(data.xnext, moving) and data.cost == 0.0
     assert ahead_window.terminal_costs.costs["at_rest"].active
+    assert ahead_window.terminal_costs.costs["at_rest"].weight == OptimumSettings().end_weight
+    path_weight = OptimumSettings().path_weight
+    assert ahead_window.terminal_costs.costs["path"].weight == pytest.approx(path_weight * DT)
+    ahead_window.update(0.0, x)
+    assert [action.dt for action in ahead_window.problem.runningModels] == [DT] * 20
+    assert not ahead_window.terminal_costs.costs["at_rest"].active
+    assert ahead_window.terminal_costs.costs["path"].weight == path_weight  # cut off: held firm
 
 
 def test_the_warm_start_takes_fewer_iterations_than_a_cold_start(arm, line):
@@ -119,3 +133,32 @@ def test_the_null_space_velocity_residual_and_its_derivatives(arm, rng):
         numeric[:, i] = (ahead_r - np.array(data.r)) / 2e-6
     residual.calcDiff(data, x)
     assert np.allclose(data.Rx, numeric, atol=1e-6)
+
+
+def test_the_shifted_warm_start_holds_each_node_s_next_torque(arm, line):
+    """One control step later, node j starts from the last solution's node j + 1 (its torque
+    held, its state), whatever the rounding of the node times: over 300 shifts."""
+    ahead_window = window(arm, line, 20)
+    nodes = ahead_window.nodes
+    us = np.arange(nodes, dtype=float)[:, None] * np.ones(3)
+    xs = np.arange(nodes + 1, dtype=float)[:, None] * np.ones(6)
+    x = np.full(6, -1.0)
+    for k in range(1, 301):
+        ahead_window.xs, ahead_window.us, ahead_window.time = xs, us, (k - 1) * DT
+        new_xs, new_us = ahead_window.warm_start(k * DT, x)
+        assert [u[0] for u in new_us] == [*range(1, nodes), nodes - 1]
+        assert np.array(new_xs)[1:, 0] == pytest.approx([*range(2, nodes + 1), nodes])
+        assert np.array_equal(new_xs[0], x)
+
+
+def test_resampling_off_the_grid_interpolates_states_and_holds_torques(rng):
+    """Against numpy's interpolation and a plain search, at times between and past samples."""
+    states, torques = rng.normal(size=(30, 4)), rng.normal(size=(29, 2))
+    start, step = 0.3, 0.02
+    sample_times = start + step * np.arange(30)
+    times = np.sort(rng.uniform(start, start + 40 * step, 25))
+    xs, us = resampled(start, step, states, torques, times)
+    expected = np.array([np.interp(times, sample_times, column) for column in states.T]).T
+    assert xs == pytest.approx(expected, abs=1e-12)
+    held = [min(np.flatnonzero(sample_times <= t)[-1], 28) for t in times[:-1]]
+    assert np.array_equal(us, torques[held])

@@ -8,11 +8,16 @@ updates it in place instead of rebuilding it:
 
 - the start state ``x0`` becomes the measured state;
 - each node's path reference becomes the path's point at the node's time;
-- a node at or after the end of motion T holds the arm at rest at the goal (its
-  ``at_rest`` cost on, its torque cost at a residual weight), so a window that
-  reaches T ends the motion at rest as the whole-path problem does;
+- a node at or after the end of motion T is an identity of no cost (its step set to
+  0: the state stays, the torque does nothing), and the terminal node of a window past
+  T asks for rest at ``end_weight``: a window that reaches T is the rest of the
+  whole-path problem, whose last node is the one at T;
 - the terminal node of a window that ends before T carries the chosen terminal
   term (:data:`TERMINAL_TERMS`) at its weight.
+
+Its state barrier is :mod:`redundancy.optimum.barrier`'s: the same cost with curvature in
+a band before each bound, so that one solver iteration per step can follow an arm that
+rides its velocity limits.
 
 The solution of the last step, shifted to the new times, is the warm start.
 """
@@ -20,23 +25,21 @@ The solution of the last step, shifted to the new times, is the warm start.
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
 
 from ..model.robot import Robot
 from ..paths import position_rows
+from .barrier import state_barrier
 from .problem import NodeCosts, end_step, node_costs
 from .settings import OptimumSettings
+from .starts import resampled
 
 #: The terminal terms: none, joint velocity ``|qd|^2 / 2``, or null-space velocity
 #: ``|(I - J+ J) qd|^2 / 2`` (the self-motion the task does not need).
 TERMINAL_TERMS = ("none", "qd", "null_qd")
-
-#: Weight of ``|tau|^2`` on nodes after the end of motion, relative to before: small,
-#: so that holding the goal costs next to nothing, and not zero, so that the control
-#: Hessian of those nodes stays positive definite.
-HOLD_TORQUE_WEIGHT = 1e-6
 
 
 def null_velocity_residual(parts: NodeCosts):
@@ -105,17 +108,20 @@ class RecedingWindow:
         self.robot, self.path, self.settings = robot, path, settings
         self.node_dt = node_dt
         self.end = end_step(path, node_dt) * node_dt
-        parts = node_costs(robot, q0, settings)
+        # The same costs, but a barrier whose curvature a one-iteration step can see coming
+        # (redundancy.optimum.barrier): the plain one refuses every step on a limit-riding arm.
+        parts = replace(
+            node_costs(robot, q0, settings), barrier=state_barrier(robot, settings.limit_margin)
+        )
         self.start = parts.start
         self.rows = position_rows(robot)
         crocoddyl = parts.crocoddyl
         weight = settings.path_weight
         self.running_costs: list[Any] = []
-        running = []
+        self.running: list[Any] = []
         for _ in range(nodes):
             action, costs = parts.node(parts.start, node_dt, False, weight)
-            costs.addCost("at_rest", parts.at_rest(), settings.end_weight / node_dt, False)
-            running.append(action)
+            self.running.append(action)
             self.running_costs.append(costs)
         terminal_action, self.terminal_costs = parts.node(parts.start, node_dt, True, weight)
         if terminal != "none":
@@ -134,8 +140,16 @@ class RecedingWindow:
             term = crocoddyl.CostModelResidual(parts.state, activation, residual)
             self.terminal_costs.addCost("terminal", term, terminal_weight)
         self.terminal = terminal
+        # handles on what update moves, each looked up once (a lookup through crocoddyl's
+        # cost map costs microseconds, at every node of every step)
+        self.path_residuals = [
+            costs.costs["path"].cost.residual
+            for costs in [*self.running_costs, self.terminal_costs]
+        ]
+        self.terminal_on_line = [self.terminal_costs.costs[name] for name in parts.on_line]
+        self.past = np.zeros(nodes, dtype=bool)
         x0 = np.concatenate([q0, np.zeros(robot.nv)])
-        self.problem = crocoddyl.ShootingProblem(x0, running, terminal_action)
+        self.problem = crocoddyl.ShootingProblem(x0, self.running, terminal_action)
         self.problem.nthreads = 1
         self.solver = crocoddyl.SolverFDDP(self.problem)
         self.solver.th_stop = settings.stop_threshold
@@ -159,14 +173,23 @@ class RecedingWindow:
         after_end = times >= self.end - 1e-9
         references = np.tile(self.start, (len(times), 1))
         references[:, self.rows] = self.path.samples(times)[:, 0]
-        for costs, reference, past in zip(
-            self.running_costs, references[:-1], after_end[:-1], strict=True
-        ):
-            costs.costs["path"].cost.residual.reference = reference
-            costs.costs["torque"].weight = 2.0 * (HOLD_TORQUE_WEIGHT if past else 1.0)
-            costs.changeCostStatus("at_rest", bool(past))
-        self.terminal_costs.costs["path"].cost.residual.reference = references[-1]
+        # A node past the end is an identity (step 0, no cost) rather than a node that holds
+        # the goal at rest: an at-rest cost of end_weight on every node after the end made the
+        # window so stiff (Panda's down and back_up with the whole path in view) that FDDP
+        # took no step, and it is not the whole-path problem, which ends at T.
+        for residual, reference in zip(self.path_residuals, references, strict=True):
+            residual.reference = reference
+        for j in np.flatnonzero(after_end[:-1] != self.past):
+            self.running[j].dt = 0.0 if after_end[j] else self.node_dt
+        self.past = after_end[:-1]
         self.terminal_costs.changeCostStatus("at_rest", bool(after_end[-1]))
+        # At or past T the terminal is the whole-path problem's last node, its path weight
+        # w_path dt (it is not multiplied by a step); before T it is where the window is cut
+        # off, and the frame is held on the path there at w_path, as firmly as MPC's
+        # stabilizing terminal cost would.
+        line_weight = self.settings.path_weight * (self.node_dt if after_end[-1] else 1.0)
+        for item in self.terminal_on_line:
+            item.weight = line_weight
         if self.terminal != "none":
             self.terminal_costs.changeCostStatus("terminal", not bool(after_end[-1]))
 
@@ -174,14 +197,11 @@ class RecedingWindow:
         """The last solution moved to the nodes of time t: each new node takes the state
         interpolated at its time and the torque held there; the first state is ``x``."""
         if self.xs is None or self.us is None or self.time is None:
-            xs = [x.copy() for _ in range(self.nodes + 1)]
-            return xs, list(self.problem.quasiStatic(xs[:-1]))
-        old = self.node_times(self.time)
-        new = self.node_times(t)
-        xs = np.array([np.interp(new, old, column) for column in self.xs.T]).T
-        held = np.clip(np.searchsorted(old, new[:-1], side="right") - 1, 0, self.nodes - 1)
+            at_rest = [x.copy() for _ in range(self.nodes + 1)]
+            return at_rest, list(self.problem.quasiStatic(at_rest[:-1]))
+        xs, us = resampled(self.time, self.node_dt, self.xs, self.us, self.node_times(t))
         xs[0] = x
-        return list(xs), list(self.us[held])
+        return list(xs), list(us)
 
     def seed(self, x: np.ndarray, starts: list[tuple[list, list | None]]) -> int:
         """The window's first solve, at t = 0 from the state ``x``: from every start

@@ -29,6 +29,7 @@ from typing import NamedTuple
 import numpy as np
 import pinocchio as pin
 
+from ..common.entry_points import entry_point
 from ..exceptions import InvalidInput
 from ..laws.base import LawOutput
 from ..laws.joint_bounds import bounds_into
@@ -48,7 +49,6 @@ from ..laws.qp_compiled import (
 )
 from ..laws.qp_solver import EPS_ABS, HARD_MAX_ITER, NO_BOUND, QPStep, import_proxsuite
 from ..model.robot import Robot
-from .entry_points import entry_point
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 NDARRAY, FLOAT = np.ndarray, np.dtype(np.float64)
