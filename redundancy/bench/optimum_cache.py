@@ -3,9 +3,11 @@
 The key is the SHA-256 of what the optimum depends on: the arm
 (:meth:`~redundancy.studies.sweep.robot.RobotSpec.identity`, its URDF by hash), the path
 (its start posture, kind and shape, not its name), the optimum's settings (its
-simulation settings among them), and the versions of the toolkit, Pinocchio and
-crocoddyl. A stored optimum whose key matches is the same problem solved by the same code,
-so a second benchmark, or one with a new law, scores every law without solving it again.
+simulation settings among them), the versions of the toolkit, Pinocchio and crocoddyl,
+and a digest of the toolkit's own source (so a checkout that changed any of its code
+solves again). A stored optimum whose key matches is the same problem solved by the same
+code, so a second benchmark, or one with a new law, scores every law without solving it
+again.
 
 The store is a folder of ``<key>.json`` files, each written whole (a kill never leaves
 half a file): by default ``$XDG_CACHE_HOME/redundancy/optima`` beside the compiled
@@ -17,6 +19,7 @@ from __future__ import annotations
 import hashlib
 import json
 from dataclasses import asdict
+from functools import cache
 from pathlib import Path
 
 from ..common.files import write_file
@@ -35,6 +38,17 @@ def default_cache_folder() -> Path:
     return user_cache_folder().parent / "optima"
 
 
+@cache
+def source_digest() -> str:
+    """The SHA-256 of the package's Python source, file by file in a fixed order."""
+    package = Path(__file__).resolve().parents[1]
+    digest = hashlib.sha256()
+    for file in sorted(package.rglob("*.py")):
+        digest.update(file.relative_to(package).as_posix().encode() + b"\0")
+        digest.update(file.read_bytes())
+    return digest.hexdigest()
+
+
 def optimum_key(context: BenchContext, job: BenchJob) -> str:
     """The SHA-256 (hex) of what the optimum of ``job``'s path depends on."""
     shape = job.path.shape()
@@ -51,6 +65,7 @@ def optimum_key(context: BenchContext, job: BenchJob) -> str:
         "path": shape,
         "settings": asdict(context.optimum),
         "versions": {name: installed[name] for name in VERSIONED},
+        "source": source_digest(),
     }
     text = json.dumps(identity, sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()
