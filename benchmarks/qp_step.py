@@ -28,6 +28,7 @@ from redundancy.laws.qp_compiled import COMPILED_OBJECTIVES
 from redundancy.laws.qp_solver import EPS_ABS
 from redundancy.model.robot import Robot
 from redundancy.simulation.compiled_qp_step import CompiledQPStep
+from redundancy.simulation.settings import SimulationSettings
 
 #: The QP laws timed.
 QP_LAWS = ("qp_torque_min", "qp_velocity_min", "qp_balanced")
@@ -35,7 +36,7 @@ QP_LAWS = ("qp_torque_min", "qp_velocity_min", "qp_balanced")
 
 def bound_law(name: str, robot: Robot):
     law = make_law(name)
-    law.bind(LawContext.of(robot))
+    law.bind(LawContext.of(robot, SimulationSettings()))
     law.reset()
     return law
 

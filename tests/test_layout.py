@@ -44,8 +44,6 @@ MAX_FUNCTION_LINES = 80
 
 #: Imports from a lower stage to a higher one, each with why it is still there.
 KNOWN_UPWARD_IMPORTS = {
-    # LawContext.of builds the default SimulationSettings (and types its settings).
-    ("redundancy.laws.context", "redundancy.simulation.settings"),
     # run_sweep draws the stability map while it holds the output folder's lock.
     ("redundancy.studies.sweep.run", "redundancy.output.figures.stability_map"),
 }

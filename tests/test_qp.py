@@ -13,7 +13,7 @@ from conftest import assert_close, random_state
 from redundancy.exceptions import InvalidInput, MissingDependency
 from redundancy.laws import make_law
 from redundancy.laws.algebra import TaskAlgebra
-from redundancy.laws.context import LawContext
+from redundancy.laws.context import JointLimits, LawContext
 from redundancy.laws.joint_bounds import acceleration_bounds, position_bounds
 from redundancy.laws.qp import constrained
 from redundancy.model.robot import load_robot
@@ -200,7 +200,7 @@ def test_the_kkt_conditions_hold_at_random_panda_states(panda, rng):
         out = bound(law, robot)(terms, xdd)
         if out.relaxed:
             continue
-        limits = LawContext.of(robot).limits
+        limits = JointLimits.of(robot)
         lo, hi = acceleration_bounds(
             q, qd, DT, lower=limits.lower, upper=limits.upper, velocity=limits.velocity
         )
@@ -327,8 +327,8 @@ def test_limits_are_checked_where_they_enter(paper_arm):
     with pytest.raises(InvalidInput, match="scale must be a positive number"):
         paper_arm.with_limits(scale=0)
     halved = paper_arm.with_limits(scale=0.5, velocity=[1.0, 2.0, 3.0])
-    limits = LawContext.of(halved).limits
-    assert_close(limits.effort, 0.5 * LawContext.of(paper_arm).limits.effort)
+    limits = JointLimits.of(halved)
+    assert_close(limits.effort, 0.5 * JointLimits.of(paper_arm).effort)
     assert_close(limits.velocity, [1.0, 2.0, 3.0])
     assert halved.limits_held == {
         "effort": "urdf",

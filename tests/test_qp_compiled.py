@@ -11,15 +11,16 @@ from conftest import random_state
 
 from redundancy.exceptions import InvalidInput
 from redundancy.laws import make_law
-from redundancy.laws.context import LawContext
+from redundancy.laws.context import JointLimits, LawContext
 from redundancy.laws.qp_compiled import COMPILED_OBJECTIVES
 from redundancy.model.robot import load_robot
 from redundancy.simulation.compiled_qp_step import CompiledQPStep
+from redundancy.simulation.settings import SimulationSettings
 
 
 def bound(name: str, robot):
     law = make_law(name)
-    law.bind(LawContext.of(robot))
+    law.bind(LawContext.of(robot, SimulationSettings()))
     law.reset()
     return law
 
@@ -55,7 +56,7 @@ def test_near_a_velocity_limit_the_compiled_step_corrects_its_bounds_as_the_plai
     q, qd, xdd = panda.q_home.astype(float), np.full(7, 0.5), np.full(3, 0.5)
     step, law = CompiledQPStep(panda, bound("qp_torque_min", panda)), bound("qp_torque_min", panda)
     out, expected = step(q, qd, xdd), law(panda.terms(q, qd), xdd)
-    velocity = LawContext.of(panda).limits.velocity
+    velocity = JointLimits.of(panda).velocity
     assert np.isclose(abs(qd[6] + 0.005 * out.qdd[6]), velocity[6], rtol=1e-2)
     assert relative(out.tau, expected.tau) < 1e-6
 

@@ -17,9 +17,24 @@ import numpy as np
 
 from ..model.limits import JointLimits
 
-if TYPE_CHECKING:  # typing only: the simulation imports the laws
+if TYPE_CHECKING:  # typing only
     from ..model.robot import Robot
-    from ..simulation.settings import SimulationSettings
+
+
+class RunSettings(Protocol):
+    """What a law reads of the run's settings (a
+    :class:`~redundancy.simulation.settings.SimulationSettings`; the laws stage sits below
+    the simulation's, so it names only what it uses)."""
+
+    @property
+    def dt(self) -> float:
+        """The control step [s]."""
+        ...
+
+    @property
+    def integrator(self) -> str:
+        """The integrator's name (``"rk4"`` or ``"semi_implicit_euler"``)."""
+        ...
 
 
 class TaskPath(Protocol):
@@ -49,20 +64,15 @@ class LawContext:
     """
 
     robot: Robot
-    settings: SimulationSettings
+    settings: RunSettings
     limits: JointLimits
     path: TaskPath | None = None
 
     @classmethod
-    def of(
-        cls, robot: Robot, settings: SimulationSettings | None = None, path: TaskPath | None = None
-    ) -> LawContext:
-        """The context of a run of ``robot`` under ``settings`` (default: the defaults)."""
-        if settings is None:
-            from ..simulation.settings import SimulationSettings
-
-            settings = SimulationSettings()
+    def of(cls, robot: Robot, settings: RunSettings, path: TaskPath | None = None) -> LawContext:
+        """The context of a run of ``robot`` under ``settings`` (``SimulationSettings()`` for
+        the defaults)."""
         return cls(robot=robot, settings=settings, limits=JointLimits.of(robot), path=path)
 
 
-__all__ = ["JointLimits", "LawContext", "TaskPath"]
+__all__ = ["JointLimits", "LawContext", "RunSettings", "TaskPath"]

@@ -32,6 +32,7 @@ from ..laws.base import Law
 from ..laws.parameters import Parameter
 from ..model.dynamics import DynamicsTerms
 from ..paths import Path
+from ..simulation.settings import SimulationSettings
 from ..simulation.simulate import simulate
 from .problem import import_crocoddyl
 from .settings import OptimumSettings
@@ -230,6 +231,7 @@ class RecedingHorizon(Law):
         assert context is not None and context.path is not None, "bound by simulate first"
         robot, path, settings = context.robot, context.path, context.settings
         assert isinstance(path, Path)  # simulate binds the law to its path
+        assert isinstance(settings, SimulationSettings)  # and to its settings
         nodes, node_dt = self.window_nodes(settings.dt, path.duration)
         q0 = x[: robot.nv]
         optimum_settings = self.optimum_settings
