@@ -35,6 +35,11 @@ START_LAWS = (
     "torque_min_damped",
 )
 
+#: Fraction of a step by which a node time may fall short of a sample time and still hold that
+#: sample's torque: ``t + j dt`` and ``(t - dt) + (j + 1) dt`` differ by rounding, and without it
+#: about a quarter of the receding window's shifts held some torque one node late.
+SAME_TIME = 1e-6
+
 #: Largest joint distance [rad] over the path under which two laws' runs count as one start
 #: (velocity minimization and its balanced form often run within it): solving from both
 #: would cost a solve and find nothing new.
@@ -99,13 +104,36 @@ def simulate_laws(
     return {law.label: simulate(robot, law, path, q0, settings) for law in laws.values()}
 
 
+def resampled(
+    start: float, step: float, states: np.ndarray, torques: np.ndarray, times: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """A trajectory sampled every ``step`` [s] from ``start`` [s], at other ``times`` [s]:
+    the states interpolated, the torques held (each time takes the last sample at or before
+    it, to :data:`SAME_TIME` of a step), both clamped to the samples there are.
+
+    Args:
+        start, step: The first sample's time and the spacing [s].
+        states: The states at the samples, shape (K, 2n).
+        torques: The torques at the samples, shape (K', n), K' <= K.
+        times: The new node times [s], increasing.
+
+    Returns:
+        The states at ``times`` and the torques held at ``times[:-1]``.
+    """
+    last = len(states) - 1
+    position = np.clip((times - start) / step, 0.0, last)
+    index = np.minimum(np.floor(position + SAME_TIME).astype(int), last)
+    fraction = np.clip(position - index, 0.0, 1.0)[:, None]
+    xs = states[index] * (1.0 - fraction) + states[np.minimum(index + 1, last)] * fraction
+    return xs, torques[np.minimum(index[:-1], len(torques) - 1)]
+
+
 def resampled_start(label: str, result: SimulationResult, times: np.ndarray) -> Start:
     """A law's run at other node ``times`` [s]: states interpolated, torques held, both
     clamped to the run's last sample after its end."""
     states = np.hstack([result.q, result.qd])
-    xs = np.array([np.interp(times, result.t, column) for column in states.T]).T
-    held = np.clip(np.searchsorted(result.t, times[:-1], side="right") - 1, 0, len(result.t) - 1)
-    return Start(label, list(xs), list(result.tau[held]))
+    xs, us = resampled(float(result.t[0]), result.dt, states, result.tau, times)
+    return Start(label, list(xs), list(us))
 
 
 def distinct_stable_starts(runs: Mapping[str, SimulationResult], times: np.ndarray) -> list[Start]:
