@@ -113,7 +113,7 @@ def test_run_sweep_into_a_file_is_refused_not_a_file_exists_error(tmp_path):
         with pytest.raises(
             InvalidInput, match=r"^out_dir .*(exists and is not a folder|is a file)"
         ):
-            run_sweep(RobotSpec(), SweepGrid(**GRID), out, figure=False)
+            run_sweep(RobotSpec(), SweepGrid(**GRID), out, figure=None)
     assert taken.read_text() == "MINE"
 
 

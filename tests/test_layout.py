@@ -43,10 +43,7 @@ MAX_MODULE_LINES = 500
 MAX_FUNCTION_LINES = 80
 
 #: Imports from a lower stage to a higher one, each with why it is still there.
-KNOWN_UPWARD_IMPORTS = {
-    # run_sweep draws the stability map while it holds the output folder's lock.
-    ("redundancy.studies.sweep.run", "redundancy.output.figures.stability_map"),
-}
+KNOWN_UPWARD_IMPORTS = {}
 
 #: Modules over MAX_MODULE_LINES lines.
 KNOWN_LONG_MODULES: set[str] = set()

@@ -102,7 +102,7 @@ def test_a_setting_given_to_a_study_reaches_its_runs(arm, name):
 def sweep_row(urdf, tmp_path, settings: SweepSettings) -> dict:
     grid = SweepGrid(postures=(Q0,), directions=(tuple(STEP),), lengths=(0.25,), laws=(LAW,))
     spec = RobotSpec.from_options(urdf=urdf)
-    result = run_sweep(spec, grid, tmp_path, settings, executor=LocalExecutor(1), figure=False)
+    result = run_sweep(spec, grid, tmp_path, settings, executor=LocalExecutor(1), figure=None)
     (row,) = result.rows
     return row
 

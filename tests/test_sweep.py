@@ -635,9 +635,9 @@ def test_a_dask_cluster_gives_the_same_rows_as_the_local_pool(tmp_path, capsys):
 
 def test_run_sweep_resumes_a_finished_study_and_refuses_another_one(tmp_path):
     grid, spec = small_grid(), RobotSpec()
-    first = run_sweep(spec, grid, tmp_path, executor=LocalExecutor(1), figure=False)
+    first = run_sweep(spec, grid, tmp_path, executor=LocalExecutor(1), figure=None)
     assert (first.new, first.resumed, len(first.rows)) == (8, 0, 8)
-    again = run_sweep(spec, grid, tmp_path, executor=LocalExecutor(1), figure=False)
+    again = run_sweep(spec, grid, tmp_path, executor=LocalExecutor(1), figure=None)
     assert (again.new, again.resumed) == (0, 8)
     assert again.rows == first.rows
     with pytest.raises(
@@ -646,11 +646,11 @@ def test_run_sweep_resumes_a_finished_study_and_refuses_another_one(tmp_path):
         "0.004 now differ\\); resume it with the options it was started with, or use --no-resume",
     ):
         faster = SimulationSettings(dt=0.004, fast=True)
-        run_sweep(spec, grid, tmp_path, SweepSettings(faster), figure=False)
+        run_sweep(spec, grid, tmp_path, SweepSettings(faster), figure=None)
     manifest = json.loads((tmp_path / "sweep.json").read_text())
     assert manifest["settings"]["simulation"]["dt"] == 0.005
     assert manifest["grid"]["lengths"] == [0.25]
-    fresh = run_sweep(spec, grid, tmp_path, executor=LocalExecutor(1), resume=False, figure=False)
+    fresh = run_sweep(spec, grid, tmp_path, executor=LocalExecutor(1), resume=False, figure=None)
     assert (fresh.new, fresh.resumed) == (8, 0)
 
 
@@ -672,18 +672,18 @@ def test_a_sweep_of_format_1_resumes_under_the_settings_it_ran(tmp_path, gravity
     setting has no gravity_hold: its runs held gravity at the step's start."""
     grid, spec = small_grid(), RobotSpec()
     start = SweepSettings(SimulationSettings(gravity_hold="start", fast=True))
-    run_sweep(spec, grid, tmp_path, start, executor=LocalExecutor(1), figure=False)
+    run_sweep(spec, grid, tmp_path, start, executor=LocalExecutor(1), figure=None)
     manifest_path = tmp_path / "sweep.json"
     old = format_1(json.loads(manifest_path.read_text()), gravity_hold)
     manifest_path.write_text(json.dumps(old))
-    again = run_sweep(spec, grid, tmp_path, start, executor=LocalExecutor(1), figure=False)
+    again = run_sweep(spec, grid, tmp_path, start, executor=LocalExecutor(1), figure=None)
     assert (again.new, again.resumed) == (0, 8)
     assert json.loads(manifest_path.read_text())["format"] == 2  # rewritten in the new layout
     manifest_path.write_text(json.dumps(old))
     with pytest.raises(
         InvalidInput, match="simulation.gravity_hold 'start' there, 'midpoint' now differ"
     ):
-        run_sweep(spec, grid, tmp_path, executor=LocalExecutor(1), figure=False)
+        run_sweep(spec, grid, tmp_path, executor=LocalExecutor(1), figure=None)
 
 
 def child_pids(pid: int) -> list[int]:
@@ -942,11 +942,11 @@ def test_a_law_registered_in_this_process_only_is_refused_for_worker_processes(t
 
 def test_a_table_without_its_manifest_is_not_resumed(tmp_path):
     out = tmp_path / "s"
-    run_sweep(RobotSpec(), small_grid(), out, executor=LocalExecutor(1), figure=False)
+    run_sweep(RobotSpec(), small_grid(), out, executor=LocalExecutor(1), figure=None)
     (out / "sweep.json").unlink()  # the settings the rows were run with are gone
     with pytest.raises(InvalidInput, match=r"holds a sweep.csv without its sweep.json"):
-        run_sweep(RobotSpec(), small_grid(), out, executor=LocalExecutor(1), figure=False)
+        run_sweep(RobotSpec(), small_grid(), out, executor=LocalExecutor(1), figure=None)
     again = run_sweep(
-        RobotSpec(), small_grid(), out, executor=LocalExecutor(1), figure=False, resume=False
+        RobotSpec(), small_grid(), out, executor=LocalExecutor(1), figure=None, resume=False
     )
     assert len(again.rows) == len(small_grid().jobs())

@@ -37,6 +37,7 @@ from ..common.paths import check_output_folder
 from ..exceptions import InvalidInput
 from ..laws import LAWS
 from ..model.robot import Robot
+from ..output.figures.stability_map import draw_sweep_map
 from ..paths import position_rows
 from ..simulation.simulate import check_law_at_start
 from ..studies.sweep.executors import make_executor
@@ -164,7 +165,7 @@ def run(args: argparse.Namespace) -> int:
                 executor=executor,
                 resume=args.resume,
                 progress=not args.no_progress,
-                figure=not args.no_figure,
+                figure=None if args.no_figure else draw_sweep_map,
                 parquet=args.parquet,
                 max_samples=args.max_samples,
                 max_jobs=args.max_jobs,

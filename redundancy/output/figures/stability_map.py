@@ -27,6 +27,7 @@ import numpy as np
 
 from ...common.files import write_file
 from ...studies.stability_map import QUANTITIES, posture_fractions, variant_label
+from ...studies.sweep.job import position_axis_names
 from ...studies.sweep.table import SIMULATED
 
 #: Largest number of cells per axis that get their percentage written in.
@@ -210,3 +211,16 @@ def _draw_positions(ax, rows, fractions, position_axes, cmap):
     ax.set_aspect("equal", adjustable="box")
     ax.grid(True, alpha=0.3)
     return image
+
+
+def draw_sweep_map(rows: Sequence[dict], path: Path, grid, robot) -> Path:
+    """The stability map of a grid sweep's rows (:func:`redundancy.studies.sweep.run.run_sweep`'s
+    ``figure``): its postures' axes, the robot's joint names and task axes, a title."""
+    return plot_stability_map(
+        rows,
+        path,
+        axes=grid.axes,
+        joint_names=robot.joint_names,
+        position_axes=position_axis_names(robot),
+        title=f"{robot.name}: {len(rows)} runs",
+    )

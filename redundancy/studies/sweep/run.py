@@ -69,7 +69,7 @@ starts over (``resume=False``).
 from __future__ import annotations
 
 import sys
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from functools import partial
 from pathlib import Path
@@ -84,6 +84,7 @@ from ...exceptions import (
 from ...inputs import instance_of, path_like
 from ...laws import LAWS
 from ...laws.plugins import ENTRY_POINT_SOURCE, law_file_of
+from ...model.robot import Robot
 from .check import row_problem
 from .executors import Executor, LocalExecutor
 from .grid import (
@@ -118,6 +119,9 @@ TABLE_NAME = "sweep.csv"
 MANIFEST_NAME = "sweep.json"
 PARQUET_NAME = "sweep.parquet"
 FIGURE_NAME = "stability_map.png"
+
+#: Draws a grid sweep's stability map: ``(rows, file, grid, robot)`` -> the PNG written.
+MapDrawer = Callable[[list, Path, SweepGrid, Robot], Path]
 
 
 @dataclass
@@ -189,7 +193,7 @@ def run_sweep(
     executor: Executor | None = None,
     resume: bool = True,
     progress: bool = False,
-    figure: bool = True,
+    figure: MapDrawer | None = None,
     parquet: bool = False,
     max_samples: int = MAX_SAMPLES,
     max_jobs: int = MAX_JOBS,
@@ -207,7 +211,10 @@ def run_sweep(
         resume: Keep the rows of a previous run of the same sweep and run only
             the missing ones; False deletes the folder's sweep files first.
         progress: Show a progress bar on stderr.
-        figure: Draw the stability map (of a grid only: a :class:`PathSweep` draws none).
+        figure: What draws the stability map once the table is whole, or None for no map
+            (a grid's only: a :class:`PathSweep` draws none). The command line passes
+            :func:`redundancy.output.figures.stability_map.draw_sweep_map`; the studies stage
+            draws nothing itself.
         parquet: Also write the table as Parquet (needs ``pyarrow``).
         max_samples: The most samples one run may keep (:mod:`redundancy.common.budget`).
         max_jobs: The most runs the grid may hold.
@@ -422,18 +429,8 @@ def _sweep_locked(
         parquet_path = paths[PARQUET_NAME]
         write_parquet(rows, columns, parquet_path)
     figure_path = None
-    if figure and isinstance(grid, SweepGrid):  # a map of the grid's postures and directions
-        from ...output.figures.stability_map import plot_stability_map
-
-        axes = position_axis_names(robot)
-        figure_path = plot_stability_map(
-            rows,
-            paths[FIGURE_NAME],
-            axes=grid.axes,
-            joint_names=robot.joint_names,
-            position_axes=axes,
-            title=f"{robot.name}: {len(rows)} runs",
-        )
+    if figure is not None and isinstance(grid, SweepGrid):  # of its postures and directions
+        figure_path = figure(rows, paths[FIGURE_NAME], grid, robot)
     return SweepResult(
         table=paths[TABLE_NAME],
         manifest=paths[MANIFEST_NAME],
