@@ -83,6 +83,7 @@ nav:
       - The math: math.md
       - example-robot-data's arms: corpus.md
       - Benchmarks: benchmarks.md
+      - Benchmark results: bench_results.md
   - Development:
       - Testing: testing.md
       - API reference: api.md

@@ -126,6 +126,8 @@ def test_a_users_definition_with_its_own_arm_and_law_ranks_that_law(tmp_path, ca
             continue
         expected = recomputed(out["runs"], entry["law"])
         assert {key: entry[key] for key in expected} == pytest.approx(expected, rel=1e-12)
+    ranked = [(e["diverged_pct"], e["tau_ratio_median"]) for e in out["leaderboard"][:-1]]
+    assert ranked == sorted(ranked)  # those that finish first, then by median tau_ratio
     mine = {r["path"]: r for r in out["runs"] if r["law"] == "plain_pinv"}
     paper = {r["path"]: r for r in out["runs"] if r["law"] == "velocity_min"}
     for path, row in mine.items():  # J+ x0dd is velocity minimization without its drift term

@@ -113,15 +113,22 @@ def law_entry(law: str, rows: Sequence[dict]) -> dict:
 
 
 def leaderboard(rows: Iterable[dict]) -> list[dict]:
-    """One entry per law over every run, ordered by median ``tau_ratio`` (laws without one
-    last), then by name; the optimum's entry last, as the reference."""
+    """One entry per law over every run, ordered by the share of runs that diverged, then by
+    median ``tau_ratio`` (laws without one last), then by name: a law is first judged on
+    whether it finishes, since its ``tau_ratio`` counts only the runs that did. The
+    optimum's entry comes last, as the reference."""
     rated = rate_runs(rows)
     by_law: dict[str, list[dict]] = {}
     for row in rated:
         by_law.setdefault(row["law"], []).append(row)
     entries = [law_entry(law, group) for law, group in by_law.items() if law != OPTIMUM]
     entries.sort(
-        key=lambda e: (e["tau_ratio_median"] is None, e["tau_ratio_median"] or 0.0, e["law"])
+        key=lambda e: (
+            e["diverged_pct"],
+            e["tau_ratio_median"] is None,
+            e["tau_ratio_median"] or 0.0,
+            e["law"],
+        )
     )
     if OPTIMUM in by_law:
         entries.append(law_entry(OPTIMUM, by_law[OPTIMUM]))

@@ -126,7 +126,7 @@ def manifest(definition: BenchDefinition, laws: Sequence[str], context: BenchCon
     """What identifies the benchmark in its folder."""
     return {
         "format": 1,
-        "definition": definition.identity(),
+        "definition": {"name": definition.name, "version": definition.version},  # not its file
         "laws": list(laws),
         "law_files": {law: f.digest for law in laws if (f := law_file_of(law)) is not None},
         "settings": asdict(context.settings),
