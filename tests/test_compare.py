@@ -280,7 +280,7 @@ def test_path_and_simulation_options(capsys):
         (("--suite", "nope"), "unknown suite 'nope'; available: paper"),
         (("--q0=0.1,0.2", "--goal=1,1"), r"--q0 must have 3 entries, one per joint"),
         (("--q0=0.1,0.2,0.3", "--goal=1,1,1"), r"--goal must have 2 coordinates \(x, y\)"),
-        (("--suite", "paper", *ONE_LINE), "give --suite or a line by --q0 and --goal, not both"),
+        (("--suite", "paper", *ONE_LINE), "give --suite or one path by --q0 and --goal, not both"),
         (("--q0=0,0,0",), "task Jacobian is singular at q=.0, 0, 0. rad"),
         (("--alpha", "1.5"), r"a constant alpha must lie in \[0, 1\]"),
         (("--kp", "-1"), "gains must be finite and >= 0"),

@@ -43,7 +43,7 @@ MAX_MODULE_LINES = 500
 MAX_FUNCTION_LINES = 80
 
 #: Imports from a lower stage to a higher one, each with why it is still there.
-KNOWN_UPWARD_IMPORTS = {}
+KNOWN_UPWARD_IMPORTS: set[tuple[str, str]] = set()
 
 #: Modules over MAX_MODULE_LINES lines.
 KNOWN_LONG_MODULES: set[str] = set()

@@ -79,11 +79,13 @@ class StraightLine(TimedPath):
                 "start and goal must be vectors of the same size; "
                 f"got {start.shape} and {goal.shape}"
             )
-        check_length(
-            float(np.linalg.norm(goal - start)),
-            start,
-            "the goal equals the start; give a goal away from it",
-        )
+        length = float(np.linalg.norm(goal - start))
+        if not length >= MIN_LENGTH:
+            raise InvalidInput(
+                f"the goal equals the start (they are {length:.3g} m apart): a path needs a "
+                f"length of at least {MIN_LENGTH:g} m; give a goal away from the start "
+                f"{np.round(start, 6).tolist()} m"
+            )
         object.__setattr__(self, "start", start)
         object.__setattr__(self, "goal", goal)
         object.__setattr__(self, "accel", float(self.accel))
