@@ -49,9 +49,7 @@ KNOWN_UPWARD_IMPORTS: set[tuple[str, str]] = set()
 KNOWN_LONG_MODULES: set[str] = set()
 
 #: Functions over MAX_FUNCTION_LINES lines, as ``module:qualified name``.
-KNOWN_LONG_FUNCTIONS = {
-    "redundancy.optimum.solve:optimum",
-}
+KNOWN_LONG_FUNCTIONS: set[str] = set()
 
 
 def module_name(path: Path) -> str:

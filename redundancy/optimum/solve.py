@@ -101,9 +101,23 @@ def optimum(
         <= settings.agree * outcomes[best].int_tau2
         for i in converged
     )
-    xs, us = list(solved[best].xs), list(solved[best].us)
+    result, more, finished = tightened(robot, path, problem, solved[best], settings)
+    reason = unmet_bounds(robot, result, settings, finished)
+    return described(robot, result, clock, iterations + more, agreeing, outcomes, problem, reason)
+
+
+def tightened(robot: Robot, path: Path, problem, start, settings: OptimumSettings):
+    """The best start's solution, re-solved at a path weight raised by ``weight_factor``
+    each time until its path error is at most ``max_err`` (or the weight reaches
+    ``max_path_weight``, or a solve does not finish).
+
+    Returns:
+        The result, the solver's iterations, and whether the last solve finished.
+    """
+    dt = settings.simulation.dt
+    xs, us = list(start.xs), list(start.us)
     result = node_series(robot, path, xs, us, dt)
-    solver, finished = None, True
+    solver, finished, iterations = None, True, 0
     while result.metrics.max_err > settings.max_err:
         weight = problem.path_weight * settings.weight_factor
         if weight > settings.max_path_weight:
@@ -117,8 +131,7 @@ def optimum(
         result = node_series(robot, path, xs, us, dt)
         if not finished:
             break
-    reason = unmet_bounds(robot, result, settings, finished)
-    return described(robot, result, clock, iterations, agreeing, outcomes, problem, reason)
+    return result, iterations, finished
 
 
 def unmet_bounds(
