@@ -49,6 +49,8 @@ def run_without_chromium(tmp_path: Path, require: str | None) -> subprocess.Comp
             "no_chromium",
             "-p",
             "no:cacheprovider",
+            "-n",
+            "0",  # one process: the summary line is the controller's
             "-m",
             "browser",  # the full tier's kind: the fast tier's default would deselect it
             BROWSER_TEST,

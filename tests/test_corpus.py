@@ -23,7 +23,7 @@ import pytest
 from redundancy.exceptions import InvalidInput, RedundancyError, RobotLoadError
 from redundancy.laws import make_law
 from redundancy.model.limits import limit_violations
-from redundancy.model.robot import available_robots, load_robot
+from redundancy.model.robot import BUILTIN_ROBOTS, available_robots, load_robot
 from redundancy.paths import line_from
 from redundancy.simulation.simulate import simulate
 from redundancy.studies.start_posture import axis_goals, check_line, condition
@@ -109,7 +109,7 @@ def test_the_corpus_is_every_installed_name_the_loader_accepts():
     """Every other name example-robot-data offers is refused with a clear error, so a name
     that starts to load (a new release) fails here until it joins the corpus."""
     accepted = []
-    for name in sorted(INSTALLED - set(CORPUS) - {"planar_rrr"}):  # planar_rrr: the toolkit's
+    for name in sorted(INSTALLED - set(CORPUS) - set(BUILTIN_ROBOTS)):  # the toolkit's own
         try:
             load_robot(name)
         except RedundancyError:

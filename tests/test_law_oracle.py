@@ -123,8 +123,8 @@ def test_the_oracle_covers_every_built_in_local_law():
 
 
 def compiled_variants():
-    """The variants whose law declares a compiled form, marked ``compile`` unless the law is
-    one the fast tier compiles (:data:`conftest.FAST_TIER_LAWS`)."""
+    """The variants whose law and parameter values have a compiled form, marked ``compile``
+    unless the law is one the fast tier compiles (:data:`conftest.FAST_TIER_LAWS`)."""
     return [
         pytest.param(
             variant,
@@ -132,7 +132,7 @@ def compiled_variants():
             marks=() if variant[0] in FAST_TIER_LAWS else pytest.mark.compile,
         )
         for variant in VARIANTS
-        if LAWS[variant[0]].compiled_kernel is not None
+        if make_law(variant[0], **variant[1]).compiled_parameters() is not None
     ]
 
 
