@@ -21,7 +21,7 @@ from dataclasses import asdict, dataclass
 from functools import partial
 from pathlib import Path
 
-from ..common.budget import MAX_SAMPLES, check_run_samples
+from ..common.budget import MAX_SAMPLES
 from ..common.files import output_error, refuse_link, write_file
 from ..common.finite import to_json
 from ..common.folder_lock import FolderLock
@@ -31,7 +31,7 @@ from ..laws.plugins import law_file_of
 from ..optimum.problem import import_crocoddyl
 from ..optimum.settings import OptimumSettings
 from ..simulation.settings import SimulationSettings
-from ..simulation.simulate import check_path_steps
+from ..studies.study import check_run_fits
 from ..studies.sweep.executors import Executor, LocalExecutor
 from .definition import BenchDefinition
 from .jobs import OPTIMUM, BenchContext, BenchJob, run_bench_job
@@ -97,17 +97,8 @@ def check_bench(
                     f"{definition.source}: arm {arm.name!r}, path {path_spec.name!r}: q0 has "
                     f"{len(path_spec.q0)} entries; the arm has {robot.nv} joints"
                 )
-            path = path_spec.trajectory(robot)
-            check_path_steps(path, settings.dt)
-            check_run_samples(
-                path.duration,
-                settings.hold,
-                settings.dt,
-                nv=robot.nv,
-                p=len(path.start),
-                what=f"arm {arm.name!r}, path {path_spec.name!r}",
-                max_samples=max_samples,
-            )
+            where = f"arm {arm.name!r}, path {path_spec.name!r}"
+            check_run_fits(robot, path_spec.trajectory(robot), settings, where, max_samples)
         specs.append((arm.name, spec))
     return BenchContext(tuple(specs), settings, OptimumSettings(simulation=settings), max_samples)
 

@@ -47,6 +47,7 @@ from .options import (
     load_laws_from_args,
     simulation_settings,
 )
+from .sweep_options import add_executor_options
 
 #: The default output folder.
 DEFAULT_OUT = "redundancy-bench"
@@ -83,20 +84,7 @@ def add_parser(subparsers, name: str = "bench") -> argparse.ArgumentParser:
         metavar="DIR",
         help=f"folder of the rows and the leaderboard (default ./{DEFAULT_OUT})",
     )
-    output.add_argument(
-        "--workers", type=int, metavar="N", help="local worker processes (default: all cores)"
-    )
-    output.add_argument(
-        "--scheduler",
-        metavar="ADDRESS",
-        help="run on the Dask distributed cluster of this scheduler",
-    )
-    output.add_argument(
-        "--resume",
-        action=argparse.BooleanOptionalAction,
-        default=True,
-        help="keep the rows of the same benchmark in --out (default)",
-    )
+    add_executor_options(output, "benchmark")
     output.add_argument(
         "--optimum-cache",
         metavar="DIR",

@@ -156,24 +156,31 @@ def add_sweep_simulation_options(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def add_execution_options(parser: argparse.ArgumentParser) -> None:
-    """Where and how the sweep runs, and what it writes."""
-    output = parser.add_argument_group("execution and output")
-    output.add_argument("--out", required=True, metavar="DIR", help="output folder")
-    output.add_argument(
+def add_executor_options(group, what: str) -> None:
+    """``--workers``, ``--scheduler`` and ``--resume``: where the jobs of a ``what`` (a sweep,
+    the benchmark) run, and whether the finished rows in ``--out`` are kept."""
+    group.add_argument(
         "--workers", type=int, metavar="N", help="local worker processes (default: all cores)"
     )
-    output.add_argument(
+    group.add_argument(
         "--scheduler",
         metavar="ADDRESS",
         help="run on the Dask distributed cluster of this scheduler (tcp://host:8786)",
     )
-    output.add_argument(
+    group.add_argument(
         "--resume",
         action=argparse.BooleanOptionalAction,
         default=True,
-        help="keep the finished rows of the same sweep in --out (default); --no-resume starts over",
+        help=f"keep the finished rows of the same {what} in --out (default); --no-resume "
+        "starts over",
     )
+
+
+def add_execution_options(parser: argparse.ArgumentParser) -> None:
+    """Where and how the sweep runs, and what it writes."""
+    output = parser.add_argument_group("execution and output")
+    output.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    add_executor_options(output, "sweep")
     output.add_argument(
         "--parquet", action="store_true", help="also write sweep.parquet (needs pyarrow)"
     )

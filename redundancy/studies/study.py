@@ -92,6 +92,27 @@ def check_study(paths, laws) -> list[PathSpec]:
     return paths
 
 
+def check_run_fits(
+    robot: Robot, path: Path, settings: SimulationSettings, what: str, max_samples: int
+) -> None:
+    """Refuse a run of ``path`` too short for the step or holding more than ``max_samples``.
+
+    Raises:
+        InvalidInput: On a path shorter than 10 steps (naming what would fit).
+        BudgetExceeded: On a run of more samples than the bound, naming ``what``.
+    """
+    check_path_steps(path, settings.dt)
+    check_run_samples(
+        path.duration,
+        settings.hold,
+        settings.dt,
+        nv=robot.nv,
+        p=len(path.start),
+        what=what,
+        max_samples=max_samples,
+    )
+
+
 def run_study(
     robot: Robot,
     paths: Iterable[PathSpec],
@@ -128,16 +149,7 @@ def run_study(
     paths = check_study(paths, laws)
     trajectories = [spec.trajectory(robot) for spec in paths]
     for spec, path in zip(paths, trajectories, strict=True):  # every path, before any simulation
-        check_path_steps(path, settings.dt)
-        check_run_samples(
-            path.duration,
-            settings.hold,
-            settings.dt,
-            nv=robot.nv,
-            p=len(path.start),
-            what=f"a run of path {spec.name!r}",
-            max_samples=max_samples,
-        )
+        check_run_fits(robot, path, settings, f"a run of path {spec.name!r}", max_samples)
     jobs = [
         (spec, path, law)
         for spec, path in zip(paths, trajectories, strict=True)
