@@ -24,7 +24,7 @@ import numpy as np
 from ..exceptions import InvalidInput
 from ..inputs import real_number, real_vector
 from .line import TimedPath, check_length
-from .timing import RestToRest, check_timing
+from .timing import check_timing
 
 #: Largest arc [deg] a path may turn: ten full turns.
 MAX_ARC_DEG = 3600.0
@@ -127,16 +127,6 @@ class CircleArc(TimedPath):
     def length(self) -> float:
         """Arc length [m]."""
         return self.radius * np.deg2rad(self.arc_deg)
-
-    @cached_property
-    def timing_law(self) -> RestToRest:
-        """The arc length over time."""
-        return RestToRest(self.length, self.accel, self.timing)
-
-    @property
-    def duration(self) -> float:
-        """Duration T [s] of the motion."""
-        return self.timing_law.duration
 
     def samples(self, t) -> np.ndarray:
         """The reference at every time of ``t`` [s], shape (len(t), 3, p): position [m],

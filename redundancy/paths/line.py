@@ -27,6 +27,16 @@ class TimedPath(Path):
     accel: float
     timing: str
 
+    @cached_property
+    def timing_law(self) -> RestToRest:
+        """The distance along the path over time, rest to rest over its length."""
+        return RestToRest(self.length, self.accel, self.timing)
+
+    @property
+    def duration(self) -> float:
+        """Duration T [s] of the motion."""
+        return self.timing_law.duration
+
     def timing_note(self) -> str:
         """The peak acceleration, for messages."""
         return f" at a peak acceleration of {self.accel:.3g} m/s^2"
@@ -99,16 +109,6 @@ class StraightLine(TimedPath):
     def direction(self) -> np.ndarray:
         """Unit vector from start to goal."""
         return (self.goal - self.start) / self.length
-
-    @cached_property
-    def timing_law(self) -> RestToRest:
-        """The distance along the line over time."""
-        return RestToRest(self.length, self.accel, self.timing)
-
-    @property
-    def duration(self) -> float:
-        """Duration T [s] of the motion."""
-        return self.timing_law.duration
 
     @property
     def end(self) -> np.ndarray:
