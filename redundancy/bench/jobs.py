@@ -16,7 +16,6 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..common.budget import MAX_SAMPLES
-from ..exceptions import RedundancyError
 from ..laws import make_law
 from ..laws.plugins import LawFile, load_law_file
 from ..model.limits import limit_violations
@@ -103,7 +102,7 @@ def run_bench_job(context: BenchContext, job: BenchJob) -> dict:
         row = Run(job.path, path, result, limit_violations(robot, result)).as_row()
         step_us = 1e6 * seconds / max(1, len(result.t))
         return {**row, **head, "status": "ok", "step_us": step_us}
-    except RedundancyError as err:
+    except Exception as err:  # one job's failure, a law's own error too, never ends the run
         return {**head, "status": "failed", "reason": f"{type(err).__name__}: {err}"}
 
 
