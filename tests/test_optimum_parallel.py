@@ -13,6 +13,7 @@ import subprocess
 import sys
 import threading
 import time
+from concurrent.futures import ThreadPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 
 import numpy as np
@@ -100,7 +101,20 @@ def _no_worker_left(timeout: float = 10.0) -> None:
     assert not [child for child in psutil.Process().children() if child.is_running()]
 
 
+def _without_dask_offload_thread() -> None:
+    """Stop the thread a Dask test earlier in this worker process may have left: distributed
+    keeps one offload thread for its life; a fresh executor starts none until it is used."""
+    utils = sys.modules.get("distributed.utils")
+    offload = getattr(utils, "_offload_executor", None)
+    if isinstance(offload, ThreadPoolExecutor) and offload._threads:
+        offload.shutdown(wait=True)
+        utils._offload_executor = ThreadPoolExecutor(  # type: ignore[union-attr]
+            max_workers=1, thread_name_prefix="Dask-Offload"
+        )
+
+
 def _fork_safe() -> None:
+    _without_dask_offload_thread()
     assert threading.active_count() == 1, [thread.name for thread in threading.enumerate()]
     assert start_method() == "fork"
 
