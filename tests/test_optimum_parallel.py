@@ -92,13 +92,21 @@ def short_path():
     return arm, line, q0, simulate_laws(arm, line, q0, SimulationSettings())
 
 
-def _no_worker_left(timeout: float = 10.0) -> None:
-    """No child process of this one alive (polled the way multiprocessing reaps its own)."""
+def _children() -> set[int]:
+    """The pids of this process's children alive now."""
+    return {child.pid for child in psutil.Process().children() if child.is_running()}
+
+
+def _no_worker_left(before: set[int], timeout: float = 10.0) -> None:
+    """No child process of this one alive that was not alive ``before`` the call (polled the
+    way multiprocessing reaps its own). A child older than the call, such as the resource
+    tracker a Dask test earlier in this worker process starts for its life, is not the
+    call's."""
     deadline = time.monotonic() + timeout
     while multiprocessing.active_children() and time.monotonic() < deadline:
         time.sleep(0.05)
     assert not multiprocessing.active_children()
-    assert not [child for child in psutil.Process().children() if child.is_running()]
+    assert not _children() - before
 
 
 def _without_dask_offload_thread() -> None:
@@ -127,9 +135,10 @@ def test_an_error_in_a_worker_reaches_the_caller_and_no_worker_is_left(short_pat
         raise ValueError("a solve that failed in a worker")
 
     monkeypatch.setattr(parallel, "solve_start", broken)  # the workers inherit it at the fork
+    before = _children()
     with pytest.raises(ValueError, match="a solve that failed in a worker"):
         optimum(*short_path[:3], OptimumSettings(workers=2), runs=short_path[3])
-    _no_worker_left()
+    _no_worker_left(before)
 
 
 @pytest.mark.optimum
@@ -143,11 +152,12 @@ def test_a_worker_that_dies_stops_the_call_instead_of_leaving_it_waiting(short_p
         return solve(problem, start, *args)
 
     monkeypatch.setattr(parallel, "solve_start", killed_once)
+    before = _children()
     clock = time.monotonic()
     with pytest.raises(BrokenProcessPool):
         optimum(*short_path[:3], OptimumSettings(workers=2), runs=short_path[3])
     assert time.monotonic() - clock < 60
-    _no_worker_left()
+    _no_worker_left(before)
 
 
 def test_beside_a_thread_or_off_linux_the_starts_are_solved_here(short_path, monkeypatch):
