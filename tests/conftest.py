@@ -56,6 +56,50 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
             item.add_marker(pytest.mark.slow)
 
 
+#: Compiles (or loads from numba's disk cache) one law's kernel for the compiled step.
+PRECOMPILE_SCRIPT = """
+import sys
+from redundancy import load_robot, make_law
+from redundancy.simulation.compiled_step import CompiledStep
+CompiledStep(load_robot(), make_law(sys.argv[1]))
+"""
+
+
+def pytest_sessionstart(session: pytest.Session) -> None:
+    """Compile the fast tier's kernels once, before any test runs, one process per law.
+
+    On a fresh clone numba's cache is empty, and every process that needs a kernel
+    compiles it itself (30 to 50 s each here): the two xdist workers, and a sweep's pool
+    workers, all at once on two cores. Compiled here, in the controller before the workers
+    start, they load it from the disk cache (under a second). With the cache warm this costs
+    the two interpreters' start. A compile that fails is said, and the tests that use the
+    kernel then fail on it themselves.
+    """
+    if hasattr(session.config, "workerinput"):  # an xdist worker: its controller did it
+        return
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    compiles = [
+        subprocess.Popen(
+            [sys.executable, "-c", PRECOMPILE_SCRIPT, law],
+            env=env,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.PIPE,
+        )
+        for law in FAST_TIER_LAWS
+    ]
+    try:
+        for law, process in zip(FAST_TIER_LAWS, compiles, strict=True):
+            _, err = process.communicate(timeout=900)
+            if process.returncode != 0:
+                lines = err.decode(errors="replace").strip().splitlines() or ["(no output)"]
+                sys.stderr.write(f"conftest: compiling {law}'s kernel failed: {lines[-1]}\n")
+    finally:
+        for process in compiles:
+            with contextlib.suppress(ProcessLookupError):
+                process.kill()
+            process.wait()
+
+
 def browser_required() -> bool:
     """True if a missing Chromium must fail the browser tests (``REDUNDANCY_REQUIRE_BROWSER=1``)."""
     return os.environ.get(REQUIRE_BROWSER, "").strip() == "1"
