@@ -39,10 +39,19 @@ REQUIRE_BROWSER = "REDUNDANCY_REQUIRE_BROWSER"
 _BROWSER_SKIPS: dict[str, str] = {}
 
 
-#: The laws whose kernels the fast tier compiles (20 to 60 s each on a fresh clone): the
-#: fastest, and the paper's, which the sweeps' tests compile anyway. The others' compiled forms
-#: run as Python there (``NUMBA_DISABLE_JIT``) and compiled in the full tier (``compile``).
-FAST_TIER_LAWS = ("torque_min", "balanced_velocity")
+#: The laws whose kernels the fast tier compiles (30 to 50 s each on a fresh clone): the
+#: fastest, the paper's, which the sweeps' tests compile anyway, and velocity_min, whose end
+#: at rest-or-not shows the settings. The others' compiled forms run as Python there
+#: (``NUMBA_DISABLE_JIT``) and compiled in the full tier (``compile``).
+FAST_TIER_LAWS = ("torque_min", "balanced_velocity", "velocity_min")
+
+#: :data:`FAST_TIER_LAWS` in two groups of about equal compile time (51 s; 31 + 38 s here),
+#: compiled side by side before the tests (:func:`pytest_sessionstart`) ...
+PRECOMPILE_GROUPS = (("balanced_velocity",), ("torque_min", "velocity_min"))
+
+#: ... and, when ``compile`` tests are selected (the full tier), the other compiled laws
+#: after them (51 + 45 s; 44 + 45 s).
+PRECOMPILE_MORE = (("accel_min", "weighted_torque_min"), ("balanced_accel", "torque_min_damped"))
 
 #: The markers of the slow kinds of test (pyproject.toml describes each): each implies ``slow``.
 SLOW_KINDS = ("suite", "subprocess", "browser", "install", "optimum", "compile")
@@ -56,17 +65,24 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
             item.add_marker(pytest.mark.slow)
 
 
-#: Compiles (or loads from numba's disk cache) one law's kernel for the compiled step.
+#: Compiles (or loads from numba's disk cache) what a run of one law compiles: the law's
+#: kernel for the compiled step, and the numba functions of the plain step and the integrator.
 PRECOMPILE_SCRIPT = """
 import sys
-from redundancy import load_robot, make_law
-from redundancy.simulation.compiled_step import CompiledStep
-CompiledStep(load_robot(), make_law(sys.argv[1]))
+import numpy as np
+from redundancy import SimulationSettings, load_robot, make_law, simulate
+from redundancy.studies.suites import get_suite
+arm, spec = load_robot(), get_suite("paper")[0]
+for name in sys.argv[1:]:
+    for fast in (True, False):
+        run = SimulationSettings(fast=fast)
+        simulate(arm, make_law(name), spec.trajectory(arm), np.array(spec.q0), run)
 """
 
 
 def pytest_sessionstart(session: pytest.Session) -> None:
-    """Compile the fast tier's kernels once, before any test runs, one process per law.
+    """Compile the fast tier's kernels once, before any test runs, in two processes (every
+    compiled law's when ``compile`` tests are selected).
 
     On a fresh clone numba's cache is empty, and every process that needs a kernel
     compiles it itself (30 to 50 s each here): the two xdist workers, and a sweep's pool
@@ -78,26 +94,40 @@ def pytest_sessionstart(session: pytest.Session) -> None:
     if hasattr(session.config, "workerinput"):  # an xdist worker: its controller did it
         return
     env = dict(os.environ, PYTHONPATH=str(ROOT))
+    assert sorted(sum(PRECOMPILE_GROUPS, ())) == sorted(FAST_TIER_LAWS)
+    groups = PRECOMPILE_GROUPS
+    if _selects(session.config, {"slow", "compile"}):
+        groups = tuple(a + b for a, b in zip(PRECOMPILE_GROUPS, PRECOMPILE_MORE, strict=True))
     compiles = [
         subprocess.Popen(
-            [sys.executable, "-c", PRECOMPILE_SCRIPT, law],
+            [sys.executable, "-c", PRECOMPILE_SCRIPT, *laws],
             env=env,
             stdout=subprocess.DEVNULL,
             stderr=subprocess.PIPE,
         )
-        for law in FAST_TIER_LAWS
+        for laws in groups
     ]
     try:
-        for law, process in zip(FAST_TIER_LAWS, compiles, strict=True):
+        for laws, process in zip(groups, compiles, strict=True):
             _, err = process.communicate(timeout=900)
             if process.returncode != 0:
                 lines = err.decode(errors="replace").strip().splitlines() or ["(no output)"]
-                sys.stderr.write(f"conftest: compiling {law}'s kernel failed: {lines[-1]}\n")
+                sys.stderr.write(f"conftest: compiling {', '.join(laws)} failed: {lines[-1]}\n")
     finally:
         for process in compiles:
             with contextlib.suppress(ProcessLookupError):
                 process.kill()
             process.wait()
+
+
+def _selects(config: pytest.Config, marks: set[str]) -> bool:
+    """Whether the run's ``-m`` expression selects a test carrying ``marks``."""
+    from _pytest.mark.expression import Expression
+
+    expression = config.getoption("markexpr") or ""
+    if not expression:
+        return True
+    return Expression.compile(expression).evaluate(lambda name, **_: name in marks)
 
 
 def browser_required() -> bool:

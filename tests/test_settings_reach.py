@@ -28,8 +28,8 @@ from redundancy.studies.sweep.table import METRIC_COLUMNS
 #: Every run's settings unless one is changed.
 BASE = SimulationSettings(fast=True)
 
-#: One change per simulation setting (velocity_min on the path below: every one changes
-#: the run; the hold shows in the peak torque held against gravity at the goal).
+#: One change per simulation setting (on the path below every one changes the runs of the
+#: laws here; the hold shows in velocity_min's peak torque held against gravity at the goal).
 CHANGES = {
     "dt": 0.004,
     "kp": 120.0,
@@ -44,7 +44,9 @@ CHANGES = {
 Q0 = (0.3, 1.2, -0.9)
 #: The task-position step [m] of the path (x, z).
 STEP = np.array([0.2, -0.15])
-LAW = "velocity_min"
+#: The laws of the study and the optimum, and the sweep's: kernels the fast tier compiles
+#: anyway (conftest.FAST_TIER_LAWS).
+LAW, OTHER_LAW, SWEEP_LAW = "balanced_velocity", "torque_min", "velocity_min"
 
 
 def test_every_setting_has_a_change():
@@ -65,9 +67,9 @@ def arm(urdf):
     return robot
 
 
-def direct(robot, line, settings, **law_options):
+def direct(robot, line, settings, law=LAW, **law_options):
     """The run ``simulate`` makes with ``settings``: what the entry point's run must be."""
-    return simulate(robot, make_law(LAW, **law_options), line, np.array(Q0), settings)
+    return simulate(robot, make_law(law, **law_options), line, np.array(Q0), settings)
 
 
 def assert_same_run(run, expected):
@@ -88,7 +90,7 @@ def differs(run, other) -> bool:
 def test_a_setting_given_to_a_study_reaches_its_runs(arm, name):
     x0 = arm.joint_positions(np.array(Q0))[-1][[0, 2]]
     spec = PathSpec("step", Q0, tuple(x0 + STEP))
-    laws = {LAW: make_law(LAW), "accel_min": make_law("accel_min")}
+    laws = {LAW: make_law(LAW), OTHER_LAW: make_law(OTHER_LAW)}
     settings = replace(BASE, **{name: CHANGES[name]})
     runs = run_study(arm, [spec], laws, settings)
     line = spec.trajectory(arm)
@@ -100,7 +102,7 @@ def test_a_setting_given_to_a_study_reaches_its_runs(arm, name):
 
 
 def sweep_row(urdf, tmp_path, settings: SweepSettings) -> dict:
-    grid = SweepGrid(postures=(Q0,), directions=(tuple(STEP),), lengths=(0.25,), laws=(LAW,))
+    grid = SweepGrid(postures=(Q0,), directions=(tuple(STEP),), lengths=(0.25,), laws=(SWEEP_LAW,))
     spec = RobotSpec.from_options(urdf=urdf)
     result = run_sweep(spec, grid, tmp_path, settings, executor=LocalExecutor(1), figure=None)
     (row,) = result.rows
@@ -134,17 +136,18 @@ def test_a_setting_given_to_a_sweep_reaches_its_runs(arm, urdf, tmp_path, name):
     else:
         settings = replace(base, **{name: SWEEP_CHANGES[name]})
     row = sweep_row(urdf, tmp_path, settings)
-    law_options = settings.law_options(LAW)
-    expected = direct(arm, sweep_line(arm, settings), settings.simulation, **law_options)
+    law_options = settings.law_options(SWEEP_LAW)
+    line = sweep_line(arm, settings)
+    expected = direct(arm, line, settings.simulation, SWEEP_LAW, **law_options)
     assert_row_is(row, expected)
-    before = direct(arm, sweep_line(arm, base), BASE)
+    before = direct(arm, sweep_line(arm, base), BASE, SWEEP_LAW)
     assert [getattr(expected.metrics, c) for c in METRIC_COLUMNS] != [
         getattr(before.metrics, c) for c in METRIC_COLUMNS
     ], name
 
 
 def solved(arm, line, settings: SimulationSettings, runs=None):
-    """One FDDP iteration from velocity_min's run alone: its result depends on that start."""
+    """One FDDP iteration from balanced_velocity's run alone: its result depends on that start."""
     laws = {LAW: make_law(LAW)}
     options = OptimumSettings(settings, cold_start=False, max_iterations=1, workers=1)
     return optimum(arm, line, np.array(Q0), options, runs=runs, laws=laws)

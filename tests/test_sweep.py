@@ -400,10 +400,11 @@ def test_a_singular_start_is_a_failed_row_and_the_sweep_finishes_and_resumes(tmp
     # q2 = 180 deg folds the arm: J is singular at the start of every line.
     argv = ["sweep", "--out", str(tmp_path), "--q0=0,180,0", "--deg", "--directions", "4"]
     argv += ["--lengths", "0.3", "--workers", "1", "--no-figure", "--json"]
+    argv += ["--laws", "torque_min,balanced_velocity"]  # kernels the fast tier compiles anyway
     assert main(argv) == 0
     report = json.loads(capsys.readouterr().out)
-    assert (report["rows"], report["new"]) == (12, 12)
-    assert [entry["failed"] for entry in report["summary"]] == [4, 4, 4]
+    assert (report["rows"], report["new"]) == (8, 8)
+    assert [entry["failed"] for entry in report["summary"]] == [4, 4]
     rows = read_table(tmp_path / "sweep.csv")
     assert {row["status"] for row in rows} == {"failed"}
     # The measure at an exact singularity is rounding (6.4e-17 on one machine, 4.3e-17 on another).
@@ -415,7 +416,7 @@ def test_a_singular_start_is_a_failed_row_and_the_sweep_finishes_and_resumes(tmp
     assert all(row[name] is None for row in rows for name in METRIC_COLUMNS)
     assert main(argv) == 0  # resumed: kept, not run again
     again = json.loads(capsys.readouterr().out)
-    assert (again["new"], again["resumed"], again["dropped"]) == (0, 12, 0)
+    assert (again["new"], again["resumed"], again["dropped"]) == (0, 8, 0)
 
 
 def test_a_run_that_raises_is_a_failed_row_naming_the_error(monkeypatch):
