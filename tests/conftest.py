@@ -40,18 +40,18 @@ _BROWSER_SKIPS: dict[str, str] = {}
 
 
 #: The laws whose kernels the fast tier compiles (30 to 50 s each on a fresh clone): the
-#: fastest, the paper's, which the sweeps' tests compile anyway, and velocity_min, whose end
-#: at rest-or-not shows the settings. The others' compiled forms run as Python there
-#: (``NUMBA_DISABLE_JIT``) and compiled in the full tier (``compile``).
-FAST_TIER_LAWS = ("torque_min", "balanced_velocity", "velocity_min")
+#: fastest, and the paper's, which the sweeps' tests compile anyway. The others' compiled forms
+#: run as Python there (``NUMBA_DISABLE_JIT``) and compiled in the full tier (``compile``).
+FAST_TIER_LAWS = ("torque_min", "balanced_velocity")
 
-#: :data:`FAST_TIER_LAWS` in two groups of about equal compile time (51 s; 31 + 38 s here),
-#: compiled side by side before the tests (:func:`pytest_sessionstart`) ...
-PRECOMPILE_GROUPS = (("balanced_velocity",), ("torque_min", "velocity_min"))
-
-#: ... and, when ``compile`` tests are selected (the full tier), the other compiled laws
-#: after them (51 + 45 s; 44 + 45 s).
-PRECOMPILE_MORE = (("accel_min", "weighted_torque_min"), ("balanced_accel", "torque_min_damped"))
+#: The laws :func:`pytest_sessionstart` compiles side by side, one group per process: the
+#: fast tier's, and, when ``compile`` tests are selected (the full tier), every compiled law,
+#: in two groups of about equal compile time (here alone: 51 + 51 + 45 s; 31 + 38 + 44 + 45 s).
+PRECOMPILE_GROUPS = (("balanced_velocity",), ("torque_min",))
+PRECOMPILE_ALL = (
+    ("balanced_velocity", "accel_min", "weighted_torque_min"),
+    ("torque_min", "velocity_min", "balanced_accel", "torque_min_damped"),
+)
 
 #: The markers of the slow kinds of test (pyproject.toml describes each): each implies ``slow``.
 SLOW_KINDS = ("suite", "subprocess", "browser", "install", "optimum", "compile")
@@ -72,7 +72,8 @@ import sys
 import numpy as np
 from redundancy import SimulationSettings, load_robot, make_law, simulate
 from redundancy.studies.suites import get_suite
-arm, spec = load_robot(), get_suite("paper")[0]
+arm = load_robot()
+spec = next(spec for spec in get_suite("paper") if spec.name == "nudge_left")  # 1.5 s
 for name in sys.argv[1:]:
     for fast in (True, False):
         run = SimulationSettings(fast=fast)
@@ -94,10 +95,13 @@ def pytest_sessionstart(session: pytest.Session) -> None:
     if hasattr(session.config, "workerinput"):  # an xdist worker: its controller did it
         return
     env = dict(os.environ, PYTHONPATH=str(ROOT))
+    from redundancy.laws import LAWS
+
     assert sorted(sum(PRECOMPILE_GROUPS, ())) == sorted(FAST_TIER_LAWS)
-    groups = PRECOMPILE_GROUPS
-    if _selects(session.config, {"slow", "compile"}):
-        groups = tuple(a + b for a, b in zip(PRECOMPILE_GROUPS, PRECOMPILE_MORE, strict=True))
+    compiled = [name for name, law in LAWS.items() if law.compiled_kernel is not None]
+    assert sorted(sum(PRECOMPILE_ALL, ())) == sorted(compiled)
+    compiles_all = _selects(session.config, {"slow", "compile"})
+    groups = PRECOMPILE_ALL if compiles_all else PRECOMPILE_GROUPS
     compiles = [
         subprocess.Popen(
             [sys.executable, "-c", PRECOMPILE_SCRIPT, *laws],

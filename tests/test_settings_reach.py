@@ -29,7 +29,7 @@ from redundancy.studies.sweep.table import METRIC_COLUMNS
 BASE = SimulationSettings(fast=True)
 
 #: One change per simulation setting (on the path below every one changes the runs of the
-#: laws here; the hold shows in velocity_min's peak torque held against gravity at the goal).
+#: laws here; the hold shows in the peak torque held against gravity at the goal).
 CHANGES = {
     "dt": 0.004,
     "kp": 120.0,
@@ -44,9 +44,15 @@ CHANGES = {
 Q0 = (0.3, 1.2, -0.9)
 #: The task-position step [m] of the path (x, z).
 STEP = np.array([0.2, -0.15])
-#: The laws of the study and the optimum, and the sweep's: kernels the fast tier compiles
-#: anyway (conftest.FAST_TIER_LAWS).
-LAW, OTHER_LAW, SWEEP_LAW = "balanced_velocity", "torque_min", "velocity_min"
+#: The laws of the runs here, whose kernels the fast tier compiles anyway
+#: (conftest.FAST_TIER_LAWS).
+LAW, OTHER_LAW = "balanced_velocity", "torque_min"
+
+
+def sweep_law(name: str) -> str:
+    """The sweep's law for the change ``name``: balanced_velocity ends at rest, so no metric of
+    its run shows a longer hold; torque_min's does (its null damping is none to change)."""
+    return OTHER_LAW if name == "hold" else LAW
 
 
 def test_every_setting_has_a_change():
@@ -101,8 +107,8 @@ def test_a_setting_given_to_a_study_reaches_its_runs(arm, name):
         assert differs(expected, simulate(arm, law, line, np.array(Q0), BASE)), name
 
 
-def sweep_row(urdf, tmp_path, settings: SweepSettings) -> dict:
-    grid = SweepGrid(postures=(Q0,), directions=(tuple(STEP),), lengths=(0.25,), laws=(SWEEP_LAW,))
+def sweep_row(urdf, tmp_path, settings: SweepSettings, law: str) -> dict:
+    grid = SweepGrid(postures=(Q0,), directions=(tuple(STEP),), lengths=(0.25,), laws=(law,))
     spec = RobotSpec.from_options(urdf=urdf)
     result = run_sweep(spec, grid, tmp_path, settings, executor=LocalExecutor(1), figure=None)
     (row,) = result.rows
@@ -135,12 +141,12 @@ def test_a_setting_given_to_a_sweep_reaches_its_runs(arm, urdf, tmp_path, name):
         settings = replace(base, simulation=replace(BASE, **{name: CHANGES[name]}))
     else:
         settings = replace(base, **{name: SWEEP_CHANGES[name]})
-    row = sweep_row(urdf, tmp_path, settings)
-    law_options = settings.law_options(SWEEP_LAW)
+    law = sweep_law(name)
+    row = sweep_row(urdf, tmp_path, settings, law)
     line = sweep_line(arm, settings)
-    expected = direct(arm, line, settings.simulation, SWEEP_LAW, **law_options)
+    expected = direct(arm, line, settings.simulation, law, **settings.law_options(law))
     assert_row_is(row, expected)
-    before = direct(arm, sweep_line(arm, base), BASE, SWEEP_LAW)
+    before = direct(arm, sweep_line(arm, base), BASE, law)
     assert [getattr(expected.metrics, c) for c in METRIC_COLUMNS] != [
         getattr(before.metrics, c) for c in METRIC_COLUMNS
     ], name
