@@ -3,25 +3,24 @@
 It starts a local Dask cluster on the loopback interface as child processes (``dask
 scheduler`` and ``dask worker --nworkers 2 --nthreads 1``: two single-thread workers, the
 pool's two processes), then runs the same ``redundancy sweep`` (the default one of the
-paper's arm, 2,352 runs; ``--quick`` 196 of them) three times, each a fresh command
-into a fresh folder:
+paper's arm, 2,352 runs; ``--quick`` 196 of them) in ``--rounds`` rounds (3), each
+round a fresh command on the local pool (``--workers 2``) and then one on the cluster,
+each into a fresh folder. In the first round the cluster's workers are fresh: they
+import the toolkit during the sweep (the pool forks its workers with the imports done;
+``--preload`` starts the Dask workers with them done too) and load its compiled kernels
+(as the pool's workers do); in the later ones they are warm, as a long-lived cluster's.
 
-- ``pool``: on the local pool, ``--workers 2``;
-- ``dask (fresh workers)``: on the cluster just started, whose workers import the toolkit
-  during the sweep (the pool forks its workers with the imports done; ``--preload``
-  starts the Dask workers with them done too) and load its compiled kernels (as the
-  pool's workers do);
-- ``dask (warm workers)``: again on the same cluster, as a long-lived cluster runs sweeps.
-
-It checks that the three tables hold the same rows, bit for bit, and prints each wall
-time [s], its ratio to the pool's and the load average before and after: the ratios are
-measured in one run, and the machine may be shared (the figures are then noisy; run it
-on a quiet machine). The cluster's processes and the sweeps end with this script: the
+It checks that every table holds the same rows, bit for bit, and prints each round's
+wall times [s] and ratio, the median ratio on warm workers, and the load average
+before and after. A pool sweep and a Dask sweep side by side in each round meet the
+same load; the machine may be shared (the figures are then noisy: 20 to 25 s for the
+same pool sweep on this machine at load 1.3 to 2.5; run it on a quiet machine). The
+cluster's processes and the sweeps end with this script: the
 kernel kills them when it dies (``prctl(PR_SET_PDEATHSIG)``, Linux), the workers also
 when the scheduler goes (``--death-timeout``), and the script stops the cluster on any
 exit. Run::
 
-    python benchmarks/dask_sweep.py [--quick] [--keep DIR] [--preload]
+    python benchmarks/dask_sweep.py [--quick] [--rounds N] [--keep DIR] [--preload]
 
 Exit status 1 if the rows differ.
 """
@@ -171,32 +170,41 @@ def main(argv=None) -> int:
         action="store_true",
         help="start the workers with --preload redundancy.studies.sweep.run (imports done)",
     )
+    parser.add_argument(
+        "--rounds", type=int, default=3, help="rounds of a pool sweep and a Dask sweep (3)"
+    )
     args = parser.parse_args(argv)
+    if args.rounds < 1:
+        parser.error(f"--rounds must be at least 1; got {args.rounds}")
     options = QUICK if args.quick else []
     print(load(), flush=True)
+    rounds: list[tuple[float, float]] = []
     with tempfile.TemporaryDirectory(prefix="dask-sweep-") as scratch:
         folder = Path(args.keep or scratch)
         folder.mkdir(parents=True, exist_ok=True)
-        times = {"pool": timed_sweep(folder / "pool", [*options, "--workers", "2"])}
+        found: dict[str, list[str]] = {}
         with local_cluster(folder, preload=args.preload) as address:
-            on_dask = [*options, "--scheduler", address]
-            times["dask (fresh workers)"] = timed_sweep(folder / "dask-fresh", on_dask)
-            times["dask (warm workers)"] = timed_sweep(folder / "dask-warm", on_dask)
-        reference = read_table(folder / "pool" / TABLE_NAME)
-        found = {
-            name: differences(read_table(folder / out / TABLE_NAME), reference)
-            for name, out in (("fresh", "dask-fresh"), ("warm", "dask-warm"))
-        }
+            for k in range(args.rounds):
+                pool = timed_sweep(folder / f"pool-{k}", [*options, "--workers", "2"])
+                dask = timed_sweep(folder / f"dask-{k}", [*options, "--scheduler", address])
+                rounds.append((pool, dask))
+                reference = read_table(folder / "pool-0" / TABLE_NAME)
+                for out in (f"pool-{k}", f"dask-{k}"):
+                    found[out] = differences(read_table(folder / out / TABLE_NAME), reference)
     print(load())
-    print(f"{'executor':<22} {'wall_s':>7} {'ratio':>6}")
-    for name, seconds in times.items():
-        print(f"{name:<22} {seconds:7.1f} {seconds / times['pool']:6.2f}")
+    print(f"{'round':<22} {'pool_s':>7} {'dask_s':>7} {'ratio':>6}")
+    for k, (pool, dask) in enumerate(rounds):
+        name = f"{k} ({'fresh' if k == 0 else 'warm'} workers)"
+        print(f"{name:<22} {pool:7.1f} {dask:7.1f} {dask / pool:6.2f}")
+    if len(rounds) > 1:
+        warm = sorted(dask / pool for pool, dask in rounds[1:])
+        print(f"median ratio on warm workers: {warm[len(warm) // 2]:.2f} of {len(warm)} round(s)")
     if any(found.values()):
         for name, lines in found.items():
             for line in lines[:10]:
                 print(f"rows differ ({name}): {line}")
         return 1
-    print(f"rows: the same {len(reference)} rows, bit for bit, on the pool and on Dask")
+    print(f"rows: the same {len(reference)} rows, bit for bit, in every sweep, pool and Dask")
     return 0
 
 

@@ -58,11 +58,13 @@ MAX_CHUNK = 16
 #: the scheduler's and the worker's time (messages, pickling, bookkeeping), on the
 #: workers' cores when the cluster is this machine: 11 ms a task against 0.2 ms for the
 #: local pool's, on a loopback cluster of 2 single-thread workers on 2 busy cores (load
-#: 7). Chunks of about this much work keep that to a few percent.
-DASK_CHUNK_SECONDS = 0.25
+#: 7), and the worker's event loop takes the GIL from a running task now and then.
+#: Chunks of about a second of work keep that to about a percent (docs/bench.md has the
+#: figures), and the last chunks are shared out so that no worker is left with a long tail.
+DASK_CHUNK_SECONDS = 1.0
 
 #: The most jobs in one Dask chunk.
-DASK_MAX_CHUNK = 64
+DASK_MAX_CHUNK = 256
 
 #: Seconds to wait for a Dask scheduler to answer.
 DASK_CONNECT_TIMEOUT = 10.0
@@ -132,14 +134,22 @@ class ChunkedExecutor(Executor):
         iterator = iter(items)
         sizer = ChunkSizer(self.chunk_seconds, self.max_chunk)
         pending: set = set()
+        left = len(items) if isinstance(items, Sized) else None
+        slots = JOBS_PER_WORKER * self._window_workers()
 
         def submit() -> None:
-            chunk = list(islice(iterator, sizer.size))
+            nonlocal left
+            size = sizer.size
+            if left is not None:  # the last chunks shared out: no worker left with a long tail
+                size = min(size, max(1, -(-left // slots)))
+            chunk = list(islice(iterator, size))
             if chunk:
                 pending.add(self._submit(fn, chunk))
+                if left is not None:
+                    left -= len(chunk)
 
         try:
-            for _ in range(JOBS_PER_WORKER * self._window_workers()):
+            for _ in range(slots):
                 submit()
             while pending:
                 done, pending = self._wait_first(pending)
