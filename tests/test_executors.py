@@ -50,7 +50,7 @@ def test_every_executor_sizes_its_chunks_by_the_one_rule_at_its_own_scale():
     assert sizer.size == 1
     sizer.finished(3, 0.0)
     assert sizer.size == DASK_MAX_CHUNK
-    sizer.finished(4, 4 * DASK_CHUNK_SECONDS / 200)  # 200 would fit: bounded
+    sizer.finished(4, 4 * DASK_CHUNK_SECONDS / (2 * DASK_MAX_CHUNK))  # twice would fit: bounded
     assert sizer.size == DASK_MAX_CHUNK
 
 
@@ -85,10 +85,13 @@ def recorded_chunks(executor: DaskExecutor, monkeypatch) -> list[list]:
 
 def test_dask_takes_short_jobs_in_chunks_and_long_ones_alone(on_dask, monkeypatch):
     chunks = recorded_chunks(on_dask, monkeypatch)
-    assert sorted(on_dask.imap_unordered(operator.neg, range(1000))) == list(range(-999, 1))
+    assert sorted(on_dask.imap_unordered(operator.neg, range(5000))) == list(range(-4999, 1))
     sizes = [len(chunk) for chunk in chunks]
-    assert sum(sizes) == 1000 and len(sizes) < 60
+    assert sum(sizes) == 5000 and len(sizes) < 60
     assert max(sizes) == DASK_MAX_CHUNK
+    # the last jobs shared out among the chunks in flight, none below a quarter of the most
+    window = JOBS_PER_WORKER * on_dask.workers
+    assert sizes[-1] < DASK_MAX_CHUNK and min(sizes[window:-1]) >= DASK_MAX_CHUNK // 4
     chunks.clear()
     slow = [DASK_CHUNK_SECONDS * 1.2] * 4
     assert list(on_dask.imap_unordered(time.sleep, slow)) == [None] * 4

@@ -140,8 +140,8 @@ class ChunkedExecutor(Executor):
         def submit() -> None:
             nonlocal left
             size = sizer.size
-            if left is not None:  # the last chunks shared out: no worker left with a long tail
-                size = min(size, max(1, -(-left // slots)))
+            if left is not None:  # the last jobs shared out, in chunks of at least a quarter
+                size = min(size, max(1, size // 4, -(-left // slots)))
             chunk = list(islice(iterator, size))
             if chunk:
                 pending.add(self._submit(fn, chunk))
