@@ -144,8 +144,9 @@ def test_every_law_is_task_consistent_along_a_whole_run(runs, case, law):
 #: Known misses, each with what was measured: strict, so a fix shows as a failure to update.
 TRACKING_MISSES = {
     (("panda", "pose"), "receding_horizon"): (
-        "found when the reworked receding window was merged: on Panda's pose task the run ends "
-        "4.4 mm off the line at the end of motion (t = 1.1 s), above the 1 mm bound"
+        "the default 0.1 s window sees the end of motion with the joints at 3.9 rad/s and trades "
+        "the path for stopping them: 4.4 mm off the line at the end (t = 1.1 s), above the 1 mm "
+        "bound; 0.91 mm at horizon 'full' (docs/receding_horizon.md, 'And on Panda')"
     ),
 }
 
