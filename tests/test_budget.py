@@ -116,10 +116,15 @@ def test_a_pool_starts_no_more_workers_than_jobs():
     assert "one per run (2)" in executor.note
     # Given one item, the pool forks one process however many it may have.
     me = psutil.Process()
+    before = {child.pid for child in me.children()}  # a test run's own, older than the pool
+
+    def started() -> int:
+        return len({child.pid for child in me.children()} - before)
+
     seen = []
     with LocalExecutor(32) as pool:
         for result in pool.imap_unordered(abs, [-3]):
-            seen.append((result, len(me.children())))
+            seen.append((result, started()))
     assert seen == [(3, 1)]
 
 

@@ -128,7 +128,7 @@ def readme_install_commands() -> list[str]:
     return [block.strip() for block in blocks if "-m venv" in block and "pip install" in block]
 
 
-@pytest.mark.slow
+@pytest.mark.install
 @pytest.mark.skipif(
     os.environ.get("REDUNDANCY_SKIP_INSTALL_TEST") == "1",
     reason="REDUNDANCY_SKIP_INSTALL_TEST=1 (local iteration only; CI runs this test)",
