@@ -17,11 +17,9 @@ import os
 import signal
 import subprocess
 import sys
-import tempfile
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import pytest
@@ -46,41 +44,25 @@ _BROWSER_SKIPS: dict[str, str] = {}
 #: run as Python there (``NUMBA_DISABLE_JIT``) and compiled in the full tier (``compile``).
 FAST_TIER_LAWS = ("torque_min", "balanced_velocity")
 
-#: The laws :func:`pytest_sessionstart` compiles side by side, one group per process, before
-#: the tests start: the fast tier's (here 51 and 31 s) ...
+#: The laws :func:`pytest_sessionstart` compiles side by side, one group per process: the
+#: fast tier's, and, when ``compile`` tests are selected (the full tier), every compiled law,
+#: in two groups of about equal compile time (here alone: 51 + 51 + 45 s; 31 + 38 + 44 + 45 s).
 PRECOMPILE_GROUPS = (("balanced_velocity",), ("torque_min",))
-
-#: ... and, when ``compile`` tests are selected (the full tier), the other compiled laws in
-#: two groups (51 + 45 s; 38 + 44 + 45 s) while the tests run: the install tests, which
-#: wait on PyPI more than they compute, run first, and the ``compile`` tests last
-#: (:func:`pytest_collection_modifyitems`).
-PRECOMPILE_MORE = (
-    ("accel_min", "weighted_torque_min"),
-    ("velocity_min", "balanced_accel", "torque_min_damped"),
+PRECOMPILE_ALL = (
+    ("balanced_velocity", "accel_min", "weighted_torque_min"),
+    ("torque_min", "velocity_min", "balanced_accel", "torque_min_damped"),
 )
-
-#: The full tier's compiles running beside the tests: (laws, process, its stderr file).
-_BACKGROUND: list[tuple[tuple[str, ...], subprocess.Popen, Any]] = []
 
 #: The markers of the slow kinds of test (pyproject.toml describes each): each implies ``slow``.
 SLOW_KINDS = ("suite", "subprocess", "browser", "install", "optimum", "compile")
 
 
-def _order(item: pytest.Item) -> int:
-    """Where a test runs: the install tests first, the ``compile`` tests last, the rest between."""
-    if item.get_closest_marker("install"):
-        return 0
-    return 2 if item.get_closest_marker("compile") else 1
-
-
 @pytest.hookimpl(tryfirst=True)  # before ``-m`` selects on the markers
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
-    """Mark ``slow`` every test of a slow kind; run them in the order of :func:`_order`
-    (a stable sort: the files' order within each group)."""
+    """Mark ``slow`` every test of a slow kind."""
     for item in items:
         if any(item.get_closest_marker(kind) for kind in SLOW_KINDS):
             item.add_marker(pytest.mark.slow)
-    items[:] = sorted(items, key=_order)
 
 
 #: Compiles (or loads from numba's disk cache) what a run of one law compiles: the law's
@@ -99,28 +81,9 @@ for name in sys.argv[1:]:
 """
 
 
-def _compile(laws: tuple[str, ...], stderr) -> subprocess.Popen:
-    """A process compiling ``laws`` (:data:`PRECOMPILE_SCRIPT`), which dies with this one."""
-    from redundancy.processes import set_parent_death_signal
-
-    return subprocess.Popen(
-        [sys.executable, "-c", PRECOMPILE_SCRIPT, *laws],
-        env=dict(os.environ, PYTHONPATH=str(ROOT)),
-        stdout=subprocess.DEVNULL,
-        stderr=stderr,
-        preexec_fn=lambda: set_parent_death_signal(signal.SIGKILL),
-    )
-
-
-def _said_failed(laws: tuple[str, ...], process: subprocess.Popen, err: bytes) -> None:
-    if process.returncode != 0:
-        lines = err.decode(errors="replace").strip().splitlines() or ["(no output)"]
-        sys.stderr.write(f"conftest: compiling {', '.join(laws)} failed: {lines[-1]}\n")
-
-
 def pytest_sessionstart(session: pytest.Session) -> None:
-    """Compile the fast tier's kernels once, before any test runs, in two processes; in the
-    full tier, the other laws' too, beside the first tests (:data:`PRECOMPILE_MORE`).
+    """Compile the fast tier's kernels once, before any test runs, in two processes (every
+    compiled law's when ``compile`` tests are selected).
 
     On a fresh clone numba's cache is empty, and every process that needs a kernel
     compiles it itself (30 to 50 s each here): the two xdist workers, and a sweep's pool
@@ -131,38 +94,34 @@ def pytest_sessionstart(session: pytest.Session) -> None:
     """
     if hasattr(session.config, "workerinput"):  # an xdist worker: its controller did it
         return
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
     from redundancy.laws import LAWS
 
     assert sorted(sum(PRECOMPILE_GROUPS, ())) == sorted(FAST_TIER_LAWS)
     compiled = [name for name, law in LAWS.items() if law.compiled_kernel is not None]
-    assert sorted(sum(PRECOMPILE_GROUPS + PRECOMPILE_MORE, ())) == sorted(compiled)
-    compiles = [_compile(laws, subprocess.PIPE) for laws in PRECOMPILE_GROUPS]
+    assert sorted(sum(PRECOMPILE_ALL, ())) == sorted(compiled)
+    compiles_all = _selects(session.config, {"slow", "compile"})
+    groups = PRECOMPILE_ALL if compiles_all else PRECOMPILE_GROUPS
+    compiles = [
+        subprocess.Popen(
+            [sys.executable, "-c", PRECOMPILE_SCRIPT, *laws],
+            env=env,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.PIPE,
+        )
+        for laws in groups
+    ]
     try:
-        for laws, process in zip(PRECOMPILE_GROUPS, compiles, strict=True):
+        for laws, process in zip(groups, compiles, strict=True):
             _, err = process.communicate(timeout=900)
-            _said_failed(laws, process, err)
+            if process.returncode != 0:
+                lines = err.decode(errors="replace").strip().splitlines() or ["(no output)"]
+                sys.stderr.write(f"conftest: compiling {', '.join(laws)} failed: {lines[-1]}\n")
     finally:
         for process in compiles:
             with contextlib.suppress(ProcessLookupError):
                 process.kill()
             process.wait()
-    if _selects(session.config, {"slow", "compile"}):
-        for laws in PRECOMPILE_MORE:
-            err = tempfile.TemporaryFile()  # noqa: SIM115 - closed in pytest_unconfigure
-            _BACKGROUND.append((laws, _compile(laws, err), err))
-
-
-def pytest_unconfigure(config: pytest.Config) -> None:
-    """Stop a background compile still running at the end; say one that failed."""
-    for laws, process, err in _BACKGROUND:
-        if process.poll() is None:
-            process.kill()
-        process.wait()
-        err.seek(0)
-        if process.returncode not in (0, -signal.SIGKILL):
-            _said_failed(laws, process, err.read())
-        err.close()
-    _BACKGROUND.clear()
 
 
 def _selects(config: pytest.Config, marks: set[str]) -> bool:
