@@ -9,7 +9,8 @@ runs faster than real time at 5 ms control. Beside the wall-clock figures it pri
 median CPU time of the solving thread per step (``cpu``), which other jobs on the cores
 inflate less (on 19 December 2026 at load 6: 9.4 ms wall, 3.9 ms CPU for the same steps),
 though not at all is only on a quiet machine. The machine, its load average before and
-after, and the versions are printed with the figures. Run::
+after, the versions, and a yardstick of the host's speed before and after (one Pinocchio
+``crba`` on the robot, :func:`host_speed_us`) are printed with the figures. Run::
 
     .venv/bin/python benchmarks/receding.py [--robot panda] [--horizon 0.1] [--paths 2] [--json]
 """
@@ -46,6 +47,21 @@ class CpuTimed(RecedingHorizon):
         return tau
 
 
+def host_speed_us(robot) -> float:
+    """A yardstick of how fast this host runs now: the best time [us] of one Pinocchio
+    ``crba`` on ``robot`` (mean over loops of 2,000 calls, best of 7). The same code on the
+    same machine gives another figure when its host is slower: on 20 December 2026 this
+    benchmark's medians went from 0.9 to 3.3 ms at the same load average, its CPU time with
+    them; the yardstick says which of those states a figure was taken in."""
+    import timeit
+
+    import pinocchio
+
+    model, data, q = robot.model, robot.model.createData(), robot.q_home.copy()
+    timer = timeit.Timer(lambda: pinocchio.crba(model, data, q))
+    return min(timer.repeat(repeat=7, number=2000)) / 2000 * 1e6
+
+
 def machine() -> dict:
     """What the figures were measured on."""
     import crocoddyl
@@ -70,6 +86,7 @@ def main(argv=None) -> None:
     args = parser.parse_args(argv)
     before = machine()
     robot = load_robot(args.robot)
+    speed_before = host_speed_us(robot)
     suite = get_suite(DEFAULT_SUITE[args.robot])
     rows, every, every_cpu = [], [], []
     for spec in suite[: args.paths]:
@@ -103,6 +120,7 @@ def main(argv=None) -> None:
         "target_ms": TARGET_MS,
         "machine_before": before,
         "load_after": [round(v, 2) for v in os.getloadavg()],
+        "crba_us_before_after": [speed_before, host_speed_us(robot)],
     }
     if args.json:
         print(json.dumps(report, indent=1))
@@ -119,6 +137,8 @@ def main(argv=None) -> None:
         f"cpu median {report['cpu_ms_median']:.2f} ms"
     )
     print(f"machine: {before}; load after {report['load_after']}")
+    crba = report["crba_us_before_after"]
+    print(f"host speed: one crba on {args.robot} {crba[0]:.2f} us before, {crba[1]:.2f} us after")
 
 
 if __name__ == "__main__":
