@@ -31,6 +31,7 @@ import argparse
 import json
 import os
 import signal
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -188,7 +189,8 @@ def main(argv=None) -> int:
                 pool = timed_sweep(folder / f"pool-{k}", [*options, "--workers", "2"])
                 dask = timed_sweep(folder / f"dask-{k}", [*options, "--scheduler", address])
                 rounds.append((pool, dask))
-                reference = read_table(folder / "pool-0" / TABLE_NAME)
+                if k == 0:
+                    reference = read_table(folder / "pool-0" / TABLE_NAME)
                 for out in (f"pool-{k}", f"dask-{k}"):
                     found[out] = differences(read_table(folder / out / TABLE_NAME), reference)
     print(load())
@@ -197,8 +199,9 @@ def main(argv=None) -> int:
         name = f"{k} ({'fresh' if k == 0 else 'warm'} workers)"
         print(f"{name:<22} {pool:7.1f} {dask:7.1f} {dask / pool:6.2f}")
     if len(rounds) > 1:
-        warm = sorted(dask / pool for pool, dask in rounds[1:])
-        print(f"median ratio on warm workers: {warm[len(warm) // 2]:.2f} of {len(warm)} round(s)")
+        warm = [dask / pool for pool, dask in rounds[1:]]
+        median = statistics.median(warm)
+        print(f"median ratio on warm workers: {median:.2f} of {len(warm)} round(s)")
     if any(found.values()):
         for name, lines in found.items():
             for line in lines[:10]:

@@ -39,14 +39,15 @@ REQUIRE_BROWSER = "REDUNDANCY_REQUIRE_BROWSER"
 _BROWSER_SKIPS: dict[str, str] = {}
 
 
-#: The laws whose kernels the fast tier compiles (30 to 50 s each on a fresh clone): the
+#: The laws whose kernels the fast tier compiles (27 to 51 s each on a fresh clone): the
 #: fastest, and the paper's, which the sweeps' tests compile anyway. The others' compiled forms
 #: run as Python there (``NUMBA_DISABLE_JIT``) and compiled in the full tier (``compile``).
 FAST_TIER_LAWS = ("torque_min", "balanced_velocity")
 
 #: The laws :func:`pytest_sessionstart` compiles side by side, one group per process: the
 #: fast tier's, and, when ``compile`` tests are selected (the full tier), every compiled law,
-#: in two groups of about equal compile time (here alone: 51 + 51 + 45 s; 31 + 38 + 44 + 45 s).
+#: in two groups of about equal compile time (each law timed alone here: 51, 51 and 28 s;
+#: 31, 38, 44 and 27 s).
 PRECOMPILE_GROUPS = (("balanced_velocity",), ("torque_min",))
 PRECOMPILE_ALL = (
     ("balanced_velocity", "accel_min", "weighted_torque_min"),
@@ -86,7 +87,7 @@ def pytest_sessionstart(session: pytest.Session) -> None:
     compiled law's when ``compile`` tests are selected).
 
     On a fresh clone numba's cache is empty, and every process that needs a kernel
-    compiles it itself (30 to 50 s each here): the two xdist workers, and a sweep's pool
+    compiles it itself (27 to 51 s each here): the two xdist workers, and a sweep's pool
     workers, all at once on two cores. Compiled here, in the controller before the workers
     start, they load it from the disk cache (under a second). With the cache warm this costs
     the two interpreters' start. A compile that fails is said, and the tests that use the
@@ -102,18 +103,24 @@ def pytest_sessionstart(session: pytest.Session) -> None:
     assert sorted(sum(PRECOMPILE_ALL, ())) == sorted(compiled)
     compiles_all = _selects(session.config, {"slow", "compile"})
     groups = PRECOMPILE_ALL if compiles_all else PRECOMPILE_GROUPS
+    from redundancy.processes import set_parent_death_signal
+
     compiles = [
         subprocess.Popen(
             [sys.executable, "-c", PRECOMPILE_SCRIPT, *laws],
             env=env,
             stdout=subprocess.DEVNULL,
             stderr=subprocess.PIPE,
+            preexec_fn=lambda: set_parent_death_signal(signal.SIGKILL),  # dies with pytest
         )
         for laws in groups
     ]
     try:
         for laws, process in zip(groups, compiles, strict=True):
-            _, err = process.communicate(timeout=900)
+            try:
+                _, err = process.communicate(timeout=900)
+            except subprocess.TimeoutExpired:
+                err = b"still compiling after 900 s; stopped"
             if process.returncode != 0:
                 lines = err.decode(errors="replace").strip().splitlines() or ["(no output)"]
                 sys.stderr.write(f"conftest: compiling {', '.join(laws)} failed: {lines[-1]}\n")

@@ -59,7 +59,7 @@ MAX_CHUNK = 16
 #: workers' cores when the cluster is this machine: 11 ms a task against 0.2 ms for the
 #: local pool's, on a loopback cluster of 2 single-thread workers on 2 busy cores (load
 #: 7), and the worker's event loop takes the GIL from a running task now and then.
-#: Chunks of about a second of work keep that to about a percent (docs/bench.md has the
+#: Chunks of about a second of work keep that to about a percent (docs/studies.md has the
 #: figures), and the last chunks are shared out so that no worker is left with a long tail.
 DASK_CHUNK_SECONDS = 1.0
 
