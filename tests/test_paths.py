@@ -133,7 +133,8 @@ def test_waypoints_stop_at_every_point_and_time_each_segment_as_its_line():
     assert_close(path.samples(t), lines[0].samples(t), tol=1e-15)
     t = ends[1] + np.linspace(0.0, lines[2].duration, 50, endpoint=False)
     assert_close(path.samples(t), lines[2].samples(t - ends[1]), tol=1e-12)
-    with pytest.raises(InvalidInput, match="waypoint 2 equals waypoint 1; leave one out"):
+    apart = r"waypoint 2 equals waypoint 1 \(they are 0 m apart\): .*; leave one out"
+    with pytest.raises(InvalidInput, match=apart):
         Waypoints(start, [[0.3, 0.0], [0.3, 0.0]])
 
 

@@ -50,8 +50,8 @@ LAW, OTHER_LAW = "balanced_velocity", "torque_min"
 
 
 def sweep_law(name: str) -> str:
-    """The sweep's law for the change ``name``: balanced_velocity ends at rest, so no metric of
-    its run shows a longer hold; torque_min's does (its null damping is none to change)."""
+    """The sweep's law for the change ``name``: balanced_velocity, but torque_min for the hold
+    (balanced_velocity ends at rest, so no metric of its run shows a longer hold)."""
     return OTHER_LAW if name == "hold" else LAW
 
 

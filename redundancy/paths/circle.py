@@ -23,7 +23,7 @@ import numpy as np
 
 from ..exceptions import InvalidInput
 from ..inputs import real_number, real_vector
-from .line import TimedPath, check_length
+from .line import TimedPath, at, check_length
 from .timing import check_timing
 
 #: Largest arc [deg] a path may turn: ten full turns.
@@ -102,7 +102,11 @@ class CircleArc(TimedPath):
                     f"{np.round(center, 6).tolist()}, normal {np.round(normal, 6).tolist()}); "
                     f"give the centre {np.round(center + height * normal, 6).tolist()} m"
                 )
-        check_length(float(np.linalg.norm(offset)), start, "the centre equals the start")
+        check_length(
+            float(np.linalg.norm(offset)),
+            "the centre equals the start",
+            f"give a centre away from the start {at(start)}",
+        )
         object.__setattr__(self, "start", start)
         object.__setattr__(self, "center", center)
         object.__setattr__(self, "arc_deg", arc)

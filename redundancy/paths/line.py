@@ -50,17 +50,27 @@ class TimedPath(Path):
         return hint + (f", or a step dt <= {fitting_dt:.3g} s" if fitting_dt >= 1e-6 else "")
 
 
-def check_length(length: float, start: np.ndarray, what: str) -> None:
+def check_length(length: float, what: str, advice: str) -> None:
     """Refuse a path shorter than :data:`MIN_LENGTH`.
 
+    Args:
+        length: The distance [m] between the two points ``what`` names.
+        what: The two points that meet ("the goal equals the start").
+        advice: What to give instead.
+
     Raises:
-        InvalidInput: Naming the length, the start and what to give.
+        InvalidInput: Naming the two points, their distance and ``advice``.
     """
     if not length >= MIN_LENGTH:
         raise InvalidInput(
-            f"{what} (it is {length:.3g} m long): a path needs a length of at least "
-            f"{MIN_LENGTH:g} m from the start {np.round(start, 6).tolist()} m"
+            f"{what} (they are {length:.3g} m apart): a path needs a length of at least "
+            f"{MIN_LENGTH:g} m; {advice}"
         )
+
+
+def at(point: np.ndarray) -> str:
+    """A point [m] as messages write it."""
+    return f"{np.round(point, 6).tolist()} m"
 
 
 @dataclass(frozen=True)
@@ -89,13 +99,11 @@ class StraightLine(TimedPath):
                 "start and goal must be vectors of the same size; "
                 f"got {start.shape} and {goal.shape}"
             )
-        length = float(np.linalg.norm(goal - start))
-        if not length >= MIN_LENGTH:
-            raise InvalidInput(
-                f"the goal equals the start (they are {length:.3g} m apart): a path needs a "
-                f"length of at least {MIN_LENGTH:g} m; give a goal away from the start "
-                f"{np.round(start, 6).tolist()} m"
-            )
+        check_length(
+            float(np.linalg.norm(goal - start)),
+            "the goal equals the start",
+            f"give a goal away from the start {at(start)}",
+        )
         object.__setattr__(self, "start", start)
         object.__setattr__(self, "goal", goal)
         object.__setattr__(self, "accel", float(self.accel))

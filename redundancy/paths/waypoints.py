@@ -49,7 +49,7 @@ class Waypoints(TimedPath):
         corners = np.vstack([start, points])
         for i, gap in enumerate(np.linalg.norm(np.diff(corners, axis=0), axis=1)):
             before = "the start" if i == 0 else f"waypoint {i}"
-            check_length(float(gap), corners[i], f"waypoint {i + 1} equals {before}; leave one out")
+            check_length(float(gap), f"waypoint {i + 1} equals {before}", "leave one out")
         object.__setattr__(self, "start", start)
         object.__setattr__(self, "waypoints", points)
         object.__setattr__(self, "accel", float(self.accel))
