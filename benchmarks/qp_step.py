@@ -2,18 +2,23 @@
 
 - ``qp_step_us``: one control step of a QP law at the benchmark state, bound to a run of
   the robot under its URDF limits (warm-started from the step before): the compiled step
-  (:class:`redundancy.simulation.compiled_qp_step.CompiledQPStep`) for the laws that have one
-  (``compiled``), else the plain step ``law(robot.terms(q, qd), xdd)``.
+  (:class:`redundancy.simulation.compiled_qp_step.CompiledQPStep`).
 - ``qp_plain_step_us``: the plain step.
-- ``qp_floor_us``: the Pinocchio calls of the plain step (``floor_us``) plus proxsuite's
-  ``update`` and ``solve`` of the same QP timed alone (``solve_us``), on a problem of its
-  own built from the law's data at the benchmark state and warm-started the same way.
-- ``qp_ratio``: ``qp_step_us / qp_floor_us`` (the target: at most 1.5).
+- ``qp_floor_us``: the Pinocchio calls the step makes and proxsuite's solves, each timed
+  alone: the seven calls of the plain step (``floor_us``), proxsuite's ``update`` and
+  ``solve`` of the same QP (``solve_us``, on a problem of its own built from the law's data
+  at the benchmark state and warm-started the same way) once per solve the step makes, and
+  four ``aba`` (``aba_us``, one RK4 step of the run) once per integration it makes; the
+  three parts in ``floor_parts_us``.
+- ``qp_ratio``: ``qp_step_us / qp_floor_us`` (the target: at most 1.5);
+  ``qp_ratio_one_solve``: against the seven calls and one solve alone (the same where the
+  step makes one solve and no integration).
 - ``near_limit``: whether the benchmark state's step comes within 10 % of a position or
-  velocity limit, so that the step corrects its bounds by one step of the run's RK4
-  integrator per solve (:meth:`redundancy.laws.qp.ConstrainedLaw.refined`), which the
-  floor does not count; ``solves``: the solves that step makes; ``integrate_us``: one RK4
-  step (four ``aba``) timed alone.
+  velocity limit, so that the step is integrated once by the run's RK4 integrator to check
+  where it lands, and its bounds corrected if that is past a limit
+  (:meth:`redundancy.laws.qp.ConstrainedLaw.refined`); ``solves`` and ``integrations``:
+  what the timed step makes (the compiled step's where it has one); ``integrate_us``: one
+  RK4 step (four ``aba`` and the arithmetic between them) timed alone.
 - ``parts_us`` (the compiled step): ``terms`` (its five Pinocchio calls), ``assemble``
   and ``finish`` (its two numba functions, through their entry points), each timed alone.
 """
@@ -24,7 +29,6 @@ import numpy as np
 
 from redundancy.laws import make_law
 from redundancy.laws.context import LawContext
-from redundancy.laws.qp_compiled import COMPILED_OBJECTIVES
 from redundancy.laws.qp_solver import EPS_ABS
 from redundancy.model.robot import Robot
 from redundancy.simulation.compiled_qp_step import CompiledQPStep
@@ -65,19 +69,54 @@ def compiled_parts(step: CompiledQPStep, q, qd, xdd) -> tuple[dict, dict]:
     s = step
 
     def assembled():
-        return s.assemble(s.kind, H, b, J6, Jd6, s.rows, q, qd, xdd, s.limits, s.dt, s.Z, s.W,
-                        s.work)  # fmt: skip
+        return s.assemble(H, b, J6, Jd6, q, qd, xdd, s.Z, s.W, s.state)
 
     assembled()
-    s(q, qd, xdd)
+    counts = count_calls(s, q, qd, xdd)
     x, out = s.qp.results.x.copy(), np.empty((2, len(b)))
-    status = s.finish(H, b, x, q, qd, s.limits, s.dt, out)
+    status = s.finish(x, s.state, out)
     items = {
         "terms": lambda: s.terms(q, qd),
         "assemble": assembled,
-        "finish": lambda: s.finish(H, b, x, q, qd, s.limits, s.dt, out),
+        "finish": lambda: s.finish(x, s.state, out),
     }
-    return items, {"near_limit": bool(status)}
+    return items, {"near_limit": bool(status), **counts}
+
+
+#: Steps over which :func:`count_calls` averages (the same state, warm-started: a step at a
+#: bound can land within the limit or a rounding past it, and be corrected).
+COUNTED_STEPS = 200
+
+
+def count_calls(step: CompiledQPStep, q, qd, xdd) -> dict:
+    """The solves and integrations the compiled step makes at (q, qd), per step over
+    :data:`COUNTED_STEPS`: one solve, plus one per re-solve of its bounds; one integration
+    near a limit, plus one per re-solve."""
+    law, integrate, resolver = step.law, step.law.integrate, step._resolver
+    calls = {"solves": 0, "integrations": 0}
+
+    def integrated(*args):
+        calls["integrations"] += 1
+        return integrate(*args)
+
+    def counted_resolver(*args):
+        resolve = resolver(*args)
+
+        def counted(*drifts):
+            calls["solves"] += 1
+            return resolve(*drifts)
+
+        return counted
+
+    law.integrate, step._resolver = integrated, counted_resolver
+    try:
+        for _ in range(COUNTED_STEPS):
+            calls["solves"] += 1
+            step(q, qd, xdd)
+    finally:
+        law.integrate = integrate
+        del step._resolver
+    return {key: value / COUNTED_STEPS for key, value in calls.items()}
 
 
 def qp_items(robot: Robot, q: np.ndarray, qd: np.ndarray, xdd: np.ndarray) -> dict:
@@ -89,16 +128,10 @@ def qp_items(robot: Robot, q: np.ndarray, qd: np.ndarray, xdd: np.ndarray) -> di
         plain(robot.terms(q, qd), xdd)  # build the problem and its warm start
         items[f"qp_plain.{name}"] = lambda law=plain: law(robot.terms(q, qd), xdd)
         items[f"proxsuite.{name}"] = floor_solve(plain)
-        solves = count_solves(plain, robot, q, qd, xdd)
-        facts = {"compiled": name in COMPILED_OBJECTIVES, "solves": solves}
-        if facts["compiled"]:
-            step = CompiledQPStep(robot, bound_law(name, robot))
-            parts, more = compiled_parts(step, q, qd, xdd)
-            facts.update(more)
-            items[f"qp.{name}"] = lambda step=step: step(q, qd, xdd)
-            items.update({f"part.{name}.{part}": fn for part, fn in parts.items()})
-        else:
-            items[f"qp.{name}"] = items[f"qp_plain.{name}"]
+        step = CompiledQPStep(robot, bound_law(name, robot))
+        parts, facts = compiled_parts(step, q, qd, xdd)
+        items[f"qp.{name}"] = lambda step=step: step(q, qd, xdd)
+        items.update({f"part.{name}.{part}": fn for part, fn in parts.items()})
         items["facts"][name] = facts
     integrate = bound_law("qp_torque_min", robot).integrate
     tau = robot.terms(q, qd).b.copy()
@@ -106,33 +139,25 @@ def qp_items(robot: Robot, q: np.ndarray, qd: np.ndarray, xdd: np.ndarray) -> di
     return items
 
 
-def count_solves(law, robot: Robot, q, qd, xdd) -> int:
-    """How many programs the plain law solves at (q, qd): 1, plus one per refinement."""
-    solve, calls = law.qp.solve, []
-
-    def counted(*args):
-        calls.append(1)
-        return solve(*args)
-
-    law.qp.solve = counted
-    try:
-        law(robot.terms(q, qd), xdd)
-    finally:
-        del law.qp.solve
-    return len(calls)
-
-
 def qp_report(best: dict, floor_us: float, facts: dict) -> dict:
     """Each QP law's figures [us] (see the module docstring)."""
     report = {}
     for name in QP_LAWS:
         step, solve = best[f"qp.{name}"], best[f"proxsuite.{name}"]
+        parts = {
+            "pinocchio_terms": floor_us,
+            "proxsuite": facts[name]["solves"] * solve,
+            "aba": facts[name]["integrations"] * 4 * best["pin.aba"],
+        }
+        floor = sum(parts.values())
         row = {
             "qp_step_us": step,
             "qp_plain_step_us": best[f"qp_plain.{name}"],
             "solve_us": solve,
-            "qp_floor_us": floor_us + solve,
-            "qp_ratio": step / (floor_us + solve),
+            "qp_floor_us": floor,
+            "floor_parts_us": parts,
+            "qp_ratio": step / floor,
+            "qp_ratio_one_solve": step / (floor_us + solve),
             **facts[name],
             "integrate_us": best["integrate"],
         }

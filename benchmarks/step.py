@@ -390,10 +390,16 @@ def table(report: dict) -> str:
                 f"{t['plain_step_us']:>10.2f}{t['plain_ratio']:>8.1f}"
             )
         for law, t in r["qp"].items():
-            kind = "compiled" if t["compiled"] else "plain"
-            near = f", near a limit: {t['solves']} solves" if t.get("near_limit") else ""
+            near = ""
+            if t.get("near_limit"):
+                near = (
+                    f", near a limit: {t['solves']:g} solves and {t['integrations']:g} "
+                    "integrations (4 aba each) in the floor; "
+                    f"{t['qp_ratio_one_solve']:.2f} against the "
+                    "seven calls and one solve alone"
+                )
             lines.append(
-                f"  {law:<22}{kind} step {t['qp_step_us']:.2f} us, floor {t['qp_floor_us']:.2f} "
+                f"  {law:<22}compiled step {t['qp_step_us']:.2f} us, floor {t['qp_floor_us']:.2f} "
                 f"us (proxsuite {t['solve_us']:.2f}): ratio {t['qp_ratio']:.2f}{near}; "
                 f"plain {t['qp_plain_step_us']:.1f} us"
             )

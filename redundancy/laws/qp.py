@@ -188,7 +188,7 @@ class ConstrainedLaw(Law):
         assert refined is not None, "the plain solve always returns a step"
         return refined
 
-    def refined(self, terms, step, resolve):
+    def refined(self, terms, step, resolve, error=None):
         """``step`` corrected for the run's drift (:meth:`step_error`), or None if ``resolve``
         gave up (the compiled step then runs the plain law).
 
@@ -197,6 +197,8 @@ class ConstrainedLaw(Law):
             step: The first solution (its ``qdd`` [rad/s^2]), with no drift in the bounds.
             resolve: ``(drift_q, drift_qd) ->`` the solution with those drifts [rad],
                 [rad/s] added to the bounds' prediction, or None.
+            error: :meth:`step_error` of ``step``, where the caller has it (not integrated
+                again).
 
         Returns:
             Of the solutions tried, the first whose integrated state is within every
@@ -206,7 +208,9 @@ class ConstrainedLaw(Law):
         dt = self.context.settings.dt
         best, least = step, np.inf
         for refinement in range(REFINEMENTS + 1):
-            drift_q, drift_qd, beyond = self.step_error(terms, step.qdd, dt)
+            if error is None:
+                error = self.step_error(terms, step.qdd, dt)
+            (drift_q, drift_qd, beyond), error = error, None
             if beyond < least:  # the step whose integrated state is least beyond a limit
                 best, least = step, beyond
             if drift_q is None or beyond == 0.0 or refinement == REFINEMENTS:
