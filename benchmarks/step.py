@@ -23,8 +23,11 @@ For the paper's arm (``planar_rrr``) and Panda, it measures:
   (:mod:`redundancy.simulation.gravity_hold`; ``gravity_us``), next to
   ``sim_step_us``, the measured cost of one simulated step (``loop_ratio`` =
   ``sim_step_us / loop_floor_us``); ``loop_floor_calls`` names them.
-- For each QP law (:mod:`qp_step`), ``qp_step_us``, ``qp_floor_us``, ``qp_ratio``,
-  ``qp_plain_step_us``, whether the benchmark state is near a limit and the step's parts.
+- For each QP law (:mod:`qp_step`), ``qp_step_us`` (its compiled step), ``qp_floor_us``
+  (the Pinocchio calls and proxsuite's solves the step makes, each timed alone; its parts
+  in ``floor_parts_us``), ``qp_ratio`` (the target: at most 1.5), ``qp_ratio_one_solve``,
+  ``qp_plain_step_us``, whether the benchmark state is near a limit, the solves and
+  integrations the step makes there, and the step's parts.
 - For each law, ``step_us``: one control step, dynamics terms plus law, on
   the fast path (:class:`redundancy.simulation.compiled_step.CompiledStep`); ``ratio`` =
   ``step_us / floor_us``; ``plain_step_us`` and ``plain_ratio``: the plain

@@ -19,8 +19,9 @@ Any law can be constrained the same way (:func:`constrained`): its objective
 is then the distance to its own torque, ``||tau - tau_law||^2``, whose
 minimizer with no bound active is that torque.
 
-A simulation runs the QP laws on the plain control step; ``qp_torque_min`` and
-``qp_velocity_min`` also have a compiled step (:mod:`redundancy.laws.qp_compiled`).
+A simulation runs the QP laws on the plain control step; ``qp_torque_min``,
+``qp_velocity_min`` and ``qp_balanced`` also have a compiled step
+(:mod:`redundancy.laws.qp_compiled`).
 """
 
 from __future__ import annotations
