@@ -17,7 +17,7 @@
   velocity limit, so that the step is integrated once by the run's RK4 integrator to check
   where it lands, and its bounds corrected if that is past a limit
   (:meth:`redundancy.laws.qp.ConstrainedLaw.refined`); ``solves`` and ``integrations``:
-  what the timed step makes (the compiled step's where it has one); ``integrate_us``: one
+  what the timed step makes, per step; ``integrate_us``: one
   RK4 step (four ``aba`` and the arithmetic between them) timed alone.
 - ``parts_us`` (the compiled step): ``terms`` (its five Pinocchio calls), ``assemble``
   and ``finish`` (its two numba functions, through their entry points), each timed alone.

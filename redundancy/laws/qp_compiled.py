@@ -8,8 +8,13 @@ from the terms of the compiled control step's Pinocchio calls:
   (:func:`~redundancy.laws.joint_bounds.bounds_into`), written into preallocated arrays
   (:func:`program_arrays`) that proxsuite then solves;
 - :func:`finish`: ``tau = H qdd + b`` (eq. 3) from the solution, and whether the step
-  comes near a position or velocity limit (then its bounds are corrected by the run's
-  integrator, :meth:`~redundancy.laws.qp.ConstrainedLaw.refined`).
+  comes near a position or velocity limit (then the step is integrated once by the run's
+  integrator, and its bounds corrected if it lands past a limit,
+  :meth:`~redundancy.laws.qp.ConstrainedLaw.refined`).
+
+Both compile as the laws' kernels do (:func:`~redundancy.laws.control_kernel.step_kernel`:
+without numba's reference-counting runtime, cached under the laws' source stamp), and
+read one state array (:func:`step_state`), so that a call passes few arguments.
 
 The step that calls them is :class:`redundancy.simulation.compiled_qp_step.CompiledQPStep`.
 ``qp_balanced``'s weight (eq. 11) reads the chain's kinematics, which the step passes in its
