@@ -4,15 +4,17 @@
   the robot under its URDF limits (warm-started from the step before): the compiled step
   (:class:`redundancy.simulation.compiled_qp_step.CompiledQPStep`).
 - ``qp_plain_step_us``: the plain step.
-- ``qp_floor_us``: the Pinocchio calls the step makes and proxsuite's solves, each timed
-  alone: the seven calls of the plain step (``floor_us``), proxsuite's ``update`` and
-  ``solve`` of the same QP (``solve_us``, on a problem of its own built from the law's data
-  at the benchmark state and warm-started the same way) once per solve the step makes, and
-  four ``aba`` (``aba_us``, one RK4 step of the run) once per integration it makes; the
-  three parts in ``floor_parts_us``.
+- ``qp_floor_us``: the Pinocchio calls and proxsuite's solves, each timed alone: the
+  seven calls of the plain step that give the terms every law reads (``floor_us``, the
+  benchmark's floor), proxsuite's ``update`` and ``solve`` of the same QP (``solve_us``, on
+  a problem of its own built from the law's data at the benchmark state and warm-started
+  the same way) once per solve the step makes (a re-solve of the bounds, which updates
+  only ``l`` and ``u``, is counted as a whole one), and four ``aba`` (``aba_us``, one RK4
+  step of the run) once per integration it makes; the three parts in ``floor_parts_us``.
 - ``qp_ratio``: ``qp_step_us / qp_floor_us`` (the target: at most 1.5);
   ``qp_ratio_one_solve``: against the seven calls and one solve alone (the same where the
-  step makes one solve and no integration).
+  step makes one solve and no integration); ``qp_ratio_fast_calls``: against the floor
+  with the five calls the compiled step makes (``fast_calls_us``) for the seven.
 - ``near_limit``: whether the benchmark state's step comes within 10 % of a position or
   velocity limit, so that the step is integrated once by the run's RK4 integrator to check
   where it lands, and its bounds corrected if that is past a limit
@@ -29,6 +31,7 @@ import numpy as np
 
 from redundancy.laws import make_law
 from redundancy.laws.context import LawContext
+from redundancy.laws.qp_compiled import NEAR_LIMIT
 from redundancy.laws.qp_solver import EPS_ABS
 from redundancy.model.robot import Robot
 from redundancy.simulation.compiled_qp_step import CompiledQPStep
@@ -46,7 +49,8 @@ def bound_law(name: str, robot: Robot):
 
 
 def floor_solve(law):
-    """proxsuite's update and solve of the law's last program, on a problem of its own."""
+    """proxsuite's update and solve of the law's last program, on a problem of its own
+    (without P for ``qp_velocity_min``, whose P = I the compiled step gives once, as it does)."""
     import proxsuite
 
     P, g, A, b, C, l, u = (np.array(a) for a in law.qp.problems["hard"].last)
@@ -56,7 +60,9 @@ def floor_solve(law):
     qp.init(P, g, A, b, C, l, u)
     qp.solve()
 
-    def solve(qp=qp, data=(P, g, A, b, C, l, u)):
+    data = (None if law.name == "qp_velocity_min" else P, g, A, b, C, l, u)
+
+    def solve(qp=qp, data=data):
         qp.update(*data)
         qp.solve()
 
@@ -80,7 +86,7 @@ def compiled_parts(step: CompiledQPStep, q, qd, xdd) -> tuple[dict, dict]:
         "assemble": assembled,
         "finish": lambda: s.finish(x, s.state, out),
     }
-    return items, {"near_limit": bool(status), **counts}
+    return items, {"near_limit": status == NEAR_LIMIT, **counts}
 
 
 #: Steps over which :func:`count_calls` averages (the same state, warm-started: a step at a
@@ -139,7 +145,7 @@ def qp_items(robot: Robot, q: np.ndarray, qd: np.ndarray, xdd: np.ndarray) -> di
     return items
 
 
-def qp_report(best: dict, floor_us: float, facts: dict) -> dict:
+def qp_report(best: dict, floor_us: float, fast_calls_us: float, facts: dict) -> dict:
     """Each QP law's figures [us] (see the module docstring)."""
     report = {}
     for name in QP_LAWS:
@@ -150,6 +156,7 @@ def qp_report(best: dict, floor_us: float, facts: dict) -> dict:
             "aba": facts[name]["integrations"] * 4 * best["pin.aba"],
         }
         floor = sum(parts.values())
+        with_fast_calls = floor - floor_us + fast_calls_us
         row = {
             "qp_step_us": step,
             "qp_plain_step_us": best[f"qp_plain.{name}"],
@@ -158,6 +165,7 @@ def qp_report(best: dict, floor_us: float, facts: dict) -> dict:
             "floor_parts_us": parts,
             "qp_ratio": step / floor,
             "qp_ratio_one_solve": step / (floor_us + solve),
+            "qp_ratio_fast_calls": step / with_fast_calls,
             **facts[name],
             "integrate_us": best["integrate"],
         }

@@ -275,7 +275,7 @@ def bench_robot(name: str, laws, loop_s: float, repeat: int, sim_repeat: int) ->
             }
             for law_name in laws
         },
-        "qp": qp_report(best, floor, qp_facts),
+        "qp": qp_report(best, floor, fast_calls, qp_facts),
         "sim_law": SIM_LAW,
         "sim_path": path_name,
         "sim_steps": steps,
@@ -403,7 +403,8 @@ def table(report: dict) -> str:
                 )
             lines.append(
                 f"  {law:<22}compiled step {t['qp_step_us']:.2f} us, floor {t['qp_floor_us']:.2f} "
-                f"us (proxsuite {t['solve_us']:.2f}): ratio {t['qp_ratio']:.2f}{near}; "
+                f"us (proxsuite {t['solve_us']:.2f}): ratio {t['qp_ratio']:.2f} "
+                f"({t['qp_ratio_fast_calls']:.2f} with the five calls){near}; "
                 f"plain {t['qp_plain_step_us']:.1f} us"
             )
         lines.append(

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from conftest import random_state
 
-from redundancy.exceptions import InvalidInput
+from redundancy.exceptions import InvalidInput, SingularJacobian
 from redundancy.laws import constrained, make_law
 from redundancy.laws.context import JointLimits, LawContext
 from redundancy.laws.qp import NEAR
@@ -123,3 +123,27 @@ def test_laws_without_a_compiled_qp_step_and_unbound_laws_are_refused(paper_arm)
         CompiledQPStep(paper_arm, bound("qp_balanced", paper_arm, alpha=lambda terms: 0.5))
     with pytest.raises(InvalidInput, match="bind it to a run first"):
         CompiledQPStep(paper_arm, make_law("qp_torque_min"))
+
+
+@pytest.mark.parametrize("name", sorted(COMPILED_OBJECTIVES))
+def test_near_a_singular_jacobian_every_compiled_step_hands_over_to_the_plain_law(
+    paper_arm, name
+):
+    """Nearly stretched out, the arm's J is near singular (sigma_min/sigma_max 5e-4, below the
+    threshold 1e-3): the plain law raises by default, and so does the compiled step, which
+    runs the plain law there instead of solving the program itself (the task, in J's
+    range, is feasible: the program alone would return a torque)."""
+    q, qd = np.array([0.3, 0.0, 3e-3]), np.array([0.2, -0.1, 0.1])
+    terms = paper_arm.terms(q, qd)
+    xdd = terms.J @ np.full(3, 0.1) + terms.Jd @ qd
+    step, law = CompiledQPStep(paper_arm, bound(name, paper_arm)), bound(name, paper_arm)
+    with pytest.raises(SingularJacobian):
+        law(paper_arm.terms(q, qd), xdd)
+    with pytest.raises(SingularJacobian):
+        step(q, qd, xdd)
+
+
+def test_complex_vectors_are_refused_not_cast(paper_arm):
+    step = CompiledQPStep(paper_arm, bound("qp_torque_min", paper_arm))
+    with pytest.raises(InvalidInput, match="complex"):
+        step(np.array([0.3, 0.2, 0.1]) + 1j, np.zeros(3), np.zeros(2))

@@ -23,13 +23,14 @@ from .parameters import Parameter, format_value
 #: constant, 2 the determinant rule of eq. 11), the constant, the rule's k; the
 #: law's own parameters follow from BALANCED_OWN.
 ALPHA_MODE, ALPHA_VALUE, ALPHA_K, BALANCED_OWN = 0, 1, 2, 3
-_CONSTANT, _DETERMINANT = 1.0, 2.0
+#: Values of ALPHA_MODE.
+CONSTANT_ALPHA, DETERMINANT_ALPHA = 1.0, 2.0
 
 
 @njit(cache=True, inline="always")
 def compiled_alpha(t):
     """The weight at this state from ``t.params``; -1 if the chain has no determinants."""
-    if t.params[ALPHA_MODE] == _CONSTANT:
+    if t.params[ALPHA_MODE] == CONSTANT_ALPHA:
         return t.params[ALPHA_VALUE]
     smallest = kernels.smallest_determinant(t.points, t.chain)
     if smallest < 0.0:
@@ -112,11 +113,11 @@ class BalancedLaw(Law):
         """The compiled alpha's entries (ALPHA_MODE, ALPHA_VALUE, ALPHA_K), None for a callable."""
         policy = self.alpha_policy
         if policy is None:
-            return [_DETERMINANT, 0.0, self.k]
+            return [DETERMINANT_ALPHA, 0.0, self.k]
         if isinstance(policy, ConstantAlpha):
-            return [_CONSTANT, policy.value, 0.0]
+            return [CONSTANT_ALPHA, policy.value, 0.0]
         if isinstance(policy, (DeterminantAlpha, SpatialDeterminantAlpha)):
-            return [_DETERMINANT, 0.0, policy.k]
+            return [DETERMINANT_ALPHA, 0.0, policy.k]
         return None  # a user's callable: the plain step alone calls it
 
     def own_parameters(self) -> list[float]:
@@ -129,7 +130,7 @@ class BalancedLaw(Law):
 
     def plain_inputs(self, algebra: TaskAlgebra) -> tuple[np.ndarray, None]:
         """The weight of this state (:meth:`weight`), given to the law's math as a constant."""
-        return np.array([_CONSTANT, self.weight(algebra), 0.0, *self.own_parameters()]), None
+        return np.array([CONSTANT_ALPHA, self.weight(algebra), 0.0, *self.own_parameters()]), None
 
     def check_robot(self, robot) -> None:
         """Refuse a determinant rule given for the wrong kind of chain (its own error)."""

@@ -29,7 +29,7 @@ from numba import njit
 
 from ..model.kinematics_kernel import GEOMETRY_ROW, forward_kinematics
 from . import kernels
-from .balanced import ALPHA_K, ALPHA_MODE, ALPHA_VALUE
+from .balanced import ALPHA_K, ALPHA_MODE, ALPHA_VALUE, CONSTANT_ALPHA
 from .control_kernel import step_kernel, unit_stride
 from .joint_bounds import bounds_into, near_limits
 from .kernels import frobenius_squared, spd_inverse
@@ -39,7 +39,7 @@ from .qp_solver import NO_BOUND
 #: The objectives that compile, by law name (:func:`assemble`'s ``kind``).
 COMPILED_OBJECTIVES = {"qp_torque_min": 0, "qp_velocity_min": 1, "qp_balanced": 2}
 
-#: Rows of the limits (:data:`LIMITS` on in the step's state): the limits aimed at (lower,
+#: Rows of the limits (:data:`LIMITS` on, in the step's state): the limits aimed at (lower,
 #: upper [rad], velocity [rad/s], effort [N m]), the viability deceleration [rad/s^2], and
 #: the limits themselves (for the nearness test).
 AIM_LOWER, AIM_UPPER, AIM_VELOCITY, AIM_EFFORT, STOPPING, LOWER, UPPER, VELOCITY = range(8)
@@ -156,15 +156,15 @@ def _torque_objective_into(H, target, P, g):
 
 
 @njit(cache=True, inline="always")
-def _velocity_reference(J, Jd, qd, x0dd, chain, work, qdd_v):
-    """``r = Jd^T (J J^T)^-1 xd`` (eq. 6's objective) into ``work[4 m + 1, :n]``, and with
-    ``qdd_v`` of n entries eq. (6) itself, ``qdd_V = r + J^T (J J^T)^-1 (x0dd - J r)``;
-    False if ``J J^T`` is not positive definite or J is near singular (as
-    :func:`~redundancy.laws.kernels.prepare_terms` decides: the plain law's SVD then decides)."""
+def _task_gram(J, qd, chain, work):
+    """``(J J^T)^-1`` into ``work[m : 2 m, :m]`` and ``xd = J qd`` into ``work[4 m, :m]``;
+    False if ``J J^T`` is not positive definite or J is near singular, as
+    :func:`~redundancy.laws.kernels.prepare_terms` decides (the plain law's SVD then
+    decides: it raises or damps there)."""
     n, m = J.shape[1], J.shape[0]
     G, inverse = work[:m, :m], work[m : 2 * m, :m]
     L, Li = work[2 * m : 3 * m, :m], work[3 * m : 4 * m, :m]
-    xd, r, y = work[4 * m, :m], work[4 * m + 1, :n], work[4 * m + 3, :m]
+    xd = work[4 * m, :m]
     for i in range(m):
         s = 0.0
         for k in range(n):
@@ -178,8 +178,17 @@ def _velocity_reference(J, Jd, qd, x0dd, chain, work, qdd_v):
     if not spd_inverse(G, inverse, L, Li):
         return False
     ratio_squared = chain[kernels.CHAIN_DEFER_RATIO] ** 2
-    if not frobenius_squared(G) * frobenius_squared(inverse) * ratio_squared**2 <= 1.0:
-        return False
+    return frobenius_squared(G) * frobenius_squared(inverse) * ratio_squared**2 <= 1.0
+
+
+@njit(cache=True, inline="always")
+def _velocity_reference(J, Jd, x0dd, work, qdd_v):
+    """``r = Jd^T (J J^T)^-1 xd`` (eq. 6's objective) into ``work[4 m + 1, :n]``, and with
+    ``qdd_v`` of n entries eq. (6) itself, ``qdd_V = r + J^T (J J^T)^-1 (x0dd - J r)``
+    (after :func:`_task_gram`)."""
+    n, m = J.shape[1], J.shape[0]
+    inverse = work[m : 2 * m, :m]
+    xd, r, y = work[4 * m, :m], work[4 * m + 1, :n], work[4 * m + 3, :m]
     for i in range(m):
         s = 0.0
         for k in range(m):
@@ -191,7 +200,7 @@ def _velocity_reference(J, Jd, qd, x0dd, chain, work, qdd_v):
             s += Jd[k, i] * y[k]
         r[i] = s
     if qdd_v.shape[0] == 0:
-        return True
+        return
     for i in range(m):  # the task's residual at r, then (J J^T)^-1 of it
         s = x0dd[i]
         for k in range(n):
@@ -207,7 +216,6 @@ def _velocity_reference(J, Jd, qd, x0dd, chain, work, qdd_v):
         for k in range(m):
             s += J[k, i] * y[k]
         qdd_v[i] = s
-    return True
 
 
 @njit(cache=True, inline="always")
@@ -215,7 +223,7 @@ def _balance_weight(state, q, m):
     """Eq. (11)'s alpha at q from the step's state (a constant, or the determinant rule on
     the chain's kinematics); -1 if the chain has no virtual 2-DOF determinants."""
     params = state[ALPHA_ROW]
-    if params[ALPHA_MODE] == 1.0:
+    if params[ALPHA_MODE] == CONSTANT_ALPHA:
         return params[ALPHA_VALUE]
     n = q.shape[0]
     o = geometry_row(n, m)
@@ -232,22 +240,21 @@ def _balance_weight(state, q, m):
 @njit(cache=True, inline="always")
 def _objective_into(kind, H, b, J, Jd, q, qd, x0dd, state, P, g, work):
     """The law's objective ``1/2 qdd^T P qdd + g^T qdd`` into P, g (see :func:`assemble`);
-    False where the plain law decides (see :func:`_velocity_reference`)."""
+    False where the plain law decides (J near singular, :func:`_task_gram`; no weight)."""
     n, m = H.shape[0], J.shape[0]
-    chain, target = state[CHAIN_ROW], work[4 * m + 4, :n]
+    target = work[4 * m + 4, :n]
+    if not _task_gram(J, qd, state[CHAIN_ROW], work):
+        return False
     if kind == 0:  # ||tau||^2: A = H, a = -b
         for i in range(n):
             target[i] = -b[i]
         _torque_objective_into(H, target, P, g)
         return True
-    if kind == 1:  # A = I, a = r = Jd^T (J J^T)^-1 xd
-        if not _velocity_reference(J, Jd, qd, x0dd, chain, work, target[:0]):
-            return False
+    if kind == 1:  # A = I (P, given once by the step), a = r = Jd^T (J J^T)^-1 xd
+        _velocity_reference(J, Jd, x0dd, work, target[:0])
         r = work[4 * m + 1, :n]
         for i in range(n):
             g[i] = -r[i]
-            for j in range(n):
-                P[i, j] = 1.0 if i == j else 0.0
         return True
     # ||tau - alpha tau_V||^2: A = H, a = alpha tau_V - b, tau_V = H qdd_V + b (eq. 9)
     alpha = _balance_weight(state, q, m)
@@ -255,8 +262,7 @@ def _objective_into(kind, H, b, J, Jd, q, qd, x0dd, state, P, g, work):
     if alpha < 0.0:
         return False
     qdd_v = work[4 * m + 5, :n]
-    if not _velocity_reference(J, Jd, qd, x0dd, chain, work, qdd_v):
-        return False
+    _velocity_reference(J, Jd, x0dd, work, qdd_v)
     for i in range(n):
         s = b[i]
         for k in range(n):
@@ -273,8 +279,9 @@ def assemble(H, b, J6, Jd6, q, qd, xdd, Z, W, state):
 
     The objective (``state[STEP_ROW, KIND]``): 0 for ``min ||H qdd + b||^2``
     (qp_torque_min), 1 for ``min ||qdd - Jd^T (J J^T)^-1 xd||^2`` (qp_velocity_min,
-    eq. 6), 2 for ``min ||H qdd + b - alpha tau_V||^2`` (qp_balanced, eq. 9; alpha into
-    ``state[STEP_ROW, ALPHA_FOUND]``).
+    eq. 6; P = I is not written: the step gives it once), 2 for
+    ``min ||H qdd + b - alpha tau_V||^2`` (qp_balanced, eq. 9; alpha into
+    ``state[STEP_ROW, ALPHA_FOUND]``). Every kind hands a J near singular to the plain law.
 
     Args:
         H, b: Inertia [kg m^2] (whole) and nonlinear effects [N m].

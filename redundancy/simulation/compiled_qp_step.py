@@ -36,6 +36,7 @@ import pinocchio as pin
 from ..common.entry_points import entry_point
 from ..exceptions import InvalidInput
 from ..laws import kernels
+from ..laws.balanced import ALPHA_MODE, CONSTANT_ALPHA
 from ..laws.base import LawOutput
 from ..laws.joint_bounds import bounds_into, landing_into
 from ..laws.qp import ConstrainedLaw
@@ -61,12 +62,12 @@ from ..laws.qp_compiled import (
     step_state,
 )
 from ..laws.qp_solver import EPS_ABS, HARD_MAX_ITER, NO_BOUND, QPStep, import_proxsuite
-from ..model.dynamics import MIN_LINK_LENGTH
+from ..model.dynamics import MIN_LINK_LENGTH, refuse_complex
 from ..model.robot import Robot
 from .compiled_step import DEFER_FACTOR, RESULTS, chain_geometry
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-FLOAT = np.dtype(np.float64)
+NDARRAY, FLOAT = np.ndarray, np.dtype(np.float64)
 
 
 class _State(NamedTuple):
@@ -93,7 +94,8 @@ class CompiledQPStep:
 
     Raises:
         InvalidInput: For another law, one not bound to a run, or ``qp_balanced`` with a
-            weight given as a callable or on a chain the compiled kinematics does not fit.
+            weight given as a callable, or with the determinant rule on a chain the
+            compiled kinematics does not fit.
     """
 
     def __init__(self, robot: Robot, law: ConstrainedLaw):
@@ -141,7 +143,7 @@ class CompiledQPStep:
         self.landing = entry_point(landing_into, q, qd, qd, self.dt, q, qd, *true_limits, *drifts)
         velocity_min = self.kind == COMPILED_OBJECTIVES["qp_velocity_min"]
         if velocity_min:
-            Z[:n] = np.eye(n)  # P = I at every step: given once, here
+            Z[:n] = np.eye(n)  # P = I at every step: given once, here (assemble leaves it)
         program: tuple = (*self.program, self.l, self.u)
         self.qp.init(*program)  # built here: each step updates it, warm-started
         if velocity_min:
@@ -177,10 +179,14 @@ class CompiledQPStep:
         balanced = getattr(law, "balanced", None)
         if balanced is None:
             return step_state(kind, dt, chain, limits)
+        alpha = balanced.alpha_parameters()
+        assert alpha is not None, "a callable weight is refused by compiled_qp_support"
+        if alpha[ALPHA_MODE] == CONSTANT_ALPHA:  # no kinematics read
+            return step_state(kind, dt, chain, limits, alpha)
         geometry, why = chain_geometry(robot)
         if geometry is None:
             raise InvalidInput(f"no compiled QP step for {law.label} on {robot.name!r}: {why}")
-        return step_state(kind, dt, chain, limits, balanced.alpha_parameters(), geometry)
+        return step_state(kind, dt, chain, limits, alpha, geometry)
 
     def __call__(self, q: np.ndarray, qd: np.ndarray, xdd: np.ndarray) -> LawOutput:
         """Joint torque [N m] realizing ``xdd`` [m/s^2] at (q [rad], qd [rad/s]) within the
@@ -189,15 +195,12 @@ class CompiledQPStep:
          n_shape, m_shape, has_alpha) = self._bound  # fmt: skip
         # The dtypes and shapes here, the layout in assemble (LAYOUT): the entry points
         # check an array's item size only.
-        try:
-            given = (
-                q.dtype is qd.dtype is xdd.dtype is FLOAT
-                and q.shape == qd.shape == n_shape
-                and xdd.shape == m_shape
-            )
-        except AttributeError:  # not arrays
-            given = False
-        if not given:
+        if not (
+            q.__class__ is qd.__class__ is xdd.__class__ is NDARRAY
+            and q.dtype is qd.dtype is xdd.dtype is FLOAT
+            and q.shape == qd.shape == n_shape
+            and xdd.shape == m_shape
+        ):
             return self._converted(q, qd, xdd)
         H, b, J6, Jd6 = terms(q, qd)
         status = assemble(H, b, J6, Jd6, q, qd, xdd, Z, W, state)
@@ -262,6 +265,8 @@ class CompiledQPStep:
     def _converted(self, q, qd, xdd) -> LawOutput:
         """The step on q, qd, xdd converted to contiguous, aligned float64 vectors; the plain
         step (which names what is wrong) if they do not convert to the right lengths."""
+        for name, v in (("q", q), ("qd", qd), ("xdd", xdd)):
+            refuse_complex(v, name)  # a cast to float would keep the real part
         try:
             vectors = [np.require(v, FLOAT, ["C", "A"]) for v in (q, qd, xdd)]
         except (TypeError, ValueError):
