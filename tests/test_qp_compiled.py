@@ -126,9 +126,7 @@ def test_laws_without_a_compiled_qp_step_and_unbound_laws_are_refused(paper_arm)
 
 
 @pytest.mark.parametrize("name", sorted(COMPILED_OBJECTIVES))
-def test_near_a_singular_jacobian_every_compiled_step_hands_over_to_the_plain_law(
-    paper_arm, name
-):
+def test_near_a_singular_jacobian_every_compiled_step_hands_over_to_the_plain_law(paper_arm, name):
     """Nearly stretched out, the arm's J is near singular (sigma_min/sigma_max 5e-4, below the
     threshold 1e-3): the plain law raises by default, and so does the compiled step, which
     runs the plain law there instead of solving the program itself (the task, in J's

@@ -31,7 +31,7 @@ from ..model.kinematics_kernel import GEOMETRY_ROW, forward_kinematics
 from . import kernels
 from .balanced import ALPHA_K, ALPHA_MODE, ALPHA_VALUE, CONSTANT_ALPHA
 from .control_kernel import step_kernel, unit_stride
-from .joint_bounds import bounds_into, near_limits
+from .joint_bounds import bounds_into, landing_into, near_limits
 from .kernels import frobenius_squared, spd_inverse
 from .qp import NEAR, ConstrainedLaw
 from .qp_solver import NO_BOUND
@@ -354,6 +354,19 @@ def finish(x, state, out):
     if near_limits(q, qd, qdd, dt, limits[LOWER], limits[UPPER], limits[VELOCITY], NEAR):
         return NEAR_LIMIT
     return READY
+
+
+@step_kernel
+def landing(qdd, q_next, qd_next, state, drifts):
+    """:func:`~redundancy.laws.joint_bounds.landing_into` of the step :func:`assemble` kept
+    (its q and qd) and :func:`finish` solved (``qdd``), which the run's integrator took to
+    (q_next, qd_next): the drifts into ``drifts`` (2, n), and how far past a limit it lands."""
+    n, m = qdd.shape[0], int(state[CHAIN_ROW, kernels.CHAIN_M])
+    kept, limits = terms_row(m), state[LIMITS : LIMITS + 8, :n]
+    q, qd, dt = state[kept + n + 1, :n], state[kept + n + 2, :n], state[STEP_ROW, DT]
+    lower, upper, velocity = limits[LOWER], limits[UPPER], limits[VELOCITY]
+    drift_q, drift_qd = drifts[0], drifts[1]
+    return landing_into(q, qd, qdd, dt, q_next, qd_next, lower, upper, velocity, drift_q, drift_qd)
 
 
 def compiled_qp_support(law) -> str:

@@ -38,7 +38,7 @@ from ..exceptions import InvalidInput
 from ..laws import kernels
 from ..laws.balanced import ALPHA_MODE, CONSTANT_ALPHA
 from ..laws.base import LawOutput
-from ..laws.joint_bounds import bounds_into, landing_into
+from ..laws.joint_bounds import bounds_into
 from ..laws.qp import ConstrainedLaw
 from ..laws.qp_compiled import (
     AIM_LOWER,
@@ -48,16 +48,14 @@ from ..laws.qp_compiled import (
     COMPILED_OBJECTIVES,
     LAYOUT,
     LIMITS,
-    LOWER,
     NEAR_LIMIT,
     READY,
     STEP_ROW,
     STOPPING,
-    UPPER,
-    VELOCITY,
     assemble,
     compiled_qp_support,
     finish,
+    landing,
     program_arrays,
     step_state,
 )
@@ -139,8 +137,8 @@ class CompiledQPStep:
         H, b, J6, Jd6 = terms(q, qd)
         self.assemble = entry_point(assemble, H, b, J6, Jd6, q, qd, xdd, Z, W, self.state)
         self.finish = entry_point(finish, qd, self.state, np.empty((2, n)))
-        true_limits, drifts = self.limits[LOWER : VELOCITY + 1], (np.empty(n), np.empty(n))
-        self.landing = entry_point(landing_into, q, qd, qd, self.dt, q, qd, *true_limits, *drifts)
+        self.drifts = np.empty((2, n))  # of a step near a limit (_near_limit)
+        self.landing = entry_point(landing, qd, q, qd, self.state, self.drifts)
         velocity_min = self.kind == COMPILED_OBJECTIVES["qp_velocity_min"]
         if velocity_min:
             Z[:n] = np.eye(n)  # P = I at every step: given once, here (assemble leaves it)
@@ -229,15 +227,11 @@ class CompiledQPStep:
         corrected (:meth:`~redundancy.laws.qp.ConstrainedLaw.refined`)."""
         tau, qdd = out
         q_next, qd_next, _ = self.law.integrate(q, qd, tau, self.dt)
-        drift_q, drift_qd = np.empty(len(q)), np.empty(len(q))
-        lower, upper, velocity = self.limits[LOWER], self.limits[UPPER], self.limits[VELOCITY]
-        beyond = self.landing(
-            q, qd, qdd, self.dt, q_next, qd_next, lower, upper, velocity, drift_q, drift_qd
-        )
+        beyond = self.landing(qdd, q_next, qd_next, self.state, self.drifts)
         if beyond == 0.0:
             return LawOutput(tau, qdd, alpha, False, 0.0)
         first = QPStep(qdd.copy(), False, 0.0)
-        error = (drift_q, drift_qd, beyond)
+        error = (self.drifts[0], self.drifts[1], beyond)
         step = self.law.refined(_State(q, qd, H, b), first, self._resolver(q, qd), error)
         if step is None:  # a re-solve's task did not hold: the plain law relaxes it
             return self.plain(q, qd, xdd)
