@@ -32,7 +32,7 @@ from . import kernels
 from .balanced import ALPHA_K, ALPHA_MODE, ALPHA_VALUE, CONSTANT_ALPHA
 from .control_kernel import step_kernel, unit_stride
 from .joint_bounds import bounds_into, landing_into, near_limits
-from .kernels import frobenius_squared, spd_inverse
+from .kernels import frobenius_squared, gram, matvec, matvec_t, spd_inverse
 from .qp import NEAR, ConstrainedLaw
 from .qp_solver import NO_BOUND
 
@@ -142,17 +142,10 @@ def program_arrays(n: int, m: int) -> tuple[np.ndarray, np.ndarray]:
 @njit(cache=True, inline="always")
 def _torque_objective_into(H, target, P, g):
     """``||H qdd - target||^2``: ``P = H^T H``, ``g = -H^T target`` (H symmetric)."""
-    n = H.shape[0]
-    for i in range(n):
-        s = 0.0
-        for k in range(n):
-            s += H[k, i] * target[k]
-        g[i] = -s
-        for j in range(i + 1):
-            s = 0.0
-            for k in range(n):
-                s += H[k, i] * H[k, j]
-            P[i, j] = P[j, i] = s
+    gram(H, H, P)
+    matvec(H, target, g)
+    for i in range(g.shape[0]):
+        g[i] = -g[i]
 
 
 @njit(cache=True, inline="always")
@@ -161,20 +154,11 @@ def _task_gram(J, qd, chain, work):
     False if ``J J^T`` is not positive definite or J is near singular, as
     :func:`~redundancy.laws.kernels.prepare_terms` decides (the plain law's SVD then
     decides: it raises or damps there)."""
-    n, m = J.shape[1], J.shape[0]
+    m = J.shape[0]
     G, inverse = work[:m, :m], work[m : 2 * m, :m]
     L, Li = work[2 * m : 3 * m, :m], work[3 * m : 4 * m, :m]
-    xd = work[4 * m, :m]
-    for i in range(m):
-        s = 0.0
-        for k in range(n):
-            s += J[i, k] * qd[k]
-        xd[i] = s
-        for j in range(i + 1):
-            s = 0.0
-            for k in range(n):
-                s += J[i, k] * J[j, k]
-            G[i, j] = G[j, i] = s
+    matvec(J, qd, work[4 * m, :m])
+    gram(J, J, G)
     if not spd_inverse(G, inverse, L, Li):
         return False
     ratio_squared = chain[kernels.CHAIN_DEFER_RATIO] ** 2
@@ -189,33 +173,18 @@ def _velocity_reference(J, Jd, x0dd, work, qdd_v):
     n, m = J.shape[1], J.shape[0]
     inverse = work[m : 2 * m, :m]
     xd, r, y = work[4 * m, :m], work[4 * m + 1, :n], work[4 * m + 3, :m]
-    for i in range(m):
-        s = 0.0
-        for k in range(m):
-            s += inverse[i, k] * xd[k]
-        y[i] = s
-    for i in range(n):
-        s = 0.0
-        for k in range(m):
-            s += Jd[k, i] * y[k]
-        r[i] = s
+    matvec(inverse, xd, y)
+    matvec_t(Jd, y, r)
     if qdd_v.shape[0] == 0:
         return
-    for i in range(m):  # the task's residual at r, then (J J^T)^-1 of it
-        s = x0dd[i]
-        for k in range(n):
-            s -= J[i, k] * r[k]
-        xd[i] = s
+    residual = xd  # xd is used: its row holds the task's residual at r from here
+    matvec(J, r, residual)
     for i in range(m):
-        s = 0.0
-        for k in range(m):
-            s += inverse[i, k] * xd[k]
-        y[i] = s
+        residual[i] = x0dd[i] - residual[i]
+    matvec(inverse, residual, y)
+    matvec_t(J, y, qdd_v)
     for i in range(n):
-        s = r[i]
-        for k in range(m):
-            s += J[k, i] * y[k]
-        qdd_v[i] = s
+        qdd_v[i] += r[i]
 
 
 @njit(cache=True, inline="always")
@@ -263,11 +232,9 @@ def _objective_into(kind, H, b, J, Jd, q, qd, x0dd, state, P, g, work):
         return False
     qdd_v = work[4 * m + 5, :n]
     _velocity_reference(J, Jd, x0dd, work, qdd_v)
+    matvec(H, qdd_v, target)
     for i in range(n):
-        s = b[i]
-        for k in range(n):
-            s += H[i, k] * qdd_v[k]
-        target[i] = alpha * s - b[i]
+        target[i] = alpha * (target[i] + b[i]) - b[i]
     _torque_objective_into(H, target, P, g)
     return True
 
@@ -343,12 +310,10 @@ def finish(x, state, out):
     tau, qdd = out[0], out[1]
     for i in range(n):
         qdd[i] = x[i]
+    matvec(H, qdd, tau)
     for i in range(n):
-        s = b[i]
-        for k in range(n):
-            s += H[i, k] * qdd[k]
-        tau[i] = s
-        if not (np.isfinite(s) and np.isfinite(qdd[i])):
+        tau[i] += b[i]
+        if not (np.isfinite(tau[i]) and np.isfinite(qdd[i])):
             return PLAIN
     limits, dt = state[LIMITS : LIMITS + 8, :n], state[STEP_ROW, DT]
     if near_limits(q, qd, qdd, dt, limits[LOWER], limits[UPPER], limits[VELOCITY], NEAR):

@@ -60,9 +60,9 @@ from ..laws.qp_compiled import (
     step_state,
 )
 from ..laws.qp_solver import EPS_ABS, HARD_MAX_ITER, NO_BOUND, QPStep, import_proxsuite
-from ..model.dynamics import MIN_LINK_LENGTH, refuse_complex
+from ..model.dynamics import refuse_complex
 from ..model.robot import Robot
-from .compiled_step import DEFER_FACTOR, RESULTS, chain_geometry
+from .compiled_step import RESULTS, chain_geometry, chain_row_into
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 NDARRAY, FLOAT = np.ndarray, np.dtype(np.float64)
@@ -159,15 +159,8 @@ class CompiledQPStep:
         """The state of :func:`~redundancy.laws.qp_compiled.assemble`: the chain's constants,
         the limits, and for ``qp_balanced`` its weight's parameters and the chain's geometry."""
         assert law.context is not None, "checked bound by __init__"
-        n, m = robot.nv, robot.task_dim
         chain = np.zeros(kernels.CHAIN_SIZE)
-        chain[kernels.CHAIN_N], chain[kernels.CHAIN_M] = n, m
-        if robot.is_planar:
-            chain[kernels.CHAIN_PLANAR] = 1.0
-            chain[kernels.CHAIN_AXIS : kernels.CHAIN_AXIS + 3] = robot.planar_axis
-        chain[kernels.CHAIN_MIN_LINK] = MIN_LINK_LENGTH
-        chain[kernels.CHAIN_DEFER_RATIO] = DEFER_FACTOR * law.policy.threshold
-        chain[kernels.CHAIN_ROWS : kernels.CHAIN_ROWS + m] = robot.task_rows
+        chain_row_into(chain, robot, law)
         aimed, stopping = law._aimed
         true = law.context.limits
         limits = np.vstack(

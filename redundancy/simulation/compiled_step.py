@@ -159,6 +159,20 @@ def compiled_support(robot: Robot, law: Law, controller=None) -> str:
     return chain_geometry(robot)[1]
 
 
+def chain_row_into(chain: np.ndarray, robot: Robot, law: Law) -> None:
+    """The chain's constants every compiled step reads into ``chain`` (``kernels.CHAIN_*``):
+    n, m, the planar flag and axis, MIN_LINK_LENGTH, the defer ratio of ``law``'s
+    singularity threshold and the task's rows."""
+    n, m = robot.nv, robot.task_dim
+    chain[kernels.CHAIN_N], chain[kernels.CHAIN_M] = n, m
+    if robot.is_planar:
+        chain[kernels.CHAIN_PLANAR] = 1.0
+        chain[kernels.CHAIN_AXIS : kernels.CHAIN_AXIS + 3] = robot.planar_axis
+    chain[kernels.CHAIN_MIN_LINK] = MIN_LINK_LENGTH
+    chain[kernels.CHAIN_DEFER_RATIO] = DEFER_FACTOR * law.policy.threshold
+    chain[kernels.CHAIN_ROWS : kernels.CHAIN_ROWS + m] = robot.task_rows
+
+
 def compiled_state(robot: Robot, law: Law, controller: ResolvedAcceleration) -> np.ndarray:
     """The kernel's state for ``law`` on ``robot``: chain row, law parameters, geometry, work.
 
@@ -172,15 +186,9 @@ def compiled_state(robot: Robot, law: Law, controller: ResolvedAcceleration) -> 
     n, m = robot.nv, robot.task_dim
     state = np.zeros(state_shape(n, m))
     chain = state[CHAIN]
-    chain[kernels.CHAIN_N], chain[kernels.CHAIN_M] = n, m
-    if robot.is_planar:
-        chain[kernels.CHAIN_PLANAR] = 1.0
-        chain[kernels.CHAIN_AXIS : kernels.CHAIN_AXIS + 3] = robot.planar_axis
-    chain[kernels.CHAIN_MIN_LINK] = MIN_LINK_LENGTH
-    chain[kernels.CHAIN_DEFER_RATIO] = DEFER_FACTOR * law.policy.threshold
+    chain_row_into(chain, robot, law)
     chain[kernels.CHAIN_MAX_TORQUE] = MAX_TORQUE
     chain[kernels.CHAIN_KP], chain[kernels.CHAIN_KV] = controller.kp, controller.kv
-    chain[kernels.CHAIN_ROWS : kernels.CHAIN_ROWS + m] = robot.task_rows
     params = law.compiled_parameters()
     if params is None:  # compiled_support said yes: a law whose answer changed meanwhile
         raise InvalidInput(f"no compiled step for {law.label}: its parameters do not compile")
